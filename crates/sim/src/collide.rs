@@ -1,0 +1,161 @@
+//! One head-on collision of two scene particles, or of a particle and a wall, through the real
+//! engine: users check their material and time step against the theory with it.
+
+use serde::Serialize;
+
+use crate::engine::{Simulation, State};
+use crate::error::{SceneError, SimError};
+use crate::restitution::pade_3_6;
+use crate::scene::{ContactModel, Scene};
+use crate::Vec3;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Target {
+    Particle,
+    Wall,
+}
+
+/// Measured against predicted.
+#[derive(Clone, Debug, Serialize)]
+pub struct CollisionReport {
+    pub model: &'static str,
+    pub target: Target,
+    /// Impact speed (relative normal velocity), m/s.
+    pub velocity: f64,
+    /// Measured: separation speed over impact speed.
+    pub restitution: f64,
+    /// The model's value: Pade [3/6] at this v* (viscoelastic) or the scene's e (hertz).
+    pub restitution_model: f64,
+    pub v_star: f64,
+    /// Measured contact duration (interpolated between steps), s.
+    pub contact_time: f64,
+    /// Hertz contact time at this speed, s.
+    pub hertz_time: f64,
+    pub max_overlap: f64,
+    /// Steps the contact lasted.
+    pub steps: u64,
+    pub dissipative_constant: f64,
+    pub reference_velocity: f64,
+    pub dt: f64,
+}
+
+#[derive(Debug)]
+pub enum CollideError {
+    Scene(SceneError),
+    Sim(SimError),
+    NoEnd(String),
+}
+
+impl std::fmt::Display for CollideError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CollideError::Scene(e) => e.fmt(f),
+            CollideError::Sim(e) => e.fmt(f),
+            CollideError::NoEnd(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for CollideError {}
+
+/// Collides at impact speed `velocity` with the scene's material, contact model and time step.
+pub fn collide(scene: &Scene, target: Target, velocity: f64) -> Result<CollisionReport, CollideError> {
+    if !(velocity.is_finite() && velocity > 0.0) {
+        return Err(CollideError::NoEnd(format!("--velocity {velocity}: the impact speed must be a positive number in m/s")));
+    }
+    let constants = Simulation::constants_of(scene);
+    let r = scene.particles.radius;
+    // a box at rest, large enough that only the intended contact happens; same A and dt as the scene
+    let mut s = scene.clone();
+    s.drive.amplitude = 0.0;
+    s.contact.reference_velocity = Some(constants.contacts.reference_velocity);
+    s.time.dt = Some(constants.dt);
+    s.time.dt_fraction = None;
+    s.time.gravity = [0.0; 3];
+    s.container.size = [40.0 * r; 3];
+    s.limits.check_every = u64::MAX;
+    let gap = 3.0 * velocity * constants.dt;
+    let wall_x = -20.0 * r;
+    let state = match target {
+        Target::Particle => State {
+            positions: vec![Vec3::new(-r - gap / 2.0, 0.0, 0.0), Vec3::new(r + gap / 2.0, 0.0, 0.0)],
+            velocities: vec![Vec3::new(velocity / 2.0, 0.0, 0.0), Vec3::new(-velocity / 2.0, 0.0, 0.0)],
+            angular_velocities: vec![],
+        },
+        Target::Wall => State {
+            positions: vec![Vec3::new(wall_x + r + gap, 0.0, 0.0)],
+            velocities: vec![Vec3::new(-velocity, 0.0, 0.0)],
+            angular_velocities: vec![],
+        },
+    };
+    let mut sim = Simulation::with_state(&s, state).map_err(CollideError::Scene)?;
+    let pair = match target {
+        Target::Particle => constants.contacts.particle,
+        Target::Wall => constants.contacts.wall,
+    };
+    let overlap = |sim: &Simulation| match target {
+        Target::Particle => 2.0 * r - (sim.positions()[1] - sim.positions()[0]).norm(),
+        Target::Wall => r - (sim.positions()[0][0] - wall_x),
+    };
+    let separation_speed = |sim: &Simulation| match target {
+        Target::Particle => sim.velocities()[1][0] - sim.velocities()[0][0],
+        Target::Wall => sim.velocities()[0][0],
+    };
+    let dt = constants.dt;
+    let max_steps = (100.0 * pair.hertz_time(velocity) / dt).ceil() as u64 + 1000;
+    let (mut start, mut end) = (None::<f64>, None::<f64>);
+    let (mut prev_xi, mut forces) = (overlap(&sim), [0.0_f64; 2]);
+    let mut max_overlap: f64 = 0.0;
+    let mut steps = 0;
+    for _ in 0..max_steps {
+        sim.step().map_err(CollideError::Sim)?;
+        let xi = overlap(&sim);
+        let force = sim.forces()[0].norm();
+        let t = sim.time();
+        max_overlap = max_overlap.max(xi);
+        if start.is_none() && xi > 0.0 {
+            start = Some(t - dt + dt * (-prev_xi) / (xi - prev_xi));
+        }
+        if start.is_some() {
+            if force > 0.0 {
+                steps += 1;
+            } else {
+                // the unclipped force, extrapolated from the last two steps, crosses zero here
+                let extrapolated = 2.0 * forces[1] - forces[0];
+                let frac = if forces[1] > extrapolated { forces[1] / (forces[1] - extrapolated) } else { 1.0 };
+                end = Some(t - dt + dt * frac.clamp(0.0, 1.0));
+                break;
+            }
+        }
+        forces = [forces[1], force];
+        prev_xi = xi;
+    }
+    let (Some(start), Some(end)) = (start, end) else {
+        return Err(CollideError::NoEnd(format!(
+            "the collision did not end within {max_steps} steps of dt = {dt:.3e} s; the time step is far too small or \
+             the damping too strong (restitution {})",
+            scene.material.restitution
+        )));
+    };
+    let v_star = pair.v_star(velocity);
+    let restitution_model = match scene.contact.model {
+        ContactModel::Viscoelastic => pade_3_6(v_star),
+        ContactModel::Hertz => scene.material.restitution,
+    };
+    Ok(CollisionReport {
+        model: scene.contact.model.name(),
+        target,
+        velocity,
+        restitution: separation_speed(&sim) / velocity,
+        restitution_model,
+        v_star,
+        contact_time: end - start,
+        hertz_time: pair.hertz_time(velocity),
+        max_overlap,
+        steps,
+        dissipative_constant: pair.dissipative_constant,
+        reference_velocity: constants.contacts.reference_velocity,
+        dt,
+    })
+}

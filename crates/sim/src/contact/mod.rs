@@ -1,0 +1,48 @@
+//! Contact laws, one file each, composed at compile time: an engine is generic over its normal
+//! law and its tangential law, so a scene pays only for the laws it uses.
+
+mod frictionless;
+mod hertz;
+mod tangential_history;
+mod viscoelastic;
+
+pub use frictionless::Frictionless;
+pub use hertz::Hertz;
+pub use tangential_history::{TangentialHistory, TangentialOutcome};
+pub use viscoelastic::Viscoelastic;
+
+use crate::material::PairConstants;
+use crate::Vec3;
+
+/// Normal force of one contact, split so dissipation can be booked exactly.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NormalForce {
+    /// Repulsive force along n after the no-attraction clip, N (>= 0).
+    pub total: f64,
+    /// Conservative part rho_h xi^(3/2) (or k_n xi), N.
+    pub elastic: f64,
+}
+
+/// A normal contact law: force from overlap xi > 0 and its rate xi_dot (> 0 while approaching).
+pub trait NormalLaw: Copy + Send + Sync + 'static {
+    const NAME: &'static str;
+    fn new(pair: &PairConstants) -> Self;
+    fn force(&self, xi: f64, xi_dot: f64) -> NormalForce;
+    /// Elastic energy stored at overlap xi, J.
+    fn energy(&self, xi: f64) -> f64;
+}
+
+/// Tangential history of one contact: spring elongation and the energy it stores.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct History {
+    pub spring: Vec3,
+    pub energy: f64,
+}
+
+/// A tangential law. `ENABLED = false` compiles friction and rotation out of the engine.
+pub trait TangentialLaw: Copy + Send + Sync + 'static {
+    const ENABLED: bool;
+    fn new(pair: &PairConstants) -> Self;
+    /// Updates `history` for one step and returns the tangential force on body i.
+    fn force(&self, xi: f64, normal: f64, n: &Vec3, v_t: &Vec3, dt: f64, history: &mut History) -> TangentialOutcome;
+}

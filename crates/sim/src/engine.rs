@@ -1,0 +1,741 @@
+//! The step pipeline: kick, drift, neighbour list, forces (pairs then walls), kick, bookkeeping.
+//! `Engine<N, T>` is monomorphised per contact-law pair; `Simulation` picks one from the scene.
+
+use crate::contact::{Frictionless, Hertz, History, NormalLaw, TangentialHistory, TangentialLaw, Viscoelastic};
+use crate::drive::{face_normal, Drive, FACES};
+use crate::energy::{Accumulators, EnergySample};
+use crate::error::{SceneError, SimError};
+use crate::insert::random_positions;
+use crate::material::{time_step, Contacts};
+use crate::neighbor::PairList;
+use crate::observer::{Frame, Observer, PeriodSummary, Sampling, WallSample};
+use crate::scene::{ContactModel, Scene};
+use crate::snapshot::{pack, pack_history, unpack, unpack_history, Snapshot};
+use crate::Vec3;
+
+/// Initial particle state for scenes that place particles themselves (tests, `collide`).
+#[derive(Clone, Debug, Default)]
+pub struct State {
+    pub positions: Vec<Vec3>,
+    pub velocities: Vec<Vec3>,
+    pub angular_velocities: Vec<Vec3>,
+}
+
+/// Derived constants of a run, for logs and reports.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Constants {
+    pub contacts: Contacts,
+    pub dt: f64,
+    /// Hertz contact time of a particle pair at the reference speed.
+    pub hertz_time: f64,
+    pub dt_over_hertz_time: f64,
+    /// Steps in one drive period (the period grid is round(k T / dt)).
+    pub steps_per_period: f64,
+    pub particle_mass: f64,
+    pub e_max: f64,
+}
+
+struct Engine<N: NormalLaw, T: TangentialLaw> {
+    scene: Scene,
+    constants: Constants,
+    drive: Drive,
+    normal_pair: N,
+    normal_wall: N,
+    tangential_pair: T,
+    tangential_wall: T,
+    radius: f64,
+    mass: f64,
+    inertia: f64,
+    gravity: Vec3,
+    step: u64,
+    positions: Vec<Vec3>,
+    velocities: Vec<Vec3>,
+    angular_velocities: Vec<Vec3>,
+    forces: Vec<Vec3>,
+    torques: Vec<Vec3>,
+    /// Velocities predicted at the force evaluation (half-step plus half a kick of the old force):
+    /// velocity-dependent damping then sees v(t), not v(t - dt/2), which halves the restitution error.
+    predicted: Vec<Vec3>,
+    predicted_spin: Vec<Vec3>,
+    list: PairList,
+    wall_history: Vec<History>,
+    acc: Accumulators,
+    // this step's wall-side results
+    face_force: [Vec3; FACES],
+    contacts: u32,
+    wall_contacts: u32,
+    max_overlap: f64,
+    overlap_limit: f64,
+}
+
+impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
+    fn new(scene: Scene, constants: Constants, state: State) -> Engine<N, T> {
+        let c = &constants.contacts;
+        let n = state.positions.len();
+        let radius = scene.particles.radius;
+        let mass = scene.particle_mass();
+        let g = scene.time.gravity;
+        let skin = scene.contact.skin * radius;
+        let mut engine = Engine {
+            drive: Drive::of(&scene),
+            normal_pair: N::new(&c.particle),
+            normal_wall: N::new(&c.wall),
+            tangential_pair: T::new(&c.particle),
+            tangential_wall: T::new(&c.wall),
+            radius,
+            mass,
+            inertia: 0.4 * mass * radius * radius,
+            gravity: Vec3::new(g[0], g[1], g[2]),
+            step: 0,
+            forces: vec![Vec3::zeros(); n],
+            torques: vec![Vec3::zeros(); n],
+            predicted: Vec::new(),
+            predicted_spin: Vec::new(),
+            positions: state.positions,
+            velocities: if state.velocities.is_empty() { vec![Vec3::zeros(); n] } else { state.velocities },
+            angular_velocities: if state.angular_velocities.is_empty() {
+                vec![Vec3::zeros(); n]
+            } else {
+                state.angular_velocities
+            },
+            list: PairList::new(2.0 * radius, skin),
+            wall_history: if T::ENABLED { vec![History::default(); FACES * n] } else { Vec::new() },
+            acc: Accumulators::default(),
+            face_force: [Vec3::zeros(); FACES],
+            contacts: 0,
+            wall_contacts: 0,
+            max_overlap: 0.0,
+            overlap_limit: scene.limits.max_overlap * radius,
+            scene,
+            constants,
+        };
+        engine.predicted = engine.velocities.clone();
+        engine.predicted_spin = engine.angular_velocities.clone();
+        engine.rebuild_list();
+        let (wall_power, damping_power, wall_force) = engine.compute_forces(0.0);
+        engine.acc.wall_power = wall_power;
+        engine.acc.damping_power = damping_power;
+        engine.acc.wall_force = [wall_force[0], wall_force[1], wall_force[2]];
+        engine.acc.initial_energy = engine.energy().stored();
+        engine
+    }
+
+    fn time(&self) -> f64 {
+        self.step as f64 * self.constants.dt
+    }
+
+    fn rebuild_list(&mut self) {
+        let t = self.time();
+        let lo = self.drive.centre(t) - self.drive.half;
+        self.list.rebuild(&self.positions, &lo, &(self.drive.half * 2.0));
+    }
+
+    /// One velocity-Verlet step.
+    fn step(&mut self) -> Result<(), SimError> {
+        let dt = self.constants.dt;
+        let kick = 0.5 * dt / self.mass;
+        let spin = 0.5 * dt / self.inertia;
+        for i in 0..self.positions.len() {
+            let half_kick = self.forces[i] * kick;
+            self.velocities[i] += half_kick;
+            self.positions[i] += self.velocities[i] * dt;
+            self.predicted[i] = self.velocities[i] + half_kick;
+            if T::ENABLED {
+                let half_spin = self.torques[i] * spin;
+                self.angular_velocities[i] += half_spin;
+                self.predicted_spin[i] = self.angular_velocities[i] + half_spin;
+            }
+        }
+        self.step += 1;
+        if self.list.stale(&self.positions) {
+            self.rebuild_list();
+        }
+        let (wall_power, damping_power, wall_force) = self.compute_forces(self.time());
+        for i in 0..self.positions.len() {
+            self.velocities[i] += self.forces[i] * kick;
+            if T::ENABLED {
+                self.angular_velocities[i] += self.torques[i] * spin;
+            }
+        }
+        self.acc.advance(dt, &wall_force, wall_power, damping_power);
+        if self.max_overlap > self.overlap_limit {
+            return Err(SimError::Overlap {
+                time: self.time(),
+                step: self.step,
+                overlap: self.max_overlap,
+                radius: self.radius,
+                suggested_dt: self.suggest_dt(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Forces and torques at time t from positions and (half-step) velocities.
+    /// Returns the wall power, the normal damping power and the total wall force.
+    fn compute_forces(&mut self, t: f64) -> (f64, f64, Vec3) {
+        let dt = self.constants.dt;
+        let r = self.radius;
+        let weight = self.gravity * self.mass;
+        self.forces.iter_mut().for_each(|f| *f = weight);
+        if T::ENABLED {
+            self.torques.iter_mut().for_each(|f| *f = Vec3::zeros());
+        }
+        let contact2 = 4.0 * r * r;
+        let mut damping_power = 0.0;
+        let mut contacts = 0u32;
+        let mut max_overlap = self.max_overlap;
+        let (pos, vel, omega) = (&self.positions, &self.predicted, &self.predicted_spin);
+        for (k, &[i, j]) in self.list.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let d = pos[i] - pos[j];
+            let dist2 = d.norm_squared();
+            if dist2 >= contact2 {
+                if T::ENABLED {
+                    self.list.history[k] = History::default();
+                }
+                continue;
+            }
+            let dist = dist2.sqrt();
+            let n = d / dist;
+            let xi = 2.0 * r - dist;
+            max_overlap = max_overlap.max(xi);
+            contacts += 1;
+            let v_rel = vel[i] - vel[j];
+            let xi_dot = -v_rel.dot(&n);
+            let normal = self.normal_pair.force(xi, xi_dot);
+            damping_power += (normal.total - normal.elastic) * xi_dot;
+            let mut f = n * normal.total;
+            if T::ENABLED {
+                // contact-point velocity: v_i - v_j - (R_i w_i + R_j w_j) x n
+                let v_c = v_rel - (omega[i] + omega[j]).cross(&n) * r;
+                let v_t = v_c - n * v_c.dot(&n);
+                let out = self.tangential_pair.force(xi, normal.total, &n, &v_t, dt, &mut self.list.history[k]);
+                self.acc.dissipated_tangential += out.damped;
+                self.acc.dissipated_sliding += out.slid;
+                f += out.force;
+                let torque = n.cross(&out.force) * (-r);
+                self.torques[i] += torque;
+                self.torques[j] += torque;
+            }
+            self.forces[i] += f;
+            self.forces[j] -= f;
+        }
+        // walls: each particle against the faces it can reach
+        let centre = self.drive.centre(t);
+        let wall_velocity = self.drive.velocity_vector(t);
+        let half = self.drive.half;
+        self.face_force = [Vec3::zeros(); FACES];
+        let mut wall_contacts = 0u32;
+        for i in 0..pos.len() {
+            let rel = pos[i] - centre;
+            for axis in 0..3 {
+                for side in 0..2 {
+                    let gap = if side == 0 { rel[axis] + half[axis] } else { half[axis] - rel[axis] };
+                    let face = 2 * axis + side;
+                    let xi = r - gap;
+                    if xi <= 0.0 {
+                        if T::ENABLED {
+                            self.wall_history[FACES * i + face] = History::default();
+                        }
+                        continue;
+                    }
+                    max_overlap = max_overlap.max(xi);
+                    wall_contacts += 1;
+                    let n = face_normal(face);
+                    let v_rel = vel[i] - wall_velocity;
+                    let xi_dot = -v_rel.dot(&n);
+                    let normal = self.normal_wall.force(xi, xi_dot);
+                    damping_power += (normal.total - normal.elastic) * xi_dot;
+                    let mut f = n * normal.total;
+                    if T::ENABLED {
+                        let v_c = v_rel - omega[i].cross(&n) * r;
+                        let v_t = v_c - n * v_c.dot(&n);
+                        let h = &mut self.wall_history[FACES * i + face];
+                        let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, dt, h);
+                        self.acc.dissipated_tangential += out.damped;
+                        self.acc.dissipated_sliding += out.slid;
+                        f += out.force;
+                        self.torques[i] += n.cross(&out.force) * (-r);
+                    }
+                    self.forces[i] += f;
+                    self.face_force[face] += f;
+                }
+            }
+        }
+        let wall_force: Vec3 = self.face_force.iter().sum();
+        self.contacts = contacts;
+        self.wall_contacts = wall_contacts;
+        self.max_overlap = max_overlap;
+        (wall_force.dot(&wall_velocity), damping_power, wall_force)
+    }
+
+    fn energy(&self) -> EnergySample {
+        let r = self.radius;
+        let kt: f64 = self.velocities.iter().map(|v| v.norm_squared()).sum::<f64>() * 0.5 * self.mass;
+        let kr: f64 = self.angular_velocities.iter().map(|w| w.norm_squared()).sum::<f64>() * 0.5 * self.inertia;
+        let mut elastic_normal = 0.0;
+        for &[i, j] in &self.list.pairs {
+            let xi = 2.0 * r - (self.positions[i as usize] - self.positions[j as usize]).norm();
+            if xi > 0.0 {
+                elastic_normal += self.normal_pair.energy(xi);
+            }
+        }
+        let t = self.time();
+        let centre = self.drive.centre(t);
+        for p in &self.positions {
+            let rel = p - centre;
+            for axis in 0..3 {
+                for gap in [rel[axis] + self.drive.half[axis], self.drive.half[axis] - rel[axis]] {
+                    if r - gap > 0.0 {
+                        elastic_normal += self.normal_wall.energy(r - gap);
+                    }
+                }
+            }
+        }
+        let elastic_tangential: f64 =
+            self.list.history.iter().chain(self.wall_history.iter()).map(|h| h.energy).sum();
+        let potential_gravity = -self.mass * self.positions.iter().map(|p| self.gravity.dot(p)).sum::<f64>();
+        EnergySample {
+            time: t,
+            step: self.step,
+            kinetic_translational: kt,
+            kinetic_rotational: kr,
+            elastic_normal,
+            elastic_tangential,
+            potential_gravity,
+            dissipated_normal: self.acc.dissipated_normal,
+            dissipated_tangential: self.acc.dissipated_tangential,
+            dissipated_sliding: self.acc.dissipated_sliding,
+            wall_work: self.acc.wall_work,
+            initial_energy: self.acc.initial_energy,
+            contacts: self.contacts,
+            wall_contacts: self.wall_contacts,
+            max_overlap: self.max_overlap,
+        }
+    }
+
+    /// A time step that resolves the fastest contact now in the box by ~50 steps.
+    fn suggest_dt(&self) -> f64 {
+        let box_v = self.drive.velocity_vector(self.time());
+        let fastest = self
+            .velocities
+            .iter()
+            .map(|v| (v - box_v).norm())
+            .filter(|v| v.is_finite())
+            .fold(self.constants.contacts.reference_velocity, f64::max);
+        let resolved = self.constants.contacts.shortest_hertz_time(2.0 * fastest) / 50.0;
+        resolved.min(0.5 * self.constants.dt)
+    }
+
+    /// NaN, escapes and the energy balance, every `limits.check_every` steps.
+    fn check_health(&self) -> Result<(), SimError> {
+        let t = self.time();
+        let centre = self.drive.centre(t);
+        for (i, (p, v)) in self.positions.iter().zip(&self.velocities).enumerate() {
+            if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite())) {
+                return Err(SimError::NotFinite { time: t, step: self.step, particle: i, suggested_dt: self.suggest_dt() });
+            }
+            let rel = p - centre;
+            if (0..3).any(|k| rel[k].abs() > self.drive.half[k]) {
+                return Err(SimError::Escaped { time: t, step: self.step, particle: i, suggested_dt: self.suggest_dt() });
+            }
+        }
+        let e = self.energy();
+        let error = e.balance_error();
+        let scale = e.scale();
+        if !(error.abs() <= self.scene.limits.energy_tolerance * scale) {
+            return Err(SimError::EnergyGrowth { time: t, step: self.step, error, scale, suggested_dt: self.suggest_dt() });
+        }
+        Ok(())
+    }
+
+    fn wall_sample(&self) -> WallSample {
+        let t = self.time();
+        let imp = self.acc.impulse;
+        WallSample {
+            time: t,
+            step: self.step,
+            position: self.drive.position(t),
+            velocity: self.drive.velocity(t),
+            force: self.face_force.iter().sum(),
+            face_force: self.face_force,
+            work: self.acc.wall_work,
+            impulse: Vec3::new(imp[0], imp[1], imp[2]),
+            contacts: self.wall_contacts,
+        }
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            step: self.step,
+            time: self.time(),
+            dt: self.constants.dt,
+            positions: pack(&self.positions),
+            velocities: pack(&self.velocities),
+            angular_velocities: pack(&self.angular_velocities),
+            forces: pack(&self.forces),
+            torques: pack(&self.torques),
+            reference: pack(&self.list.reference),
+            pairs: self.list.pairs.clone(),
+            pair_history: pack_history(&self.list.history),
+            wall_history: pack_history(&self.wall_history),
+            accumulators: self.acc,
+            list_builds: self.list.builds,
+            face_force: self.face_force.iter().map(|f| [f[0], f[1], f[2]]).collect(),
+            contacts: self.contacts,
+            wall_contacts: self.wall_contacts,
+            max_overlap: self.max_overlap,
+        }
+    }
+
+    fn restore(&mut self, s: &Snapshot) {
+        self.step = s.step;
+        self.positions = unpack(&s.positions);
+        self.velocities = unpack(&s.velocities);
+        self.angular_velocities = unpack(&s.angular_velocities);
+        self.forces = unpack(&s.forces);
+        self.torques = unpack(&s.torques);
+        self.list.reference = unpack(&s.reference);
+        self.list.pairs = s.pairs.clone();
+        self.list.history = unpack_history(&s.pair_history);
+        self.list.builds = s.list_builds;
+        self.wall_history = unpack_history(&s.wall_history);
+        self.acc = s.accumulators;
+        self.face_force = std::array::from_fn(|f| Vec3::new(s.face_force[f][0], s.face_force[f][1], s.face_force[f][2]));
+        self.contacts = s.contacts;
+        self.wall_contacts = s.wall_contacts;
+        self.max_overlap = s.max_overlap;
+        self.predicted = self.velocities.clone();
+        self.predicted_spin = self.angular_velocities.clone();
+    }
+
+    fn period_boundary(&self, k: u64) -> u64 {
+        (k as f64 * self.constants.steps_per_period).round() as u64
+    }
+
+    /// Index of the period the current step lies in (boundary steps belong to the period they end).
+    fn periods_done(&self) -> u64 {
+        let mut k = (self.step as f64 / self.constants.steps_per_period).floor() as u64;
+        while self.period_boundary(k + 1) <= self.step {
+            k += 1;
+        }
+        while k > 0 && self.period_boundary(k) > self.step {
+            k -= 1;
+        }
+        k
+    }
+
+    fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError> {
+        let obs = |e: crate::observer::ObserverError| SimError::Observer(e.to_string());
+        let first = self.periods_done();
+        let last = first + periods;
+        let end_step = self.period_boundary(last);
+        let mut period = first;
+        let mut period_start_work = self.acc.wall_work;
+        let mut period_start_step = self.period_boundary(first);
+        if period_start_step != self.step {
+            // resumed mid-period: the summary of this period would be partial
+            period_start_step = self.step;
+        }
+        let check_every = self.scene.limits.check_every;
+        let due = |every: u64, step: u64| every > 0 && step % every == 0;
+        if self.step == 0 {
+            self.emit(sampling, observer, true).map_err(obs)?;
+        }
+        while self.step < end_step {
+            self.step()?;
+            let s = self.step;
+            if s % check_every == 0 {
+                self.check_health()?;
+                observer.progress(s, end_step);
+            }
+            if due(sampling.wall_every, s) || due(sampling.frame_every, s) || due(sampling.energy_every, s) {
+                self.emit(sampling, observer, false).map_err(obs)?;
+            }
+            if s == self.period_boundary(period + 1) {
+                let work = self.acc.wall_work - period_start_work;
+                let e_max = self.constants.e_max;
+                let summary = PeriodSummary {
+                    index: period as u32,
+                    t_start: period_start_step as f64 * self.constants.dt,
+                    t_end: self.time(),
+                    step_start: period_start_step,
+                    step_end: s,
+                    work,
+                    e_max,
+                    efficiency: if e_max > 0.0 { work / e_max } else { 0.0 },
+                };
+                period += 1;
+                period_start_work = self.acc.wall_work;
+                period_start_step = s;
+                self.check_health()?;
+                observer.period(&summary).map_err(obs)?;
+                let every = sampling.snapshot_every_periods as u64;
+                if every > 0 && period % every == 0 {
+                    observer.snapshot(&self.snapshot()).map_err(obs)?;
+                }
+            }
+        }
+        observer.progress(self.step, end_step);
+        Ok(())
+    }
+
+    /// Calls the observer for whatever is due at this step (everything at `all`).
+    fn emit(&mut self, sampling: &Sampling, observer: &mut dyn Observer, all: bool) -> Result<(), crate::observer::ObserverError> {
+        let s = self.step;
+        let due = |every: u64| every > 0 && (all || s % every == 0);
+        if due(sampling.wall_every) {
+            observer.wall(&self.wall_sample())?;
+        }
+        if due(sampling.energy_every) {
+            observer.energy(&self.energy())?;
+            self.max_overlap = 0.0;
+        }
+        if due(sampling.frame_every) {
+            let t = self.time();
+            observer.frame(&Frame {
+                time: t,
+                step: s,
+                radius: self.radius,
+                positions: &self.positions,
+                velocities: &self.velocities,
+                angular_velocities: &self.angular_velocities,
+                box_centre: self.drive.centre(t),
+                box_size: self.drive.half * 2.0,
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// What `Simulation` needs of an engine, whatever its contact laws.
+trait Stepper: Send {
+    fn step(&mut self) -> Result<(), SimError>;
+    fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError>;
+    fn check_health(&self) -> Result<(), SimError>;
+    fn energy(&self) -> EnergySample;
+    fn wall_sample(&self) -> WallSample;
+    fn snapshot(&self) -> Snapshot;
+    fn restore(&mut self, s: &Snapshot);
+    fn step_index(&self) -> u64;
+    fn positions(&self) -> &[Vec3];
+    fn velocities(&self) -> &[Vec3];
+    fn angular_velocities(&self) -> &[Vec3];
+    fn forces(&self) -> &[Vec3];
+    fn pairs(&self) -> &[[u32; 2]];
+    fn list_builds(&self) -> u64;
+    fn periods_done(&self) -> u64;
+}
+
+impl<N: NormalLaw, T: TangentialLaw> Stepper for Engine<N, T> {
+    fn step(&mut self) -> Result<(), SimError> {
+        Engine::step(self)
+    }
+    fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError> {
+        Engine::run_periods(self, periods, sampling, observer)
+    }
+    fn check_health(&self) -> Result<(), SimError> {
+        Engine::check_health(self)
+    }
+    fn energy(&self) -> EnergySample {
+        Engine::energy(self)
+    }
+    fn wall_sample(&self) -> WallSample {
+        Engine::wall_sample(self)
+    }
+    fn snapshot(&self) -> Snapshot {
+        Engine::snapshot(self)
+    }
+    fn restore(&mut self, s: &Snapshot) {
+        Engine::restore(self, s)
+    }
+    fn step_index(&self) -> u64 {
+        self.step
+    }
+    fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+    fn velocities(&self) -> &[Vec3] {
+        &self.velocities
+    }
+    fn angular_velocities(&self) -> &[Vec3] {
+        &self.angular_velocities
+    }
+    fn forces(&self) -> &[Vec3] {
+        &self.forces
+    }
+    fn pairs(&self) -> &[[u32; 2]] {
+        &self.list.pairs
+    }
+    fn list_builds(&self) -> u64 {
+        self.list.builds
+    }
+    fn periods_done(&self) -> u64 {
+        Engine::periods_done(self)
+    }
+}
+
+/// A running damper simulation with the contact laws its scene asks for.
+pub struct Simulation {
+    scene: Scene,
+    constants: Constants,
+    engine: Box<dyn Stepper>,
+}
+
+impl Simulation {
+    /// The scene's particles inserted at random, at rest.
+    pub fn new(scene: &Scene) -> Result<Simulation, SceneError> {
+        let positions = random_positions(scene)?;
+        Simulation::with_state(scene, State { positions, ..State::default() })
+    }
+
+    /// The scene with particles placed by the caller.
+    pub fn with_state(scene: &Scene, state: State) -> Result<Simulation, SceneError> {
+        let n = state.positions.len();
+        for (name, len) in [("velocities", state.velocities.len()), ("angular velocities", state.angular_velocities.len())] {
+            if len != 0 && len != n {
+                return Err(SceneError::Invalid { key: "state".into(), why: format!("{len} {name} for {n} particles") });
+            }
+        }
+        let constants = Simulation::constants_of(scene);
+        let mut scene = scene.clone();
+        scene.particles.count = n;
+        let frictional = scene.material.friction > 0.0;
+        let s = scene.clone();
+        let engine: Box<dyn Stepper> = match (scene.contact.model, frictional) {
+            (ContactModel::Viscoelastic, true) => Box::new(Engine::<Viscoelastic, TangentialHistory>::new(s, constants, state)),
+            (ContactModel::Viscoelastic, false) => Box::new(Engine::<Viscoelastic, Frictionless>::new(s, constants, state)),
+            (ContactModel::Hertz, true) => Box::new(Engine::<Hertz, TangentialHistory>::new(s, constants, state)),
+            (ContactModel::Hertz, false) => Box::new(Engine::<Hertz, Frictionless>::new(s, constants, state)),
+        };
+        Ok(Simulation { scene, constants, engine })
+    }
+
+    /// Continues from a snapshot of a run of the same scene.
+    pub fn resume(scene: &Scene, snapshot: &Snapshot) -> Result<Simulation, SceneError> {
+        let constants = Simulation::constants_of(scene);
+        let mismatch = |why: String| SceneError::Invalid { key: "snapshot".into(), why };
+        if snapshot.dt != constants.dt {
+            return Err(mismatch(format!("taken at dt = {} but the scene gives dt = {}", snapshot.dt, constants.dt)));
+        }
+        if snapshot.positions.len() != scene.particles.count {
+            return Err(mismatch(format!(
+                "holds {} particles but the scene has {}",
+                snapshot.positions.len(),
+                scene.particles.count
+            )));
+        }
+        let positions = unpack(&snapshot.positions);
+        let mut sim = Simulation::with_state(scene, State { positions, ..State::default() })?;
+        let wall_len = if scene.material.friction > 0.0 { 6 * scene.particles.count } else { 0 };
+        if snapshot.wall_history.len() != wall_len
+            || snapshot.pair_history.len() != snapshot.pairs.len()
+            || snapshot.face_force.len() != FACES
+        {
+            return Err(mismatch("its contact histories do not fit the scene's friction setting".into()));
+        }
+        sim.engine.restore(snapshot);
+        Ok(sim)
+    }
+
+    pub fn constants_of(scene: &Scene) -> Constants {
+        let contacts = Contacts::of(scene);
+        let dt = time_step(scene, &contacts);
+        let hertz_time = contacts.particle.hertz_time(contacts.reference_velocity);
+        Constants {
+            contacts,
+            dt,
+            hertz_time,
+            dt_over_hertz_time: dt / hertz_time,
+            steps_per_period: scene.period() / dt,
+            particle_mass: scene.particle_mass(),
+            e_max: scene.e_max(),
+        }
+    }
+
+    /// The recording schedule the scene's `[output]` asks for.
+    pub fn sampling(&self) -> Sampling {
+        let spp = self.constants.steps_per_period;
+        let every = |per_period: u32| if per_period == 0 { 0 } else { ((spp / per_period as f64).round() as u64).max(1) };
+        let o = &self.scene.output;
+        Sampling {
+            wall_every: every(o.wall_per_period),
+            frame_every: every(o.frames_per_period),
+            energy_every: every(o.energy_per_period),
+            snapshot_every_periods: if o.snapshots_per_period == 0 { 0 } else { 1 },
+        }
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    pub fn constants(&self) -> &Constants {
+        &self.constants
+    }
+    pub fn dt(&self) -> f64 {
+        self.constants.dt
+    }
+    pub fn step_index(&self) -> u64 {
+        self.engine.step_index()
+    }
+    pub fn time(&self) -> f64 {
+        self.engine.step_index() as f64 * self.constants.dt
+    }
+    pub fn periods_done(&self) -> u64 {
+        self.engine.periods_done()
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        self.engine.step()
+    }
+
+    /// Advances `n` steps with health checks at the scene's interval.
+    pub fn steps(&mut self, n: u64) -> Result<(), SimError> {
+        let every = self.scene.limits.check_every;
+        for _ in 0..n {
+            self.engine.step()?;
+            if self.engine.step_index() % every == 0 {
+                self.engine.check_health()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs `periods` more drive periods, reporting to `observer` on `sampling`'s grid.
+    pub fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError> {
+        self.engine.run_periods(periods, sampling, observer)
+    }
+
+    pub fn check_health(&self) -> Result<(), SimError> {
+        self.engine.check_health()
+    }
+    pub fn energy(&self) -> EnergySample {
+        self.engine.energy()
+    }
+    pub fn wall_sample(&self) -> WallSample {
+        self.engine.wall_sample()
+    }
+    pub fn snapshot(&self) -> Snapshot {
+        self.engine.snapshot()
+    }
+    pub fn positions(&self) -> &[Vec3] {
+        self.engine.positions()
+    }
+    pub fn velocities(&self) -> &[Vec3] {
+        self.engine.velocities()
+    }
+    pub fn angular_velocities(&self) -> &[Vec3] {
+        self.engine.angular_velocities()
+    }
+    pub fn forces(&self) -> &[Vec3] {
+        self.engine.forces()
+    }
+    /// Candidate pairs of the current neighbour list.
+    pub fn neighbour_pairs(&self) -> &[[u32; 2]] {
+        self.engine.pairs()
+    }
+    pub fn list_builds(&self) -> u64 {
+        self.engine.list_builds()
+    }
+}

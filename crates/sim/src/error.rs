@@ -1,0 +1,99 @@
+//! What can go wrong: a bad scene, or a run that stopped because its numbers stopped being physics.
+
+use std::fmt;
+
+/// A scene that cannot be run as written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SceneError {
+    Syntax(String),
+    Value(String),
+    UnknownKey { key: String, known: String },
+    Override(String),
+    Invalid { key: String, why: String },
+    /// The particles do not fit the container.
+    Insertion(String),
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneError::Syntax(m) => write!(f, "scene is not valid TOML: {m}"),
+            SceneError::Value(m) => write!(f, "scene value has the wrong type: {m}"),
+            SceneError::UnknownKey { key, known } => {
+                write!(f, "unknown scene key '{key}'; known keys: {known}")
+            }
+            SceneError::Override(m) => write!(f, "bad --set: {m}"),
+            SceneError::Invalid { key, why } => write!(f, "scene value {key}: {why}"),
+            SceneError::Insertion(m) => write!(f, "cannot insert the particles: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// Why a run stopped early. Each carries the time, the step and a time step that would work.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    Overlap { time: f64, step: u64, overlap: f64, radius: f64, suggested_dt: f64 },
+    EnergyGrowth { time: f64, step: u64, error: f64, scale: f64, suggested_dt: f64 },
+    NotFinite { time: f64, step: u64, particle: usize, suggested_dt: f64 },
+    Escaped { time: f64, step: u64, particle: usize, suggested_dt: f64 },
+    /// The observer (a recorder) failed; the run stops rather than lose data.
+    Observer(String),
+}
+
+impl SimError {
+    pub fn suggested_dt(&self) -> Option<f64> {
+        match self {
+            SimError::Overlap { suggested_dt, .. }
+            | SimError::EnergyGrowth { suggested_dt, .. }
+            | SimError::NotFinite { suggested_dt, .. }
+            | SimError::Escaped { suggested_dt, .. } => Some(*suggested_dt),
+            SimError::Observer(_) => None,
+        }
+    }
+
+    /// A short machine name for the cause.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SimError::Overlap { .. } => "overlap",
+            SimError::EnergyGrowth { .. } => "energy",
+            SimError::NotFinite { .. } => "nan",
+            SimError::Escaped { .. } => "escaped",
+            SimError::Observer(_) => "observer",
+        }
+    }
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Overlap { time, step, overlap, radius, suggested_dt } => write!(
+                f,
+                "overlap of {:.3}% of the radius at t = {time:.6} s (step {step}) exceeds limits.max_overlap: \
+                 the time step is too large for the contact stiffness; try time.dt = {suggested_dt:.3e}",
+                100.0 * overlap / radius
+            ),
+            SimError::EnergyGrowth { time, step, error, scale, suggested_dt } => write!(
+                f,
+                "energy appeared from nothing at t = {time:.6} s (step {step}): the balance is off by {error:.3e} J \
+                 ({:.2e} of the run's energy scale {scale:.3e} J, limit limits.energy_tolerance); \
+                 the time step is too large; try time.dt = {suggested_dt:.3e}",
+                error / scale
+            ),
+            SimError::NotFinite { time, step, particle, suggested_dt } => write!(
+                f,
+                "particle {particle} has a non-finite position or velocity at t = {time:.6} s (step {step}); \
+                 try time.dt = {suggested_dt:.3e}"
+            ),
+            SimError::Escaped { time, step, particle, suggested_dt } => write!(
+                f,
+                "particle {particle} left the container at t = {time:.6} s (step {step}): walls moved through it \
+                 within a step; try time.dt = {suggested_dt:.3e}"
+            ),
+            SimError::Observer(m) => write!(f, "recording failed, run stopped: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}

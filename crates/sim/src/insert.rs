@@ -1,0 +1,130 @@
+//! Random insertion at rest without overlap, deterministic from the scene's seed.
+
+use crate::error::SceneError;
+use crate::scene::Scene;
+use crate::Vec3;
+
+/// SplitMix64: tiny, fast, and its stream never changes with a dependency's version.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed ^ 0x6a09_e667_f3bc_c908)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// Random sequential insertion stalls near this solid fraction (the RSA jamming limit is 0.384).
+pub const MAX_INSERTION_FRACTION: f64 = 0.36;
+
+/// Places `particles.count` spheres uniformly in the box (centred on the origin), none touching.
+pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
+    let n = scene.particles.count;
+    let r = scene.particles.radius;
+    let size = scene.container.size;
+    let box_volume: f64 = size.iter().product();
+    let fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / box_volume;
+    if fraction > MAX_INSERTION_FRACTION {
+        return Err(SceneError::Insertion(format!(
+            "{n} particles of radius {r} m fill {:.1}% of the {}x{}x{} m box; random insertion cannot place more \
+             than {:.0}%: enlarge container.size or reduce particles.count",
+            100.0 * fraction,
+            size[0],
+            size[1],
+            size[2],
+            100.0 * MAX_INSERTION_FRACTION
+        )));
+    }
+    // a grid of cells one diameter wide: overlaps can only be with the 27 cells around
+    let cell = 2.0 * r;
+    let lo: Vec<f64> = size.iter().map(|s| -0.5 * s + r).collect();
+    let span: Vec<f64> = size.iter().map(|s| s - 2.0 * r).collect();
+    let dims: Vec<usize> = size.iter().map(|s| ((s / cell).ceil() as usize).max(1)).collect();
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+    let cell_of = |p: &Vec3| -> [usize; 3] {
+        let mut c = [0; 3];
+        for k in 0..3 {
+            c[k] = (((p[k] + 0.5 * size[k]) / cell) as usize).min(dims[k] - 1);
+        }
+        c
+    };
+    let mut rng = Rng::new(scene.seed);
+    let mut placed: Vec<Vec3> = Vec::with_capacity(n);
+    let attempts_per_particle = 10_000;
+    while placed.len() < n {
+        let mut ok = false;
+        for _ in 0..attempts_per_particle {
+            let p = Vec3::new(
+                lo[0] + span[0] * rng.uniform(),
+                lo[1] + span[1] * rng.uniform(),
+                lo[2] + span[2] * rng.uniform(),
+            );
+            let c = cell_of(&p);
+            let free = neighbours(c, &dims).all(|idx| {
+                grid[idx].iter().all(|&j| (placed[j as usize] - p).norm_squared() >= cell * cell)
+            });
+            if free {
+                grid[(c[2] * dims[1] + c[1]) * dims[0] + c[0]].push(placed.len() as u32);
+                placed.push(p);
+                ok = true;
+                break;
+            }
+        }
+        if !ok {
+            return Err(SceneError::Insertion(format!(
+                "placed {} of {n} particles, then {attempts_per_particle} random tries found no free spot \
+                 (solid fraction {:.1}%): enlarge container.size or reduce particles.count",
+                placed.len(),
+                100.0 * fraction
+            )));
+        }
+    }
+    Ok(placed)
+}
+
+fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {
+    let range = move |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(dims[k] - 1);
+    range(2).flat_map(move |z| range(1).flat_map(move |y| range(0).map(move |x| (z * dims[1] + y) * dims[0] + x)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_scene_inserts_without_overlap_and_deterministically() {
+        let s = Scene::default();
+        let a = random_positions(&s).unwrap();
+        assert_eq!(a, random_positions(&s).unwrap());
+        assert_eq!(a.len(), 507);
+        let r = s.particles.radius;
+        for (i, p) in a.iter().enumerate() {
+            for k in 0..3 {
+                assert!(p[k].abs() <= 0.5 * s.container.size[k] - r);
+            }
+            for q in &a[..i] {
+                assert!((p - q).norm() >= 2.0 * r);
+            }
+        }
+    }
+
+    #[test]
+    fn overfull_box_is_an_error() {
+        let s = Scene::seed_with(&["particles.count=5000".into()]).unwrap();
+        let err = random_positions(&s).unwrap_err().to_string();
+        assert!(err.contains("particles.count"), "{err}");
+    }
+}

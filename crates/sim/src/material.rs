@@ -1,0 +1,137 @@
+//! Effective material values of a contact pair and the constants the contact laws read.
+
+use serde::Serialize;
+
+use crate::restitution::{v_star_for, HERTZ_TIME};
+use crate::scene::{ContactModel, Scene};
+
+/// Everything a contact law needs about one kind of contact (particle-particle or particle-wall).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct PairConstants {
+    /// Effective mass m*, kg.
+    pub mass: f64,
+    /// Effective radius R*, m.
+    pub radius: f64,
+    /// Effective Young's modulus E*, Pa.
+    pub youngs: f64,
+    /// Effective shear modulus G*, Pa.
+    pub shear: f64,
+    /// rho_h = (4/3) E* sqrt(R*).
+    pub rho_h: f64,
+    /// Viscoelastic dissipative constant A, s (F = rho_h xi^1.5 + 1.5 A rho_h sqrt(xi) xi').
+    pub dissipative_constant: f64,
+    /// ln e / sqrt(ln^2 e + pi^2), <= 0: the damping ratio of LIGGGHTS's hertz law.
+    pub damping_ratio: f64,
+    /// Coulomb friction coefficient.
+    pub friction: f64,
+}
+
+impl PairConstants {
+    /// Hertz contact time at impact speed v (no damping).
+    pub fn hertz_time(&self, v: f64) -> f64 {
+        HERTZ_TIME * (self.mass / self.rho_h).powf(0.4) * v.powf(-0.2)
+    }
+
+    /// Scaled impact speed v* of the viscoelastic law at speed v.
+    pub fn v_star(&self, v: f64) -> f64 {
+        (1.5 * self.dissipative_constant * (self.rho_h / self.mass).powf(0.4)).sqrt() * v.powf(0.1)
+    }
+}
+
+/// The scene's contact constants: one set for particle pairs, one for particle-wall contacts.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Contacts {
+    pub particle: PairConstants,
+    pub wall: PairConstants,
+    pub model: ContactModel,
+    /// Speed at which the viscoelastic restitution equals the scene's e, m/s.
+    pub reference_velocity: f64,
+}
+
+impl Contacts {
+    pub fn of(scene: &Scene) -> Contacts {
+        let m = &scene.material;
+        let r = scene.particles.radius;
+        let mass = scene.particle_mass();
+        let nu = m.poisson_ratio;
+        // identical materials: 1/E* = 2 (1 - nu^2)/E, 1/G* = 4 (2 - nu)(1 + nu)/E
+        let youngs_pp = m.youngs_modulus / (2.0 * (1.0 - nu * nu));
+        let shear_pp = m.youngs_modulus / (4.0 * (2.0 - nu) * (1.0 + nu));
+        let v_ref = scene.reference_velocity();
+        // the wall is of the particles' material, with infinite mass and radius
+        let pair = |mass: f64, radius: f64| {
+            let rho_h = 4.0 / 3.0 * youngs_pp * radius.sqrt();
+            let mut c = PairConstants {
+                mass,
+                radius,
+                youngs: youngs_pp,
+                shear: shear_pp,
+                rho_h,
+                dissipative_constant: 0.0,
+                damping_ratio: damping_ratio(m.restitution),
+                friction: m.friction,
+            };
+            c.dissipative_constant = dissipative_constant(m.restitution, v_ref, &c);
+            c
+        };
+        Contacts {
+            particle: pair(mass / 2.0, r / 2.0),
+            wall: pair(mass, r),
+            model: scene.contact.model,
+            reference_velocity: v_ref,
+        }
+    }
+
+    /// Shortest Hertz contact time of the scene's contacts at speed v.
+    pub fn shortest_hertz_time(&self, v: f64) -> f64 {
+        self.particle.hertz_time(v).min(self.wall.hertz_time(v))
+    }
+}
+
+/// A such that e(v_ref) equals `e` for this pair: beta = v*^2 / v_ref^(1/5), A = (2/3) beta (m*/rho_h)^(2/5).
+pub fn dissipative_constant(e: f64, v_ref: f64, pair: &PairConstants) -> f64 {
+    let vs = v_star_for(e);
+    let beta = vs * vs / v_ref.powf(0.2);
+    2.0 / 3.0 * beta * (pair.mass / pair.rho_h).powf(0.4)
+}
+
+/// LIGGGHTS's b = ln e / sqrt(ln^2 e + pi^2) (0 for e = 1).
+pub fn damping_ratio(e: f64) -> f64 {
+    let l = e.ln();
+    l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
+}
+
+/// The scene's time step: `time.dt`, or `dt_fraction` of the shortest Hertz time at the reference speed.
+pub fn time_step(scene: &Scene, contacts: &Contacts) -> f64 {
+    match (scene.time.dt, scene.time.dt_fraction) {
+        (Some(dt), _) => dt,
+        (None, Some(f)) => f * contacts.shortest_hertz_time(contacts.reference_velocity),
+        (None, None) => crate::scene::DEFAULT_DT,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::restitution::pade_3_6;
+
+    #[test]
+    fn seed_hertz_time_matches_physics_md() {
+        let c = Contacts::of(&Scene::default());
+        let tau = c.particle.hertz_time(0.82);
+        assert!((tau - 1.3e-5).abs() < 0.1e-5, "{tau}");
+    }
+
+    #[test]
+    fn each_contact_kind_gets_the_scene_restitution_at_v_ref() {
+        let s = Scene::default();
+        let c = Contacts::of(&s);
+        for p in [c.particle, c.wall] {
+            assert!((pade_3_6(p.v_star(c.reference_velocity)) - 0.9).abs() < 1e-9);
+        }
+        // one A per pair: with the particle pair's A a wall contact would be more elastic
+        let mut wall_with_pp_a = c.wall;
+        wall_with_pp_a.dissipative_constant = c.particle.dissipative_constant;
+        assert!(pade_3_6(wall_with_pp_a.v_star(c.reference_velocity)) > 0.9);
+    }
+}

@@ -1,0 +1,494 @@
+//! Scene files: TOML text <-> typed scene, with every default the thesis's seed scene.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SceneError;
+
+/// A complete scene. Every field has a default; the defaults are the seed scene (thesis table 3.1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scene {
+    /// Free text that names the run (default log file name).
+    pub name: String,
+    /// RNG seed for insertion: same seed, same run.
+    pub seed: u64,
+    pub container: Container,
+    pub drive: Drive,
+    pub particles: Particles,
+    pub material: Material,
+    pub contact: Contact,
+    pub time: Time,
+    pub output: Output,
+    pub limits: Limits,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Container {
+    /// Inner size of the rectangular box, m.
+    pub size: [f64; 3],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+}
+
+/// x(t) = amplitude * sin(2 pi frequency t) along `axis`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Drive {
+    pub axis: Axis,
+    pub amplitude: f64,
+    pub frequency: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Particles {
+    pub count: usize,
+    pub radius: f64,
+    pub density: f64,
+}
+
+/// One material for particles and walls.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Material {
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    pub restitution: f64,
+    pub friction: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactModel {
+    /// Brilliantov's viscoelastic Hertz (the seed's model): restitution depends on impact speed.
+    Viscoelastic,
+    /// LIGGGHTS `model hertz`: damping chosen so restitution is the same at every speed.
+    Hertz,
+}
+
+impl ContactModel {
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactModel::Viscoelastic => "viscoelastic",
+            ContactModel::Hertz => "hertz",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Contact {
+    pub model: ContactModel,
+    /// Impact speed (m/s) at which the viscoelastic model gives exactly `material.restitution`.
+    /// Absent: the largest relative wall speed of the scene, 2 * amplitude * omega.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_velocity: Option<f64>,
+    /// Verlet-list skin as a fraction of the particle radius.
+    pub skin: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Time {
+    /// Time step, s. Exclusive with `dt_fraction`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Time step as a fraction of the Hertz contact time at the reference speed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt_fraction: Option<f64>,
+    /// Drive periods to simulate.
+    pub periods: u32,
+    pub gravity: [f64; 3],
+}
+
+/// Recording rates (used by observers; the engine only schedules the calls).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Output {
+    /// Wall samples per drive period.
+    pub wall_per_period: u32,
+    /// Particle frames per drive period.
+    pub frames_per_period: u32,
+    /// Energy samples per drive period.
+    pub energy_per_period: u32,
+    /// Full-state snapshots per drive period (0: none).
+    pub snapshots_per_period: u32,
+}
+
+/// Failure detection bounds (PHYSICS.md 8).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Limits {
+    /// Largest overlap allowed, as a fraction of the radius, before the run stops.
+    pub max_overlap: f64,
+    /// Largest energy-balance error allowed, relative to the energy scale of the run.
+    pub energy_tolerance: f64,
+    /// Steps between health checks (energy balance, NaN, escapes).
+    pub check_every: u64,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            name: "seed".into(),
+            seed: 1,
+            container: Container::default(),
+            drive: Drive::default(),
+            particles: Particles::default(),
+            material: Material::default(),
+            contact: Contact::default(),
+            time: Time::default(),
+            output: Output::default(),
+            limits: Limits::default(),
+        }
+    }
+}
+
+impl Default for Container {
+    fn default() -> Self {
+        Container { size: [0.05, 0.05, 0.05] }
+    }
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Drive { axis: Axis::X, amplitude: 0.0128, frequency: 5.0 }
+    }
+}
+
+impl Default for Particles {
+    fn default() -> Self {
+        Particles { count: 507, radius: 0.002, density: 7800.0 }
+    }
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material { youngs_modulus: 203e9, poisson_ratio: 0.3, restitution: 0.9, friction: 0.1 }
+    }
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Contact { model: ContactModel::Viscoelastic, reference_velocity: None, skin: 0.1 }
+    }
+}
+
+impl Default for Time {
+    fn default() -> Self {
+        Time { dt: None, dt_fraction: None, periods: 25, gravity: [0.0; 3] }
+    }
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output { wall_per_period: 2000, frames_per_period: 100, energy_per_period: 100, snapshots_per_period: 1 }
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits { max_overlap: 0.05, energy_tolerance: 1e-3, check_every: 1000 }
+    }
+}
+
+/// The default time step, s, when neither `dt` nor `dt_fraction` is given (thesis: 1e-7).
+pub const DEFAULT_DT: f64 = 1e-7;
+
+/// Keys a scene may hold that the default scene leaves out.
+const OPTIONAL_KEYS: &[&str] = &["contact.reference_velocity", "time.dt", "time.dt_fraction"];
+
+impl Scene {
+    /// Parses TOML text, applies `--set` overrides, validates.
+    pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Scene, SceneError> {
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| SceneError::Syntax(e.message().to_string()))?;
+        for item in overrides {
+            apply_override(&mut table, item)?;
+        }
+        check_keys(&table, "")?;
+        // through text again so a type error comes with a span that names its key
+        let resolved = toml::to_string(&table).map_err(|e| SceneError::Value(e.to_string()))?;
+        let scene: Scene = toml::from_str(&resolved).map_err(|e| {
+            let key = e.span().map(|span| key_at(&resolved, span.start)).unwrap_or_default();
+            SceneError::Value(format!("{key}: {}", e.message()))
+        })?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
+        Scene::from_toml_with(text, &[])
+    }
+
+    /// The seed scene with overrides applied.
+    pub fn seed_with(overrides: &[String]) -> Result<Scene, SceneError> {
+        Scene::from_toml_with("", overrides)
+    }
+
+    /// Full resolved TOML text (every value spelled out).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a scene always serialises")
+    }
+
+    /// Drive angular frequency, rad/s.
+    pub fn omega(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.drive.frequency
+    }
+
+    pub fn period(&self) -> f64 {
+        1.0 / self.drive.frequency
+    }
+
+    /// Largest relative wall speed, 2 A w: the natural reference speed of a driven box.
+    pub fn top_wall_speed(&self) -> f64 {
+        2.0 * self.drive.amplitude * self.omega()
+    }
+
+    /// Speed (m/s) at which the scene's restitution holds exactly.
+    pub fn reference_velocity(&self) -> f64 {
+        self.contact.reference_velocity.unwrap_or_else(|| self.top_wall_speed())
+    }
+
+    pub fn particle_mass(&self) -> f64 {
+        let r = self.particles.radius;
+        self.particles.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+
+    /// Total particle mass M.
+    pub fn total_mass(&self) -> f64 {
+        self.particle_mass() * self.particles.count as f64
+    }
+
+    /// E_max = 4 M A^2 w^2 per period (PHYSICS.md 5).
+    pub fn e_max(&self) -> f64 {
+        let a = self.drive.amplitude;
+        let w = self.omega();
+        4.0 * self.total_mass() * a * a * w * w
+    }
+
+    fn validate(&self) -> Result<(), SceneError> {
+        let bad = |key: &str, why: String| Err(SceneError::Invalid { key: key.to_string(), why });
+        for (i, s) in self.container.size.iter().enumerate() {
+            if !(s.is_finite() && *s > 0.0) {
+                return bad("container.size", format!("component {i} is {s}; sizes are positive lengths in m"));
+            }
+            if *s <= 2.0 * self.particles.radius {
+                return bad(
+                    "container.size",
+                    format!("component {i} ({s} m) must exceed a particle diameter ({} m)", 2.0 * self.particles.radius),
+                );
+            }
+        }
+        positive("drive.frequency", self.drive.frequency)?;
+        if !(self.drive.amplitude.is_finite() && self.drive.amplitude >= 0.0) {
+            return bad("drive.amplitude", format!("{} is not a length >= 0 in m", self.drive.amplitude));
+        }
+        if self.particles.count == 0 {
+            return bad("particles.count", "a damper needs at least one particle".into());
+        }
+        if self.particles.count > u32::MAX as usize / 2 {
+            return bad("particles.count", format!("{} is more than this engine indexes", self.particles.count));
+        }
+        positive("particles.radius", self.particles.radius)?;
+        positive("particles.density", self.particles.density)?;
+        positive("material.youngs_modulus", self.material.youngs_modulus)?;
+        let nu = self.material.poisson_ratio;
+        if !(nu > -1.0 && nu < 0.5) {
+            return bad("material.poisson_ratio", format!("{nu} is outside (-1, 0.5)"));
+        }
+        let e = self.material.restitution;
+        if !(e > 0.0 && e <= 1.0) {
+            return bad("material.restitution", format!("{e} is outside (0, 1]"));
+        }
+        if self.contact.model == ContactModel::Viscoelastic && e < 0.05 {
+            return bad(
+                "material.restitution",
+                format!("{e} is below 0.05, where the viscoelastic inversion is not defined; use contact.model = \"hertz\""),
+            );
+        }
+        let mu = self.material.friction;
+        if !(mu.is_finite() && mu >= 0.0) {
+            return bad("material.friction", format!("{mu} is not a coefficient >= 0"));
+        }
+        if let Some(v) = self.contact.reference_velocity {
+            positive("contact.reference_velocity", v)?;
+        } else if self.contact.model == ContactModel::Viscoelastic && self.top_wall_speed() <= 0.0 {
+            return bad(
+                "contact.reference_velocity",
+                "the box does not move (amplitude 0), so give the speed at which restitution holds".into(),
+            );
+        }
+        if !(self.contact.skin.is_finite() && self.contact.skin > 0.0 && self.contact.skin <= 2.0) {
+            return bad("contact.skin", format!("{} is outside (0, 2] (a fraction of the radius)", self.contact.skin));
+        }
+        match (self.time.dt, self.time.dt_fraction) {
+            (Some(_), Some(_)) => {
+                return bad("time.dt", "give either time.dt or time.dt_fraction, not both".into());
+            }
+            (Some(dt), None) => positive("time.dt", dt)?,
+            (None, Some(f)) => {
+                positive("time.dt_fraction", f)?;
+                if f > 0.5 {
+                    return bad("time.dt_fraction", format!("{f} of a contact time cannot resolve a contact; use <= 0.05"));
+                }
+            }
+            (None, None) => {}
+        }
+        for g in self.time.gravity {
+            if !g.is_finite() {
+                return bad("time.gravity", "components must be finite numbers in m/s^2".into());
+            }
+        }
+        positive("limits.max_overlap", self.limits.max_overlap)?;
+        positive("limits.energy_tolerance", self.limits.energy_tolerance)?;
+        if self.limits.check_every == 0 {
+            return bad("limits.check_every", "must be at least 1 step".into());
+        }
+        Ok(())
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::Invalid { key: key.into(), why: format!("{v} must be a positive number") })
+    }
+}
+
+/// Applies one `KEY=VALUE` override to the scene table; VALUE is TOML (bare words become strings).
+fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), SceneError> {
+    let (key, raw) = item
+        .split_once('=')
+        .ok_or_else(|| SceneError::Override(format!("'{item}' is not KEY=VALUE (e.g. drive.amplitude=0.02)")))?;
+    let key = key.trim();
+    let raw = raw.trim();
+    check_key_known(key)?;
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").expect("parsed table holds v"),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().expect("split yields one part");
+    let mut node = table;
+    for part in parts {
+        let entry = node.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = entry
+            .as_table_mut()
+            .ok_or_else(|| SceneError::Override(format!("'{part}' in '{key}' is a value, not a table")))?;
+    }
+    node.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// The dotted key whose value starts at byte `at` of TOML text written by `toml::to_string`.
+fn key_at(text: &str, at: usize) -> String {
+    let before = &text[..at.min(text.len())];
+    let line = before.rsplit('\n').next().unwrap_or("");
+    let key = line.split('=').next().unwrap_or("").trim();
+    let section = before
+        .lines()
+        .rev()
+        .find_map(|l| l.trim().strip_prefix('[').and_then(|l| l.strip_suffix(']')))
+        .unwrap_or("");
+    if section.is_empty() { key.to_string() } else { format!("{section}.{key}") }
+}
+
+/// All dotted keys a scene may hold.
+pub fn known_keys() -> Vec<String> {
+    let table: toml::Table = toml::from_str(&Scene::default().to_toml()).expect("default scene parses");
+    let mut keys = Vec::new();
+    fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+        for (k, v) in t {
+            let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            match v {
+                toml::Value::Table(sub) => walk(sub, &path, out),
+                _ => out.push(path),
+            }
+        }
+    }
+    walk(&table, "", &mut keys);
+    keys.extend(OPTIONAL_KEYS.iter().map(|s| s.to_string()));
+    keys.sort();
+    keys
+}
+
+fn check_key_known(key: &str) -> Result<(), SceneError> {
+    let keys = known_keys();
+    if keys.iter().any(|k| k == key) {
+        return Ok(());
+    }
+    let section = key.split('.').next().unwrap_or("");
+    let near: Vec<&str> = keys.iter().filter(|k| k.split('.').next() == Some(section)).map(|s| s.as_str()).collect();
+    let hint = if near.is_empty() { keys.join(", ") } else { near.join(", ") };
+    Err(SceneError::UnknownKey { key: key.to_string(), known: hint })
+}
+
+/// Rejects unknown keys anywhere in the file, naming them (serde alone names only the field).
+fn check_keys(table: &toml::Table, prefix: &str) -> Result<(), SceneError> {
+    for (k, v) in table {
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(sub) => check_keys(sub, &path)?,
+            _ => check_key_known(&path)?,
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_is_the_seed_scene() {
+        let s = Scene::from_toml("").unwrap();
+        assert_eq!(s, Scene::default());
+        assert!((s.total_mass() - 0.13252).abs() < 1e-4);
+    }
+
+    #[test]
+    fn resolved_text_round_trips() {
+        let s = Scene::seed_with(&["time.dt=2e-7".into(), "drive.axis=z".into()]).unwrap();
+        assert_eq!(Scene::from_toml(&s.to_toml()).unwrap(), s);
+        assert_eq!(s.drive.axis, Axis::Z);
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let err = Scene::seed_with(&["drive.amplitud=0.02".into()]).unwrap_err().to_string();
+        assert!(err.contains("drive.amplitud") && err.contains("drive.amplitude"), "{err}");
+        let err = Scene::from_toml("[drive]\nspeed = 3").unwrap_err().to_string();
+        assert!(err.contains("drive.speed"), "{err}");
+    }
+
+    #[test]
+    fn bad_value_is_named() {
+        let err = Scene::seed_with(&["material.restitution=1.5".into()]).unwrap_err().to_string();
+        assert!(err.contains("material.restitution"), "{err}");
+        let err = Scene::seed_with(&["particles.count=lots".into()]).unwrap_err().to_string();
+        assert!(err.contains("particles.count"), "{err}");
+        let err = Scene::from_toml("seed = 1\n[drive]\nfrequency = \"fast\"").unwrap_err().to_string();
+        assert!(err.contains("drive.frequency"), "{err}");
+        let err = Scene::seed_with(&["time.dt=1e-7".into(), "time.dt_fraction=0.01".into()]).unwrap_err();
+        assert!(err.to_string().contains("not both"));
+    }
+}

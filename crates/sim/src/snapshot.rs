@@ -1,0 +1,49 @@
+//! The complete f64 state of a run: enough to resume bit-identically.
+
+use serde::{Deserialize, Serialize};
+
+use crate::contact::History;
+use crate::energy::Accumulators;
+use crate::Vec3;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub step: u64,
+    pub time: f64,
+    pub dt: f64,
+    pub positions: Vec<[f64; 3]>,
+    pub velocities: Vec<[f64; 3]>,
+    pub angular_velocities: Vec<[f64; 3]>,
+    pub forces: Vec<[f64; 3]>,
+    pub torques: Vec<[f64; 3]>,
+    /// Neighbour-list reference positions and pairs, so the next rebuild happens when it would have.
+    pub reference: Vec<[f64; 3]>,
+    pub pairs: Vec<[u32; 2]>,
+    /// Tangential history per pair: spring xyz and stored energy.
+    pub pair_history: Vec<[f64; 4]>,
+    /// Tangential history per particle and face (6 per particle; empty without friction).
+    pub wall_history: Vec<[f64; 4]>,
+    pub accumulators: Accumulators,
+    pub list_builds: u64,
+    /// Wall-side results of the snapshot's step (per face force, contact counts, largest overlap since the last energy sample).
+    pub face_force: Vec<[f64; 3]>,
+    pub contacts: u32,
+    pub wall_contacts: u32,
+    pub max_overlap: f64,
+}
+
+pub(crate) fn pack(v: &[Vec3]) -> Vec<[f64; 3]> {
+    v.iter().map(|x| [x[0], x[1], x[2]]).collect()
+}
+
+pub(crate) fn unpack(v: &[[f64; 3]]) -> Vec<Vec3> {
+    v.iter().map(|x| Vec3::new(x[0], x[1], x[2])).collect()
+}
+
+pub(crate) fn pack_history(h: &[History]) -> Vec<[f64; 4]> {
+    h.iter().map(|h| [h.spring[0], h.spring[1], h.spring[2], h.energy]).collect()
+}
+
+pub(crate) fn unpack_history(h: &[[f64; 4]]) -> Vec<History> {
+    h.iter().map(|x| History { spring: Vec3::new(x[0], x[1], x[2]), energy: x[3] }).collect()
+}
