@@ -1,0 +1,654 @@
+//! The log writer: protobuf messages into zstd chunks of an MCAP file, flushed often enough that
+//! a killed process loses little.
+//!
+//! Crash safety: chunks are assembled in memory and written whole (the MCAP writer runs with
+//! seeking disabled), so the file on disk is always a valid MCAP prefix followed by at most one
+//! torn chunk. [`LogWriter::flush`] ends the current chunk and hands it to the OS: a kill after
+//! it loses nothing written before it. [`LogReader`](crate::LogReader) reads such a prefix up to
+//! its last complete chunk.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use foxglove::schemas::{
+    line_primitive, Color, CubePrimitive, FrameTransform, LinePrimitive, Point3, Pose, Quaternion,
+    SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+};
+use foxglove::Encode as _;
+use prost::Message as _;
+
+use crate::error::{Error, Result};
+use crate::messages::*;
+use crate::schema::{file_descriptor_set_bytes, MESSAGE_ENCODING, SCHEMA_ENCODING};
+
+/// The MCAP header profile of gdamp logs; the reader refuses other profiles.
+pub const PROFILE: &str = "gdamp";
+
+/// Chunk compression.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compression {
+    /// Uncompressed chunks (fastest to write, about 2x larger).
+    None,
+    /// zstd at the given level (1 to 19; 0 means zstd's default, 3).
+    Zstd(u32),
+}
+
+/// How a [`LogWriter`] chunks, compresses and flushes. Build with the methods, like
+/// `WriterOptions::new().chunk_size(4 << 20)`.
+#[derive(Clone, Debug)]
+pub struct WriterOptions {
+    chunk_size: u64,
+    compression: Compression,
+    flush_every: Option<f64>,
+    sync_on_flush: bool,
+    scene_every: u32,
+}
+
+impl Default for WriterOptions {
+    fn default() -> Self {
+        WriterOptions {
+            chunk_size: Self::DEFAULT_CHUNK_SIZE,
+            compression: Compression::Zstd(0),
+            flush_every: None,
+            sync_on_flush: false,
+            scene_every: 1,
+        }
+    }
+}
+
+impl WriterOptions {
+    /// Default uncompressed chunk size: 2 MiB, about a fifth of a seed-scene period at default
+    /// rates, and large enough for zstd to reach nearly its full ratio.
+    pub const DEFAULT_CHUNK_SIZE: u64 = 2 << 20;
+    /// Largest chunk size accepted (the reader refuses larger chunks as corrupt).
+    pub const MAX_CHUNK_SIZE: u64 = 64 << 20;
+
+    /// The defaults: zstd, 2 MiB chunks, no time-based flush, a scene for every frame.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Target uncompressed chunk size in bytes: a chunk is ended once it holds this much, so a
+    /// kill loses at most about this much data (plus what came after the last flush).
+    pub fn chunk_size(mut self, bytes: u64) -> Self {
+        self.chunk_size = bytes;
+        self
+    }
+
+    /// Chunk compression (default zstd, level 3).
+    pub fn compression(mut self, compression: Compression) -> Self {
+        self.compression = compression;
+        self
+    }
+
+    /// Also end the current chunk whenever a message is written more than `seconds` of
+    /// simulation time after the last flush (None: only on size and [`LogWriter::flush`]).
+    pub fn flush_every(mut self, seconds: Option<f64>) -> Self {
+        self.flush_every = seconds;
+        self
+    }
+
+    /// fsync the file at every flush, so that even a power loss keeps what was flushed
+    /// (a killed process keeps it without this).
+    pub fn sync_on_flush(mut self, sync: bool) -> Self {
+        self.sync_on_flush = sync;
+        self
+    }
+
+    /// Write the Foxglove scene (`/foxglove/scene`) for every n-th frame only (0: never).
+    /// `/particles` and `/tf` are written for every frame.
+    pub fn scene_every(mut self, n: u32) -> Self {
+        self.scene_every = n;
+        self
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.chunk_size == 0 || self.chunk_size > Self::MAX_CHUNK_SIZE {
+            return Err(Error::InvalidOption(format!(
+                "chunk size {} bytes is outside 1..={}",
+                self.chunk_size,
+                Self::MAX_CHUNK_SIZE
+            )));
+        }
+        if let Compression::Zstd(level) = self.compression {
+            if level > 19 {
+                return Err(Error::InvalidOption(format!(
+                    "zstd level {level} is above 19"
+                )));
+            }
+        }
+        if let Some(s) = self.flush_every {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(Error::InvalidOption(format!(
+                    "flush interval {s} s must be finite and positive"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What a finished log holds.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LogStats {
+    pub path: PathBuf,
+    /// File size, bytes.
+    pub bytes: u64,
+    /// Messages per topic.
+    pub messages: BTreeMap<String, u64>,
+    /// Uncompressed size of the messages written, bytes.
+    pub payload_bytes: u64,
+    pub chunks: u32,
+    /// Simulation time of the first and last message, s.
+    pub start_time: Option<f64>,
+    pub end_time: Option<f64>,
+}
+
+/// Channel slots, in the order they are registered.
+#[derive(Clone, Copy)]
+enum Slot {
+    Wall = 0,
+    Particles,
+    Energy,
+    Period,
+    Snapshot,
+    Scene,
+    Tf,
+}
+const SLOTS: usize = 7;
+const TOPICS: [&str; SLOTS] = [
+    topic::WALL,
+    topic::PARTICLES,
+    topic::ENERGY,
+    topic::PERIOD,
+    topic::SNAPSHOT,
+    topic::SCENE,
+    topic::TF,
+];
+
+type McapWriter = mcap::Writer<BufWriter<File>>;
+
+/// Writes a gdamp log. Call [`finish`](Self::finish) at the end: it writes the summary and
+/// index that make the log complete. A writer dropped without `finish` ends its last chunk,
+/// leaves the log readable as a truncated one and says so on stderr.
+pub struct LogWriter {
+    path: PathBuf,
+    writer: Option<McapWriter>,
+    /// A second handle on the file, for fsync.
+    sync_file: Option<File>,
+    options: WriterOptions,
+    channel_ids: [u16; SLOTS],
+    sequence: [u32; SLOTS],
+    counts: [u64; SLOTS],
+    buf: Vec<u8>,
+    scene: SceneCache,
+    frames: u64,
+    payload_bytes: u64,
+    last_flush_time: f64,
+    first_time: Option<f64>,
+    last_time: Option<f64>,
+}
+
+impl LogWriter {
+    /// Creates (or truncates) the log at `path` and registers every channel.
+    pub fn create(path: impl AsRef<Path>, options: WriterOptions) -> Result<LogWriter> {
+        options.validate()?;
+        let path = path.as_ref().to_path_buf();
+        let io_err = |action, source| Error::Io {
+            action,
+            path: path.clone(),
+            source,
+        };
+        let file = File::create(&path).map_err(|e| io_err("create", e))?;
+        let sync_file = if options.sync_on_flush {
+            Some(file.try_clone().map_err(|e| io_err("open", e))?)
+        } else {
+            None
+        };
+        let compression = match options.compression {
+            Compression::None => None,
+            Compression::Zstd(_) => Some(mcap::Compression::Zstd),
+        };
+        let mut opts = mcap::WriteOptions::new()
+            .profile(PROFILE)
+            .library(concat!(
+                "gdamp-record/",
+                env!("CARGO_PKG_VERSION"),
+                " ",
+                "mcap-rust"
+            ))
+            .compression(compression)
+            .chunk_size(Some(options.chunk_size))
+            // Chunks are built in memory and written whole: no half-written chunk headers.
+            .disable_seeking(true)
+            .compression_threads(0);
+        if let Compression::Zstd(level) = options.compression {
+            opts = opts.compression_level(level);
+        }
+        let write_err = |source| Error::Write {
+            path: path.clone(),
+            source,
+        };
+        let mut writer = opts
+            .create(BufWriter::with_capacity(1 << 20, file))
+            .map_err(write_err)?;
+
+        let fds = file_descriptor_set_bytes();
+        let mut channel_ids = [0u16; SLOTS];
+        let gdamp_schemas = [
+            WallSample::SCHEMA_NAME,
+            ParticleFrame::SCHEMA_NAME,
+            EnergySample::SCHEMA_NAME,
+            PeriodSummary::SCHEMA_NAME,
+            Snapshot::SCHEMA_NAME,
+        ];
+        let no_metadata = BTreeMap::new();
+        for (slot, name) in gdamp_schemas.iter().enumerate() {
+            let schema = writer
+                .add_schema(name, SCHEMA_ENCODING, fds)
+                .map_err(write_err)?;
+            channel_ids[slot] = writer
+                .add_channel(schema, TOPICS[slot], MESSAGE_ENCODING, &no_metadata)
+                .map_err(write_err)?;
+        }
+        for (slot, schema) in [
+            (Slot::Scene, SceneUpdate::get_schema()),
+            (Slot::Tf, FrameTransform::get_schema()),
+        ] {
+            // The foxglove crate always has a schema for its own types.
+            let schema =
+                schema.ok_or_else(|| Error::InvalidOption("foxglove schema missing".into()))?;
+            let id = writer
+                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .map_err(write_err)?;
+            channel_ids[slot as usize] = writer
+                .add_channel(
+                    id,
+                    TOPICS[slot as usize],
+                    &SceneUpdate::get_message_encoding(),
+                    &no_metadata,
+                )
+                .map_err(write_err)?;
+        }
+        Ok(LogWriter {
+            path,
+            writer: Some(writer),
+            sync_file,
+            options,
+            channel_ids,
+            sequence: [0; SLOTS],
+            counts: [0; SLOTS],
+            buf: Vec::with_capacity(64 << 10),
+            scene: SceneCache::default(),
+            frames: 0,
+            payload_bytes: 0,
+            last_flush_time: 0.0,
+            first_time: None,
+            last_time: None,
+        })
+    }
+
+    /// The log's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn mcap(&mut self) -> &mut McapWriter {
+        // Only `finish` and `drop` take the writer, and both consume self.
+        self.writer
+            .as_mut()
+            .expect("writer is present until finish")
+    }
+
+    fn write_err(&self, source: mcap::McapError) -> Error {
+        Error::Write {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    /// Writes the run's description as the MCAP metadata record `gdamp` (program version,
+    /// scene TOML, seed, dt, model, derived constants: whatever the caller puts in).
+    pub fn write_metadata(&mut self, metadata: &BTreeMap<String, String>) -> Result<()> {
+        let record = mcap::records::Metadata {
+            name: METADATA_NAME.to_string(),
+            metadata: metadata.clone(),
+        };
+        let r = self.mcap().write_metadata(&record);
+        r.map_err(|e| self.write_err(e))
+    }
+
+    /// Writes one encoded message (in `self.buf`) at `time`.
+    fn put(&mut self, slot: Slot, time: f64) -> Result<()> {
+        let log_time = log_time(TOPICS[slot as usize], time)?;
+        let s = slot as usize;
+        let header = mcap::records::MessageHeader {
+            channel_id: self.channel_ids[s],
+            sequence: self.sequence[s],
+            log_time,
+            publish_time: log_time,
+        };
+        let writer = self
+            .writer
+            .as_mut()
+            .expect("writer is present until finish");
+        if let Err(e) = writer.write_to_known_channel(&header, &self.buf) {
+            return Err(self.write_err(e));
+        }
+        self.sequence[s] = self.sequence[s].wrapping_add(1);
+        self.counts[s] += 1;
+        self.payload_bytes += self.buf.len() as u64;
+        self.first_time = Some(self.first_time.map_or(time, |t| t.min(time)));
+        self.last_time = Some(self.last_time.map_or(time, |t| t.max(time)));
+        Ok(())
+    }
+
+    /// Flushes first if the time-based policy says so.
+    fn maybe_flush(&mut self, time: f64) -> Result<()> {
+        if let Some(every) = self.options.flush_every {
+            if time - self.last_flush_time >= every {
+                self.flush()?;
+                self.last_flush_time = time;
+            }
+        }
+        Ok(())
+    }
+
+    fn encode<M: prost::Message>(&mut self, msg: &M) {
+        self.buf.clear();
+        msg.encode_raw(&mut self.buf);
+    }
+
+    fn write_typed<M: GdampMessage>(&mut self, slot: Slot, msg: &M) -> Result<()> {
+        let time = msg.time();
+        log_time(M::TOPIC, time)?;
+        self.maybe_flush(time)?;
+        self.encode(msg);
+        self.put(slot, time)
+    }
+
+    /// Writes a /wall sample.
+    pub fn write_wall(&mut self, sample: &WallSample) -> Result<()> {
+        self.write_typed(Slot::Wall, sample)
+    }
+
+    /// Writes a /energy sample.
+    pub fn write_energy(&mut self, sample: &EnergySample) -> Result<()> {
+        self.write_typed(Slot::Energy, sample)
+    }
+
+    /// Writes a /period summary (log time = its `t_end`).
+    pub fn write_period(&mut self, summary: &PeriodSummary) -> Result<()> {
+        self.write_typed(Slot::Period, summary)
+    }
+
+    /// Writes a /snapshot.
+    pub fn write_snapshot(&mut self, snapshot: &Snapshot) -> Result<()> {
+        self.write_typed(Slot::Snapshot, snapshot)
+    }
+
+    /// Writes a /particles frame, the box transform on /tf and (see
+    /// [`WriterOptions::scene_every`]) the Foxglove scene: particles as spheres of their true
+    /// diameter in frame `world`, the box as a translucent cube with edges in frame `box`.
+    /// `box_size` is the inner size of the box, `box_centre` the world position of its centre at
+    /// the frame's time; the frame's `box_centre` is filled from it when empty.
+    pub fn write_frame(
+        &mut self,
+        frame: &ParticleFrame,
+        box_size: [f64; 3],
+        box_centre: [f64; 3],
+    ) -> Result<()> {
+        let time = frame.time;
+        let log_ns = log_time(topic::PARTICLES, time)?;
+        self.maybe_flush(time)?;
+        let stamp = Some(Timestamp::new(
+            (log_ns / 1_000_000_000) as u32,
+            (log_ns % 1_000_000_000) as u32,
+        ));
+
+        let tf = FrameTransform {
+            timestamp: stamp,
+            parent_frame_id: "world".into(),
+            child_frame_id: "box".into(),
+            translation: Some(vec3(box_centre)),
+            rotation: Some(identity()),
+        };
+        self.encode(&tf);
+        self.put(Slot::Tf, time)?;
+
+        self.encode(frame);
+        if frame.box_centre.is_empty() {
+            // Append field 9 (packed double, 24 bytes): protobuf allows fields in any order.
+            self.buf.extend_from_slice(&[(9 << 3) | 2, 24]);
+            for v in box_centre {
+                self.buf.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        self.put(Slot::Particles, time)?;
+
+        let n = self.options.scene_every as u64;
+        if n > 0 && self.frames.is_multiple_of(n) {
+            self.scene.update(frame, stamp, box_size);
+            self.buf.clear();
+            self.scene.update.encode_raw(&mut self.buf);
+            self.put(Slot::Scene, time)?;
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Ends the current chunk and hands everything written so far to the OS (and to the disk
+    /// with [`WriterOptions::sync_on_flush`]): a kill after this loses nothing before it.
+    /// Call it about once per drive period.
+    pub fn flush(&mut self) -> Result<()> {
+        let r = self.mcap().flush();
+        r.map_err(|e| self.write_err(e))?;
+        if let Some(f) = &self.sync_file {
+            f.sync_data().map_err(|source| Error::Io {
+                action: "sync",
+                path: self.path.clone(),
+                source,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Messages written so far, per topic.
+    pub fn message_counts(&self) -> BTreeMap<String, u64> {
+        TOPICS
+            .iter()
+            .zip(self.counts)
+            .map(|(t, c)| (t.to_string(), c))
+            .collect()
+    }
+
+    /// Ends the last chunk, writes the summary (schemas, channels, statistics, chunk and
+    /// metadata indexes) and the footer, and syncs the file. Only a finished log is complete.
+    pub fn finish(mut self) -> Result<LogStats> {
+        let mut writer = self.writer.take().expect("writer is present until finish");
+        let summary = writer.finish().map_err(|e| self.write_err(e))?;
+        let buffered = writer.into_inner();
+        let file = buffered.into_inner().map_err(|e| Error::Io {
+            action: "write",
+            path: self.path.clone(),
+            source: e.into_error(),
+        })?;
+        let io_err = |action, source| Error::Io {
+            action,
+            path: self.path.clone(),
+            source,
+        };
+        file.sync_all().map_err(|e| io_err("sync", e))?;
+        let bytes = file.metadata().map_err(|e| io_err("stat", e))?.len();
+        Ok(LogStats {
+            path: self.path.clone(),
+            bytes,
+            messages: self.message_counts(),
+            payload_bytes: self.payload_bytes,
+            chunks: summary.chunk_indexes.len() as u32,
+            start_time: self.first_time,
+            end_time: self.last_time,
+        })
+    }
+}
+
+impl Drop for LogWriter {
+    fn drop(&mut self) {
+        let Some(mut writer) = self.writer.take() else {
+            return;
+        };
+        // Not finished: keep what was written, as a truncated log (no summary), and say so.
+        let path = self.path.display();
+        eprintln!(
+            "warning: gdamp log {path} was not finished (LogWriter dropped without finish()); \
+             it is left truncated and readable up to its last chunk"
+        );
+        if let Err(e) = writer.flush() {
+            eprintln!("error: gdamp log {path}: could not write its last chunk: {e}");
+        }
+        let mut buffered = writer.into_inner();
+        if let Err(e) = buffered.flush() {
+            eprintln!("error: gdamp log {path}: could not write its last chunk: {e}");
+        }
+    }
+}
+
+/// Simulation time (s) to MCAP log time (ns).
+pub(crate) fn log_time(topic: &'static str, time: f64) -> Result<u64> {
+    let ns = (time * 1e9).round();
+    if time.is_finite() && time >= 0.0 && ns < u64::MAX as f64 {
+        Ok(ns as u64)
+    } else {
+        Err(Error::InvalidTime { topic, time })
+    }
+}
+
+fn vec3(v: [f64; 3]) -> Vector3 {
+    Vector3 {
+        x: v[0],
+        y: v[1],
+        z: v[2],
+    }
+}
+
+fn identity() -> Quaternion {
+    Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 1.0,
+    }
+}
+
+const STEEL: Color = Color {
+    r: 0.72,
+    g: 0.74,
+    b: 0.78,
+    a: 1.0,
+};
+const GLASS: Color = Color {
+    r: 0.35,
+    g: 0.55,
+    b: 0.85,
+    a: 0.08,
+};
+const EDGE: Color = Color {
+    r: 0.25,
+    g: 0.4,
+    b: 0.7,
+    a: 1.0,
+};
+
+/// The scene message, kept between frames so only the sphere positions change.
+#[derive(Default)]
+struct SceneCache {
+    update: SceneUpdate,
+    box_size: [f64; 3],
+}
+
+impl SceneCache {
+    fn update(&mut self, frame: &ParticleFrame, stamp: Option<Timestamp>, box_size: [f64; 3]) {
+        if self.update.entities.len() != 2 || self.box_size != box_size {
+            self.box_size = box_size;
+            self.update.entities = vec![box_entity(box_size), granulate_entity()];
+        }
+        for e in &mut self.update.entities {
+            e.timestamp = stamp;
+        }
+        let spheres = &mut self.update.entities[1].spheres;
+        let positions = frame.positions();
+        spheres.truncate(positions.len());
+        while spheres.len() < positions.len() {
+            spheres.push(SpherePrimitive {
+                pose: Some(Pose {
+                    position: Some(vec3([0.0; 3])),
+                    orientation: Some(identity()),
+                }),
+                size: Some(vec3([0.0; 3])),
+                color: Some(STEEL),
+            });
+        }
+        for (k, (s, p)) in spheres.iter_mut().zip(positions).enumerate() {
+            let d = 2.0 * frame.radius_of(k) as f64;
+            s.size = Some(vec3([d; 3]));
+            if let Some(pose) = &mut s.pose {
+                pose.position = Some(vec3(p.map(f64::from)));
+            }
+        }
+    }
+}
+
+fn box_entity(size: [f64; 3]) -> SceneEntity {
+    let h = size.map(|s| s / 2.0);
+    let corner = |i: usize| Point3 {
+        x: if i & 1 == 0 { -h[0] } else { h[0] },
+        y: if i & 2 == 0 { -h[1] } else { h[1] },
+        z: if i & 4 == 0 { -h[2] } else { h[2] },
+    };
+    // The 12 edges: corner pairs differing in one bit.
+    let mut points = Vec::with_capacity(24);
+    for i in 0..8usize {
+        for bit in [1, 2, 4] {
+            if i & bit == 0 {
+                points.push(corner(i));
+                points.push(corner(i | bit));
+            }
+        }
+    }
+    SceneEntity {
+        frame_id: "box".into(),
+        id: "box".into(),
+        frame_locked: true,
+        cubes: vec![CubePrimitive {
+            pose: Some(Pose {
+                position: Some(vec3([0.0; 3])),
+                orientation: Some(identity()),
+            }),
+            size: Some(vec3(size)),
+            color: Some(GLASS),
+        }],
+        lines: vec![LinePrimitive {
+            r#type: line_primitive::Type::LineList as i32,
+            pose: Some(Pose {
+                position: Some(vec3([0.0; 3])),
+                orientation: Some(identity()),
+            }),
+            thickness: 2.0,
+            scale_invariant: true,
+            points,
+            color: Some(EDGE),
+            ..Default::default()
+        }],
+        ..Default::default()
+    }
+}
+
+fn granulate_entity() -> SceneEntity {
+    SceneEntity {
+        frame_id: "world".into(),
+        id: "granulate".into(),
+        ..Default::default()
+    }
+}
