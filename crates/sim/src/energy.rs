@@ -6,20 +6,27 @@ use serde::{Deserialize, Serialize};
 use crate::Vec3;
 
 /// Running integrals, accumulated in f64 every step.
+///
+/// Each is the exact work of its force over the discrete trajectory: a force F_n acts over the
+/// half steps on either side of step n, so its work is F_n . (dx_{n-1/2} + dx_{n+1/2}) / 2. The
+/// half after the current step is kept in `pending_*` until the next step completes it; with
+/// Verlet's kinetic energy m v_{n-1/2} . v_{n+1/2} / 2 the balance then closes to the quadrature
+/// error of the elastic forces alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Accumulators {
-    /// Work done by the walls on the granulate since t = 0 (trapezoid over steps), J.
+    /// Work done by the walls on the granulate since t = 0, J.
     pub wall_work: f64,
     /// Impulse of the walls on the granulate since t = 0, N s.
     pub impulse: [f64; 3],
     pub dissipated_normal: f64,
     pub dissipated_tangential: f64,
     pub dissipated_sliding: f64,
-    /// Wall power and normal damping power at the last step (trapezoid state).
-    pub wall_power: f64,
-    pub damping_power: f64,
-    /// Total wall force at the last step (trapezoid state for the impulse).
+    /// Total wall force at the last step (trapezoid state for work and impulse).
     pub wall_force: [f64; 3],
+    /// Work of the last step's dissipative forces over the coming half step.
+    pub pending_normal: f64,
+    pub pending_tangential: f64,
+    pub pending_sliding: f64,
     /// Total energy at t = 0.
     pub initial_energy: f64,
 }
@@ -29,15 +36,13 @@ impl Accumulators {
         self.dissipated_normal + self.dissipated_tangential + self.dissipated_sliding
     }
 
-    /// Folds one step's wall force and powers in (trapezoid rule).
-    pub fn advance(&mut self, dt: f64, wall_force: &Vec3, wall_power: f64, damping_power: f64) {
-        self.wall_work += 0.5 * dt * (self.wall_power + wall_power);
-        self.dissipated_normal += 0.5 * dt * (self.damping_power + damping_power);
+    /// Folds in the wall force of the step just taken, over the wall's exact displacement.
+    pub fn advance_wall(&mut self, dt: f64, wall_force: &Vec3, wall_displacement: &Vec3) {
+        let mean = (Vec3::from(self.wall_force) + wall_force) * 0.5;
+        self.wall_work += mean.dot(wall_displacement);
         for k in 0..3 {
-            self.impulse[k] += 0.5 * dt * (self.wall_force[k] + wall_force[k]);
+            self.impulse[k] += dt * mean[k];
         }
-        self.wall_power = wall_power;
-        self.damping_power = damping_power;
         self.wall_force = [wall_force[0], wall_force[1], wall_force[2]];
     }
 }
@@ -49,6 +54,9 @@ pub struct EnergySample {
     pub step: u64,
     pub kinetic_translational: f64,
     pub kinetic_rotational: f64,
+    /// Verlet's kinetic energy m v_{n-1/2} . v_{n+1/2} / 2 minus m v_n^2 / 2 (and likewise for
+    /// rotation): -(dt^2 / 8) sum |F|^2 / m, of order (dt / contact time)^2 of the contacts' energy.
+    pub kinetic_verlet_correction: f64,
     pub elastic_normal: f64,
     pub elastic_tangential: f64,
     /// -sum m g.x (zero without gravity).
@@ -68,6 +76,7 @@ impl EnergySample {
     pub fn stored(&self) -> f64 {
         self.kinetic_translational
             + self.kinetic_rotational
+            + self.kinetic_verlet_correction
             + self.elastic_normal
             + self.elastic_tangential
             + self.potential_gravity

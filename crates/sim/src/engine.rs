@@ -35,6 +35,24 @@ pub struct Constants {
     pub e_max: f64,
 }
 
+/// Marks a wall as the second body of a contact.
+const WALL: u32 = u32::MAX;
+
+/// One contact of the current step and the dissipative forces it puts on body i.
+#[derive(Clone, Copy, Debug, Default)]
+struct Dissipative {
+    i: u32,
+    j: u32,
+    n: Vec3,
+    /// Lever arm from a centre to the contact point (half the centre distance for pairs, so
+    /// friction conserves angular momentum exactly).
+    arm: f64,
+    /// Normal force beyond the elastic one (damping, or minus the elastic force when clipped), N.
+    normal: f64,
+    tangential: Vec3,
+    sliding: bool,
+}
+
 struct Engine<N: NormalLaw, T: TangentialLaw> {
     scene: Scene,
     constants: Constants,
@@ -58,6 +76,7 @@ struct Engine<N: NormalLaw, T: TangentialLaw> {
     predicted: Vec<Vec3>,
     predicted_spin: Vec<Vec3>,
     list: PairList,
+    active: Vec<Dissipative>,
     wall_history: Vec<History>,
     acc: Accumulators,
     // this step's wall-side results
@@ -99,6 +118,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                 state.angular_velocities
             },
             list: PairList::new(2.0 * radius, skin),
+            active: Vec::new(),
             wall_history: if T::ENABLED { vec![History::default(); FACES * n] } else { Vec::new() },
             acc: Accumulators::default(),
             face_force: [Vec3::zeros(); FACES],
@@ -112,10 +132,10 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         engine.predicted = engine.velocities.clone();
         engine.predicted_spin = engine.angular_velocities.clone();
         engine.rebuild_list();
-        let (wall_power, damping_power, wall_force) = engine.compute_forces(0.0);
-        engine.acc.wall_power = wall_power;
-        engine.acc.damping_power = damping_power;
+        let wall_force = engine.compute_forces(0.0);
+        engine.acc = Accumulators::default();
         engine.acc.wall_force = [wall_force[0], wall_force[1], wall_force[2]];
+        engine.book_dissipation(true);
         engine.acc.initial_energy = engine.energy().stored();
         engine
     }
@@ -150,14 +170,17 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         if self.list.stale(&self.positions) {
             self.rebuild_list();
         }
-        let (wall_power, damping_power, wall_force) = self.compute_forces(self.time());
+        let t = self.time();
+        let wall_force = self.compute_forces(t);
         for i in 0..self.positions.len() {
             self.velocities[i] += self.forces[i] * kick;
             if T::ENABLED {
                 self.angular_velocities[i] += self.torques[i] * spin;
             }
         }
-        self.acc.advance(dt, &wall_force, wall_power, damping_power);
+        let wall_step = self.drive.centre(t) - self.drive.centre(t - dt);
+        self.acc.advance_wall(dt, &wall_force, &wall_step);
+        self.book_dissipation(false);
         if self.max_overlap > self.overlap_limit {
             return Err(SimError::Overlap {
                 time: self.time(),
@@ -170,9 +193,67 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         Ok(())
     }
 
-    /// Forces and torques at time t from positions and (half-step) velocities.
-    /// Returns the wall power, the normal damping power and the total wall force.
-    fn compute_forces(&mut self, t: f64) -> (f64, f64, Vec3) {
+    /// Books the work of this step's dissipative forces over the half steps either side of it
+    /// (velocities must be the full-step ones). At `first` there is no half step before.
+    fn book_dissipation(&mut self, first: bool) {
+        let dt = self.constants.dt;
+        let (kick, spin) = (0.5 * dt / self.mass, 0.5 * dt / self.inertia);
+        let t = self.time();
+        let centre = self.drive.centre(t);
+        let wall_before = centre - self.drive.centre(t - dt);
+        let wall_after = self.drive.centre(t + dt) - centre;
+        let (v, f, w, tq) = (&self.velocities, &self.forces, &self.angular_velocities, &self.torques);
+        // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2 away
+        let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
+            let i = c.i as usize;
+            let vi = v[i] + f[i] * (sign * kick);
+            if c.j == WALL {
+                if T::ENABLED {
+                    vi - (w[i] + tq[i] * (sign * spin)).cross(&c.n) * c.arm
+                } else {
+                    vi
+                }
+            } else {
+                let j = c.j as usize;
+                let vj = v[j] + f[j] * (sign * kick);
+                if T::ENABLED {
+                    let spins = w[i] + w[j] + (tq[i] + tq[j]) * (sign * spin);
+                    vi - vj - spins.cross(&c.n) * c.arm
+                } else {
+                    vi - vj
+                }
+            }
+        };
+        let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
+        for c in &self.active {
+            let mut dr_before = contact_velocity(c, -1.0) * dt;
+            let mut dr_after = contact_velocity(c, 1.0) * dt;
+            if c.j == WALL {
+                dr_before -= wall_before;
+                dr_after -= wall_after;
+            }
+            let class = if c.sliding { 2 } else { 1 };
+            before[0] -= 0.5 * c.normal * c.n.dot(&dr_before);
+            after[0] -= 0.5 * c.normal * c.n.dot(&dr_after);
+            if T::ENABLED {
+                before[class] -= 0.5 * c.tangential.dot(&dr_before);
+                after[class] -= 0.5 * c.tangential.dot(&dr_after);
+            }
+        }
+        let acc = &mut self.acc;
+        if !first {
+            acc.dissipated_normal += acc.pending_normal + before[0];
+            acc.dissipated_tangential += acc.pending_tangential + before[1];
+            acc.dissipated_sliding += acc.pending_sliding + before[2];
+        }
+        acc.pending_normal = after[0];
+        acc.pending_tangential = after[1];
+        acc.pending_sliding = after[2];
+    }
+
+    /// Forces and torques at time t from positions and predicted velocities; fills `active` with
+    /// this step's contacts. Returns the total force of the walls on the granulate.
+    fn compute_forces(&mut self, t: f64) -> Vec3 {
         let dt = self.constants.dt;
         let r = self.radius;
         let weight = self.gravity * self.mass;
@@ -180,17 +261,19 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         if T::ENABLED {
             self.torques.iter_mut().for_each(|f| *f = Vec3::zeros());
         }
+        self.active.clear();
         let contact2 = 4.0 * r * r;
-        let mut damping_power = 0.0;
         let mut contacts = 0u32;
         let mut max_overlap = self.max_overlap;
         let (pos, vel, omega) = (&self.positions, &self.predicted, &self.predicted_spin);
         for (k, &[i, j]) in self.list.pairs.iter().enumerate() {
-            let (i, j) = (i as usize, j as usize);
-            let d = pos[i] - pos[j];
+            let (iu, ju) = (i as usize, j as usize);
+            let d = pos[iu] - pos[ju];
             let dist2 = d.norm_squared();
             if dist2 >= contact2 {
-                if T::ENABLED {
+                if T::ENABLED && self.list.history[k] != History::default() {
+                    // the spring's energy is lost when the contact opens
+                    self.acc.dissipated_tangential += self.list.history[k].energy;
                     self.list.history[k] = History::default();
                 }
                 continue;
@@ -200,25 +283,28 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             let xi = 2.0 * r - dist;
             max_overlap = max_overlap.max(xi);
             contacts += 1;
-            let v_rel = vel[i] - vel[j];
+            let v_rel = vel[iu] - vel[ju];
             let xi_dot = -v_rel.dot(&n);
             let normal = self.normal_pair.force(xi, xi_dot);
-            damping_power += (normal.total - normal.elastic) * xi_dot;
             let mut f = n * normal.total;
+            let mut contact = Dissipative { i, j, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
             if T::ENABLED {
-                // contact-point velocity: v_i - v_j - (R_i w_i + R_j w_j) x n
-                let v_c = v_rel - (omega[i] + omega[j]).cross(&n) * r;
+                // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n
+                contact.arm = 0.5 * dist;
+                let v_c = v_rel - (omega[iu] + omega[ju]).cross(&n) * contact.arm;
                 let v_t = v_c - n * v_c.dot(&n);
                 let out = self.tangential_pair.force(xi, normal.total, &n, &v_t, dt, &mut self.list.history[k]);
-                self.acc.dissipated_tangential += out.damped;
-                self.acc.dissipated_sliding += out.slid;
+                Self::book_stored_change(&mut self.acc, &out);
+                contact.tangential = out.force;
+                contact.sliding = out.sliding;
                 f += out.force;
-                let torque = n.cross(&out.force) * (-r);
-                self.torques[i] += torque;
-                self.torques[j] += torque;
+                let torque = n.cross(&out.force) * (-contact.arm);
+                self.torques[iu] += torque;
+                self.torques[ju] += torque;
             }
-            self.forces[i] += f;
-            self.forces[j] -= f;
+            self.active.push(contact);
+            self.forces[iu] += f;
+            self.forces[ju] -= f;
         }
         // walls: each particle against the faces it can reach
         let centre = self.drive.centre(t);
@@ -235,7 +321,11 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                     let xi = r - gap;
                     if xi <= 0.0 {
                         if T::ENABLED {
-                            self.wall_history[FACES * i + face] = History::default();
+                            let h = &mut self.wall_history[FACES * i + face];
+                            if *h != History::default() {
+                                self.acc.dissipated_tangential += h.energy;
+                                *h = History::default();
+                            }
                         }
                         continue;
                     }
@@ -245,34 +335,51 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                     let v_rel = vel[i] - wall_velocity;
                     let xi_dot = -v_rel.dot(&n);
                     let normal = self.normal_wall.force(xi, xi_dot);
-                    damping_power += (normal.total - normal.elastic) * xi_dot;
                     let mut f = n * normal.total;
+                    let mut contact =
+                        Dissipative { i: i as u32, j: WALL, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
                     if T::ENABLED {
-                        let v_c = v_rel - omega[i].cross(&n) * r;
+                        contact.arm = gap;
+                        let v_c = v_rel - omega[i].cross(&n) * contact.arm;
                         let v_t = v_c - n * v_c.dot(&n);
                         let h = &mut self.wall_history[FACES * i + face];
                         let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, dt, h);
-                        self.acc.dissipated_tangential += out.damped;
-                        self.acc.dissipated_sliding += out.slid;
+                        Self::book_stored_change(&mut self.acc, &out);
+                        contact.tangential = out.force;
+                        contact.sliding = out.sliding;
                         f += out.force;
-                        self.torques[i] += n.cross(&out.force) * (-r);
+                        self.torques[i] += n.cross(&out.force) * (-contact.arm);
                     }
+                    self.active.push(contact);
                     self.forces[i] += f;
                     self.face_force[face] += f;
                 }
             }
         }
-        let wall_force: Vec3 = self.face_force.iter().sum();
         self.contacts = contacts;
         self.wall_contacts = wall_contacts;
         self.max_overlap = max_overlap;
-        (wall_force.dot(&wall_velocity), damping_power, wall_force)
+        self.face_force.iter().sum()
+    }
+
+    /// Energy a tangential spring takes in is not dissipated: book it out of the class it would land in.
+    #[inline]
+    fn book_stored_change(acc: &mut Accumulators, out: &crate::contact::TangentialOutcome) {
+        if out.sliding {
+            acc.dissipated_sliding -= out.stored_change;
+        } else {
+            acc.dissipated_tangential -= out.stored_change;
+        }
     }
 
     fn energy(&self) -> EnergySample {
         let r = self.radius;
         let kt: f64 = self.velocities.iter().map(|v| v.norm_squared()).sum::<f64>() * 0.5 * self.mass;
         let kr: f64 = self.angular_velocities.iter().map(|w| w.norm_squared()).sum::<f64>() * 0.5 * self.inertia;
+        let dt = self.constants.dt;
+        let correction = -dt * dt / 8.0
+            * (self.forces.iter().map(|f| f.norm_squared()).sum::<f64>() / self.mass
+                + self.torques.iter().map(|t| t.norm_squared()).sum::<f64>() / self.inertia);
         let mut elastic_normal = 0.0;
         for &[i, j] in &self.list.pairs {
             let xi = 2.0 * r - (self.positions[i as usize] - self.positions[j as usize]).norm();
@@ -300,6 +407,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             step: self.step,
             kinetic_translational: kt,
             kinetic_rotational: kr,
+            kinetic_verlet_correction: correction,
             elastic_normal,
             elastic_tangential,
             potential_gravity,

@@ -14,14 +14,14 @@ pub struct TangentialHistory {
     friction: f64,
 }
 
-/// Tangential force on body i and where the energy it took went this step.
+/// Tangential force on body i this step.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TangentialOutcome {
     pub force: Vec3,
-    /// Energy dissipated this step by viscous damping (not sliding), J.
-    pub damped: f64,
-    /// Energy dissipated this step by Coulomb sliding, J.
-    pub slid: f64,
+    /// Change of the energy the spring stores, J (the engine books work minus this as dissipated).
+    pub stored_change: f64,
+    /// The Coulomb cap is active.
+    pub sliding: bool,
 }
 
 impl TangentialLaw for TangentialHistory {
@@ -59,14 +59,9 @@ impl TangentialLaw for TangentialHistory {
             s = if k > 0.0 { -(force + gamma * v_t) / k } else { Vec3::zeros() };
         }
         let energy = 0.5 * k * s.norm_squared();
-        // energy taken from the relative motion minus the change of what the spring stores
-        let lost = -force.dot(v_t) * dt - (energy - h.energy);
+        let stored_change = energy - h.energy;
         h.spring = s;
         h.energy = energy;
-        if sliding {
-            TangentialOutcome { force, damped: 0.0, slid: lost }
-        } else {
-            TangentialOutcome { force, damped: lost, slid: 0.0 }
-        }
+        TangentialOutcome { force, stored_change, sliding }
     }
 }
