@@ -163,6 +163,28 @@ fn ns_bounds(range: &impl RangeBounds<f64>) -> Option<(u64, u64)> {
     Some((lo.max(0.0) as u64, hi.min(u64::MAX as f64) as u64))
 }
 
+/// The MCAP name of a record kind, for messages.
+fn op_name(opcode: u8) -> String {
+    match opcode {
+        op::HEADER => "header".into(),
+        op::FOOTER => "footer".into(),
+        op::SCHEMA => "schema".into(),
+        op::CHANNEL => "channel".into(),
+        op::MESSAGE => "message".into(),
+        op::CHUNK => "chunk".into(),
+        op::MESSAGE_INDEX => "message index".into(),
+        op::CHUNK_INDEX => "chunk index".into(),
+        op::ATTACHMENT => "attachment".into(),
+        op::ATTACHMENT_INDEX => "attachment index".into(),
+        op::STATISTICS => "statistics".into(),
+        op::METADATA => "metadata".into(),
+        op::METADATA_INDEX => "metadata index".into(),
+        op::SUMMARY_OFFSET => "summary offset".into(),
+        op::DATA_END => "data end".into(),
+        other => format!("unknown ({other:#04x})"),
+    }
+}
+
 /// One record read from the file: opcode, body, end offset.
 struct RawRecord {
     opcode: u8,
@@ -252,7 +274,7 @@ impl LogReader {
                 Err(e) => format!("its summary is unreadable ({e})"),
             }
         } else {
-            "no summary: the writer did not finish (killed, or disk full)".to_string()
+            "no summary: the writer did not finish (killed, or the disk filled)".to_string()
         };
         reader.scan(has_end_magic, why_scan)?;
         Ok(reader)
@@ -304,13 +326,15 @@ impl LogReader {
             Some(end) if end <= self.size => end,
             _ => {
                 return Err(Torn::Truncated(format!(
-                    "the file ends inside the record (opcode {opcode:#04x}, {len} bytes) at offset {offset}"
+                    "the file ends inside the {} record of {len} bytes at offset {offset}",
+                    op_name(opcode)
                 )))
             }
         };
         if len > limit {
             return Err(Torn::Corrupt(format!(
-                "record of opcode {opcode:#04x} claims {len} bytes (more than the {limit} accepted)"
+                "the {} record at offset {offset} claims {len} bytes (more than the {limit} accepted)",
+                op_name(opcode)
             )));
         }
         let mut body = vec![0u8; len as usize];

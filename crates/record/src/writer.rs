@@ -213,11 +213,10 @@ impl LogWriter {
         };
         let mut opts = mcap::WriteOptions::new()
             .profile(PROFILE)
-            .library(concat!(
-                "gdamp-record/",
+            .library(format!(
+                "gdamp-record/{} mcap-rust/{}",
                 env!("CARGO_PKG_VERSION"),
-                " ",
-                "mcap-rust"
+                mcap::VERSION
             ))
             .compression(compression)
             .chunk_size(Some(options.chunk_size))

@@ -1,0 +1,213 @@
+#!/usr/bin/env python3
+"""Check a gdamp log with an independent reader: the official `mcap` and `mcap-protobuf-support`
+packages (PyPI), which know nothing of gdamp but the protobuf schemas embedded in the log.
+
+    python3 tests/conformance/check_log.py LOG INFO_JSON
+
+INFO_JSON is the output of `gdamp info --json LOG` (our reader's view). Every channel is decoded
+here; message counts, first and last log times, the metadata and a few field values must agree
+with it. Exits 1 with one line per mismatch, 2 on bad usage or an unreadable file.
+
+Requires: pip install mcap mcap-protobuf-support
+"""
+
+import json
+import math
+import struct
+import sys
+
+try:
+    from mcap.reader import make_reader
+    from mcap.records import Channel, Header, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap_protobuf.decoder import DecoderFactory
+except ImportError as e:  # pragma: no cover
+    sys.exit(f"check_log: {e}; install the readers with: pip install mcap mcap-protobuf-support")
+
+
+class Checks:
+    def __init__(self):
+        self.passed = 0
+        self.failures = []
+
+    def eq(self, what, ours, theirs):
+        """`ours`: from gdamp info; `theirs`: decoded here."""
+        if ours == theirs or (
+            isinstance(ours, float) and isinstance(theirs, float) and math.isnan(ours) and math.isnan(theirs)
+        ):
+            self.passed += 1
+        else:
+            self.failures.append(f"{what}: gdamp info says {ours!r}, the log holds {theirs!r}")
+
+    def true(self, what, cond, detail=""):
+        if cond:
+            self.passed += 1
+        else:
+            self.failures.append(f"{what}{': ' + detail if detail else ''}")
+
+
+def read_log(path, complete):
+    """All decoded messages as (topic, schema name, log_time, message), and the metadata."""
+    messages = []
+    metadata = {}
+    with open(path, "rb") as f:
+        if complete:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            header = reader.get_header()
+            for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
+                messages.append((channel.topic, schema.name, message.log_time, decoded))
+            for m in reader.iter_metadata():
+                metadata[m.name] = dict(m.metadata)
+            return header, messages, metadata
+        # No summary: read it as a stream of records, up to where it breaks off.
+        header = None
+        schemas, channels, decoders = {}, {}, {}
+        factory = DecoderFactory()
+        try:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Header):
+                    header = record
+                elif isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Metadata):
+                    metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Message):
+                    channel = channels[record.channel_id]
+                    schema = schemas[channel.schema_id]
+                    if record.channel_id not in decoders:
+                        decoders[record.channel_id] = factory.decoder_for(channel.message_encoding, schema)
+                    decoded = decoders[record.channel_id](record.data)
+                    messages.append((channel.topic, schema.name, record.log_time, decoded))
+        except Exception as e:  # a truncated log ends with an error after its last chunk
+            print(f"check_log: the log breaks off: {type(e).__name__}: {e} (expected for an incomplete log)")
+    return header, messages, metadata
+
+
+def main(argv):
+    if len(argv) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    log_path, info_path = argv[1], argv[2]
+    with open(info_path) as f:
+        info = json.load(f)
+    try:
+        header, messages, metadata = read_log(log_path, info["complete"])
+    except Exception as e:
+        print(f"check_log: the official reader cannot read {log_path}: {type(e).__name__}: {e}", file=sys.stderr)
+        return 2
+
+    c = Checks()
+    c.eq("MCAP profile", "gdamp", header.profile)
+    c.eq("total message count", info["message_count"], len(messages))
+    by_topic = {}
+    for topic, schema, t, m in messages:
+        by_topic.setdefault(topic, []).append((schema, t, m))
+    c.eq("topics", sorted(ch["topic"] for ch in info["channels"] if ch["message_count"] > 0), sorted(by_topic))
+    for ch in info["channels"]:
+        got = by_topic.get(ch["topic"], [])
+        c.eq(f"{ch['topic']}: message count", ch["message_count"], len(got))
+        if not got:
+            continue
+        times = [t for _, t, _ in got]
+        c.eq(f"{ch['topic']}: first log time (ns)", ch["first_ns"], min(times))
+        c.eq(f"{ch['topic']}: last log time (ns)", ch["last_ns"], max(times))
+        c.eq(f"{ch['topic']}: schema", ch["schema"], got[0][0])
+        c.true(f"{ch['topic']}: log times in order", times == sorted(times))
+    if messages:
+        all_times = [t for _, _, t, _ in messages]
+        c.eq("first log time (ns)", info["start_ns"], min(all_times))
+        c.eq("last log time (ns)", info["end_ns"], max(all_times))
+    c.eq("metadata", info["metadata"], metadata)
+
+    def msgs(topic):
+        return [(t, m) for _, t, m in by_topic.get(topic, [])]
+
+    last = info["last"]
+    # /wall: vector sizes, time = log time, last values.
+    wall = msgs("/wall")
+    for t, w in wall:
+        if len(w.force) != 3 or len(w.face_force) != 18 or len(w.impulse) != 3:
+            c.true("/wall vector sizes", False, f"at {t} ns: force {len(w.force)}, face_force {len(w.face_force)}, impulse {len(w.impulse)}")
+            break
+        if round(w.time * 1e9) != t:
+            c.true("/wall time = log time", False, f"time {w.time} s at log time {t} ns")
+            break
+    else:
+        c.true("/wall vector sizes and times", True)
+    if wall and last["wall"]:
+        w = wall[-1][1]
+        c.eq("last /wall step", last["wall"]["step"], w.step)
+        c.eq("last /wall work", last["wall"]["work"], w.work)
+
+    # /energy: last values, and the walls' work agrees between /wall and /energy at a shared step.
+    energy = msgs("/energy")
+    if energy and last["energy"]:
+        e = energy[-1][1]
+        c.eq("last /energy step", last["energy"]["step"], e.step)
+        c.eq("last /energy wall_work", last["energy"]["wall_work"], e.wall_work)
+        wall_by_step = {w.step: w.work for _, w in wall}
+        shared = [e for _, e in energy if e.step in wall_by_step]
+        if shared:
+            e = shared[-1]
+            c.eq(f"/wall work vs /energy wall_work at step {e.step}", wall_by_step[e.step], e.wall_work)
+
+    # /particles: count matches the arrays and gdamp info; the scene shows the same particles.
+    frames = msgs("/particles")
+    for t, p in frames:
+        n = p.count
+        if not (len(p.positions) == len(p.velocities) == len(p.angular_velocities) == 3 * n and len(p.box_centre) == 3):
+            c.true("/particles array sizes", False, f"at {t} ns: count {n}, positions {len(p.positions)}")
+            break
+    else:
+        c.true("/particles array sizes", True)
+    if frames and last["frame"]:
+        p = frames[-1][1]
+        c.eq("particle count", last["frame"]["count"], p.count)
+        # float32 in the log; the JSON prints its shortest decimal form.
+        as_f32 = lambda x: struct.unpack("f", struct.pack("f", x))[0]
+        c.eq("particle radius (float32)", as_f32(last["frame"]["radius"]), as_f32(p.radius))
+    counts_at = {t: p.count for t, p in frames}
+    for t, s in msgs("/foxglove/scene"):
+        spheres = sum(len(e.spheres) for e in s.entities)
+        if counts_at.get(t) != spheres:
+            c.true("/foxglove/scene spheres", False, f"at {t} ns: {spheres} spheres, frame has {counts_at.get(t)}")
+            break
+        d = s.entities[[e.id for e in s.entities].index("granulate")].spheres[0].size.x
+        frame = next(p for tt, p in frames if tt == t)
+        if not math.isclose(d, 2 * frame.radius, rel_tol=1e-6):
+            c.true("/foxglove/scene sphere diameter", False, f"{d} vs radius {frame.radius}")
+            break
+    else:
+        c.true("/foxglove/scene spheres match /particles", True)
+    for t, tf in msgs("/tf"):
+        if (tf.parent_frame_id, tf.child_frame_id) != ("world", "box"):
+            c.true("/tf frames", False, f"{tf.parent_frame_id} -> {tf.child_frame_id}")
+            break
+    else:
+        c.true("/tf frames world -> box", True)
+
+    # /period and /snapshot.
+    periods = msgs("/period")
+    if periods and last["period"]:
+        p = periods[-1][1]
+        c.eq("last /period index", last["period"]["index"], p.index)
+        c.eq("last /period efficiency", last["period"]["efficiency"], p.efficiency)
+        c.true("/period indices count up", [q.index for _, q in periods] == list(range(periods[0][1].index, periods[0][1].index + len(periods))))
+    snaps = msgs("/snapshot")
+    if snaps and last["snapshot"]:
+        s = snaps[-1][1]
+        c.eq("last /snapshot step", last["snapshot"]["step"], s.step)
+        bad = [k for k, a in s.arrays.items() if a.width == 0 or len(a.values) % a.width]
+        c.true("/snapshot tables have whole rows", not bad, f"tables {bad}")
+
+    print(f"check_log: {log_path}: {len(messages)} messages on {len(by_topic)} channels decoded by the official reader")
+    for f in c.failures:
+        print(f"MISMATCH {f}")
+    print(f"check_log: {c.passed} passed, {len(c.failures)} failed")
+    return 1 if c.failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
