@@ -1,1 +1,44 @@
-fn main() {}
+//! gdamp: simulate, record and re-analyse granular dampers. This binary only parses, calls the
+//! crates and prints.
+
+mod cmd;
+mod recorder;
+mod scene_args;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "gdamp", version, about = "Granular damper simulation (soft-sphere DEM), MCAP logs and analysis")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (the built-in seed scene without SCENE) and record it as an MCAP log.
+    Run(cmd::run::Args),
+    /// One head-on collision: measured restitution and contact time against the theory.
+    Collide(cmd::collide::Args),
+    /// Time the engine on a scene from a formed state.
+    Bench(cmd::bench::Args),
+    /// What a log holds: channels, counts, time span, the scene, whether it is complete.
+    Info(cmd::info::Args),
+    /// Print the fully resolved scene (defaults filled in) as TOML.
+    Scene(cmd::scene::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(a) => cmd::run::main(a),
+        Command::Collide(a) => cmd::collide::main(a),
+        Command::Bench(a) => cmd::bench::main(a),
+        Command::Info(a) => cmd::info::main(a),
+        Command::Scene(a) => cmd::scene::main(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}

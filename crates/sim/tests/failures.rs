@@ -1,0 +1,56 @@
+//! Every way a run can stop being physics is detected and reported with a time step that would work.
+
+use gdamp_sim::engine::State;
+use gdamp_sim::{Scene, SimError, Simulation, Vec3};
+
+fn scene(extra: &[&str]) -> Scene {
+    Scene::seed_with(&extra.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap()
+}
+
+fn run_until_error(s: &Scene, steps: u64) -> SimError {
+    let mut sim = Simulation::new(s).unwrap();
+    sim.steps(steps).expect_err("the run should have been stopped")
+}
+
+#[test]
+fn too_large_a_time_step_overlaps_and_names_a_better_one() {
+    let s = scene(&["time.dt=2e-5"]);
+    let err = run_until_error(&s, 200_000);
+    assert_eq!(err.kind(), "overlap", "{err}");
+    assert!(err.suggested_dt().unwrap() < 2e-6, "{err}");
+    assert!(err.to_string().contains("try time.dt"));
+}
+
+#[test]
+fn energy_from_nothing_is_caught_when_overlaps_are_allowed() {
+    let s = scene(&["time.dt=1e-6", "limits.max_overlap=1.0"]);
+    let err = run_until_error(&s, 200_000);
+    assert_eq!(err.kind(), "energy", "{err}");
+    assert!(err.suggested_dt().unwrap() <= 5e-7);
+}
+
+#[test]
+fn non_finite_state_is_reported() {
+    let s = scene(&[]);
+    let mut positions = gdamp_sim::insert::random_positions(&s).unwrap();
+    positions[3] = Vec3::new(f64::NAN, 0.0, 0.0);
+    let sim = Simulation::with_state(&s, State { positions, ..State::default() }).unwrap();
+    let err = sim.check_health().unwrap_err();
+    assert!(matches!(err, SimError::NotFinite { particle: 3, .. }), "{err}");
+}
+
+#[test]
+fn particle_outside_the_container_is_reported() {
+    let s = scene(&["limits.max_overlap=100"]);
+    let mut positions = gdamp_sim::insert::random_positions(&s).unwrap();
+    positions[7] = Vec3::new(0.0, 0.0, 0.03);
+    let sim = Simulation::with_state(&s, State { positions, ..State::default() }).unwrap();
+    let err = sim.check_health().unwrap_err();
+    assert!(matches!(err, SimError::Escaped { particle: 7, .. }), "{err}");
+}
+
+#[test]
+fn seed_time_step_runs_clean() {
+    let mut sim = Simulation::new(&scene(&[])).unwrap();
+    sim.steps(100_000).unwrap();
+}

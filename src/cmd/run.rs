@@ -1,0 +1,135 @@
+//! `gdamp run`: simulate a scene, record it, print the efficiency of every period.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use gdamp_record::{LogReader, LogWriter, WriterOptions};
+use gdamp_sim::{Scene, Simulation};
+
+use crate::recorder::{metadata, snapshot_from_message, Recorder};
+use crate::scene_args::{CliResult, SceneArgs};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Drive periods to run (default: the scene's time.periods).
+    #[arg(long)]
+    periods: Option<u32>,
+    /// Log file to write (default: the scene's name with .mcap).
+    #[arg(short = 'o', long = "output")]
+    output: Option<PathBuf>,
+    /// Continue the run recorded in this log from its last snapshot, into a new log.
+    #[arg(long, value_name = "LOG")]
+    resume: Option<PathBuf>,
+    /// Overwrite the output log if it exists.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn main(args: Args) -> CliResult {
+    let (mut sim, resumed_from) = match &args.resume {
+        Some(log) => (resume(&args, log)?, Some(log.display().to_string())),
+        None => (Simulation::new(&args.scene.load()?)?, None),
+    };
+    let scene = sim.scene().clone();
+    let periods = args.periods.unwrap_or(scene.time.periods);
+    let output = args.output.clone().unwrap_or_else(|| default_output(&scene, args.resume.as_ref()));
+    if output.exists() && !args.force {
+        return Err(format!("{} exists; choose another -o FILE or pass --force to overwrite it", output.display()).into());
+    }
+    let writer = LogWriter::create(&output, WriterOptions::default())?;
+    let mut recorder = Recorder { writer, periods: Vec::new(), progress: progress_bar(&sim, periods) };
+    recorder.writer.write_metadata(&metadata(&sim, resumed_from.as_deref()))?;
+    let c = sim.constants();
+    eprintln!(
+        "{}: {} particles, {} model, dt = {:.3e} s (dt/tau_H = {:.4}), {periods} periods -> {}",
+        scene.name,
+        scene.particles.count,
+        scene.contact.model.name(),
+        c.dt,
+        c.dt_over_hertz_time,
+        output.display()
+    );
+    let started = std::time::Instant::now();
+    let sampling = sim.sampling();
+    let outcome = sim.run_periods(periods as u64, &sampling, &mut recorder);
+    if let Some(bar) = recorder.progress.take() {
+        bar.finish_and_clear();
+    }
+    let Recorder { writer, periods: done, .. } = recorder;
+    // keep what was recorded even when the run failed
+    let stats = writer.finish()?;
+    let wall = started.elapsed().as_secs_f64();
+    print_periods(&done);
+    println!(
+        "log {} ({:.1} MB), {:.1} s wall, {:.2} us/step",
+        output.display(),
+        stats.bytes as f64 / 1e6,
+        wall,
+        wall * 1e6 / (sim.step_index().max(1)) as f64
+    );
+    outcome?;
+    Ok(())
+}
+
+fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
+    if args.scene.scene.is_some() || !args.scene.set.is_empty() {
+        return Err("--resume takes the scene from the log; leave out SCENE and --set".into());
+    }
+    let reader = LogReader::open(log)?;
+    if let Some(r) = reader.recovery() {
+        eprintln!("warning: {} is incomplete; resuming from the last snapshot it holds ({r:?})", log.display());
+    }
+    let text = reader
+        .metadata()
+        .and_then(|m| m.get("scene"))
+        .ok_or_else(|| format!("{} has no gdamp scene metadata; it was not written by gdamp run", log.display()))?;
+    let scene = Scene::from_toml(text)?;
+    let snapshot = reader
+        .last_snapshot()?
+        .ok_or_else(|| format!("{} holds no snapshot to resume from (output.snapshots_per_period = 0?)", log.display()))?;
+    let snapshot = snapshot_from_message(&snapshot).map_err(|e| format!("{}: {e}", log.display()))?;
+    Ok(Simulation::resume(&scene, &snapshot)?)
+}
+
+fn default_output(scene: &Scene, resumed: Option<&PathBuf>) -> PathBuf {
+    match resumed {
+        Some(log) => {
+            let stem = log.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| scene.name.clone());
+            log.with_file_name(format!("{stem}-continued.mcap"))
+        }
+        None => PathBuf::from(format!("{}.mcap", scene.name)),
+    }
+}
+
+fn progress_bar(sim: &Simulation, periods: u32) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let spp = sim.constants().steps_per_period;
+    let dt = sim.dt();
+    let bar = indicatif::ProgressBar::new((periods as f64 * spp) as u64);
+    let style = indicatif::ProgressStyle::with_template(
+        "{bar:30} period {msg} | {human_pos}/{human_len} steps | {per_sec} | ETA {eta}",
+    )
+    .expect("static template");
+    bar.set_style(style.with_key("msg", move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+        let step = s.pos() as f64;
+        let _ = write!(w, "{:.2} (t = {:.4} s)", step / spp, step * dt);
+    }));
+    Some(bar)
+}
+
+fn print_periods(periods: &[gdamp_sim::observer::PeriodSummary]) {
+    if periods.is_empty() {
+        return;
+    }
+    println!("{:>6} {:>10} {:>10} {:>12} {:>10}", "period", "t_start", "t_end", "E_diss [J]", "eta");
+    for p in periods {
+        println!("{:>6} {:>10.4} {:>10.4} {:>12.5e} {:>10.4}", p.index, p.t_start, p.t_end, p.work, p.efficiency);
+    }
+    let tail = &periods[periods.len() / 2..];
+    let mean = tail.iter().map(|p| p.efficiency).sum::<f64>() / tail.len() as f64;
+    println!("mean eta over the last {} periods: {mean:.4}", tail.len());
+}

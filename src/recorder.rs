@@ -1,0 +1,237 @@
+//! The bridge between the engine's observer calls and the MCAP log: sim types in, log messages out.
+
+use std::collections::BTreeMap;
+
+use gdamp_record::{messages as msg, LogWriter};
+use gdamp_sim::energy::{Accumulators, EnergySample};
+use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, WallSample};
+use gdamp_sim::snapshot::Snapshot;
+use gdamp_sim::{Simulation, Vec3};
+
+/// Writes everything the engine reports to a log; flushes at every period end so a kill
+/// loses at most one period.
+pub struct Recorder {
+    pub writer: LogWriter,
+    pub periods: Vec<PeriodSummary>,
+    pub progress: Option<indicatif::ProgressBar>,
+}
+
+fn xyz(v: &Vec3) -> [f64; 3] {
+    [v[0], v[1], v[2]]
+}
+
+impl Observer for Recorder {
+    fn wall(&mut self, s: &WallSample) -> Result<(), ObserverError> {
+        self.writer.write_wall(&msg::WallSample {
+            time: s.time,
+            step: s.step,
+            position: s.position,
+            velocity: s.velocity,
+            force: xyz(&s.force).to_vec(),
+            face_force: s.face_force.iter().flat_map(xyz).collect(),
+            work: s.work,
+            impulse: xyz(&s.impulse).to_vec(),
+            contacts: s.contacts,
+        })?;
+        Ok(())
+    }
+
+    fn frame(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
+        let pack = |v: &[Vec3]| v.iter().flat_map(|x| [x[0] as f32, x[1] as f32, x[2] as f32]).collect::<Vec<f32>>();
+        let frame = msg::ParticleFrame {
+            time: f.time,
+            step: f.step,
+            count: f.positions.len() as u32,
+            radius: f.radius as f32,
+            positions: pack(f.positions),
+            velocities: pack(f.velocities),
+            angular_velocities: pack(f.angular_velocities),
+            radii: Vec::new(),
+            box_centre: xyz(&f.box_centre).to_vec(),
+        };
+        self.writer.write_frame(&frame, xyz(&f.box_size), xyz(&f.box_centre))?;
+        Ok(())
+    }
+
+    fn energy(&mut self, e: &EnergySample) -> Result<(), ObserverError> {
+        self.writer.write_energy(&energy_message(e))?;
+        Ok(())
+    }
+
+    fn period(&mut self, p: &PeriodSummary) -> Result<(), ObserverError> {
+        self.writer.write_period(&msg::PeriodSummary {
+            index: p.index,
+            t_start: p.t_start,
+            t_end: p.t_end,
+            step_start: p.step_start,
+            step_end: p.step_end,
+            work: p.work,
+            e_max: p.e_max,
+            efficiency: p.efficiency,
+        })?;
+        self.periods.push(*p);
+        Ok(())
+    }
+
+    fn snapshot(&mut self, s: &Snapshot) -> Result<(), ObserverError> {
+        self.writer.write_snapshot(&snapshot_message(s))?;
+        // a period ended: make everything so far survive a kill
+        self.writer.flush()?;
+        Ok(())
+    }
+
+    fn progress(&mut self, step: u64, end: u64) {
+        if let Some(bar) = &self.progress {
+            bar.set_length(end);
+            bar.set_position(step);
+        }
+    }
+}
+
+pub fn energy_message(e: &EnergySample) -> msg::EnergySample {
+    msg::EnergySample {
+        time: e.time,
+        step: e.step,
+        // Verlet's discrete kinetic energy, so the balance closes from the log alone
+        kinetic_translational: e.kinetic_translational + e.kinetic_verlet_correction,
+        kinetic_rotational: e.kinetic_rotational,
+        elastic_normal: e.elastic_normal,
+        elastic_tangential: e.elastic_tangential,
+        potential_gravity: e.potential_gravity,
+        dissipated_normal: e.dissipated_normal,
+        dissipated_tangential: e.dissipated_tangential,
+        dissipated_sliding: e.dissipated_sliding,
+        wall_work: e.wall_work,
+        initial_energy: e.initial_energy,
+        contacts: e.contacts,
+        wall_contacts: e.wall_contacts,
+        max_overlap: e.max_overlap,
+    }
+}
+
+/// Names of the accumulator scalars in a snapshot message.
+const ACCUMULATORS: [&str; 8] = [
+    "wall_work",
+    "dissipated_normal",
+    "dissipated_tangential",
+    "dissipated_sliding",
+    "pending_normal",
+    "pending_tangential",
+    "pending_sliding",
+    "initial_energy",
+];
+
+fn accumulator_values(a: &Accumulators) -> [f64; 8] {
+    [
+        a.wall_work,
+        a.dissipated_normal,
+        a.dissipated_tangential,
+        a.dissipated_sliding,
+        a.pending_normal,
+        a.pending_tangential,
+        a.pending_sliding,
+        a.initial_energy,
+    ]
+}
+
+pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
+    let mut m = msg::Snapshot::new(s.time, s.step);
+    m.put_rows("position", &s.positions);
+    m.put_rows("velocity", &s.velocities);
+    m.put_rows("angular_velocity", &s.angular_velocities);
+    m.put_rows("force", &s.forces);
+    m.put_rows("torque", &s.torques);
+    m.put_rows("reference_position", &s.reference);
+    m.put_rows("pair_history", &s.pair_history);
+    m.put_rows("wall_history", &s.wall_history);
+    m.put_rows("face_force", &s.face_force);
+    m.put_rows("impulse", &[s.accumulators.impulse]);
+    m.put_rows("wall_force", &[s.accumulators.wall_force]);
+    let pairs: Vec<[u64; 2]> = s.pairs.iter().map(|p| [p[0] as u64, p[1] as u64]).collect();
+    m.put_uint_rows("pairs", &pairs);
+    for (name, v) in ACCUMULATORS.iter().zip(accumulator_values(&s.accumulators)) {
+        m.scalars.insert(name.to_string(), v);
+    }
+    m.scalars.insert("dt".into(), s.dt);
+    m.scalars.insert("max_overlap".into(), s.max_overlap);
+    m.counters.insert("list_builds".into(), s.list_builds);
+    m.counters.insert("contacts".into(), s.contacts as u64);
+    m.counters.insert("wall_contacts".into(), s.wall_contacts as u64);
+    m
+}
+
+pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
+    let rows3 = |name: &str| m.rows::<3>(name).map(|r| r.to_vec()).ok_or_else(|| format!("snapshot lacks '{name}'"));
+    let rows4 = |name: &str| m.rows::<4>(name).map(|r| r.to_vec()).ok_or_else(|| format!("snapshot lacks '{name}'"));
+    let scalar = |name: &str| m.scalars.get(name).copied().ok_or_else(|| format!("snapshot lacks '{name}'"));
+    let counter = |name: &str| m.counters.get(name).copied().ok_or_else(|| format!("snapshot lacks '{name}'"));
+    let mut acc = Accumulators::default();
+    let v: Vec<f64> = ACCUMULATORS.iter().map(|n| scalar(n)).collect::<Result<_, _>>()?;
+    [
+        acc.wall_work,
+        acc.dissipated_normal,
+        acc.dissipated_tangential,
+        acc.dissipated_sliding,
+        acc.pending_normal,
+        acc.pending_tangential,
+        acc.pending_sliding,
+        acc.initial_energy,
+    ] = [v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]];
+    acc.impulse = *rows3("impulse")?.first().ok_or("snapshot 'impulse' is empty")?;
+    acc.wall_force = *rows3("wall_force")?.first().ok_or("snapshot 'wall_force' is empty")?;
+    let pairs = m
+        .uint_rows::<2>("pairs")
+        .ok_or("snapshot lacks 'pairs'")?
+        .iter()
+        .map(|p| [p[0] as u32, p[1] as u32])
+        .collect();
+    Ok(Snapshot {
+        step: m.step,
+        time: m.time,
+        dt: scalar("dt")?,
+        positions: rows3("position")?,
+        velocities: rows3("velocity")?,
+        angular_velocities: rows3("angular_velocity")?,
+        forces: rows3("force")?,
+        torques: rows3("torque")?,
+        reference: rows3("reference_position")?,
+        pairs,
+        pair_history: rows4("pair_history")?,
+        wall_history: rows4("wall_history")?,
+        accumulators: acc,
+        list_builds: counter("list_builds")?,
+        face_force: rows3("face_force")?,
+        contacts: counter("contacts")? as u32,
+        wall_contacts: counter("wall_contacts")? as u32,
+        max_overlap: scalar("max_overlap")?,
+    })
+}
+
+/// The `gdamp` metadata record: program, scene and derived constants.
+pub fn metadata(sim: &Simulation, resumed_from: Option<&str>) -> BTreeMap<String, String> {
+    let s = sim.scene();
+    let c = sim.constants();
+    let mut m = BTreeMap::new();
+    m.insert("program".into(), format!("gdamp {}", env!("CARGO_PKG_VERSION")));
+    m.insert("scene".into(), s.to_toml());
+    m.insert("seed".into(), s.seed.to_string());
+    m.insert("dt".into(), format!("{:e}", c.dt));
+    m.insert("model".into(), s.contact.model.name().into());
+    m.insert("tangential".into(), if s.material.friction > 0.0 { "history" } else { "none" }.into());
+    m.insert("dissipative_constant_particle".into(), format!("{:e}", c.contacts.particle.dissipative_constant));
+    m.insert("dissipative_constant_wall".into(), format!("{:e}", c.contacts.wall.dissipative_constant));
+    m.insert("reference_velocity".into(), format!("{:e}", c.contacts.reference_velocity));
+    m.insert("hertz_time".into(), format!("{:e}", c.hertz_time));
+    m.insert("dt_over_hertz_time".into(), format!("{:e}", c.dt_over_hertz_time));
+    m.insert("steps_per_period".into(), format!("{}", c.steps_per_period));
+    m.insert("particle_mass".into(), format!("{:e}", c.particle_mass));
+    m.insert("total_mass".into(), format!("{:e}", s.total_mass()));
+    m.insert("e_max".into(), format!("{:e}", c.e_max));
+    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    m.insert("start_unix_time".into(), now.to_string());
+    if let Some(from) = resumed_from {
+        m.insert("resumed_from".into(), from.into());
+        m.insert("resumed_at_step".into(), sim.step_index().to_string());
+    }
+    m
+}

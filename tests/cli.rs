@@ -1,0 +1,131 @@
+//! End-to-end: the real `gdamp` program as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gdamp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gdamp")).args(args).output().expect("gdamp runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = gdamp(args);
+    assert!(out.status.success(), "gdamp {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = gdamp(args);
+    assert!(!out.status.success(), "gdamp {args:?} should fail");
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    stderr
+}
+
+fn fixture(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes").join(name).display().to_string()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gdamp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
+}
+
+/// Efficiency per period from `gdamp run`'s table.
+fn efficiencies(stdout: &str) -> Vec<String> {
+    stdout
+        .lines()
+        .filter(|l| l.split_whitespace().count() == 5 && l.trim_start().chars().next().is_some_and(|c| c.is_ascii_digit()))
+        .map(|l| l.split_whitespace().last().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn collide_reports_the_scene_restitution_at_its_reference_speed() {
+    for target in ["particle", "wall"] {
+        let r = json(&ok(&["collide", "--velocity", "0.80425", "--target", target, "--json"]));
+        let e = r["restitution"].as_f64().unwrap();
+        assert!((e - 0.9).abs() < 0.0045, "{target}: {r}");
+        for key in ["restitution_model", "contact_time", "hertz_time", "max_overlap", "steps", "dissipative_constant", "reference_velocity", "dt"] {
+            assert!(r.get(key).is_some(), "missing {key}: {r}");
+        }
+    }
+    let hertz = json(&ok(&["collide", "--model", "hertz", "--velocity", "1", "--json"]));
+    assert_eq!(hertz["model"], "hertz");
+}
+
+#[test]
+fn run_records_a_log_that_info_describes() {
+    let log = temp("small.mcap");
+    let out = ok(&["run", &fixture("small-fast.toml"), "-o", log.to_str().unwrap()]);
+    let etas = efficiencies(&out);
+    assert_eq!(etas.len(), 3, "{out}");
+    let info = json(&ok(&["info", "--json", log.to_str().unwrap()]));
+    assert_eq!(info["complete"], true);
+    let count = |topic: &str| {
+        info["channels"].as_array().unwrap().iter().find(|c| c["topic"] == topic).map(|c| c["message_count"].as_u64().unwrap())
+    };
+    assert_eq!(count("/period"), Some(3));
+    assert_eq!(count("/snapshot"), Some(3));
+    assert_eq!(count("/wall"), Some(3 * 500 + 1));
+    assert_eq!(count("/particles"), Some(3 * 20 + 1));
+    let scene = info["metadata"]["gdamp"]["scene"].as_str().unwrap();
+    assert!(scene.contains("frequency = 50.0"), "{scene}");
+    // the log refuses to be overwritten by accident
+    let err = fails(&["run", &fixture("small-fast.toml"), "-o", log.to_str().unwrap()]);
+    assert!(err.contains("--force"), "{err}");
+}
+
+#[test]
+fn resumed_run_continues_bit_identically() {
+    let whole = temp("whole.mcap");
+    let first = temp("first.mcap");
+    let rest = temp("rest.mcap");
+    let all = efficiencies(&ok(&["run", &fixture("small-fast.toml"), "-o", whole.to_str().unwrap()]));
+    let head = efficiencies(&ok(&["run", &fixture("small-fast.toml"), "--periods", "2", "-o", first.to_str().unwrap()]));
+    let tail = efficiencies(&ok(&["run", "--resume", first.to_str().unwrap(), "--periods", "1", "-o", rest.to_str().unwrap()]));
+    assert_eq!(head, all[..2]);
+    assert_eq!(tail, all[2..], "resumed period differs");
+}
+
+#[test]
+fn bad_input_is_named_and_explained() {
+    let err = fails(&["run", "--set", "drive.amplitud=0.02"]);
+    assert!(err.contains("drive.amplitud") && err.contains("drive.amplitude"), "{err}");
+    let err = fails(&["run", "--set", "material.restitution=2"]);
+    assert!(err.contains("material.restitution"), "{err}");
+    let err = fails(&["run", "/nonexistent/scene.toml"]);
+    assert!(err.contains("/nonexistent/scene.toml"), "{err}");
+    let err = fails(&["run", "--set", "particles.count=100000"]);
+    assert!(err.contains("particles.count"), "{err}");
+    let err = fails(&["collide", "--velocity", "-1"]);
+    assert!(err.contains("velocity"), "{err}");
+    let junk = temp("junk.mcap");
+    std::fs::write(&junk, b"not a log at all").unwrap();
+    let err = fails(&["info", junk.to_str().unwrap()]);
+    assert!(err.to_lowercase().contains("mcap"), "{err}");
+}
+
+#[test]
+fn too_large_a_time_step_stops_the_run_and_keeps_the_log() {
+    let log = temp("unstable.mcap");
+    let err = fails(&["run", &fixture("small-fast.toml"), "--set", "time.dt=2e-5", "-o", log.to_str().unwrap()]);
+    assert!(err.contains("try time.dt"), "{err}");
+    let info = json(&ok(&["info", "--json", log.to_str().unwrap()]));
+    assert_eq!(info["complete"], true, "the log of a failed run is still finished");
+}
+
+#[test]
+fn scene_prints_the_resolved_seed() {
+    let text = ok(&["scene"]);
+    assert!(text.contains("count = 507") && text.contains("restitution = 0.9"), "{text}");
+    let same = ok(&["scene", &fixture("seed.toml")]);
+    let dt: f64 = same.lines().find_map(|l| l.strip_prefix("dt = ")).unwrap().parse().unwrap();
+    assert_eq!(dt, 1e-7);
+}
