@@ -39,12 +39,14 @@ pub fn main(args: Args) -> CliResult {
     };
     let mut best = f64::INFINITY;
     let mut contacts = 0;
+    let mut pairs = 0;
     for _ in 0..args.repeat.max(1) {
         let mut sim = Simulation::with_state(&scene, state.clone())?;
         let t0 = std::time::Instant::now();
         sim.steps(args.steps)?;
         best = best.min(t0.elapsed().as_secs_f64());
         contacts = sim.energy().contacts + sim.energy().wall_contacts;
+        pairs = sim.neighbour_pairs().len();
     }
     let n = scene.particles.count as f64;
     let us_per_step = best * 1e6 / args.steps as f64;
@@ -53,11 +55,11 @@ pub fn main(args: Args) -> CliResult {
         println!(
             "{}",
             serde_json::json!({"particles": scene.particles.count, "steps": args.steps, "dt": dt,
-                "us_per_step": us_per_step, "particle_steps_per_s": particle_steps, "contacts_at_end": contacts})
+                "us_per_step": us_per_step, "particle_steps_per_s": particle_steps, "contacts_at_end": contacts, "listed_pairs": pairs})
         );
     } else {
         println!(
-            "gdamp_us_per_step={us_per_step:.3} particle_steps_per_s={particle_steps:.3e} particles={} steps={} dt={dt:e} contacts_at_end={contacts}",
+            "gdamp_us_per_step={us_per_step:.3} particle_steps_per_s={particle_steps:.3e} particles={} steps={} dt={dt:e} contacts_at_end={contacts} listed_pairs={pairs}",
             scene.particles.count, args.steps
         );
     }

@@ -78,6 +78,8 @@ struct Engine<N: NormalLaw, T: TangentialLaw> {
     list: PairList,
     active: Vec<Dissipative>,
     wall_history: Vec<History>,
+    /// Per particle, a bit per face whose contact history is live.
+    wall_touch: Vec<u8>,
     acc: Accumulators,
     // this step's wall-side results
     face_force: [Vec3; FACES],
@@ -120,6 +122,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             list: PairList::new(2.0 * radius, skin),
             active: Vec::new(),
             wall_history: if T::ENABLED { vec![History::default(); FACES * n] } else { Vec::new() },
+            wall_touch: vec![0; n],
             acc: Accumulators::default(),
             face_force: [Vec3::zeros(); FACES],
             contacts: 0,
@@ -312,48 +315,54 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let half = self.drive.half;
         self.face_force = [Vec3::zeros(); FACES];
         let mut wall_contacts = 0u32;
+        // a particle deeper inside than this on every axis touches no wall
+        let inner = half - Vec3::repeat(r);
         for i in 0..pos.len() {
             let rel = pos[i] - centre;
-            for axis in 0..3 {
-                for side in 0..2 {
-                    let gap = if side == 0 { rel[axis] + half[axis] } else { half[axis] - rel[axis] };
-                    let face = 2 * axis + side;
-                    let xi = r - gap;
-                    if xi <= 0.0 {
-                        if T::ENABLED {
-                            let h = &mut self.wall_history[FACES * i + face];
-                            if *h != History::default() {
-                                self.acc.dissipated_tangential += h.energy;
-                                *h = History::default();
-                            }
-                        }
-                        continue;
-                    }
-                    max_overlap = max_overlap.max(xi);
-                    wall_contacts += 1;
-                    let n = face_normal(face);
-                    let v_rel = vel[i] - wall_velocity;
-                    let xi_dot = -v_rel.dot(&n);
-                    let normal = self.normal_wall.force(xi, xi_dot);
-                    let mut f = n * normal.total;
-                    let mut contact =
-                        Dissipative { i: i as u32, j: WALL, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
-                    if T::ENABLED {
-                        contact.arm = gap;
-                        let v_c = v_rel - omega[i].cross(&n) * contact.arm;
-                        let v_t = v_c - n * v_c.dot(&n);
+            let near = rel[0].abs() > inner[0] || rel[1].abs() > inner[1] || rel[2].abs() > inner[2];
+            if !near && (!T::ENABLED || self.wall_touch[i] == 0) {
+                continue;
+            }
+            for face in 0..FACES {
+                let axis = face / 2;
+                let gap = if face % 2 == 0 { rel[axis] + half[axis] } else { half[axis] - rel[axis] };
+                let xi = r - gap;
+                let bit = 1u8 << face;
+                if xi <= 0.0 {
+                    if T::ENABLED && self.wall_touch[i] & bit != 0 {
+                        // the spring's energy is lost when the contact opens
                         let h = &mut self.wall_history[FACES * i + face];
-                        let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, dt, h);
-                        Self::book_stored_change(&mut self.acc, &out);
-                        contact.tangential = out.force;
-                        contact.sliding = out.sliding;
-                        f += out.force;
-                        self.torques[i] += n.cross(&out.force) * (-contact.arm);
+                        self.acc.dissipated_tangential += h.energy;
+                        *h = History::default();
+                        self.wall_touch[i] &= !bit;
                     }
-                    self.active.push(contact);
-                    self.forces[i] += f;
-                    self.face_force[face] += f;
+                    continue;
                 }
+                max_overlap = max_overlap.max(xi);
+                wall_contacts += 1;
+                let n = face_normal(face);
+                let v_rel = vel[i] - wall_velocity;
+                let xi_dot = -v_rel.dot(&n);
+                let normal = self.normal_wall.force(xi, xi_dot);
+                let mut f = n * normal.total;
+                let mut contact =
+                    Dissipative { i: i as u32, j: WALL, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
+                if T::ENABLED {
+                    contact.arm = gap;
+                    let v_c = v_rel - omega[i].cross(&n) * contact.arm;
+                    let v_t = v_c - n * v_c.dot(&n);
+                    let h = &mut self.wall_history[FACES * i + face];
+                    let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, dt, h);
+                    self.wall_touch[i] |= bit;
+                    Self::book_stored_change(&mut self.acc, &out);
+                    contact.tangential = out.force;
+                    contact.sliding = out.sliding;
+                    f += out.force;
+                    self.torques[i] += n.cross(&out.force) * (-contact.arm);
+                }
+                self.active.push(contact);
+                self.forces[i] += f;
+                self.face_force[face] += f;
             }
         }
         self.contacts = contacts;
@@ -508,6 +517,12 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.list.history = unpack_history(&s.pair_history);
         self.list.builds = s.list_builds;
         self.wall_history = unpack_history(&s.wall_history);
+        self.wall_touch = vec![0; self.positions.len()];
+        for (k, h) in self.wall_history.iter().enumerate() {
+            if *h != History::default() {
+                self.wall_touch[k / FACES] |= 1 << (k % FACES);
+            }
+        }
         self.acc = s.accumulators;
         self.face_force = std::array::from_fn(|f| Vec3::new(s.face_force[f][0], s.face_force[f][1], s.face_force[f][2]));
         self.contacts = s.contacts;
