@@ -139,6 +139,8 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.put_rows("position", &s.positions);
     m.put_rows("velocity", &s.velocities);
     m.put_rows("angular_velocity", &s.angular_velocities);
+    m.put_rows("half_step_velocity", &s.half_step_velocities);
+    m.put_rows("half_step_angular_velocity", &s.half_step_angular_velocities);
     m.put_rows("force", &s.forces);
     m.put_rows("torque", &s.torques);
     m.put_rows("reference_position", &s.reference);
@@ -192,6 +194,8 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         positions: rows3("position")?,
         velocities: rows3("velocity")?,
         angular_velocities: rows3("angular_velocity")?,
+        half_step_velocities: rows3("half_step_velocity")?,
+        half_step_angular_velocities: rows3("half_step_angular_velocity")?,
         forces: rows3("force")?,
         torques: rows3("torque")?,
         reference: rows3("reference_position")?,

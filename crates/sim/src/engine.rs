@@ -67,6 +67,8 @@ struct Engine<N: NormalLaw, T: TangentialLaw> {
     gravity: Vec3,
     step: u64,
     positions: Vec<Vec3>,
+    /// Velocities at the half step before the current one, v(n-1/2) (leapfrog form: the two
+    /// half kicks of Verlet fused into one pass; full-step values are v(n-1/2) + F dt / 2m).
     velocities: Vec<Vec3>,
     angular_velocities: Vec<Vec3>,
     forces: Vec<Vec3>,
@@ -135,7 +137,15 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         engine.predicted = engine.velocities.clone();
         engine.predicted_spin = engine.angular_velocities.clone();
         engine.rebuild_list();
+        let weight = engine.gravity * engine.mass;
+        engine.forces.iter_mut().for_each(|f| *f = weight);
         let wall_force = engine.compute_forces(0.0);
+        // from full-step to half-step velocities
+        let (kick, spin) = (0.5 * engine.constants.dt / engine.mass, 0.5 * engine.constants.dt / engine.inertia);
+        for i in 0..n {
+            engine.velocities[i] -= engine.forces[i] * kick;
+            engine.angular_velocities[i] -= engine.torques[i] * spin;
+        }
         engine.acc = Accumulators::default();
         engine.acc.wall_force = [wall_force[0], wall_force[1], wall_force[2]];
         engine.book_dissipation(true);
@@ -153,34 +163,42 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.list.rebuild(&self.positions, &lo, &(self.drive.half * 2.0));
     }
 
-    /// One velocity-Verlet step.
+    /// One velocity-Verlet step, in leapfrog form: kick by the whole step, drift, new forces.
     fn step(&mut self) -> Result<(), SimError> {
         let dt = self.constants.dt;
         let kick = 0.5 * dt / self.mass;
         let spin = 0.5 * dt / self.inertia;
-        for i in 0..self.positions.len() {
-            let half_kick = self.forces[i] * kick;
-            self.velocities[i] += half_kick;
-            self.positions[i] += self.velocities[i] * dt;
-            self.predicted[i] = self.velocities[i] + half_kick;
-            if T::ENABLED {
-                let half_spin = self.torques[i] * spin;
-                self.angular_velocities[i] += half_spin;
-                self.predicted_spin[i] = self.angular_velocities[i] + half_spin;
+        let weight = self.gravity * self.mass;
+        let limit = 0.25 * self.list.skin * self.list.skin;
+        let n = self.positions.len();
+        let (x, v, f) = (&mut self.positions[..n], &mut self.velocities[..n], &mut self.forces[..n]);
+        let (p, reference) = (&mut self.predicted[..n], &self.list.reference[..n]);
+        // largest squared displacement since the list was built, without a branch in the loop
+        let mut moved = 0.0_f64;
+        for i in 0..n {
+            let half_kick = f[i] * kick;
+            v[i] += half_kick * 2.0;
+            x[i] += v[i] * dt;
+            p[i] = v[i] + half_kick;
+            f[i] = weight;
+            moved = moved.max((x[i] - reference[i]).norm_squared());
+        }
+        let stale = moved > limit;
+        if T::ENABLED {
+            let (w, tq, ps) = (&mut self.angular_velocities[..n], &mut self.torques[..n], &mut self.predicted_spin[..n]);
+            for i in 0..n {
+                let half_spin = tq[i] * spin;
+                w[i] += half_spin * 2.0;
+                ps[i] = w[i] + half_spin;
+                tq[i] = Vec3::zeros();
             }
         }
         self.step += 1;
-        if self.list.stale(&self.positions) {
+        if stale {
             self.rebuild_list();
         }
         let t = self.time();
         let wall_force = self.compute_forces(t);
-        for i in 0..self.positions.len() {
-            self.velocities[i] += self.forces[i] * kick;
-            if T::ENABLED {
-                self.angular_velocities[i] += self.torques[i] * spin;
-            }
-        }
         let wall_step = self.drive.centre(t) - self.drive.centre(t - dt);
         self.acc.advance_wall(dt, &wall_force, &wall_step);
         self.book_dissipation(false);
@@ -196,8 +214,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         Ok(())
     }
 
-    /// Books the work of this step's dissipative forces over the half steps either side of it
-    /// (velocities must be the full-step ones). At `first` there is no half step before.
+    /// Books the work of this step's dissipative forces over the half steps either side of it.
+    /// At `first` there is no half step before.
     fn book_dissipation(&mut self, first: bool) {
         let dt = self.constants.dt;
         let (kick, spin) = (0.5 * dt / self.mass, 0.5 * dt / self.inertia);
@@ -206,21 +224,22 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let wall_before = centre - self.drive.centre(t - dt);
         let wall_after = self.drive.centre(t + dt) - centre;
         let (v, f, w, tq) = (&self.velocities, &self.forces, &self.angular_velocities, &self.torques);
-        // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2 away
+        // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2
+        // away; the stored velocities are the half step before (v_n = v + F dt/2m)
         let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
             let i = c.i as usize;
-            let vi = v[i] + f[i] * (sign * kick);
+            let vi = v[i] + f[i] * ((sign + 1.0) * kick);
             if c.j == WALL {
                 if T::ENABLED {
-                    vi - (w[i] + tq[i] * (sign * spin)).cross(&c.n) * c.arm
+                    vi - (w[i] + tq[i] * ((sign + 1.0) * spin)).cross(&c.n) * c.arm
                 } else {
                     vi
                 }
             } else {
                 let j = c.j as usize;
-                let vj = v[j] + f[j] * (sign * kick);
+                let vj = v[j] + f[j] * ((sign + 1.0) * kick);
                 if T::ENABLED {
-                    let spins = w[i] + w[j] + (tq[i] + tq[j]) * (sign * spin);
+                    let spins = w[i] + w[j] + (tq[i] + tq[j]) * ((sign + 1.0) * spin);
                     vi - vj - spins.cross(&c.n) * c.arm
                 } else {
                     vi - vj
@@ -259,11 +278,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     fn compute_forces(&mut self, t: f64) -> Vec3 {
         let dt = self.constants.dt;
         let r = self.radius;
-        let weight = self.gravity * self.mass;
-        self.forces.iter_mut().for_each(|f| *f = weight);
-        if T::ENABLED {
-            self.torques.iter_mut().for_each(|f| *f = Vec3::zeros());
-        }
+        // forces hold the weight and torques zero here (the drift loop reset them)
         self.active.clear();
         let contact2 = 4.0 * r * r;
         let mut contacts = 0u32;
@@ -381,10 +396,21 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         }
     }
 
+    /// Velocities at the current step.
+    fn full_velocities(&self) -> Vec<Vec3> {
+        let kick = 0.5 * self.constants.dt / self.mass;
+        self.velocities.iter().zip(&self.forces).map(|(v, f)| v + f * kick).collect()
+    }
+
+    fn full_spins(&self) -> Vec<Vec3> {
+        let spin = 0.5 * self.constants.dt / self.inertia;
+        self.angular_velocities.iter().zip(&self.torques).map(|(w, t)| w + t * spin).collect()
+    }
+
     fn energy(&self) -> EnergySample {
         let r = self.radius;
-        let kt: f64 = self.velocities.iter().map(|v| v.norm_squared()).sum::<f64>() * 0.5 * self.mass;
-        let kr: f64 = self.angular_velocities.iter().map(|w| w.norm_squared()).sum::<f64>() * 0.5 * self.inertia;
+        let kt: f64 = self.full_velocities().iter().map(|v| v.norm_squared()).sum::<f64>() * 0.5 * self.mass;
+        let kr: f64 = self.full_spins().iter().map(|w| w.norm_squared()).sum::<f64>() * 0.5 * self.inertia;
         let dt = self.constants.dt;
         let correction = -dt * dt / 8.0
             * (self.forces.iter().map(|f| f.norm_squared()).sum::<f64>() / self.mass
@@ -488,8 +514,10 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             time: self.time(),
             dt: self.constants.dt,
             positions: pack(&self.positions),
-            velocities: pack(&self.velocities),
-            angular_velocities: pack(&self.angular_velocities),
+            velocities: pack(&self.full_velocities()),
+            angular_velocities: pack(&self.full_spins()),
+            half_step_velocities: pack(&self.velocities),
+            half_step_angular_velocities: pack(&self.angular_velocities),
             forces: pack(&self.forces),
             torques: pack(&self.torques),
             reference: pack(&self.list.reference),
@@ -508,8 +536,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     fn restore(&mut self, s: &Snapshot) {
         self.step = s.step;
         self.positions = unpack(&s.positions);
-        self.velocities = unpack(&s.velocities);
-        self.angular_velocities = unpack(&s.angular_velocities);
+        self.velocities = unpack(&s.half_step_velocities);
+        self.angular_velocities = unpack(&s.half_step_angular_velocities);
         self.forces = unpack(&s.forces);
         self.torques = unpack(&s.torques);
         self.list.reference = unpack(&s.reference);
@@ -528,8 +556,6 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.contacts = s.contacts;
         self.wall_contacts = s.wall_contacts;
         self.max_overlap = s.max_overlap;
-        self.predicted = self.velocities.clone();
-        self.predicted_spin = self.angular_velocities.clone();
     }
 
     fn period_boundary(&self, k: u64) -> u64 {
@@ -616,13 +642,14 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         }
         if due(sampling.frame_every) {
             let t = self.time();
+            let (velocities, spins) = (self.full_velocities(), self.full_spins());
             observer.frame(&Frame {
                 time: t,
                 step: s,
                 radius: self.radius,
                 positions: &self.positions,
-                velocities: &self.velocities,
-                angular_velocities: &self.angular_velocities,
+                velocities: &velocities,
+                angular_velocities: &spins,
                 box_centre: self.drive.centre(t),
                 box_size: self.drive.half * 2.0,
             })?;
@@ -642,8 +669,8 @@ trait Stepper: Send {
     fn restore(&mut self, s: &Snapshot);
     fn step_index(&self) -> u64;
     fn positions(&self) -> &[Vec3];
-    fn velocities(&self) -> &[Vec3];
-    fn angular_velocities(&self) -> &[Vec3];
+    fn velocities(&self) -> Vec<Vec3>;
+    fn angular_velocities(&self) -> Vec<Vec3>;
     fn forces(&self) -> &[Vec3];
     fn pairs(&self) -> &[[u32; 2]];
     fn list_builds(&self) -> u64;
@@ -678,11 +705,11 @@ impl<N: NormalLaw, T: TangentialLaw> Stepper for Engine<N, T> {
     fn positions(&self) -> &[Vec3] {
         &self.positions
     }
-    fn velocities(&self) -> &[Vec3] {
-        &self.velocities
+    fn velocities(&self) -> Vec<Vec3> {
+        self.full_velocities()
     }
-    fn angular_velocities(&self) -> &[Vec3] {
-        &self.angular_velocities
+    fn angular_velocities(&self) -> Vec<Vec3> {
+        self.full_spins()
     }
     fn forces(&self) -> &[Vec3] {
         &self.forces
@@ -845,10 +872,11 @@ impl Simulation {
     pub fn positions(&self) -> &[Vec3] {
         self.engine.positions()
     }
-    pub fn velocities(&self) -> &[Vec3] {
+    /// Velocities at the current step.
+    pub fn velocities(&self) -> Vec<Vec3> {
         self.engine.velocities()
     }
-    pub fn angular_velocities(&self) -> &[Vec3] {
+    pub fn angular_velocities(&self) -> Vec<Vec3> {
         self.engine.angular_velocities()
     }
     pub fn forces(&self) -> &[Vec3] {

@@ -14,6 +14,9 @@ pub struct Snapshot {
     pub positions: Vec<[f64; 3]>,
     pub velocities: Vec<[f64; 3]>,
     pub angular_velocities: Vec<[f64; 3]>,
+    /// What the leapfrog loop carries: velocities half a step before `time` (resume uses these).
+    pub half_step_velocities: Vec<[f64; 3]>,
+    pub half_step_angular_velocities: Vec<[f64; 3]>,
     pub forces: Vec<[f64; 3]>,
     pub torques: Vec<[f64; 3]>,
     /// Neighbour-list reference positions and pairs, so the next rebuild happens when it would have.
