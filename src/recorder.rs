@@ -37,7 +37,11 @@ impl Observer for Recorder {
     }
 
     fn frame(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
-        let pack = |v: &[Vec3]| v.iter().flat_map(|x| [x[0] as f32, x[1] as f32, x[2] as f32]).collect::<Vec<f32>>();
+        let pack = |v: &[Vec3]| {
+            v.iter()
+                .flat_map(|x| [x[0] as f32, x[1] as f32, x[2] as f32])
+                .collect::<Vec<f32>>()
+        };
         let frame = msg::ParticleFrame {
             time: f.time,
             step: f.step,
@@ -49,7 +53,8 @@ impl Observer for Recorder {
             radii: Vec::new(),
             box_centre: xyz(&f.box_centre).to_vec(),
         };
-        self.writer.write_frame(&frame, xyz(&f.box_size), xyz(&f.box_centre))?;
+        self.writer
+            .write_frame(&frame, xyz(&f.box_size), xyz(&f.box_centre))?;
         Ok(())
     }
 
@@ -140,7 +145,10 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.put_rows("velocity", &s.velocities);
     m.put_rows("angular_velocity", &s.angular_velocities);
     m.put_rows("half_step_velocity", &s.half_step_velocities);
-    m.put_rows("half_step_angular_velocity", &s.half_step_angular_velocities);
+    m.put_rows(
+        "half_step_angular_velocity",
+        &s.half_step_angular_velocities,
+    );
     m.put_rows("force", &s.forces);
     m.put_rows("torque", &s.torques);
     m.put_rows("reference_position", &s.reference);
@@ -158,17 +166,39 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.scalars.insert("max_overlap".into(), s.max_overlap);
     m.counters.insert("list_builds".into(), s.list_builds);
     m.counters.insert("contacts".into(), s.contacts as u64);
-    m.counters.insert("wall_contacts".into(), s.wall_contacts as u64);
+    m.counters
+        .insert("wall_contacts".into(), s.wall_contacts as u64);
     m
 }
 
 pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
-    let rows3 = |name: &str| m.rows::<3>(name).map(|r| r.to_vec()).ok_or_else(|| format!("snapshot lacks '{name}'"));
-    let rows4 = |name: &str| m.rows::<4>(name).map(|r| r.to_vec()).ok_or_else(|| format!("snapshot lacks '{name}'"));
-    let scalar = |name: &str| m.scalars.get(name).copied().ok_or_else(|| format!("snapshot lacks '{name}'"));
-    let counter = |name: &str| m.counters.get(name).copied().ok_or_else(|| format!("snapshot lacks '{name}'"));
+    let rows3 = |name: &str| {
+        m.rows::<3>(name)
+            .map(|r| r.to_vec())
+            .ok_or_else(|| format!("snapshot lacks '{name}'"))
+    };
+    let rows4 = |name: &str| {
+        m.rows::<4>(name)
+            .map(|r| r.to_vec())
+            .ok_or_else(|| format!("snapshot lacks '{name}'"))
+    };
+    let scalar = |name: &str| {
+        m.scalars
+            .get(name)
+            .copied()
+            .ok_or_else(|| format!("snapshot lacks '{name}'"))
+    };
+    let counter = |name: &str| {
+        m.counters
+            .get(name)
+            .copied()
+            .ok_or_else(|| format!("snapshot lacks '{name}'"))
+    };
     let mut acc = Accumulators::default();
-    let v: Vec<f64> = ACCUMULATORS.iter().map(|n| scalar(n)).collect::<Result<_, _>>()?;
+    let v: Vec<f64> = ACCUMULATORS
+        .iter()
+        .map(|n| scalar(n))
+        .collect::<Result<_, _>>()?;
     [
         acc.wall_work,
         acc.dissipated_normal,
@@ -179,8 +209,12 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         acc.pending_sliding,
         acc.initial_energy,
     ] = [v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]];
-    acc.impulse = *rows3("impulse")?.first().ok_or("snapshot 'impulse' is empty")?;
-    acc.wall_force = *rows3("wall_force")?.first().ok_or("snapshot 'wall_force' is empty")?;
+    acc.impulse = *rows3("impulse")?
+        .first()
+        .ok_or("snapshot 'impulse' is empty")?;
+    acc.wall_force = *rows3("wall_force")?
+        .first()
+        .ok_or("snapshot 'wall_force' is empty")?;
     let pairs = m
         .uint_rows::<2>("pairs")
         .ok_or("snapshot lacks 'pairs'")?
@@ -216,22 +250,48 @@ pub fn metadata(sim: &Simulation, resumed_from: Option<&str>) -> BTreeMap<String
     let s = sim.scene();
     let c = sim.constants();
     let mut m = BTreeMap::new();
-    m.insert("program".into(), format!("gdamp {}", env!("CARGO_PKG_VERSION")));
+    m.insert(
+        "program".into(),
+        format!("gdamp {}", env!("CARGO_PKG_VERSION")),
+    );
     m.insert("scene".into(), s.to_toml());
     m.insert("seed".into(), s.seed.to_string());
     m.insert("dt".into(), format!("{:e}", c.dt));
     m.insert("model".into(), s.contact.model.name().into());
-    m.insert("tangential".into(), if s.material.friction > 0.0 { "history" } else { "none" }.into());
-    m.insert("dissipative_constant_particle".into(), format!("{:e}", c.contacts.particle.dissipative_constant));
-    m.insert("dissipative_constant_wall".into(), format!("{:e}", c.contacts.wall.dissipative_constant));
-    m.insert("reference_velocity".into(), format!("{:e}", c.contacts.reference_velocity));
+    m.insert(
+        "tangential".into(),
+        if s.material.friction > 0.0 {
+            "history"
+        } else {
+            "none"
+        }
+        .into(),
+    );
+    m.insert(
+        "dissipative_constant_particle".into(),
+        format!("{:e}", c.contacts.particle.dissipative_constant),
+    );
+    m.insert(
+        "dissipative_constant_wall".into(),
+        format!("{:e}", c.contacts.wall.dissipative_constant),
+    );
+    m.insert(
+        "reference_velocity".into(),
+        format!("{:e}", c.contacts.reference_velocity),
+    );
     m.insert("hertz_time".into(), format!("{:e}", c.hertz_time));
-    m.insert("dt_over_hertz_time".into(), format!("{:e}", c.dt_over_hertz_time));
+    m.insert(
+        "dt_over_hertz_time".into(),
+        format!("{:e}", c.dt_over_hertz_time),
+    );
     m.insert("steps_per_period".into(), format!("{}", c.steps_per_period));
     m.insert("particle_mass".into(), format!("{:e}", c.particle_mass));
     m.insert("total_mass".into(), format!("{:e}", s.total_mass()));
     m.insert("e_max".into(), format!("{:e}", c.e_max));
-    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
     m.insert("start_unix_time".into(), now.to_string());
     if let Some(from) = resumed_from {
         m.insert("resumed_from".into(), from.into());

@@ -34,13 +34,26 @@ pub fn main(args: Args) -> CliResult {
     };
     let scene = sim.scene().clone();
     let periods = args.periods.unwrap_or(scene.time.periods);
-    let output = args.output.clone().unwrap_or_else(|| default_output(&scene, args.resume.as_ref()));
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&scene, args.resume.as_ref()));
     if output.exists() && !args.force {
-        return Err(format!("{} exists; choose another -o FILE or pass --force to overwrite it", output.display()).into());
+        return Err(format!(
+            "{} exists; choose another -o FILE or pass --force to overwrite it",
+            output.display()
+        )
+        .into());
     }
     let writer = LogWriter::create(&output, WriterOptions::default())?;
-    let mut recorder = Recorder { writer, periods: Vec::new(), progress: progress_bar(&sim, periods) };
-    recorder.writer.write_metadata(&metadata(&sim, resumed_from.as_deref()))?;
+    let mut recorder = Recorder {
+        writer,
+        periods: Vec::new(),
+        progress: progress_bar(&sim, periods),
+    };
+    recorder
+        .writer
+        .write_metadata(&metadata(&sim, resumed_from.as_deref()))?;
     let c = sim.constants();
     eprintln!(
         "{}: {} particles, {} model, dt = {:.3e} s (dt/tau_H = {:.4}), {periods} periods -> {}",
@@ -57,7 +70,11 @@ pub fn main(args: Args) -> CliResult {
     if let Some(bar) = recorder.progress.take() {
         bar.finish_and_clear();
     }
-    let Recorder { writer, periods: done, .. } = recorder;
+    let Recorder {
+        writer,
+        periods: done,
+        ..
+    } = recorder;
     // keep what was recorded even when the run failed
     let stats = writer.finish()?;
     let wall = started.elapsed().as_secs_f64();
@@ -79,24 +96,39 @@ fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
     }
     let reader = LogReader::open(log)?;
     if let Some(r) = reader.recovery() {
-        eprintln!("warning: {} is incomplete; resuming from the last snapshot it holds ({r:?})", log.display());
+        eprintln!(
+            "warning: {} is incomplete; resuming from the last snapshot it holds ({r:?})",
+            log.display()
+        );
     }
     let text = reader
         .metadata()
         .and_then(|m| m.get("scene"))
-        .ok_or_else(|| format!("{} has no gdamp scene metadata; it was not written by gdamp run", log.display()))?;
+        .ok_or_else(|| {
+            format!(
+                "{} has no gdamp scene metadata; it was not written by gdamp run",
+                log.display()
+            )
+        })?;
     let scene = Scene::from_toml(text)?;
-    let snapshot = reader
-        .last_snapshot()?
-        .ok_or_else(|| format!("{} holds no snapshot to resume from (output.snapshots_per_period = 0?)", log.display()))?;
-    let snapshot = snapshot_from_message(&snapshot).map_err(|e| format!("{}: {e}", log.display()))?;
+    let snapshot = reader.last_snapshot()?.ok_or_else(|| {
+        format!(
+            "{} holds no snapshot to resume from (output.snapshots_per_period = 0?)",
+            log.display()
+        )
+    })?;
+    let snapshot =
+        snapshot_from_message(&snapshot).map_err(|e| format!("{}: {e}", log.display()))?;
     Ok(Simulation::resume(&scene, &snapshot)?)
 }
 
 fn default_output(scene: &Scene, resumed: Option<&PathBuf>) -> PathBuf {
     match resumed {
         Some(log) => {
-            let stem = log.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| scene.name.clone());
+            let stem = log
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| scene.name.clone());
             log.with_file_name(format!("{stem}-continued.mcap"))
         }
         None => PathBuf::from(format!("{}.mcap", scene.name)),
@@ -114,10 +146,13 @@ fn progress_bar(sim: &Simulation, periods: u32) -> Option<indicatif::ProgressBar
         "{bar:30} period {msg} | {human_pos}/{human_len} steps | {per_sec} | ETA {eta}",
     )
     .expect("static template");
-    bar.set_style(style.with_key("msg", move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-        let step = s.pos() as f64;
-        let _ = write!(w, "{:.2} (t = {:.4} s)", step / spp, step * dt);
-    }));
+    bar.set_style(style.with_key(
+        "msg",
+        move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let step = s.pos() as f64;
+            let _ = write!(w, "{:.2} (t = {:.4} s)", step / spp, step * dt);
+        },
+    ));
     Some(bar)
 }
 
@@ -125,9 +160,15 @@ fn print_periods(periods: &[gdamp_sim::observer::PeriodSummary]) {
     if periods.is_empty() {
         return;
     }
-    println!("{:>6} {:>10} {:>10} {:>12} {:>10}", "period", "t_start", "t_end", "E_diss [J]", "eta");
+    println!(
+        "{:>6} {:>10} {:>10} {:>12} {:>10}",
+        "period", "t_start", "t_end", "E_diss [J]", "eta"
+    );
     for p in periods {
-        println!("{:>6} {:>10.4} {:>10.4} {:>12.5e} {:>10.4}", p.index, p.t_start, p.t_end, p.work, p.efficiency);
+        println!(
+            "{:>6} {:>10.4} {:>10.4} {:>12.5e} {:>10.4}",
+            p.index, p.t_start, p.t_end, p.work, p.efficiency
+        );
     }
     let tail = &periods[periods.len() / 2..];
     let mean = tail.iter().map(|p| p.efficiency).sum::<f64>() / tail.len() as f64;
