@@ -1,19 +1,55 @@
 //! The bridge between the engine's observer calls and the MCAP log: sim types in, log messages out.
 
 use std::collections::BTreeMap;
+use std::io::Write as _;
 
 use gdamp_record::{messages as msg, LogWriter};
 use gdamp_sim::energy::{Accumulators, EnergySample};
-use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, WallSample};
+use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, Sampling, WallSample};
 use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::{Simulation, Vec3};
 
-/// Writes everything the engine reports to a log; flushes at every period end so a kill
-/// loses at most one period.
+/// Writes everything the engine reports to a log; flushes at every period end (after the
+/// period's snapshot, if one is due) so a kill loses at most one period.
 pub struct Recorder {
     pub writer: LogWriter,
     pub periods: Vec<PeriodSummary>,
     pub progress: Option<indicatif::ProgressBar>,
+    /// Print a line on stderr once a period is flushed to the log (runs without a progress bar).
+    pub report_periods: bool,
+    snapshot_every_periods: u32,
+    /// A period whose snapshot is due: flushed and reported with it.
+    unflushed: Option<PeriodSummary>,
+}
+
+impl Recorder {
+    /// Records to `writer` what the engine reports on `sampling`'s grid.
+    pub fn new(writer: LogWriter, sampling: &Sampling) -> Recorder {
+        Recorder {
+            writer,
+            periods: Vec::new(),
+            progress: None,
+            report_periods: false,
+            snapshot_every_periods: sampling.snapshot_every_periods,
+            unflushed: None,
+        }
+    }
+
+    /// Ends the current chunk: everything so far survives a kill. Then says so.
+    fn flush(&mut self, p: &PeriodSummary) -> Result<(), ObserverError> {
+        self.writer.flush()?;
+        if self.report_periods {
+            // stderr may be gone (a closed pipe): the run goes on regardless
+            let _ = writeln!(
+                std::io::stderr(),
+                "period {} ends at t = {} s: eta {:.4} (flushed to the log)",
+                p.index,
+                p.t_end,
+                p.efficiency
+            );
+        }
+        Ok(())
+    }
 }
 
 fn xyz(v: &Vec3) -> [f64; 3] {
@@ -75,14 +111,22 @@ impl Observer for Recorder {
             efficiency: p.efficiency,
         })?;
         self.periods.push(*p);
-        Ok(())
+        // the engine takes the snapshot of a period right after its summary
+        let every = self.snapshot_every_periods;
+        if every > 0 && (p.index + 1) % every == 0 {
+            self.unflushed = Some(*p);
+            Ok(())
+        } else {
+            self.flush(p)
+        }
     }
 
     fn snapshot(&mut self, s: &Snapshot) -> Result<(), ObserverError> {
         self.writer.write_snapshot(&snapshot_message(s))?;
-        // a period ended: make everything so far survive a kill
-        self.writer.flush()?;
-        Ok(())
+        match self.unflushed.take() {
+            Some(p) => self.flush(&p),
+            None => Ok(self.writer.flush()?),
+        }
     }
 
     fn progress(&mut self, step: u64, end: u64) {

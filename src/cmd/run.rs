@@ -46,11 +46,11 @@ pub fn main(args: Args) -> CliResult {
         .into());
     }
     let writer = LogWriter::create(&output, WriterOptions::default())?;
-    let mut recorder = Recorder {
-        writer,
-        periods: Vec::new(),
-        progress: progress_bar(&sim, periods),
-    };
+    let sampling = sim.sampling();
+    let mut recorder = Recorder::new(writer, &sampling);
+    recorder.progress = progress_bar(&sim, periods);
+    // without a progress bar (stderr not a terminal), a line per period flushed to the log
+    recorder.report_periods = recorder.progress.is_none();
     recorder
         .writer
         .write_metadata(&metadata(&sim, resumed_from.as_deref()))?;
@@ -65,7 +65,6 @@ pub fn main(args: Args) -> CliResult {
         output.display()
     );
     let started = std::time::Instant::now();
-    let sampling = sim.sampling();
     let outcome = sim.run_periods(periods as u64, &sampling, &mut recorder);
     if let Some(bar) = recorder.progress.take() {
         bar.finish_and_clear();
@@ -97,7 +96,7 @@ fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
     let reader = LogReader::open(log)?;
     if let Some(r) = reader.recovery() {
         eprintln!(
-            "warning: {} is incomplete; resuming from the last snapshot it holds ({r:?})",
+            "warning: {} is incomplete; resuming from the last snapshot it holds; {r}",
             log.display()
         );
     }
