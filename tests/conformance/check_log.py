@@ -6,7 +6,11 @@ packages (PyPI), which know nothing of gdamp but the protobuf schemas embedded i
 
 INFO_JSON is the output of `gdamp info --json LOG` (our reader's view). Every channel is decoded
 here; message counts, first and last log times, the metadata and a few field values must agree
-with it. Exits 1 with one line per mismatch, 2 on bad usage or an unreadable file.
+with it. The Foxglove channels are checked as the 3D panel reads them: on /foxglove/scene the box
+is one cube of the container's size (from the scene in the metadata) in frame `box`, the
+granulate one sphere per particle, of its diameter, at its /particles position, in frame `world`;
+/tf moves `box` in `world` with the drive (along its axis, by 2A). Exits 1 with one line per
+mismatch, 2 on bad usage or an unreadable file.
 
 Requires: pip install mcap mcap-protobuf-support
 """
@@ -83,6 +87,116 @@ def read_log(path, complete):
         except Exception as e:  # a truncated log ends with an error after its last chunk
             print(f"check_log: the log breaks off: {type(e).__name__}: {e} (expected for an incomplete log)")
     return header, messages, metadata
+
+
+def scene_of(metadata):
+    """The run's scene (a dict) from the `gdamp` metadata record, or None."""
+    text = metadata.get("gdamp", {}).get("scene")
+    if text is None:
+        return None
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        try:
+            import tomli as tomllib
+        except ImportError:
+            print("check_log: no tomllib (Python < 3.11) and no tomli: scene-based checks skipped")
+            return None
+    return tomllib.loads(text)
+
+
+def stamp_ns(ts):
+    return ts.seconds * 1_000_000_000 + ts.nanos
+
+
+def check_foxglove(c, frames, scenes, tfs, scene):
+    """What Foxglove's 3D panel needs to show a moving damper: per frame a SceneUpdate with the box
+    (a cube of the container's size, locked to frame `box`) and the granulate (one sphere per
+    particle at its position, of its diameter, in frame `world`), and a `world` -> `box`
+    FrameTransform that moves the box with the drive."""
+    frame_at = {t: p for t, p in frames}
+    size = scene["container"]["size"] if scene else None
+    radius = scene["particles"]["radius"] if scene else None
+    identity = lambda q: (q.x, q.y, q.z, q.w) == (0, 0, 0, 1)
+    problems = []
+    for t, s in scenes:
+        frame = frame_at.get(t)
+        if frame is None:
+            problems.append(f"scene at {t} ns has no /particles frame at that time")
+            break
+        ids = sorted(e.id for e in s.entities)
+        if ids != ["box", "granulate"] or s.deletions:
+            problems.append(f"at {t} ns: entities {ids}, {len(s.deletions)} deletions")
+            break
+        box = next(e for e in s.entities if e.id == "box")
+        grains = next(e for e in s.entities if e.id == "granulate")
+        if any(stamp_ns(e.timestamp) != t for e in s.entities):
+            problems.append(f"at {t} ns: entity timestamps {[stamp_ns(e.timestamp) for e in s.entities]}")
+            break
+        if (box.frame_id, box.frame_locked, grains.frame_id) != ("box", True, "world"):
+            problems.append(f"at {t} ns: box in '{box.frame_id}' (locked {box.frame_locked}), granulate in '{grains.frame_id}'")
+            break
+        if len(box.cubes) != 1 or box.spheres or grains.cubes or grains.lines:
+            problems.append(f"at {t} ns: box has {len(box.cubes)} cubes and {len(box.spheres)} spheres")
+            break
+        cube = box.cubes[0]
+        cube_size = [cube.size.x, cube.size.y, cube.size.z]
+        p = cube.pose.position
+        if (p.x, p.y, p.z) != (0, 0, 0) or not identity(cube.pose.orientation) or not 0 < cube.color.a < 1:
+            problems.append(f"at {t} ns: cube pose {p} or colour {cube.color} (the box centred in its frame, translucent)")
+            break
+        if size is not None and cube_size != size:
+            problems.append(f"at {t} ns: box cube {cube_size}, container size {size}")
+            break
+        points = [(q.x, q.y, q.z) for line in box.lines for q in line.points]
+        half = [x / 2 for x in cube_size]
+        corners = all(abs(abs(v) - h) < 1e-12 * max(half) for q in points for v, h in zip(q, half))
+        if len(points) != 24 or len(set(points)) != 8 or not corners:
+            problems.append(f"at {t} ns: box edges: {len(points)} points, {len(set(points))} corners")
+            break
+        if len(grains.spheres) != frame.count:
+            problems.append(f"at {t} ns: {len(grains.spheres)} spheres for {frame.count} particles")
+            break
+        d = 2 * (radius if radius is not None else frame.radius)
+        bad = [k for k, g in enumerate(grains.spheres)
+               if not all(math.isclose(x, d, rel_tol=1e-6) for x in (g.size.x, g.size.y, g.size.z))]
+        if bad:
+            g = grains.spheres[bad[0]].size
+            problems.append(f"at {t} ns: sphere {bad[0]} is {g.x} x {g.y} x {g.z}, particle diameter {d}")
+            break
+        bad = [k for k, g in enumerate(grains.spheres)
+               if (g.pose.position.x, g.pose.position.y, g.pose.position.z) != tuple(frame.positions[3 * k:3 * k + 3])
+               or not identity(g.pose.orientation)]
+        if bad:
+            problems.append(f"at {t} ns: sphere {bad[0]} is not at particle {bad[0]}'s position")
+            break
+    c.true("/foxglove/scene: box cube of the container size in frame box, one sphere of the particle diameter per particle, at its position", not problems, "; ".join(problems))
+    c.true("/foxglove/scene present for the frames", bool(scenes) or not frames, "no scene messages")
+
+    problems = []
+    for t, tf in tfs:
+        if (tf.parent_frame_id, tf.child_frame_id) != ("world", "box"):
+            problems.append(f"at {t} ns: {tf.parent_frame_id} -> {tf.child_frame_id}")
+            break
+        frame = frame_at.get(t)
+        tr = [tf.translation.x, tf.translation.y, tf.translation.z]
+        if stamp_ns(tf.timestamp) != t or not identity(tf.rotation) or frame is None or tr != list(frame.box_centre):
+            problems.append(f"at {t} ns: stamp {stamp_ns(tf.timestamp)}, translation {tr}, frame box centre {frame and list(frame.box_centre)}")
+            break
+    c.true("/tf: world -> box at the box centre of every frame", not problems, "; ".join(problems))
+    if scene and len(tfs) > 1:
+        # The box moves along the drive axis only, by x(t) = A sin(w t): over a whole period of
+        # frames the sampled travel is 2A (to within the sampling).
+        axis = "xyz".index(scene["drive"]["axis"])
+        a = scene["drive"]["amplitude"]
+        along = [[tf.translation.x, tf.translation.y, tf.translation.z][axis] for _, tf in tfs]
+        across = {tuple(v for i, v in enumerate([tf.translation.x, tf.translation.y, tf.translation.z]) if i != axis) for _, tf in tfs}
+        span_s = (tfs[-1][0] - tfs[0][0]) * 1e-9
+        travel = max(along) - min(along)
+        full = span_s * scene["drive"]["frequency"] >= 1
+        c.true("/tf: the box moves along the drive axis only, by 2A over a period",
+               len(across) == 1 and travel <= 2 * a * (1 + 1e-9) and (not full or travel >= 2 * a * 0.99),
+               f"travel {travel} m along {scene['drive']['axis']} (2A = {2 * a} m), {len(across)} positions across")
 
 
 def main(argv):
@@ -168,25 +282,7 @@ def main(argv):
         # float32 in the log; the JSON prints its shortest decimal form.
         as_f32 = lambda x: struct.unpack("f", struct.pack("f", x))[0]
         c.eq("particle radius (float32)", as_f32(last["frame"]["radius"]), as_f32(p.radius))
-    counts_at = {t: p.count for t, p in frames}
-    for t, s in msgs("/foxglove/scene"):
-        spheres = sum(len(e.spheres) for e in s.entities)
-        if counts_at.get(t) != spheres:
-            c.true("/foxglove/scene spheres", False, f"at {t} ns: {spheres} spheres, frame has {counts_at.get(t)}")
-            break
-        d = s.entities[[e.id for e in s.entities].index("granulate")].spheres[0].size.x
-        frame = next(p for tt, p in frames if tt == t)
-        if not math.isclose(d, 2 * frame.radius, rel_tol=1e-6):
-            c.true("/foxglove/scene sphere diameter", False, f"{d} vs radius {frame.radius}")
-            break
-    else:
-        c.true("/foxglove/scene spheres match /particles", True)
-    for t, tf in msgs("/tf"):
-        if (tf.parent_frame_id, tf.child_frame_id) != ("world", "box"):
-            c.true("/tf frames", False, f"{tf.parent_frame_id} -> {tf.child_frame_id}")
-            break
-    else:
-        c.true("/tf frames world -> box", True)
+    check_foxglove(c, frames, msgs("/foxglove/scene"), msgs("/tf"), scene_of(metadata))
 
     # /period and /snapshot.
     periods = msgs("/period")
