@@ -201,6 +201,7 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.put_rows("face_force", &s.face_force);
     m.put_rows("impulse", &[s.accumulators.impulse]);
     m.put_rows("wall_force", &[s.accumulators.wall_force]);
+    m.put_rows("box_reference", &[s.box_reference]);
     let pairs: Vec<[u64; 2]> = s.pairs.iter().map(|p| [p[0] as u64, p[1] as u64]).collect();
     m.put_uint_rows("pairs", &pairs);
     for (name, v) in ACCUMULATORS.iter().zip(accumulator_values(&s.accumulators)) {
@@ -208,6 +209,8 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     }
     m.scalars.insert("dt".into(), s.dt);
     m.scalars.insert("max_overlap".into(), s.max_overlap);
+    m.scalars
+        .insert("displacement_bound".into(), s.displacement_bound);
     m.counters.insert("list_builds".into(), s.list_builds);
     m.counters.insert("contacts".into(), s.contacts as u64);
     m.counters
@@ -282,6 +285,10 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         wall_history: rows4("wall_history")?,
         accumulators: acc,
         list_builds: counter("list_builds")?,
+        displacement_bound: scalar("displacement_bound")?,
+        box_reference: *rows3("box_reference")?
+            .first()
+            .ok_or("snapshot 'box_reference' is empty")?,
         face_force: rows3("face_force")?,
         contacts: counter("contacts")? as u32,
         wall_contacts: counter("wall_contacts")? as u32,

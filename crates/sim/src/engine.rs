@@ -35,6 +35,19 @@ pub struct Constants {
     pub e_max: f64,
 }
 
+// Vec3 is nalgebra's #[repr(C)] [f64; 3]: a slice of them is a slice of 3n f64.
+const _: () = assert!(std::mem::size_of::<Vec3>() == 3 * std::mem::size_of::<f64>());
+
+fn flat(v: &[Vec3]) -> &[f64] {
+    // SAFETY: Vec3 is a repr(C) array of three f64 with no padding (asserted above).
+    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f64, 3 * v.len()) }
+}
+
+fn flat_mut(v: &mut [Vec3]) -> &mut [f64] {
+    // SAFETY: as in `flat`; the borrow is exclusive.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 3 * v.len()) }
+}
+
 /// Marks a wall as the second body of a contact.
 const WALL: u32 = u32::MAX;
 
@@ -73,10 +86,15 @@ struct Engine<N: NormalLaw, T: TangentialLaw> {
     angular_velocities: Vec<Vec3>,
     forces: Vec<Vec3>,
     torques: Vec<Vec3>,
-    /// Velocities predicted at the force evaluation (half-step plus half a kick of the old force):
-    /// velocity-dependent damping then sees v(t), not v(t - dt/2), which halves the restitution error.
-    predicted: Vec<Vec3>,
-    predicted_spin: Vec<Vec3>,
+    /// Where the coming force evaluation accumulates; swapped with `forces` after it.
+    next_forces: Vec<Vec3>,
+    next_torques: Vec<Vec3>,
+    /// Particles within a radius plus a skin of a wall when the lists were built: the wall loop's work list.
+    near_wall: Vec<u32>,
+    /// Box centre when the lists were built.
+    box_reference: Vec3,
+    /// Upper bound of any particle's displacement since the list was built (sum of top speeds x dt).
+    displacement_bound: f64,
     list: PairList,
     active: Vec<Dissipative>,
     wall_history: Vec<History>,
@@ -112,8 +130,11 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             step: 0,
             forces: vec![Vec3::zeros(); n],
             torques: vec![Vec3::zeros(); n],
-            predicted: Vec::new(),
-            predicted_spin: Vec::new(),
+            next_forces: vec![Vec3::zeros(); n],
+            next_torques: vec![Vec3::zeros(); n],
+            near_wall: Vec::new(),
+            box_reference: Vec3::zeros(),
+            displacement_bound: 0.0,
             positions: state.positions,
             velocities: if state.velocities.is_empty() { vec![Vec3::zeros(); n] } else { state.velocities },
             angular_velocities: if state.angular_velocities.is_empty() {
@@ -134,11 +155,9 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             scene,
             constants,
         };
-        engine.predicted = engine.velocities.clone();
-        engine.predicted_spin = engine.angular_velocities.clone();
         engine.rebuild_list();
         let weight = engine.gravity * engine.mass;
-        engine.forces.iter_mut().for_each(|f| *f = weight);
+        engine.next_forces.iter_mut().for_each(|f| *f = weight);
         let wall_force = engine.compute_forces(0.0);
         // from full-step to half-step velocities
         let (kick, spin) = (0.5 * engine.constants.dt / engine.mass, 0.5 * engine.constants.dt / engine.inertia);
@@ -157,10 +176,26 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.step as f64 * self.constants.dt
     }
 
+    /// Rebuilds the pair list and the list of particles within a radius plus a skin of a wall.
     fn rebuild_list(&mut self) {
-        let t = self.time();
-        let lo = self.drive.centre(t) - self.drive.half;
+        let centre = self.drive.centre(self.time());
+        let lo = centre - self.drive.half;
         self.list.rebuild(&self.positions, &lo, &(self.drive.half * 2.0));
+        self.box_reference = centre;
+        self.displacement_bound = 0.0;
+        self.find_near_wall();
+    }
+
+    fn find_near_wall(&mut self) {
+        let inner = self.drive.half - Vec3::repeat(self.radius + self.list.skin);
+        let centre = self.box_reference;
+        self.near_wall.clear();
+        for (i, x) in self.list.reference.iter().enumerate() {
+            let rel = x - centre;
+            if rel[0].abs() > inner[0] || rel[1].abs() > inner[1] || rel[2].abs() > inner[2] {
+                self.near_wall.push(i as u32);
+            }
+        }
     }
 
     /// One velocity-Verlet step, in leapfrog form: kick by the whole step, drift, new forces.
@@ -168,34 +203,44 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let dt = self.constants.dt;
         let kick = 0.5 * dt / self.mass;
         let spin = 0.5 * dt / self.inertia;
-        let weight = self.gravity * self.mass;
-        let limit = 0.25 * self.list.skin * self.list.skin;
         let n = self.positions.len();
-        let (x, v, f) = (&mut self.positions[..n], &mut self.velocities[..n], &mut self.forces[..n]);
-        let (p, reference) = (&mut self.predicted[..n], &self.list.reference[..n]);
-        // largest squared displacement since the list was built, without a branch in the loop
-        let mut moved = 0.0_f64;
-        for i in 0..n {
-            let half_kick = f[i] * kick;
-            v[i] += half_kick * 2.0;
-            x[i] += v[i] * dt;
-            p[i] = v[i] + half_kick;
-            f[i] = weight;
-            moved = moved.max((x[i] - reference[i]).norm_squared());
+        // kick, drift and reset as flat f64 loops, which the compiler vectorises
+        let top_component;
+        {
+            let (x, v, f) = (flat_mut(&mut self.positions), flat_mut(&mut self.velocities), flat(&self.forces));
+            top_component = kernels::kick_drift(x, v, f, 2.0 * kick, dt);
         }
-        let stale = moved > limit;
+        let weight = self.gravity * self.mass;
+        if weight == Vec3::zeros() {
+            flat_mut(&mut self.next_forces).fill(0.0);
+        } else {
+            self.next_forces.fill(weight);
+        }
         if T::ENABLED {
-            let (w, tq, ps) = (&mut self.angular_velocities[..n], &mut self.torques[..n], &mut self.predicted_spin[..n]);
-            for i in 0..n {
-                let half_spin = tq[i] * spin;
-                w[i] += half_spin * 2.0;
-                ps[i] = w[i] + half_spin;
-                tq[i] = Vec3::zeros();
-            }
+            kernels::kick(flat_mut(&mut self.angular_velocities), flat(&self.torques), 2.0 * spin);
+            flat_mut(&mut self.next_torques).fill(0.0);
         }
         self.step += 1;
-        if stale {
+        // Rebuild the lists once some particle, or the box, may have moved half the skin since
+        // they were built: a speed bound (|v| <= sqrt(3) max |v_k|) says when to measure, the
+        // measurement decides. Particles then never move more than a skin relative to the box.
+        self.displacement_bound += 3f64.sqrt() * top_component * dt;
+        let half_skin = 0.5 * self.list.skin;
+        if (self.drive.centre(self.time()) - self.box_reference).norm() > half_skin {
             self.rebuild_list();
+        } else if self.displacement_bound > half_skin {
+            let moved = self
+                .positions
+                .iter()
+                .zip(&self.list.reference)
+                .map(|(p, r)| (p - r).norm_squared())
+                .fold(0.0, f64::max)
+                .sqrt();
+            if moved > half_skin || self.list.reference.len() != n {
+                self.rebuild_list();
+            } else {
+                self.displacement_bound = moved;
+            }
         }
         let t = self.time();
         let wall_force = self.compute_forces(t);
@@ -273,8 +318,10 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         acc.pending_sliding = after[2];
     }
 
-    /// Forces and torques at time t from positions and predicted velocities; fills `active` with
-    /// this step's contacts. Returns the total force of the walls on the granulate.
+    /// Forces and torques at time t from positions and predicted velocities, accumulated onto
+    /// `next_forces` (which hold the weight) and then swapped in; fills `active` with this step's
+    /// contacts. Only particles in `near_wall` are tested against the walls. Returns the total
+    /// force of the walls on the granulate.
     fn compute_forces(&mut self, t: f64) -> Vec3 {
         let dt = self.constants.dt;
         let r = self.radius;
@@ -283,7 +330,13 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let contact2 = 4.0 * r * r;
         let mut contacts = 0u32;
         let mut max_overlap = self.max_overlap;
-        let (pos, vel, omega) = (&self.positions, &self.predicted, &self.predicted_spin);
+        let (pos, vel, omega) = (&self.positions, &self.velocities, &self.angular_velocities);
+        let (old_f, old_t) = (&self.forces, &self.torques);
+        let (kick, spin) = (0.5 * dt / self.mass, 0.5 * dt / self.inertia);
+        // velocity predicted at this force evaluation, v(n-1/2) + F(n-1) dt/2m: damping then sees
+        // v(t), not v(t - dt/2), which cuts the restitution error four- to fivefold
+        let predict = |i: usize| vel[i] + old_f[i] * kick;
+        let predict_spin = |i: usize| omega[i] + old_t[i] * spin;
         for (k, &[i, j]) in self.list.pairs.iter().enumerate() {
             let (iu, ju) = (i as usize, j as usize);
             let d = pos[iu] - pos[ju];
@@ -301,7 +354,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             let xi = 2.0 * r - dist;
             max_overlap = max_overlap.max(xi);
             contacts += 1;
-            let v_rel = vel[iu] - vel[ju];
+            let v_rel = predict(iu) - predict(ju);
             let xi_dot = -v_rel.dot(&n);
             let normal = self.normal_pair.force(xi, xi_dot);
             let mut f = n * normal.total;
@@ -309,7 +362,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             if T::ENABLED {
                 // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n
                 contact.arm = 0.5 * dist;
-                let v_c = v_rel - (omega[iu] + omega[ju]).cross(&n) * contact.arm;
+                let v_c = v_rel - (predict_spin(iu) + predict_spin(ju)).cross(&n) * contact.arm;
                 let v_t = v_c - n * v_c.dot(&n);
                 let out = self.tangential_pair.force(xi, normal.total, &n, &v_t, dt, &mut self.list.history[k]);
                 Self::book_stored_change(&mut self.acc, &out);
@@ -317,12 +370,12 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                 contact.sliding = out.sliding;
                 f += out.force;
                 let torque = n.cross(&out.force) * (-contact.arm);
-                self.torques[iu] += torque;
-                self.torques[ju] += torque;
+                self.next_torques[iu] += torque;
+                self.next_torques[ju] += torque;
             }
             self.active.push(contact);
-            self.forces[iu] += f;
-            self.forces[ju] -= f;
+            self.next_forces[iu] += f;
+            self.next_forces[ju] -= f;
         }
         // walls: each particle against the faces it can reach
         let centre = self.drive.centre(t);
@@ -330,14 +383,9 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let half = self.drive.half;
         self.face_force = [Vec3::zeros(); FACES];
         let mut wall_contacts = 0u32;
-        // a particle deeper inside than this on every axis touches no wall
-        let inner = half - Vec3::repeat(r);
-        for i in 0..pos.len() {
+        for &i in &self.near_wall {
+            let i = i as usize;
             let rel = pos[i] - centre;
-            let near = rel[0].abs() > inner[0] || rel[1].abs() > inner[1] || rel[2].abs() > inner[2];
-            if !near && (!T::ENABLED || self.wall_touch[i] == 0) {
-                continue;
-            }
             for face in 0..FACES {
                 let axis = face / 2;
                 let gap = if face % 2 == 0 { rel[axis] + half[axis] } else { half[axis] - rel[axis] };
@@ -356,7 +404,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                 max_overlap = max_overlap.max(xi);
                 wall_contacts += 1;
                 let n = face_normal(face);
-                let v_rel = vel[i] - wall_velocity;
+                let v_rel = predict(i) - wall_velocity;
                 let xi_dot = -v_rel.dot(&n);
                 let normal = self.normal_wall.force(xi, xi_dot);
                 let mut f = n * normal.total;
@@ -364,7 +412,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                     Dissipative { i: i as u32, j: WALL, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
                 if T::ENABLED {
                     contact.arm = gap;
-                    let v_c = v_rel - omega[i].cross(&n) * contact.arm;
+                    let v_c = v_rel - predict_spin(i).cross(&n) * contact.arm;
                     let v_t = v_c - n * v_c.dot(&n);
                     let h = &mut self.wall_history[FACES * i + face];
                     let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, dt, h);
@@ -373,16 +421,18 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                     contact.tangential = out.force;
                     contact.sliding = out.sliding;
                     f += out.force;
-                    self.torques[i] += n.cross(&out.force) * (-contact.arm);
+                    self.next_torques[i] += n.cross(&out.force) * (-contact.arm);
                 }
                 self.active.push(contact);
-                self.forces[i] += f;
+                self.next_forces[i] += f;
                 self.face_force[face] += f;
             }
         }
         self.contacts = contacts;
         self.wall_contacts = wall_contacts;
         self.max_overlap = max_overlap;
+        std::mem::swap(&mut self.forces, &mut self.next_forces);
+        std::mem::swap(&mut self.torques, &mut self.next_torques);
         self.face_force.iter().sum()
     }
 
@@ -526,6 +576,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             wall_history: pack_history(&self.wall_history),
             accumulators: self.acc,
             list_builds: self.list.builds,
+            displacement_bound: self.displacement_bound,
+            box_reference: [self.box_reference[0], self.box_reference[1], self.box_reference[2]],
             face_force: self.face_force.iter().map(|f| [f[0], f[1], f[2]]).collect(),
             contacts: self.contacts,
             wall_contacts: self.wall_contacts,
@@ -544,6 +596,9 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.list.pairs = s.pairs.clone();
         self.list.history = unpack_history(&s.pair_history);
         self.list.builds = s.list_builds;
+        self.displacement_bound = s.displacement_bound;
+        self.box_reference = Vec3::from(s.box_reference);
+        self.find_near_wall();
         self.wall_history = unpack_history(&s.wall_history);
         self.wall_touch = vec![0; self.positions.len()];
         for (k, h) in self.wall_history.iter().enumerate() {
@@ -888,5 +943,71 @@ impl Simulation {
     }
     pub fn list_builds(&self) -> u64 {
         self.engine.list_builds()
+    }
+}
+
+/// The per-particle streaming loops, compiled twice: for the baseline target and for AVX2 (no
+/// FMA, so both give the same bits), picked at run time.
+mod kernels {
+    #[inline(always)]
+    fn kick_drift_body(x: &mut [f64], v: &mut [f64], f: &[f64], kick: f64, dt: f64) -> f64 {
+        let n = v.len();
+        let (x, f) = (&mut x[..n], &f[..n]);
+        for k in 0..n {
+            v[k] += f[k] * kick;
+            x[k] += v[k] * dt;
+        }
+        // four independent maxima so the reduction vectorises too
+        let mut top = [0.0_f64; 4];
+        for chunk in v.chunks_exact(4) {
+            for j in 0..4 {
+                let a = chunk[j].abs();
+                top[j] = if a > top[j] { a } else { top[j] };
+            }
+        }
+        for a in v.chunks_exact(4).remainder() {
+            top[0] = top[0].max(a.abs());
+        }
+        top[0].max(top[1]).max(top[2]).max(top[3])
+    }
+
+    #[inline(always)]
+    fn kick_body(v: &mut [f64], f: &[f64], kick: f64) {
+        let f = &f[..v.len()];
+        for k in 0..v.len() {
+            v[k] += f[k] * kick;
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn kick_drift_avx2(x: &mut [f64], v: &mut [f64], f: &[f64], kick: f64, dt: f64) -> f64 {
+        kick_drift_body(x, v, f, kick, dt)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn kick_avx2(v: &mut [f64], f: &[f64], kick: f64) {
+        kick_body(v, f, kick)
+    }
+
+    /// v += f kick; x += v dt; returns max |v_k|.
+    pub fn kick_drift(x: &mut [f64], v: &mut [f64], f: &[f64], kick: f64, dt: f64) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { kick_drift_avx2(x, v, f, kick, dt) };
+        }
+        kick_drift_body(x, v, f, kick, dt)
+    }
+
+    /// v += f kick.
+    pub fn kick(v: &mut [f64], f: &[f64], kick: f64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { kick_avx2(v, f, kick) };
+        }
+        kick_body(v, f, kick)
     }
 }

@@ -28,6 +28,10 @@ pub struct Snapshot {
     pub wall_history: Vec<[f64; 4]>,
     pub accumulators: Accumulators,
     pub list_builds: u64,
+    /// Bound on displacement since the last list build (decides the next rebuild).
+    pub displacement_bound: f64,
+    /// Box centre at the last list build.
+    pub box_reference: [f64; 3],
     /// Wall-side results of the snapshot's step (per face force, contact counts, largest overlap since the last energy sample).
     pub face_force: Vec<[f64; 3]>,
     pub contacts: u32,

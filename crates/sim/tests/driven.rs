@@ -162,6 +162,30 @@ fn neighbour_list_finds_every_contact_over_a_long_run() {
 }
 
 #[test]
+fn wall_contacts_equal_brute_force_over_a_long_run() {
+    // the wall loop only visits particles listed near a wall at the last rebuild
+    let s = scene(&["time.dt=2e-7"]);
+    let mut sim = Simulation::new(&s).unwrap();
+    let (r, half) = (s.particles.radius, 0.5 * s.container.size[0]);
+    let mut seen = 0;
+    for _ in 0..100 {
+        sim.steps(5_000).unwrap();
+        let box_x = s.drive.amplitude * (s.omega() * sim.time()).sin();
+        let brute = sim
+            .positions()
+            .iter()
+            .map(|p| {
+                let rel = [p[0] - box_x, p[1], p[2]];
+                rel.iter().map(|x| (x + half < r) as u32 + (half - x < r) as u32).sum::<u32>()
+            })
+            .sum::<u32>();
+        assert_eq!(sim.energy().wall_contacts, brute, "at step {}", sim.step_index());
+        seen += brute;
+    }
+    assert!(seen > 0, "no wall contact was ever checked");
+}
+
+#[test]
 fn same_seed_gives_bit_identical_states() {
     let s = scene(&["time.dt=2e-7"]);
     let run = || {
