@@ -436,3 +436,65 @@ fn damaged_and_foreign_files_get_clear_errors_not_panics() {
     let err = fails(&["info", s(&std::env::temp_dir())]);
     assert!(err.contains("cannot read"), "{err}");
 }
+
+#[test]
+fn bench_record_reports_the_overhead_and_log_size_per_period() {
+    let out = stdout(&[
+        "bench",
+        &fixture("small-fast.toml"),
+        "--form-periods",
+        "0",
+        "--steps",
+        "1000",
+        "--repeat",
+        "2",
+        "--record",
+        "--json",
+    ]);
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    for key in [
+        "us_per_step",
+        "particle_steps_per_s",
+        "contacts_at_end",
+        "listed_pairs",
+    ] {
+        assert!(r.get(key).is_some(), "bench lost its field {key}: {r}");
+    }
+    let rec = &r["record"];
+    assert_eq!(rec["periods"], 1);
+    assert_eq!(rec["steps"], 100_000, "one period of small-fast: {rec}");
+    // small-fast's rates: 500 wall samples, 20 frames (each with /tf and /foxglove/scene),
+    // 50 energy samples per period and the samples at t = 0, a summary and a snapshot
+    assert_eq!(rec["messages"], 501 + 3 * 21 + 51 + 2);
+    assert_eq!(rec["t_plain_all"].as_array().unwrap().len(), 2);
+    let ratio = rec["record_overhead"].as_f64().unwrap();
+    let t = |k: &str| rec[k].as_f64().unwrap();
+    assert!(
+        (ratio - (t("t_recorded") / t("t_plain") - 1.0)).abs() < 1e-12,
+        "{rec}"
+    );
+    assert!(
+        t("t_in_recorder") > 0.0 && t("t_in_recorder") < t("t_recorded_wall"),
+        "{rec}"
+    );
+    let per_period = t("bytes_per_period");
+    assert!(per_period > 50e3 && per_period < 1e6, "{rec}");
+    assert_eq!(per_period, t("log_bytes"));
+    let text = stdout(&[
+        "bench",
+        &fixture("small-fast.toml"),
+        "--form-periods",
+        "0",
+        "--steps",
+        "1000",
+        "--repeat",
+        "1",
+        "--record",
+    ]);
+    assert!(
+        text.contains("gdamp_us_per_step=")
+            && text.contains("record_overhead=")
+            && text.contains("bytes_per_period="),
+        "{text}"
+    );
+}
