@@ -1,0 +1,348 @@
+//! The whole analysis of one recording: pure functions from recorded data to a report.
+
+use serde::Serialize;
+
+use crate::fit::{fit_harmonics, HarmonicFit};
+use crate::load::Recording;
+use crate::periods::{periods, Period, HARMONICS};
+use crate::quasi::{
+    self, optimum_amplitude, packed_layer_thickness, ModelEta, RANDOM_LOOSE_PACKING,
+};
+use crate::regime::{classify, Classification, Features};
+use crate::steady::{detect, Steady};
+
+/// Quantile of the per-frame slab thickness taken as the packed layer (the most compact
+/// frames, robust to a single odd frame).
+pub const LAYER_QUANTILE: f64 = 0.10;
+
+/// Phase lock of the wall impulse: |sum dJ_i exp(i phi_i)| / sum |dJ_i| over the sample
+/// intervals in `steps`, dJ_i the exact drive-axis impulse of interval i and phi_i the drive phase
+/// of its middle. A lump's impacts on the two walls come half a period apart with opposite
+/// signs, so they add up: near 1 when the impulse arrives at fixed phases, near 0 when it is
+/// spread over the period (a gas).
+pub fn impulse_phase_lock(rec: &Recording, from_step: u64, to_step: u64) -> f64 {
+    let w = &rec.wall;
+    let omega = rec.params.scene.omega();
+    let lo = w.step.partition_point(|&s| s < from_step);
+    let hi = w.step.partition_point(|&s| s <= to_step);
+    let (mut re, mut im, mut total) = (0.0f64, 0.0f64, 0.0f64);
+    for i in lo..hi.saturating_sub(1) {
+        let d = w.impulse[i + 1] - w.impulse[i];
+        let phase = omega * 0.5 * (w.time[i] + w.time[i + 1]);
+        re += d * phase.cos();
+        im += d * phase.sin();
+        total += d.abs();
+    }
+    if total > 0.0 {
+        re.hypot(im) / total
+    } else {
+        f64::NAN
+    }
+}
+
+/// The run as the log describes it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    pub name: String,
+    pub axis: String,
+    pub amplitude: f64,
+    pub frequency: f64,
+    pub box_size: [f64; 3],
+    pub particles: usize,
+    pub radius: f64,
+    pub restitution: f64,
+    pub friction: f64,
+    pub total_mass: f64,
+    pub e_max: f64,
+    pub dt: f64,
+    pub steps_per_period: f64,
+    pub wall_samples: usize,
+    pub frames: usize,
+    pub energy_samples: usize,
+}
+
+/// The analysis against the engine's own /period numbers.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EngineCheck {
+    pub periods_compared: usize,
+    /// Largest |eta - eta_engine|.
+    pub max_eta_difference: f64,
+    /// |E_max - the metadata's e_max| / E_max.
+    pub e_max_relative_difference: Option<f64>,
+}
+
+/// The quasi-particle model against the run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct QuasiParticle {
+    /// Thickness of the layer measured from the frames, m: per frame the thinnest slab along the
+    /// drive axis that holds 95% of the grains (scaled to all, plus a diameter); of the steady
+    /// frames, the 10% quantile (the most compact moments).
+    pub layer_thickness: f64,
+    /// Solid fraction of that layer: grain volume / (thickness * cross-section).
+    pub layer_solid_fraction: f64,
+    /// Where `gap_length` comes from: "frames" (box length - measured layer, in a
+    /// collect-and-collide run) or "packing estimate" (box length - the layer the grains make at
+    /// the default random-packing fraction, when no lump forms).
+    pub gap_source: String,
+    /// L_g = box length - layer thickness, m.
+    pub gap_length: f64,
+    /// A_0 = L_g / pi, m.
+    pub a0: f64,
+    pub amplitude: f64,
+    pub amplitude_over_a0: f64,
+    pub applicable: bool,
+    /// The model's eta at the run's amplitude; null when not applicable.
+    pub eta_model: Option<f64>,
+    pub collision_phase: Option<f64>,
+    /// Why the model does not apply (null when it does).
+    pub reason: Option<String>,
+    /// Measured steady eta.
+    pub eta_measured: Option<f64>,
+    /// eta_measured - eta_model.
+    pub eta_difference: Option<f64>,
+    /// Range of the centre of mass relative to the box over the steady periods, m: the distance a
+    /// packed lump travels, so a second measure of L_g in collect-and-collide.
+    pub com_range: Option<f64>,
+    /// The gap from the grains' volume at the default random-packing fraction 0.60, m.
+    pub gap_packing_estimate: f64,
+    pub notes: Vec<String>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Analysis {
+    pub log: String,
+    pub complete: bool,
+    pub warnings: Vec<String>,
+    pub run: RunSummary,
+    pub periods: Vec<Period>,
+    pub steady: Option<Steady>,
+    /// First steady period's index.
+    pub steady_from: Option<u32>,
+    pub eta_mean: Option<f64>,
+    pub eta_std: Option<f64>,
+    pub eta_stderr: Option<f64>,
+    /// Mean over the steady periods of eta from the sampled power (the coarse log's figure).
+    pub eta_sampled_mean: Option<f64>,
+    /// Centre of mass relative to the box, fitted over all steady frames.
+    pub com_fit: Option<HarmonicFit>,
+    pub regime: String,
+    pub regime_confidence: f64,
+    pub regime_features: Features,
+    pub classification: Classification,
+    pub quasi_particle: QuasiParticle,
+    pub engine_check: EngineCheck,
+}
+
+/// The q-quantile (0..1) of `x` (sorted copy, nearest rank).
+fn quantile(x: &[f64], q: f64) -> Option<f64> {
+    if x.is_empty() {
+        return None;
+    }
+    let mut v = x.to_vec();
+    v.sort_unstable_by(f64::total_cmp);
+    let i = ((q * (v.len() - 1) as f64).round() as usize).min(v.len() - 1);
+    Some(v[i])
+}
+
+fn mean(x: impl Iterator<Item = f64>) -> Option<f64> {
+    let (s, n) = x.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    (n > 0).then(|| s / n as f64)
+}
+
+/// Analyses a recording.
+pub fn analyse(rec: &Recording) -> Analysis {
+    let p = &rec.params;
+    let s = &p.scene;
+    let mut warnings = rec.warnings.clone();
+    let periods = periods(rec);
+    if periods.is_empty() {
+        warnings.push(format!(
+            "the log holds no whole drive period of /wall samples (last sample at step {}, a period is {} steps)",
+            rec.wall.step.last().copied().unwrap_or(0),
+            p.steps_per_period
+        ));
+    }
+    if periods.iter().any(|q| !q.work_exact) {
+        warnings.push(
+            "some period boundaries fall between /wall samples (wall samples per period do not divide the steps \
+             per period): their work is interpolated between neighbouring samples"
+                .into(),
+        );
+    }
+    if !rec.complete {
+        if let Some(last) = periods.last() {
+            warnings.push(format!(
+                "incomplete log: analysed {} whole periods, up to t = {:.6} s",
+                periods.len(),
+                last.t_end
+            ));
+        }
+    }
+    let etas: Vec<f64> = periods.iter().map(|q| q.eta).collect();
+    let steady = detect(&etas);
+    let steady_periods: &[Period] = match &steady {
+        Some(st) => &periods[st.start..],
+        None => &[],
+    };
+    let steady_from_step = steady_periods.first().map(|q| q.step_start).unwrap_or(0);
+    let steady_to_step = steady_periods
+        .last()
+        .map(|q| q.step_end)
+        .unwrap_or(u64::MAX);
+
+    // the centre of mass over all steady frames
+    let f = &rec.frames;
+    let idx: Vec<usize> = (0..f.len())
+        .filter(|&i| f.step[i] >= steady_from_step && f.step[i] < steady_to_step)
+        .collect();
+    let t: Vec<f64> = idx.iter().map(|&i| f.time[i]).collect();
+    let u: Vec<f64> = idx.iter().map(|&i| f.com_relative(s.axis, i)).collect();
+    let com_fit = fit_harmonics(&t, &u, s.omega(), HARMONICS);
+
+    // the packed layer and the gap
+    let mut notes = Vec::new();
+    let slabs: Vec<f64> = idx.iter().map(|&i| f.slab_thickness[i]).collect();
+    let slabs = if slabs.is_empty() {
+        f.slab_thickness.clone()
+    } else {
+        slabs
+    };
+    let estimate_layer = packed_layer_thickness(s, quasi::DEFAULT_PACKING);
+    let gap_packing_estimate = s.length() - estimate_layer;
+    let (layer, fraction) = match quantile(&slabs, LAYER_QUANTILE) {
+        Some(h) => (h, s.grain_volume() / (h * s.cross_section())),
+        None => {
+            notes.push("the log holds no particle frames: the layer cannot be measured".into());
+            (f64::NAN, f64::NAN)
+        }
+    };
+    let eta_mean = steady.as_ref().map(|st| st.mean);
+    let com_range = mean(steady_periods.iter().filter_map(|q| q.com_range));
+
+    // regime: the swing is measured against the gap a packed layer would leave, a value of the
+    // scene alone, so the classification does not depend on the layer measurement
+    let n_steady = steady_periods.len();
+    let features = Features {
+        com_swing: com_range.map_or(f64::NAN, |r| r / gap_packing_estimate),
+        phase_lock: com_fit.as_ref().map_or(f64::NAN, |c| c.r2),
+        com_phase_deg: com_fit
+            .as_ref()
+            .and_then(|c| c.harmonics.first())
+            .map(|h| h.phase_deg),
+        impulse_top2: mean(steady_periods.iter().map(|q| q.impulse_top2)).unwrap_or(f64::NAN),
+        impulse_phase_lock: impulse_phase_lock(rec, steady_from_step, steady_to_step),
+        impacts_per_period: mean(steady_periods.iter().map(|q| q.impacts as f64))
+            .unwrap_or(f64::NAN),
+        wall_contact_fraction: mean(steady_periods.iter().map(|q| q.wall_contact_fraction))
+            .unwrap_or(f64::NAN),
+        eta_mean: eta_mean.unwrap_or(f64::NAN),
+        eta_cv: steady.as_ref().map_or(f64::NAN, |st| {
+            if st.mean != 0.0 {
+                st.std / st.mean.abs()
+            } else {
+                f64::NAN
+            }
+        }),
+    };
+    let classification = classify(&features);
+    if n_steady < 2 {
+        warnings.push(format!(
+            "only {n_steady} steady periods: the regime and the statistics are uncertain"
+        ));
+    }
+
+    // the gap: measured where the grains travel as a lump, estimated where they do not
+    let lump = classification.regime == "collect-and-collide";
+    let (gap, gap_source) = if lump && layer.is_finite() && layer < s.length() {
+        if fraction < RANDOM_LOOSE_PACKING {
+            notes.push(format!(
+                "the lump is looser than a random packing: solid fraction {fraction:.2} (random loose packing is \
+                 {RANDOM_LOOSE_PACKING}), so its layer is thicker and its gap shorter than a packing estimate gives"
+            ));
+        }
+        (s.length() - layer, "frames".to_string())
+    } else {
+        if !lump {
+            notes.push(format!(
+                "no lump forms in a {} run: the densest slab seen ({:.2} mm, solid fraction {fraction:.2}) is no packed \
+                 layer, so the gap is the one a layer at solid fraction {} would leave",
+                classification.regime,
+                layer * 1e3,
+                quasi::DEFAULT_PACKING
+            ));
+        }
+        (gap_packing_estimate, "packing estimate".to_string())
+    };
+    let model = quasi::model_eta(gap, s.amplitude);
+    let a0 = optimum_amplitude(gap);
+
+    // against the engine
+    let diffs: Vec<f64> = periods
+        .iter()
+        .filter_map(|q| q.eta_engine.map(|e| (q.eta - e).abs()))
+        .collect();
+    let engine_check = EngineCheck {
+        periods_compared: diffs.len(),
+        max_eta_difference: diffs.iter().copied().fold(0.0, f64::max),
+        e_max_relative_difference: p.e_max_logged.map(|e| ((s.e_max() - e) / s.e_max()).abs()),
+    };
+
+    let quasi_particle = QuasiParticle {
+        layer_thickness: layer,
+        layer_solid_fraction: fraction,
+        gap_source,
+        gap_length: gap,
+        a0,
+        amplitude: s.amplitude,
+        amplitude_over_a0: s.amplitude / a0,
+        applicable: model.eta().is_some(),
+        eta_model: model.eta(),
+        collision_phase: model.phase(),
+        reason: model.reason().map(str::to_string),
+        eta_measured: eta_mean,
+        eta_difference: match (&model, eta_mean) {
+            (ModelEta::Applicable { eta, .. }, Some(m)) => Some(m - eta),
+            _ => None,
+        },
+        com_range,
+        gap_packing_estimate,
+        notes,
+    };
+    Analysis {
+        log: rec.path.clone(),
+        complete: rec.complete,
+        warnings,
+        run: RunSummary {
+            name: s.name.clone(),
+            axis: s.axis_name().into(),
+            amplitude: s.amplitude,
+            frequency: s.frequency,
+            box_size: s.box_size,
+            particles: s.count,
+            radius: s.radius,
+            restitution: s.restitution,
+            friction: s.friction,
+            total_mass: s.total_mass(),
+            e_max: s.e_max(),
+            dt: p.dt,
+            steps_per_period: p.steps_per_period,
+            wall_samples: rec.wall.len(),
+            frames: rec.frames.len(),
+            energy_samples: rec.energy.step.len(),
+        },
+        steady_from: steady_periods.first().map(|q| q.index),
+        eta_mean,
+        eta_std: steady.as_ref().map(|st| st.std),
+        eta_stderr: steady.as_ref().map(|st| st.stderr),
+        eta_sampled_mean: mean(steady_periods.iter().map(|q| q.eta_sampled)),
+        steady,
+        com_fit,
+        regime: classification.regime.clone(),
+        regime_confidence: classification.confidence,
+        regime_features: features,
+        classification,
+        quasi_particle,
+        engine_check,
+        periods,
+    }
+}

@@ -1,0 +1,43 @@
+//! gdamp-analyze: replay analysis of gdamp logs (PHYSICS.md 5-7), read through gdamp-record
+//! only, never the engine: the scene comes from the log's metadata.
+//!
+//! - [`load`]: the log into columns (/wall, reduced /particles frames, /energy, /period);
+//! - [`periods`]: per drive period: dissipation exact and from sampled power, eta, centre-of-mass
+//!   harmonics ([`fit`], least squares with faer), impacts, peak force, kinetic energy;
+//! - [`steady`]: where the transient ends (MSER), mean, std and standard error of eta;
+//! - [`regime`]: collect-and-collide, gaseous or clumped, from measured features;
+//! - [`quasi`]: the quasi-particle model (also without a log: [`quasi::predict`]);
+//! - [`analysis`]: all of it for one log; [`report`] as text;
+//! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts.
+//!
+//! ```no_run
+//! let rec = gdamp_analyze::load::read("run.mcap")?;
+//! let a = gdamp_analyze::analysis::analyse(&rec);
+//! println!("eta = {:?} ({})", a.eta_mean, a.regime);
+//! # Ok::<(), gdamp_analyze::Error>(())
+//! ```
+
+pub mod analysis;
+pub mod error;
+pub mod fit;
+pub mod load;
+pub mod params;
+pub mod periods;
+pub mod plot;
+pub mod quasi;
+pub mod regime;
+pub mod report;
+pub mod steady;
+pub mod tables;
+
+pub use analysis::{analyse, Analysis};
+pub use error::{Error, Result};
+pub use load::{read, Recording};
+pub use params::{RunParams, SceneParams};
+
+/// Reads and analyses the log at `path`.
+pub fn analyse_log(path: impl AsRef<std::path::Path>) -> Result<(Recording, Analysis)> {
+    let rec = read(path)?;
+    let a = analyse(&rec);
+    Ok((rec, a))
+}

@@ -1,0 +1,284 @@
+//! Reading a log into columns: /wall samples, per-frame reductions of /particles (the grains'
+//! positions are reduced as they stream by and not kept), /energy, the engine's /period
+//! summaries. Through gdamp-record only.
+
+use std::path::Path;
+
+use gdamp_record::{
+    EnergySample, GdampMessage, LogReader, Messages, ParticleFrame, PeriodSummary, WallSample,
+};
+
+use crate::error::{Error, Result};
+use crate::params::RunParams;
+
+/// Fraction of the grains the densest slab of a frame must hold (the rest may be strays).
+pub const SLAB_FRACTION: f64 = 0.95;
+
+/// /wall as columns; the drive-axis components where a vector is reduced to one number.
+#[derive(Clone, Debug, Default)]
+pub struct WallColumns {
+    pub step: Vec<u64>,
+    pub time: Vec<f64>,
+    /// Box displacement and velocity along the drive axis.
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    /// Force of all walls on the granulate, N.
+    pub force: Vec<[f64; 3]>,
+    /// Drive-axis force of the face at the negative / positive end of the drive axis, N.
+    pub face_minus: Vec<f64>,
+    pub face_plus: Vec<f64>,
+    /// Exact cumulative wall work since t = 0, J.
+    pub work: Vec<f64>,
+    /// Exact cumulative drive-axis impulse since t = 0, N s.
+    pub impulse: Vec<f64>,
+    pub contacts: Vec<u32>,
+}
+
+impl WallColumns {
+    pub fn len(&self) -> usize {
+        self.step.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.step.is_empty()
+    }
+    /// Index of the sample at `step`, if there is one.
+    pub fn at_step(&self, step: u64) -> Option<usize> {
+        self.step.binary_search(&step).ok()
+    }
+}
+
+/// /particles reduced to what the analysis uses, one row per frame.
+#[derive(Clone, Debug, Default)]
+pub struct FrameColumns {
+    pub step: Vec<u64>,
+    pub time: Vec<f64>,
+    /// Centre of mass of the granulate, world frame, m.
+    pub com: Vec<[f64; 3]>,
+    /// Box centre along the drive axis, world frame, m.
+    pub box_centre: Vec<f64>,
+    /// Drive-axis thickness of the thinnest slab that holds [`SLAB_FRACTION`] of the grains,
+    /// scaled to all of them and including the grains' diameter, m.
+    pub slab_thickness: Vec<f64>,
+}
+
+impl FrameColumns {
+    pub fn len(&self) -> usize {
+        self.step.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.step.is_empty()
+    }
+    /// Centre of mass relative to the box centre along the drive axis, m.
+    pub fn com_relative(&self, axis: usize, i: usize) -> f64 {
+        self.com[i][axis] - self.box_centre[i]
+    }
+}
+
+/// /energy as columns.
+#[derive(Clone, Debug, Default)]
+pub struct EnergyColumns {
+    pub step: Vec<u64>,
+    pub time: Vec<f64>,
+    /// Translational + rotational kinetic energy, J.
+    pub kinetic: Vec<f64>,
+    /// Total dissipated energy since t = 0, J.
+    pub dissipated: Vec<f64>,
+}
+
+/// Everything read from one log.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    pub path: String,
+    pub params: RunParams,
+    pub wall: WallColumns,
+    pub frames: FrameColumns,
+    pub energy: EnergyColumns,
+    /// The engine's own per-period numbers.
+    pub periods: Vec<PeriodSummary>,
+    pub complete: bool,
+    /// Problems that did not stop the analysis (a truncated log, a damaged channel).
+    pub warnings: Vec<String>,
+}
+
+/// Reads every message of one channel; a damaged channel keeps what came before the damage.
+fn read_all<T: GdampMessage>(
+    msgs: Messages<'_, T>,
+    warnings: &mut Vec<String>,
+    mut f: impl FnMut(T),
+) {
+    for m in msgs {
+        match m {
+            Ok(m) => f(m),
+            Err(e) => {
+                warnings.push(format!("{}: reading stopped at damage: {e}", T::TOPIC));
+                break;
+            }
+        }
+    }
+}
+
+/// Opens and reads the log at `path`.
+pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
+    let path = path.as_ref();
+    let log = LogReader::open(path)?;
+    let mut warnings = Vec::new();
+    if let Some(r) = log.recovery() {
+        warnings.push(format!("{}: {r}; analysing what it holds", path.display()));
+    }
+    let meta = log.metadata().ok_or_else(|| {
+        Error::Scene(format!(
+            "{} has no gdamp metadata record: it was not written by gdamp run",
+            path.display()
+        ))
+    })?;
+    let params = RunParams::from_metadata(meta)
+        .map_err(|e| Error::Scene(format!("{}: {e}", path.display())))?;
+    let axis = params.scene.axis;
+
+    let mut wall = WallColumns::default();
+    read_all(log.wall(..), &mut warnings, |w: WallSample| {
+        if w.force.len() != 3 || w.impulse.len() != 3 {
+            return;
+        }
+        if wall.step.last().is_some_and(|&s| s >= w.step) {
+            return; // keep steps strictly increasing (a repeated sample adds nothing)
+        }
+        let face = |f: usize| w.face_force.get(3 * f + axis).copied().unwrap_or(0.0);
+        wall.step.push(w.step);
+        wall.time.push(w.time);
+        wall.position.push(w.position);
+        wall.velocity.push(w.velocity);
+        wall.force.push([w.force[0], w.force[1], w.force[2]]);
+        wall.face_minus.push(face(2 * axis));
+        wall.face_plus.push(face(2 * axis + 1));
+        wall.work.push(w.work);
+        wall.impulse.push(w.impulse[axis]);
+        wall.contacts.push(w.contacts);
+    });
+
+    let mut frames = FrameColumns::default();
+    let mut scratch = Vec::new();
+    let mut bad_frames = 0usize;
+    read_all(
+        log.frames(..),
+        &mut warnings,
+        |f: ParticleFrame| match reduce_frame(&f, axis, &mut scratch) {
+            Some((com, slab)) => {
+                if frames.step.last().is_some_and(|&s| s >= f.step) {
+                    return;
+                }
+                frames.step.push(f.step);
+                frames.time.push(f.time);
+                frames.com.push(com);
+                frames
+                    .box_centre
+                    .push(f.box_centre.get(axis).copied().unwrap_or(0.0));
+                frames.slab_thickness.push(slab);
+            }
+            None => bad_frames += 1,
+        },
+    );
+    if bad_frames > 0 {
+        warnings.push(format!(
+            "/particles: {bad_frames} frames without particles or box centre were skipped"
+        ));
+    }
+
+    let mut energy = EnergyColumns::default();
+    read_all(log.energy(..), &mut warnings, |e: EnergySample| {
+        if energy.step.last().is_some_and(|&s| s >= e.step) {
+            return;
+        }
+        energy.step.push(e.step);
+        energy.time.push(e.time);
+        energy
+            .kinetic
+            .push(e.kinetic_translational + e.kinetic_rotational);
+        energy.dissipated.push(e.dissipated());
+    });
+
+    let mut periods = Vec::new();
+    read_all(log.periods(), &mut warnings, |p| periods.push(p));
+
+    if wall.is_empty() {
+        return Err(Error::TooShort(format!(
+            "{} holds no /wall samples: nothing to analyse (output.wall_per_period = 0?)",
+            path.display()
+        )));
+    }
+    Ok(Recording {
+        path: path.display().to_string(),
+        params,
+        wall,
+        frames,
+        energy,
+        periods,
+        complete: log.is_complete(),
+        warnings,
+    })
+}
+
+/// Centre of mass and densest-slab thickness of one frame (None if it has no grains or no box
+/// centre). Grains are weighted by r^3 (equal density).
+fn reduce_frame(f: &ParticleFrame, axis: usize, scratch: &mut Vec<f64>) -> Option<([f64; 3], f64)> {
+    let pos = f.positions();
+    if pos.is_empty() || f.box_centre.len() != 3 {
+        return None;
+    }
+    let mut sum = [0.0f64; 3];
+    let mut mass = 0.0f64;
+    scratch.clear();
+    let mut rmax = 0.0f64;
+    for (k, p) in pos.iter().enumerate() {
+        let r = f.radius_of(k) as f64;
+        let m = r * r * r;
+        for d in 0..3 {
+            sum[d] += m * p[d] as f64;
+        }
+        mass += m;
+        rmax = rmax.max(r);
+        scratch.push(p[axis] as f64);
+    }
+    if mass.is_nan() || mass <= 0.0 {
+        return None;
+    }
+    let com = sum.map(|s| s / mass);
+    Some((com, densest_slab(scratch, rmax)))
+}
+
+/// Thickness of the thinnest slab (along one axis) holding [`SLAB_FRACTION`] of the centres,
+/// scaled up to all of them (centres spread evenly over a layer), plus a diameter.
+pub fn densest_slab(coords: &mut [f64], radius: f64) -> f64 {
+    let n = coords.len();
+    coords.sort_unstable_by(f64::total_cmp);
+    let m = ((SLAB_FRACTION * n as f64).ceil() as usize).clamp(1, n);
+    let span = (0..=n - m)
+        .map(|j| coords[j + m - 1] - coords[j])
+        .fold(f64::INFINITY, f64::min);
+    let scale = if m > 1 {
+        (n - 1) as f64 / (m - 1) as f64
+    } else {
+        1.0
+    };
+    span * scale + 2.0 * radius
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slab_of_an_even_layer_is_its_thickness() {
+        // 200 centres spread evenly over [0, 8 mm] of grains of radius 1 mm: a 10 mm layer
+        let mut c: Vec<f64> = (0..200).map(|i| 0.008 * i as f64 / 199.0).collect();
+        let h = densest_slab(&mut c, 0.001);
+        assert!((h - 0.010).abs() < 1e-12, "{h}");
+        // the same layer plus 5 strays far away: the strays do not count
+        let mut c2: Vec<f64> = (0..200)
+            .map(|i| 0.008 * i as f64 / 199.0)
+            .chain((0..5).map(|k| 0.03 + 0.001 * k as f64))
+            .collect();
+        let h2 = densest_slab(&mut c2, 0.001);
+        assert!((h2 - 0.010).abs() < 0.001, "{h2}");
+    }
+}

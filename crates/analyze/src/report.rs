@@ -1,0 +1,233 @@
+//! `gdamp analyze` as text: a table per period and the run's verdicts.
+
+use std::fmt::Write as _;
+
+use crate::analysis::Analysis;
+use crate::quasi::Prediction;
+
+fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    v.map_or("-".into(), f)
+}
+
+/// The readable report.
+pub fn render_text(a: &Analysis) -> String {
+    let mut s = String::new();
+    let r = &a.run;
+    let _ = writeln!(
+        s,
+        "log:    {}{}",
+        a.log,
+        if a.complete { "" } else { " (INCOMPLETE)" }
+    );
+    let _ = writeln!(
+        s,
+        "run:    {}: {} grains of r = {} mm in a {} x {} x {} mm box, drive along {}: A = {} mm, f = {} Hz, e = {}, mu = {}",
+        r.name,
+        r.particles,
+        r.radius * 1e3,
+        r.box_size[0] * 1e3,
+        r.box_size[1] * 1e3,
+        r.box_size[2] * 1e3,
+        r.axis,
+        r.amplitude * 1e3,
+        r.frequency,
+        r.restitution,
+        r.friction
+    );
+    let _ = writeln!(
+        s,
+        "        M = {:.5} kg, E_max = 4 M A^2 w^2 = {:.5e} J per period, dt = {:e} s, {} steps per period",
+        r.total_mass, r.e_max, r.dt, r.steps_per_period
+    );
+    let _ = writeln!(
+        s,
+        "        {} wall samples, {} frames, {} energy samples",
+        r.wall_samples, r.frames, r.energy_samples
+    );
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "{:>6} {:>9} {:>12} {:>12} {:>8} {:>8} {:>7} {:>5} {:>10} {:>8} {:>7} {:>6} {:>11}",
+        "period",
+        "t_end",
+        "E_diss [J]",
+        "sampled [J]",
+        "eta",
+        "eta_smp",
+        "impacts",
+        "top2",
+        "F_peak [N]",
+        "com [mm]",
+        "phase",
+        "R2",
+        "KE [J]"
+    );
+    let steady_from = a.steady_from.unwrap_or(u32::MAX);
+    for p in &a.periods {
+        let _ = writeln!(
+            s,
+            "{:>5}{} {:>9.4} {:>12.5e} {:>12.5e} {:>8.4} {:>8.4} {:>7} {:>5.2} {:>10.4e} {:>8} {:>7} {:>6} {:>11}",
+            p.index,
+            if p.index >= steady_from { "*" } else { " " },
+            p.t_end,
+            p.work,
+            p.work_sampled,
+            p.eta,
+            p.eta_sampled,
+            p.impacts,
+            p.impulse_top2,
+            p.peak_force,
+            opt(p.com_amplitude(1), |v| format!("{:.3}", v * 1e3)),
+            opt(p.com_phase(1), |v| format!("{v:.0}")),
+            opt(p.com.as_ref().map(|c| c.r2), |v| format!("{v:.3}")),
+            opt(p.kinetic_mean, |v| format!("{v:.4e}")),
+        );
+    }
+    let _ = writeln!(s, "(* steady; com: fundamental amplitude of the centre of mass relative to the box, phase against the box displacement in degrees)");
+    let _ = writeln!(s);
+    match &a.steady {
+        Some(st) => {
+            let _ = writeln!(
+                s,
+                "steady: from period {} ({} periods; {})",
+                a.steady_from.map_or("-".into(), |v| v.to_string()),
+                st.count,
+                st.method
+            );
+            let _ = writeln!(
+                s,
+                "eta:    {:.4} +- {:.4} (standard error), std {:.4}; from sampled power: {}",
+                st.mean,
+                st.stderr,
+                st.std,
+                opt(a.eta_sampled_mean, |v| format!("{v:.4}"))
+            );
+        }
+        None => {
+            let _ = writeln!(s, "eta:    no whole period to average");
+        }
+    }
+    if let Some(c) = &a.com_fit {
+        let h: Vec<String> = c
+            .harmonics
+            .iter()
+            .map(|h| {
+                format!(
+                    "{}w: {:.3} mm at {:.0} deg",
+                    h.order,
+                    h.amplitude * 1e3,
+                    h.phase_deg
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "com:    mean {:.3} mm, {} (R2 {:.3}, {} frames)",
+            c.mean * 1e3,
+            h.join(", "),
+            c.r2,
+            c.samples
+        );
+    }
+    let f = &a.regime_features;
+    let _ = writeln!(
+        s,
+        "regime: {} (confidence {:.2})",
+        a.regime, a.regime_confidence
+    );
+    let _ = writeln!(
+        s,
+        "        com swing / L_g {:.3}, phase lock R2 {:.3}, impulse phase lock {:.3} (top-2 impacts {:.3}, {:.1} impacts per period), wall contact {:.3} of samples, eta cv {:.3}",
+        f.com_swing, f.phase_lock, f.impulse_phase_lock, f.impulse_top2, f.impacts_per_period, f.wall_contact_fraction, f.eta_cv
+    );
+    let q = &a.quasi_particle;
+    let _ = writeln!(
+        s,
+        "quasi-particle: layer {:.3} mm (solid fraction {:.3}), L_g = {:.3} mm ({}), A_0 = L_g/pi = {:.3} mm, A/A_0 = {:.3}",
+        q.layer_thickness * 1e3,
+        q.layer_solid_fraction,
+        q.gap_length * 1e3,
+        q.gap_source,
+        q.a0 * 1e3,
+        q.amplitude_over_a0
+    );
+    match (q.eta_model, &q.reason) {
+        (Some(m), _) => {
+            let _ = writeln!(
+                s,
+                "        eta_model = {m:.4} (collision phase {:.1} deg); measured - model = {}",
+                q.collision_phase.unwrap_or(f64::NAN).to_degrees(),
+                opt(q.eta_difference, |v| format!("{v:+.4}"))
+            );
+        }
+        (None, Some(reason)) => {
+            let _ = writeln!(s, "        eta_model: not applicable: {reason}");
+        }
+        (None, None) => {}
+    }
+    if let (Some(r), "frames") = (q.com_range, q.gap_source.as_str()) {
+        let _ = writeln!(
+            s,
+            "        centre-of-mass range {:.3} mm (the lump's travel: a second measure of L_g)",
+            r * 1e3
+        );
+    }
+    for n in &q.notes {
+        let _ = writeln!(s, "        note: {n}");
+    }
+    let e = &a.engine_check;
+    let _ = writeln!(
+        s,
+        "engine: {} periods compared with /period, largest |eta - engine| = {:.3e}{}",
+        e.periods_compared,
+        e.max_eta_difference,
+        opt(e.e_max_relative_difference, |v| format!(
+            ", E_max relative difference {v:.1e}"
+        ))
+    );
+    for w in &a.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
+/// `gdamp predict` as text.
+pub fn render_prediction(name: &str, p: &Prediction) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "scene:  {name}: A = {} mm, box length {} mm along the drive",
+        p.amplitude * 1e3,
+        p.box_length * 1e3
+    );
+    let _ = writeln!(
+        s,
+        "layer:  {:.3} mm, from the {}",
+        p.layer_thickness * 1e3,
+        p.layer_source
+    );
+    let _ = writeln!(
+        s,
+        "gap:    L_g = {:.3} mm, A_0 = L_g/pi = {:.3} mm, A/A_0 = {:.3}: {}",
+        p.gap_length * 1e3,
+        p.a0 * 1e3,
+        p.amplitude_over_a0,
+        p.regime
+    );
+    match (p.eta_model, &p.reason) {
+        (Some(e), _) => {
+            let _ = writeln!(
+                s,
+                "eta:    {e:.4} (collision phase {:.1} deg); {} at random loose packing, {} at random close packing",
+                p.collision_phase.unwrap_or(f64::NAN).to_degrees(),
+                opt(p.eta_model_loose, |v| format!("{v:.4}")),
+                opt(p.eta_model_close, |v| format!("{v:.4}")),
+            );
+        }
+        (None, Some(r)) => {
+            let _ = writeln!(s, "eta:    not applicable: {r}");
+        }
+        (None, None) => {}
+    }
+    s
+}
