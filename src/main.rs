@@ -26,6 +26,10 @@ enum Command {
     Info(cmd::info::Args),
     /// Print the fully resolved scene (defaults filled in) as TOML.
     Scene(cmd::scene::Args),
+    /// Analyse a log: eta per period, steady state, regime, quasi-particle model; tables, charts.
+    Analyze(cmd::analyze::Args),
+    /// The quasi-particle model's eta for a scene, without simulating.
+    Predict(cmd::predict::Args),
 }
 
 fn main() {
@@ -36,6 +40,8 @@ fn main() {
         Command::Bench(a) => cmd::bench::main(a),
         Command::Info(a) => cmd::info::main(a),
         Command::Scene(a) => cmd::scene::main(a),
+        Command::Analyze(a) => cmd::analyze::main(a),
+        Command::Predict(a) => cmd::predict::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -1,7 +1,9 @@
 //! One module per command.
 
+pub mod analyze;
 pub mod bench;
 pub mod collide;
 pub mod info;
+pub mod predict;
 pub mod run;
 pub mod scene;
