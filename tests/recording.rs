@@ -353,6 +353,28 @@ fn info_text_names_every_channel_with_its_count_span_and_scene() {
         "the scene is shown: {text}"
     );
     assert!(text.contains("particles: 100 (radius 0.002 m)"), "{text}");
+
+    // a reader that stops early (`gdamp info LOG | head`) is no error
+    for json in [false, true] {
+        let mut args = vec!["info", s(&log)];
+        if json {
+            args.push("--json");
+        }
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gdamp"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            out.status.success() && stderr.is_empty(),
+            "gdamp {args:?} into a closed pipe: {}: {stderr}",
+            out.status
+        );
+    }
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! `gdamp info`: what a log holds.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use crate::scene_args::CliResult;
@@ -15,10 +16,15 @@ pub struct Args {
 
 pub fn main(args: Args) -> CliResult {
     let info = gdamp_record::info(&args.log)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&info)?);
+    let text = if args.json {
+        serde_json::to_string_pretty(&info)? + "\n"
     } else {
-        print!("{}", gdamp_record::render_text(&info));
+        gdamp_record::render_text(&info)
+    };
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        // a reader that stopped early (`gdamp info LOG | head`) is not an error
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
     }
-    Ok(())
 }

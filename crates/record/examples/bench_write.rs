@@ -76,14 +76,14 @@ fn main() {
         "options", "us/frame", "MB/s", "bytes/frame", "us/wall", "bytes/wall"
     );
     let settings: Vec<(&str, WriterOptions)> = vec![
-        ("zstd 3, 2 MiB chunks (default)", WriterOptions::new()),
+        ("zstd 1, 2 MiB chunks (default)", WriterOptions::new()),
         (
-            "zstd 3, 8 MiB chunks",
+            "zstd 1, 8 MiB chunks",
             WriterOptions::new().chunk_size(8 << 20),
         ),
         (
-            "zstd 1, 2 MiB chunks",
-            WriterOptions::new().compression(Compression::Zstd(1)),
+            "zstd 3, 2 MiB chunks",
+            WriterOptions::new().compression(Compression::Zstd(3)),
         ),
         (
             "zstd 9, 2 MiB chunks",
@@ -94,7 +94,7 @@ fn main() {
             WriterOptions::new().compression(Compression::None),
         ),
         (
-            "zstd 3, scene every 4th frame",
+            "zstd 1, scene every 4th frame",
             WriterOptions::new().scene_every(4),
         ),
     ];
