@@ -378,6 +378,11 @@ fn a_truncated_log_is_analysed_up_to_what_it_holds() {
     for (a, b) in short.iter().zip(long) {
         assert_eq!(a["eta"], b["eta"]);
     }
+    // cut before the first period is flushed: a clear error, no panic
+    let stub = temp("stub.mcap");
+    std::fs::write(&stub, &full[..full.len() / 50]).unwrap();
+    let err = fails(&["analyze", stub.to_str().unwrap()]);
+    assert!(err.contains("stub.mcap"), "{err}");
     // the text report says it too
     let text = ok(&["analyze", cut.to_str().unwrap()]);
     assert!(

@@ -8,7 +8,7 @@
 //! - `gaseous`: neither: the centre of mass stays near the box centre or moves irregularly,
 //!   and the wall impulse comes in many small impacts.
 //!
-//! Each criterion is a logistic of its margin over a threshold; a regime's score is its
+//! A log without one whole period is `undetermined` (confidence 0). Each criterion is a logistic of its margin over a threshold; a regime's score is its
 //! weakest criterion (gaseous: one minus the stronger of the other two), and the confidence is
 //! the winner's score.
 
@@ -109,6 +109,9 @@ fn below(regime: &'static str, feature: &'static str, value: f64, (t, w): (f64, 
     }
 }
 
+/// The regime of a log without one whole period.
+pub const UNDETERMINED: &str = "undetermined";
+
 pub fn classify(f: &Features) -> Classification {
     const CC: &str = "collect-and-collide";
     const CL: &str = "clumped";
@@ -129,6 +132,20 @@ pub fn classify(f: &Features) -> Classification {
             CLUMP_CONTACT_MAX,
         ),
     ];
+    if !f.eta_mean.is_finite() {
+        // no whole period: nothing to classify
+        let scores = Scores {
+            collect_and_collide: 0.0,
+            gaseous: 0.0,
+            clumped: 0.0,
+        };
+        return Classification {
+            regime: UNDETERMINED.to_string(),
+            confidence: 0.0,
+            scores,
+            criteria,
+        };
+    }
     let score = |r: &str| {
         criteria
             .iter()
