@@ -105,6 +105,15 @@ def scene_of(metadata):
     return tomllib.loads(text)
 
 
+def scene_value(scene, path):
+    """scene[path[0]][path[1]]..., or None where the scene lacks it."""
+    for k in path:
+        if not isinstance(scene, dict) or k not in scene:
+            return None
+        scene = scene[k]
+    return scene
+
+
 def stamp_ns(ts):
     return ts.seconds * 1_000_000_000 + ts.nanos
 
@@ -115,8 +124,11 @@ def check_foxglove(c, frames, scenes, tfs, scene):
     particle at its position, of its diameter, in frame `world`), and a `world` -> `box`
     FrameTransform that moves the box with the drive."""
     frame_at = {t: p for t, p in frames}
-    size = scene["container"]["size"] if scene else None
-    radius = scene["particles"]["radius"] if scene else None
+    key = lambda *path: scene_value(scene, path)
+    size, radius = key("container", "size"), key("particles", "radius")
+    drive = [key("drive", k) for k in ("axis", "amplitude", "frequency")]
+    if None in (size, radius, *drive):
+        print("check_log: the scene in the metadata lacks container.size, particles.radius or drive.{axis,amplitude,frequency}: checks against it skipped")
     identity = lambda q: (q.x, q.y, q.z, q.w) == (0, 0, 0, 1)
     problems = []
     for t, s in scenes:
@@ -184,19 +196,19 @@ def check_foxglove(c, frames, scenes, tfs, scene):
             problems.append(f"at {t} ns: stamp {stamp_ns(tf.timestamp)}, translation {tr}, frame box centre {frame and list(frame.box_centre)}")
             break
     c.true("/tf: world -> box at the box centre of every frame", not problems, "; ".join(problems))
-    if scene and len(tfs) > 1:
+    if None not in drive and len(tfs) > 1:
         # The box moves along the drive axis only, by x(t) = A sin(w t): over a whole period of
         # frames the sampled travel is 2A (to within the sampling).
-        axis = "xyz".index(scene["drive"]["axis"])
-        a = scene["drive"]["amplitude"]
+        axis_name, a, frequency = drive
+        axis = "xyz".index(axis_name)
         along = [[tf.translation.x, tf.translation.y, tf.translation.z][axis] for _, tf in tfs]
         across = {tuple(v for i, v in enumerate([tf.translation.x, tf.translation.y, tf.translation.z]) if i != axis) for _, tf in tfs}
         span_s = (tfs[-1][0] - tfs[0][0]) * 1e-9
         travel = max(along) - min(along)
-        full = span_s * scene["drive"]["frequency"] >= 1
+        full = span_s * frequency >= 1
         c.true("/tf: the box moves along the drive axis only, by 2A over a period",
                len(across) == 1 and travel <= 2 * a * (1 + 1e-9) and (not full or travel >= 2 * a * 0.99),
-               f"travel {travel} m along {scene['drive']['axis']} (2A = {2 * a} m), {len(across)} positions across")
+               f"travel {travel} m along {axis_name} (2A = {2 * a} m), {len(across)} positions across")
 
 
 def main(argv):
