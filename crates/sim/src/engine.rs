@@ -66,6 +66,180 @@ struct Dissipative {
     sliding: bool,
 }
 
+
+/// Scenes with at least this many particles take the parallel pair path (chosen by size only,
+/// so a scene's results never depend on the machine's thread count).
+pub const PARALLEL_PARTICLES: usize = 8192;
+/// Pairs per parallel work item: fixed, so partial sums are always formed the same way.
+const PAIR_CHUNK: usize = 4096;
+/// f64 values per parallel work item of the streaming passes.
+const PARTICLE_CHUNK: usize = 3 * 8192;
+
+/// Borrowed particle state one force evaluation reads.
+struct Kinematics<'a> {
+    positions: &'a [Vec3],
+    /// Half-step velocities v(n-1/2) and spins.
+    velocities: &'a [Vec3],
+    spins: &'a [Vec3],
+    /// Forces and torques of the previous evaluation (for the predicted velocity).
+    forces: &'a [Vec3],
+    torques: &'a [Vec3],
+}
+
+/// Counts and energy a force evaluation books besides the forces.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    contacts: u32,
+    max_overlap: f64,
+    /// Energy booked as dissipated by tangential damping and by sliding (spring energy lost on
+    /// release, minus energy the springs took in).
+    tangential: f64,
+    sliding: f64,
+}
+
+impl Tally {
+    fn absorb(&mut self, o: &Tally) {
+        self.contacts += o.contacts;
+        self.max_overlap = self.max_overlap.max(o.max_overlap);
+        self.tangential += o.tangential;
+        self.sliding += o.sliding;
+    }
+
+    /// Energy a tangential spring takes in is not dissipated: book it out of the class it would land in.
+    #[inline(always)]
+    fn stored(&mut self, out: &crate::contact::TangentialOutcome) {
+        if out.sliding {
+            self.sliding -= out.stored_change;
+        } else {
+            self.tangential -= out.stored_change;
+        }
+    }
+}
+
+/// One contact's force on body i (minus on j), the torque on each, and its dissipative record.
+struct ContactForce {
+    force: Vec3,
+    torque: Vec3,
+    contact: Dissipative,
+}
+
+/// The contact laws and constants of a step: what the per-contact functions need, by value.
+#[derive(Clone, Copy)]
+struct Kernel<N: NormalLaw, T: TangentialLaw> {
+    normal_pair: N,
+    normal_wall: N,
+    tangential_pair: T,
+    tangential_wall: T,
+    radius: f64,
+    half: Vec3,
+    dt: f64,
+    kick: f64,
+    spin: f64,
+}
+
+impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
+    // velocity predicted at this force evaluation, v(n-1/2) + F(n-1) dt/2m: damping then sees
+    // v(t), not v(t - dt/2), which cuts the restitution error four- to fivefold
+    #[inline(always)]
+    fn predict(&self, s: &Kinematics, i: usize) -> Vec3 {
+        s.velocities[i] + s.forces[i] * self.kick
+    }
+
+    #[inline(always)]
+    fn predict_spin(&self, s: &Kinematics, i: usize) -> Vec3 {
+        s.spins[i] + s.torques[i] * self.spin
+    }
+
+    /// The contact of listed pair (i, j), or None (its history released) when apart.
+    #[inline(always)]
+    fn pair(&self, i: u32, j: u32, s: &Kinematics, history: &mut History, tally: &mut Tally) -> Option<ContactForce> {
+        let (iu, ju) = (i as usize, j as usize);
+        let r = self.radius;
+        let d = s.positions[iu] - s.positions[ju];
+        let dist2 = d.norm_squared();
+        if dist2 >= 4.0 * r * r {
+            if T::ENABLED && *history != History::default() {
+                // the spring's energy is lost when the contact opens
+                tally.tangential += history.energy;
+                *history = History::default();
+            }
+            return None;
+        }
+        let dist = dist2.sqrt();
+        let n = d / dist;
+        let xi = 2.0 * r - dist;
+        tally.max_overlap = tally.max_overlap.max(xi);
+        tally.contacts += 1;
+        let v_rel = self.predict(s, iu) - self.predict(s, ju);
+        let xi_dot = -v_rel.dot(&n);
+        let normal = self.normal_pair.force(xi, xi_dot);
+        let mut force = n * normal.total;
+        let mut torque = Vec3::zeros();
+        let mut contact = Dissipative { i, j, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
+        if T::ENABLED {
+            // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n
+            contact.arm = 0.5 * dist;
+            let v_c = v_rel - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * contact.arm;
+            let v_t = v_c - n * v_c.dot(&n);
+            let out = self.tangential_pair.force(xi, normal.total, &n, &v_t, self.dt, history);
+            tally.stored(&out);
+            contact.tangential = out.force;
+            contact.sliding = out.sliding;
+            force += out.force;
+            torque = n.cross(&out.force) * (-contact.arm);
+        }
+        Some(ContactForce { force, torque, contact })
+    }
+
+    /// The contact of particle i with `face` (rel: its position relative to the box centre), or
+    /// None (a live history released) when apart.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn wall(
+        &self,
+        i: usize,
+        face: usize,
+        rel: &Vec3,
+        wall_velocity: &Vec3,
+        s: &Kinematics,
+        history: Option<&mut History>,
+        live: bool,
+        tally: &mut Tally,
+    ) -> Option<ContactForce> {
+        let axis = face / 2;
+        let gap = if face % 2 == 0 { rel[axis] + self.half[axis] } else { self.half[axis] - rel[axis] };
+        let xi = self.radius - gap;
+        if xi <= 0.0 {
+            if let (true, Some(h)) = (live, history) {
+                // the spring's energy is lost when the contact opens
+                tally.tangential += h.energy;
+                *h = History::default();
+            }
+            return None;
+        }
+        tally.max_overlap = tally.max_overlap.max(xi);
+        let n = face_normal(face);
+        let v_rel = self.predict(s, i) - wall_velocity;
+        let xi_dot = -v_rel.dot(&n);
+        let normal = self.normal_wall.force(xi, xi_dot);
+        let mut force = n * normal.total;
+        let mut torque = Vec3::zeros();
+        let mut contact = Dissipative { i: i as u32, j: WALL, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
+        if let (true, Some(h)) = (T::ENABLED, history) {
+            contact.arm = gap;
+            let v_c = v_rel - self.predict_spin(s, i).cross(&n) * contact.arm;
+            let v_t = v_c - n * v_c.dot(&n);
+            let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, self.dt, h);
+            tally.stored(&out);
+            contact.tangential = out.force;
+            contact.sliding = out.sliding;
+            force += out.force;
+            torque = n.cross(&out.force) * (-contact.arm);
+        }
+        Some(ContactForce { force, torque, contact })
+    }
+}
+
 struct Engine<N: NormalLaw, T: TangentialLaw> {
     scene: Scene,
     constants: Constants,
@@ -91,6 +265,8 @@ struct Engine<N: NormalLaw, T: TangentialLaw> {
     next_torques: Vec<Vec3>,
     /// Particles within a radius plus a skin of a wall when the lists were built: the wall loop's work list.
     near_wall: Vec<u32>,
+    /// Per-pair force and torque of the parallel path.
+    pair_slots: Vec<(Vec3, Vec3)>,
     /// Box centre when the lists were built.
     box_reference: Vec3,
     /// Upper bound of any particle's displacement since the list was built (sum of top speeds x dt).
@@ -133,6 +309,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             next_forces: vec![Vec3::zeros(); n],
             next_torques: vec![Vec3::zeros(); n],
             near_wall: Vec::new(),
+            pair_slots: Vec::new(),
             box_reference: Vec3::zeros(),
             displacement_bound: 0.0,
             positions: state.positions,
@@ -181,6 +358,9 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let centre = self.drive.centre(self.time());
         let lo = centre - self.drive.half;
         self.list.rebuild(&self.positions, &lo, &(self.drive.half * 2.0));
+        if self.positions.len() >= PARALLEL_PARTICLES {
+            self.list.build_incidence(self.positions.len());
+        }
         self.box_reference = centre;
         self.displacement_bound = 0.0;
         self.find_near_wall();
@@ -208,17 +388,32 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let top_component;
         {
             let (x, v, f) = (flat_mut(&mut self.positions), flat_mut(&mut self.velocities), flat(&self.forces));
-            top_component = kernels::kick_drift(x, v, f, 2.0 * kick, dt);
+            top_component = if n >= PARALLEL_PARTICLES {
+                use rayon::prelude::*;
+                x.par_chunks_mut(PARTICLE_CHUNK)
+                    .zip(v.par_chunks_mut(PARTICLE_CHUNK))
+                    .zip(f.par_chunks(PARTICLE_CHUNK))
+                    .map(|((x, v), f)| kernels::kick_drift(x, v, f, 2.0 * kick, dt))
+                    .reduce(|| 0.0, f64::max)
+            } else {
+                kernels::kick_drift(x, v, f, 2.0 * kick, dt)
+            };
         }
         let weight = self.gravity * self.mass;
-        if weight == Vec3::zeros() {
-            flat_mut(&mut self.next_forces).fill(0.0);
-        } else {
-            self.next_forces.fill(weight);
+        let parallel = n >= PARALLEL_PARTICLES;
+        // the parallel path's gather writes every force, so needs no reset
+        if !parallel {
+            if weight == Vec3::zeros() {
+                flat_mut(&mut self.next_forces).fill(0.0);
+            } else {
+                self.next_forces.fill(weight);
+            }
         }
         if T::ENABLED {
             kernels::kick(flat_mut(&mut self.angular_velocities), flat(&self.torques), 2.0 * spin);
-            flat_mut(&mut self.next_torques).fill(0.0);
+            if !parallel {
+                flat_mut(&mut self.next_torques).fill(0.0);
+            }
         }
         self.step += 1;
         // Rebuild the lists once some particle, or the box, may have moved half the skin since
@@ -323,126 +518,144 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     /// contacts. Only particles in `near_wall` are tested against the walls. Returns the total
     /// force of the walls on the granulate.
     fn compute_forces(&mut self, t: f64) -> Vec3 {
-        let dt = self.constants.dt;
-        let r = self.radius;
-        // forces hold the weight and torques zero here (the drift loop reset them)
         self.active.clear();
-        let contact2 = 4.0 * r * r;
-        let mut contacts = 0u32;
-        let mut max_overlap = self.max_overlap;
-        let (pos, vel, omega) = (&self.positions, &self.velocities, &self.angular_velocities);
-        let (old_f, old_t) = (&self.forces, &self.torques);
-        let (kick, spin) = (0.5 * dt / self.mass, 0.5 * dt / self.inertia);
-        // velocity predicted at this force evaluation, v(n-1/2) + F(n-1) dt/2m: damping then sees
-        // v(t), not v(t - dt/2), which cuts the restitution error four- to fivefold
-        let predict = |i: usize| vel[i] + old_f[i] * kick;
-        let predict_spin = |i: usize| omega[i] + old_t[i] * spin;
-        for (k, &[i, j]) in self.list.pairs.iter().enumerate() {
-            let (iu, ju) = (i as usize, j as usize);
-            let d = pos[iu] - pos[ju];
-            let dist2 = d.norm_squared();
-            if dist2 >= contact2 {
-                if T::ENABLED && self.list.history[k] != History::default() {
-                    // the spring's energy is lost when the contact opens
-                    self.acc.dissipated_tangential += self.list.history[k].energy;
-                    self.list.history[k] = History::default();
+        let kernel = self.kernel();
+        let mut tally = Tally { max_overlap: self.max_overlap, ..Tally::default() };
+        let state = Kinematics {
+            positions: &self.positions,
+            velocities: &self.velocities,
+            spins: &self.angular_velocities,
+            forces: &self.forces,
+            torques: &self.torques,
+        };
+        if self.positions.len() >= PARALLEL_PARTICLES {
+            self.pair_forces_parallel(&kernel, &mut tally);
+        } else {
+            for (k, &[i, j]) in self.list.pairs.iter().enumerate() {
+                if let Some(c) = kernel.pair(i, j, &state, &mut self.list.history[k], &mut tally) {
+                    let (iu, ju) = (i as usize, j as usize);
+                    self.next_forces[iu] += c.force;
+                    self.next_forces[ju] -= c.force;
+                    if T::ENABLED {
+                        self.next_torques[iu] += c.torque;
+                        self.next_torques[ju] += c.torque;
+                    }
+                    self.active.push(c.contact);
                 }
-                continue;
             }
-            let dist = dist2.sqrt();
-            let n = d / dist;
-            let xi = 2.0 * r - dist;
-            max_overlap = max_overlap.max(xi);
-            contacts += 1;
-            let v_rel = predict(iu) - predict(ju);
-            let xi_dot = -v_rel.dot(&n);
-            let normal = self.normal_pair.force(xi, xi_dot);
-            let mut f = n * normal.total;
-            let mut contact = Dissipative { i, j, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
-            if T::ENABLED {
-                // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n
-                contact.arm = 0.5 * dist;
-                let v_c = v_rel - (predict_spin(iu) + predict_spin(ju)).cross(&n) * contact.arm;
-                let v_t = v_c - n * v_c.dot(&n);
-                let out = self.tangential_pair.force(xi, normal.total, &n, &v_t, dt, &mut self.list.history[k]);
-                Self::book_stored_change(&mut self.acc, &out);
-                contact.tangential = out.force;
-                contact.sliding = out.sliding;
-                f += out.force;
-                let torque = n.cross(&out.force) * (-contact.arm);
-                self.next_torques[iu] += torque;
-                self.next_torques[ju] += torque;
-            }
-            self.active.push(contact);
-            self.next_forces[iu] += f;
-            self.next_forces[ju] -= f;
         }
-        // walls: each particle against the faces it can reach
+        // walls: each particle near one against the faces it can reach
         let centre = self.drive.centre(t);
         let wall_velocity = self.drive.velocity_vector(t);
-        let half = self.drive.half;
         self.face_force = [Vec3::zeros(); FACES];
         let mut wall_contacts = 0u32;
+        let state = Kinematics {
+            positions: &self.positions,
+            velocities: &self.velocities,
+            spins: &self.angular_velocities,
+            forces: &self.forces,
+            torques: &self.torques,
+        };
         for &i in &self.near_wall {
             let i = i as usize;
-            let rel = pos[i] - centre;
+            let rel = state.positions[i] - centre;
             for face in 0..FACES {
-                let axis = face / 2;
-                let gap = if face % 2 == 0 { rel[axis] + half[axis] } else { half[axis] - rel[axis] };
-                let xi = r - gap;
                 let bit = 1u8 << face;
-                if xi <= 0.0 {
-                    if T::ENABLED && self.wall_touch[i] & bit != 0 {
-                        // the spring's energy is lost when the contact opens
-                        let h = &mut self.wall_history[FACES * i + face];
-                        self.acc.dissipated_tangential += h.energy;
-                        *h = History::default();
-                        self.wall_touch[i] &= !bit;
+                let history = if T::ENABLED { Some(&mut self.wall_history[FACES * i + face]) } else { None };
+                let live = self.wall_touch[i] & bit != 0;
+                match kernel.wall(i, face, &rel, &wall_velocity, &state, history, live, &mut tally) {
+                    None => self.wall_touch[i] &= !bit,
+                    Some(c) => {
+                        if T::ENABLED {
+                            self.wall_touch[i] |= bit;
+                            self.next_torques[i] += c.torque;
+                        }
+                        wall_contacts += 1;
+                        self.next_forces[i] += c.force;
+                        self.face_force[face] += c.force;
+                        self.active.push(c.contact);
                     }
-                    continue;
                 }
-                max_overlap = max_overlap.max(xi);
-                wall_contacts += 1;
-                let n = face_normal(face);
-                let v_rel = predict(i) - wall_velocity;
-                let xi_dot = -v_rel.dot(&n);
-                let normal = self.normal_wall.force(xi, xi_dot);
-                let mut f = n * normal.total;
-                let mut contact =
-                    Dissipative { i: i as u32, j: WALL, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
-                if T::ENABLED {
-                    contact.arm = gap;
-                    let v_c = v_rel - predict_spin(i).cross(&n) * contact.arm;
-                    let v_t = v_c - n * v_c.dot(&n);
-                    let h = &mut self.wall_history[FACES * i + face];
-                    let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, dt, h);
-                    self.wall_touch[i] |= bit;
-                    Self::book_stored_change(&mut self.acc, &out);
-                    contact.tangential = out.force;
-                    contact.sliding = out.sliding;
-                    f += out.force;
-                    self.next_torques[i] += n.cross(&out.force) * (-contact.arm);
-                }
-                self.active.push(contact);
-                self.next_forces[i] += f;
-                self.face_force[face] += f;
             }
         }
-        self.contacts = contacts;
+        self.acc.dissipated_tangential += tally.tangential;
+        self.acc.dissipated_sliding += tally.sliding;
+        self.contacts = tally.contacts;
         self.wall_contacts = wall_contacts;
-        self.max_overlap = max_overlap;
+        self.max_overlap = tally.max_overlap;
         std::mem::swap(&mut self.forces, &mut self.next_forces);
         std::mem::swap(&mut self.torques, &mut self.next_torques);
         self.face_force.iter().sum()
     }
 
-    /// Energy a tangential spring takes in is not dissipated: book it out of the class it would land in.
-    #[inline]
-    fn book_stored_change(acc: &mut Accumulators, out: &crate::contact::TangentialOutcome) {
-        if out.sliding {
-            acc.dissipated_sliding -= out.stored_change;
-        } else {
-            acc.dissipated_tangential -= out.stored_change;
+    /// The pair loop for large scenes: fixed-size chunks of pairs in parallel, each writing its
+    /// own force slots and tally, then every particle gathers its pairs in pair order. The
+    /// chunking does not depend on the thread count, so neither do the results.
+    fn pair_forces_parallel(&mut self, kernel: &Kernel<N, T>, tally: &mut Tally) {
+        use rayon::prelude::*;
+        let pairs = &self.list.pairs;
+        self.pair_slots.resize(pairs.len(), (Vec3::zeros(), Vec3::zeros()));
+        let state = Kinematics {
+            positions: &self.positions,
+            velocities: &self.velocities,
+            spins: &self.angular_velocities,
+            forces: &self.forces,
+            torques: &self.torques,
+        };
+        let chunks: Vec<(Tally, Vec<Dissipative>)> = pairs
+            .par_chunks(PAIR_CHUNK)
+            .zip(self.list.history.par_chunks_mut(PAIR_CHUNK))
+            .zip(self.pair_slots.par_chunks_mut(PAIR_CHUNK))
+            .map(|((pairs, history), slots)| {
+                let mut part = Tally::default();
+                let mut active = Vec::new();
+                for (m, &[i, j]) in pairs.iter().enumerate() {
+                    slots[m] = match kernel.pair(i, j, &state, &mut history[m], &mut part) {
+                        Some(c) => {
+                            active.push(c.contact);
+                            (c.force, c.torque)
+                        }
+                        None => (Vec3::zeros(), Vec3::zeros()),
+                    };
+                }
+                (part, active)
+            })
+            .collect();
+        for (part, active) in chunks {
+            tally.absorb(&part);
+            self.active.extend(active);
+        }
+        let (start, incident, slots) = (&self.list.incident_start, &self.list.incident, &self.pair_slots);
+        let weight = self.gravity * self.mass;
+        self.next_forces.par_iter_mut().zip(self.next_torques.par_iter_mut()).enumerate().for_each(|(i, (f, t))| {
+            *f = weight;
+            *t = Vec3::zeros();
+            for &e in &incident[start[i] as usize..start[i + 1] as usize] {
+                let (force, torque) = slots[(e >> 1) as usize];
+                if e & 1 == 0 {
+                    *f += force;
+                } else {
+                    *f -= force;
+                }
+                if T::ENABLED {
+                    *t += torque;
+                }
+            }
+        });
+    }
+
+    fn kernel(&self) -> Kernel<N, T> {
+        let dt = self.constants.dt;
+        Kernel {
+            normal_pair: self.normal_pair,
+            normal_wall: self.normal_wall,
+            tangential_pair: self.tangential_pair,
+            tangential_wall: self.tangential_wall,
+            radius: self.radius,
+            half: self.drive.half,
+            dt,
+            kick: 0.5 * dt / self.mass,
+            spin: 0.5 * dt / self.inertia,
         }
     }
 
@@ -599,6 +812,9 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.displacement_bound = s.displacement_bound;
         self.box_reference = Vec3::from(s.box_reference);
         self.find_near_wall();
+        if self.positions.len() >= PARALLEL_PARTICLES {
+            self.list.build_incidence(self.positions.len());
+        }
         self.wall_history = unpack_history(&s.wall_history);
         self.wall_touch = vec![0; self.positions.len()];
         for (k, h) in self.wall_history.iter().enumerate() {

@@ -92,6 +92,12 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
             )));
         }
     }
+    // cell order: particles near in space are near in memory, which the force loops' caches need
+    let key = |p: &Vec3| {
+        let c = cell_of(p);
+        (c[2] * dims[1] + c[1]) * dims[0] + c[0]
+    };
+    placed.sort_by_key(key);
     Ok(placed)
 }
 
