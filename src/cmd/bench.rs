@@ -21,7 +21,7 @@ pub struct Args {
     /// Steps to time.
     #[arg(long, default_value_t = 200_000)]
     steps: u64,
-    /// Drive periods to form the state first (run at 5x the time step).
+    /// Drive periods to form the state first (at the scene's own time step).
     #[arg(long, default_value_t = 1.0)]
     form_periods: f64,
     /// Repetitions of the timed run (the best is reported).
@@ -43,11 +43,9 @@ pub struct Args {
 pub fn main(args: Args) -> CliResult {
     let scene = args.scene.load()?;
     let dt = Simulation::constants_of(&scene).dt;
-    // form the state (collected granulate, contacts) cheaply at a coarser step
-    let mut forming = scene.clone();
-    forming.time.dt = Some(5.0 * dt);
-    forming.time.dt_fraction = None;
-    let mut sim = Simulation::new(&forming)?;
+    // form the state (collected granulate, contacts) at the scene's own step: a coarser one
+    // can be unstable for the scene (then the forming run stops with the engine's error)
+    let mut sim = Simulation::new(&scene)?;
     let form_steps = (args.form_periods * sim.constants().steps_per_period) as u64;
     sim.steps(form_steps)?;
     let state = State {
