@@ -8,7 +8,11 @@ mod scene_args;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "gdamp", version, about = "Granular damper simulation (soft-sphere DEM), MCAP logs and analysis")]
+#[command(
+    name = "gdamp",
+    version,
+    about = "Granular damper simulation (soft-sphere DEM), MCAP logs and analysis"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

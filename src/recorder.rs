@@ -113,7 +113,7 @@ impl Observer for Recorder {
         self.periods.push(*p);
         // the engine takes the snapshot of a period right after its summary
         let every = self.snapshot_every_periods;
-        if every > 0 && (p.index + 1) % every == 0 {
+        if every > 0 && (p.index + 1).is_multiple_of(every) {
             self.unflushed = Some(*p);
             Ok(())
         } else {

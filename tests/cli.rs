@@ -4,12 +4,19 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn gdamp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gdamp")).args(args).output().expect("gdamp runs")
+    Command::new(env!("CARGO_BIN_EXE_gdamp"))
+        .args(args)
+        .output()
+        .expect("gdamp runs")
 }
 
 fn ok(args: &[&str]) -> String {
     let out = gdamp(args);
-    assert!(out.status.success(), "gdamp {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "gdamp {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -22,7 +29,11 @@ fn fails(args: &[&str]) -> String {
 }
 
 fn fixture(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes").join(name).display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/scenes")
+        .join(name)
+        .display()
+        .to_string()
 }
 
 fn temp(name: &str) -> PathBuf {
@@ -41,7 +52,13 @@ fn json(text: &str) -> serde_json::Value {
 fn efficiencies(stdout: &str) -> Vec<String> {
     stdout
         .lines()
-        .filter(|l| l.split_whitespace().count() == 5 && l.trim_start().chars().next().is_some_and(|c| c.is_ascii_digit()))
+        .filter(|l| {
+            l.split_whitespace().count() == 5
+                && l.trim_start()
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_ascii_digit())
+        })
         .map(|l| l.split_whitespace().last().unwrap().to_string())
         .collect()
 }
@@ -49,27 +66,60 @@ fn efficiencies(stdout: &str) -> Vec<String> {
 #[test]
 fn collide_reports_the_scene_restitution_at_its_reference_speed() {
     for target in ["particle", "wall"] {
-        let r = json(&ok(&["collide", "--velocity", "0.80425", "--target", target, "--json"]));
+        let r = json(&ok(&[
+            "collide",
+            "--velocity",
+            "0.80425",
+            "--target",
+            target,
+            "--json",
+        ]));
         let e = r["restitution"].as_f64().unwrap();
         assert!((e - 0.9).abs() < 0.0045, "{target}: {r}");
-        for key in ["restitution_model", "contact_time", "hertz_time", "max_overlap", "steps", "dissipative_constant", "reference_velocity", "dt"] {
+        for key in [
+            "restitution_model",
+            "contact_time",
+            "hertz_time",
+            "max_overlap",
+            "steps",
+            "dissipative_constant",
+            "reference_velocity",
+            "dt",
+        ] {
             assert!(r.get(key).is_some(), "missing {key}: {r}");
         }
     }
-    let hertz = json(&ok(&["collide", "--model", "hertz", "--velocity", "1", "--json"]));
+    let hertz = json(&ok(&[
+        "collide",
+        "--model",
+        "hertz",
+        "--velocity",
+        "1",
+        "--json",
+    ]));
     assert_eq!(hertz["model"], "hertz");
 }
 
 #[test]
 fn run_records_a_log_that_info_describes() {
     let log = temp("small.mcap");
-    let out = ok(&["run", &fixture("small-fast.toml"), "-o", log.to_str().unwrap()]);
+    let out = ok(&[
+        "run",
+        &fixture("small-fast.toml"),
+        "-o",
+        log.to_str().unwrap(),
+    ]);
     let etas = efficiencies(&out);
     assert_eq!(etas.len(), 3, "{out}");
     let info = json(&ok(&["info", "--json", log.to_str().unwrap()]));
     assert_eq!(info["complete"], true);
     let count = |topic: &str| {
-        info["channels"].as_array().unwrap().iter().find(|c| c["topic"] == topic).map(|c| c["message_count"].as_u64().unwrap())
+        info["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["topic"] == topic)
+            .map(|c| c["message_count"].as_u64().unwrap())
     };
     assert_eq!(count("/period"), Some(3));
     assert_eq!(count("/snapshot"), Some(3));
@@ -78,7 +128,12 @@ fn run_records_a_log_that_info_describes() {
     let scene = info["metadata"]["gdamp"]["scene"].as_str().unwrap();
     assert!(scene.contains("frequency = 50.0"), "{scene}");
     // the log refuses to be overwritten by accident
-    let err = fails(&["run", &fixture("small-fast.toml"), "-o", log.to_str().unwrap()]);
+    let err = fails(&[
+        "run",
+        &fixture("small-fast.toml"),
+        "-o",
+        log.to_str().unwrap(),
+    ]);
     assert!(err.contains("--force"), "{err}");
 }
 
@@ -87,9 +142,29 @@ fn resumed_run_continues_bit_identically() {
     let whole = temp("whole.mcap");
     let first = temp("first.mcap");
     let rest = temp("rest.mcap");
-    let all = efficiencies(&ok(&["run", &fixture("small-fast.toml"), "-o", whole.to_str().unwrap()]));
-    let head = efficiencies(&ok(&["run", &fixture("small-fast.toml"), "--periods", "2", "-o", first.to_str().unwrap()]));
-    let tail = efficiencies(&ok(&["run", "--resume", first.to_str().unwrap(), "--periods", "1", "-o", rest.to_str().unwrap()]));
+    let all = efficiencies(&ok(&[
+        "run",
+        &fixture("small-fast.toml"),
+        "-o",
+        whole.to_str().unwrap(),
+    ]));
+    let head = efficiencies(&ok(&[
+        "run",
+        &fixture("small-fast.toml"),
+        "--periods",
+        "2",
+        "-o",
+        first.to_str().unwrap(),
+    ]));
+    let tail = efficiencies(&ok(&[
+        "run",
+        "--resume",
+        first.to_str().unwrap(),
+        "--periods",
+        "1",
+        "-o",
+        rest.to_str().unwrap(),
+    ]));
     assert_eq!(head, all[..2]);
     assert_eq!(tail, all[2..], "resumed period differs");
 }
@@ -97,7 +172,10 @@ fn resumed_run_continues_bit_identically() {
 #[test]
 fn bad_input_is_named_and_explained() {
     let err = fails(&["run", "--set", "drive.amplitud=0.02"]);
-    assert!(err.contains("drive.amplitud") && err.contains("drive.amplitude"), "{err}");
+    assert!(
+        err.contains("drive.amplitud") && err.contains("drive.amplitude"),
+        "{err}"
+    );
     let err = fails(&["run", "--set", "material.restitution=2"]);
     assert!(err.contains("material.restitution"), "{err}");
     let err = fails(&["run", "/nonexistent/scene.toml"]);
@@ -115,17 +193,35 @@ fn bad_input_is_named_and_explained() {
 #[test]
 fn too_large_a_time_step_stops_the_run_and_keeps_the_log() {
     let log = temp("unstable.mcap");
-    let err = fails(&["run", &fixture("small-fast.toml"), "--set", "time.dt=2e-5", "-o", log.to_str().unwrap()]);
+    let err = fails(&[
+        "run",
+        &fixture("small-fast.toml"),
+        "--set",
+        "time.dt=2e-5",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
     assert!(err.contains("try time.dt"), "{err}");
     let info = json(&ok(&["info", "--json", log.to_str().unwrap()]));
-    assert_eq!(info["complete"], true, "the log of a failed run is still finished");
+    assert_eq!(
+        info["complete"], true,
+        "the log of a failed run is still finished"
+    );
 }
 
 #[test]
 fn scene_prints_the_resolved_seed() {
     let text = ok(&["scene"]);
-    assert!(text.contains("count = 507") && text.contains("restitution = 0.9"), "{text}");
+    assert!(
+        text.contains("count = 507") && text.contains("restitution = 0.9"),
+        "{text}"
+    );
     let same = ok(&["scene", &fixture("seed.toml")]);
-    let dt: f64 = same.lines().find_map(|l| l.strip_prefix("dt = ")).unwrap().parse().unwrap();
+    let dt: f64 = same
+        .lines()
+        .find_map(|l| l.strip_prefix("dt = "))
+        .unwrap()
+        .parse()
+        .unwrap();
     assert_eq!(dt, 1e-7);
 }

@@ -52,14 +52,30 @@ pub fn main(args: Args) -> CliResult {
         println!("{}", serde_json::to_string_pretty(&r)?);
         return Ok(());
     }
-    println!("{} collision, {} model, impact speed {} m/s", match target {
-        Target::Particle => "particle-particle",
-        Target::Wall => "particle-wall",
-    }, r.model, r.velocity);
-    println!("  restitution        {:.6}  (model {:.6}, v* = {:.4})", r.restitution, r.restitution_model, r.v_star);
-    println!("  contact time       {:.4e} s  (Hertz {:.4e} s, ratio {:.4})", r.contact_time, r.hertz_time, r.contact_time / r.hertz_time);
+    println!(
+        "{} collision, {} model, impact speed {} m/s",
+        match target {
+            Target::Particle => "particle-particle",
+            Target::Wall => "particle-wall",
+        },
+        r.model,
+        r.velocity
+    );
+    println!(
+        "  restitution        {:.6}  (model {:.6}, v* = {:.4})",
+        r.restitution, r.restitution_model, r.v_star
+    );
+    println!(
+        "  contact time       {:.4e} s  (Hertz {:.4e} s, ratio {:.4})",
+        r.contact_time,
+        r.hertz_time,
+        r.contact_time / r.hertz_time
+    );
     println!("  max overlap        {:.4e} m", r.max_overlap);
     println!("  steps in contact   {}  (dt = {:.3e} s)", r.steps, r.dt);
-    println!("  dissipative A      {:.4e} s  (restitution {} holds at {:.4} m/s)", r.dissipative_constant, scene.material.restitution, r.reference_velocity);
+    println!(
+        "  dissipative A      {:.4e} s  (restitution {} holds at {:.4} m/s)",
+        r.dissipative_constant, scene.material.restitution, r.reference_velocity
+    );
     Ok(())
 }

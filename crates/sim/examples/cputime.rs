@@ -5,7 +5,12 @@ use gdamp_sim::{Scene, Simulation};
 
 fn cpu_seconds() -> f64 {
     let stat = std::fs::read_to_string("/proc/thread-self/stat").unwrap();
-    let fields: Vec<&str> = stat.rsplit(')').next().unwrap().split_whitespace().collect();
+    let fields: Vec<&str> = stat
+        .rsplit(')')
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .collect();
     (fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap()) / 100.0
 }
 
@@ -16,12 +21,22 @@ fn main() {
     forming.time.dt = Some(5e-7);
     let mut sim = Simulation::new(&forming).unwrap();
     sim.steps(400_000).unwrap();
-    let state = State { positions: sim.positions().to_vec(), velocities: sim.velocities(), angular_velocities: sim.angular_velocities() };
+    let state = State {
+        positions: sim.positions().to_vec(),
+        velocities: sim.velocities(),
+        angular_velocities: sim.angular_velocities(),
+    };
     for _ in 0..3 {
         let mut sim = Simulation::with_state(&scene, state.clone()).unwrap();
         let (c0, t0) = (cpu_seconds(), std::time::Instant::now());
         sim.steps(500_000).unwrap();
         let cpu = cpu_seconds() - c0;
-        println!("cpu {:.3} us/step, wall {:.3} us/step, pairs {}, builds {}", cpu * 2.0, t0.elapsed().as_secs_f64() * 2.0, sim.neighbour_pairs().len(), sim.list_builds());
+        println!(
+            "cpu {:.3} us/step, wall {:.3} us/step, pairs {}, builds {}",
+            cpu * 2.0,
+            t0.elapsed().as_secs_f64() * 2.0,
+            sim.neighbour_pairs().len(),
+            sim.list_builds()
+        );
     }
 }

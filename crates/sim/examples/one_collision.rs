@@ -10,10 +10,17 @@ fn main() {
     let r = s.particles.radius;
     for wall in [false, true] {
         let state = if wall {
-            State { positions: vec![Vec3::new(-0.05 + r + 1e-6, 0.0, 0.0)], velocities: vec![Vec3::new(-0.8, 0.0, 0.0)], ..State::default() }
+            State {
+                positions: vec![Vec3::new(-0.05 + r + 1e-6, 0.0, 0.0)],
+                velocities: vec![Vec3::new(-0.8, 0.0, 0.0)],
+                ..State::default()
+            }
         } else {
             State {
-                positions: vec![Vec3::new(-r - 1e-6, 0.0, 0.0), Vec3::new(r + 1e-6, 0.0, 0.0)],
+                positions: vec![
+                    Vec3::new(-r - 1e-6, 0.0, 0.0),
+                    Vec3::new(r + 1e-6, 0.0, 0.0),
+                ],
                 velocities: vec![Vec3::new(0.4, 0.0, 0.0), Vec3::new(-0.4, 0.0, 0.0)],
                 ..State::default()
             }
@@ -22,6 +29,13 @@ fn main() {
         let e0 = sim.energy();
         sim.steps(1000).unwrap();
         let e = sim.energy();
-        println!("wall={wall} K0={:.6e} K={:.6e} D={:.6e} err={:.3e} rel={:.2e}", e0.stored(), e.stored(), e.dissipated(), e.balance_error(), e.balance_error() / e0.stored());
+        println!(
+            "wall={wall} K0={:.6e} K={:.6e} D={:.6e} err={:.3e} rel={:.2e}",
+            e0.stored(),
+            e.stored(),
+            e.dissipated(),
+            e.balance_error(),
+            e.balance_error() / e0.stored()
+        );
     }
 }

@@ -60,9 +60,15 @@ impl std::fmt::Display for CollideError {
 impl std::error::Error for CollideError {}
 
 /// Collides at impact speed `velocity` with the scene's material, contact model and time step.
-pub fn collide(scene: &Scene, target: Target, velocity: f64) -> Result<CollisionReport, CollideError> {
+pub fn collide(
+    scene: &Scene,
+    target: Target,
+    velocity: f64,
+) -> Result<CollisionReport, CollideError> {
     if !(velocity.is_finite() && velocity > 0.0) {
-        return Err(CollideError::NoEnd(format!("--velocity {velocity}: the impact speed must be a positive number in m/s")));
+        return Err(CollideError::NoEnd(format!(
+            "--velocity {velocity}: the impact speed must be a positive number in m/s"
+        )));
     }
     let constants = Simulation::constants_of(scene);
     let r = scene.particles.radius;
@@ -79,8 +85,14 @@ pub fn collide(scene: &Scene, target: Target, velocity: f64) -> Result<Collision
     let wall_x = -20.0 * r;
     let state = match target {
         Target::Particle => State {
-            positions: vec![Vec3::new(-r - gap / 2.0, 0.0, 0.0), Vec3::new(r + gap / 2.0, 0.0, 0.0)],
-            velocities: vec![Vec3::new(velocity / 2.0, 0.0, 0.0), Vec3::new(-velocity / 2.0, 0.0, 0.0)],
+            positions: vec![
+                Vec3::new(-r - gap / 2.0, 0.0, 0.0),
+                Vec3::new(r + gap / 2.0, 0.0, 0.0),
+            ],
+            velocities: vec![
+                Vec3::new(velocity / 2.0, 0.0, 0.0),
+                Vec3::new(-velocity / 2.0, 0.0, 0.0),
+            ],
             angular_velocities: vec![],
         },
         Target::Wall => State {
@@ -123,7 +135,11 @@ pub fn collide(scene: &Scene, target: Target, velocity: f64) -> Result<Collision
             } else {
                 // the unclipped force, extrapolated from the last two steps, crosses zero here
                 let extrapolated = 2.0 * forces[1] - forces[0];
-                let frac = if forces[1] > extrapolated { forces[1] / (forces[1] - extrapolated) } else { 1.0 };
+                let frac = if forces[1] > extrapolated {
+                    forces[1] / (forces[1] - extrapolated)
+                } else {
+                    1.0
+                };
                 end = Some(t - dt + dt * frac.clamp(0.0, 1.0));
                 break;
             }

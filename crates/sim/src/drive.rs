@@ -57,6 +57,6 @@ impl Drive {
 #[inline]
 pub fn face_normal(face: usize) -> Vec3 {
     let mut n = Vec3::zeros();
-    n[face / 2] = if face % 2 == 0 { 1.0 } else { -1.0 };
+    n[face / 2] = if face.is_multiple_of(2) { 1.0 } else { -1.0 };
     n
 }

@@ -1,7 +1,9 @@
 //! The step pipeline: kick, drift, neighbour list, forces (pairs then walls), kick, bookkeeping.
 //! `Engine<N, T>` is monomorphised per contact-law pair; `Simulation` picks one from the scene.
 
-use crate::contact::{Frictionless, Hertz, History, NormalLaw, TangentialHistory, TangentialLaw, Viscoelastic};
+use crate::contact::{
+    Frictionless, Hertz, History, NormalLaw, TangentialHistory, TangentialLaw, Viscoelastic,
+};
 use crate::drive::{face_normal, Drive, FACES};
 use crate::energy::{Accumulators, EnergySample};
 use crate::error::{SceneError, SimError};
@@ -65,7 +67,6 @@ struct Dissipative {
     tangential: Vec3,
     sliding: bool,
 }
-
 
 /// Scenes with at least this many particles take the parallel pair path (chosen by size only,
 /// so a scene's results never depend on the machine's thread count).
@@ -152,7 +153,14 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
 
     /// The contact of listed pair (i, j), or None (its history released) when apart.
     #[inline(always)]
-    fn pair(&self, i: u32, j: u32, s: &Kinematics, history: &mut History, tally: &mut Tally) -> Option<ContactForce> {
+    fn pair(
+        &self,
+        i: u32,
+        j: u32,
+        s: &Kinematics,
+        history: &mut History,
+        tally: &mut Tally,
+    ) -> Option<ContactForce> {
         let (iu, ju) = (i as usize, j as usize);
         let r = self.radius;
         let d = s.positions[iu] - s.positions[ju];
@@ -173,22 +181,58 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         let v_rel = self.predict(s, iu) - self.predict(s, ju);
         let xi_dot = -v_rel.dot(&n);
         let normal = self.normal_pair.force(xi, xi_dot);
-        let mut force = n * normal.total;
-        let mut torque = Vec3::zeros();
-        let mut contact = Dissipative { i, j, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
+        let contact = Dissipative {
+            i,
+            j,
+            n,
+            normal: normal.total - normal.elastic,
+            arm: 0.5 * dist,
+            ..Dissipative::default()
+        };
+        let mut c = ContactForce {
+            force: n * normal.total,
+            torque: Vec3::zeros(),
+            contact,
+        };
         if T::ENABLED {
             // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n
-            contact.arm = 0.5 * dist;
-            let v_c = v_rel - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * contact.arm;
-            let v_t = v_c - n * v_c.dot(&n);
-            let out = self.tangential_pair.force(xi, normal.total, &n, &v_t, self.dt, history);
-            tally.stored(&out);
-            contact.tangential = out.force;
-            contact.sliding = out.sliding;
-            force += out.force;
-            torque = n.cross(&out.force) * (-contact.arm);
+            let v_c = v_rel
+                - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * c.contact.arm;
+            Self::add_tangential(
+                &self.tangential_pair,
+                xi,
+                normal.total,
+                &v_c,
+                self.dt,
+                history,
+                &mut c,
+                tally,
+            );
         }
-        Some(ContactForce { force, torque, contact })
+        Some(c)
+    }
+
+    /// Adds the tangential force of a contact with contact-point velocity `v_c`, and its torque.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn add_tangential(
+        law: &T,
+        xi: f64,
+        normal: f64,
+        v_c: &Vec3,
+        dt: f64,
+        history: &mut History,
+        c: &mut ContactForce,
+        tally: &mut Tally,
+    ) {
+        let n = c.contact.n;
+        let v_t = v_c - n * v_c.dot(&n);
+        let out = law.force(xi, normal, &n, &v_t, dt, history);
+        tally.stored(&out);
+        c.contact.tangential = out.force;
+        c.contact.sliding = out.sliding;
+        c.force += out.force;
+        c.torque = n.cross(&out.force) * (-c.contact.arm);
     }
 
     /// The contact of particle i with `face` (rel: its position relative to the box centre), or
@@ -207,7 +251,11 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally: &mut Tally,
     ) -> Option<ContactForce> {
         let axis = face / 2;
-        let gap = if face % 2 == 0 { rel[axis] + self.half[axis] } else { self.half[axis] - rel[axis] };
+        let gap = if face.is_multiple_of(2) {
+            rel[axis] + self.half[axis]
+        } else {
+            self.half[axis] - rel[axis]
+        };
         let xi = self.radius - gap;
         if xi <= 0.0 {
             if let (true, Some(h)) = (live, history) {
@@ -222,21 +270,33 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         let v_rel = self.predict(s, i) - wall_velocity;
         let xi_dot = -v_rel.dot(&n);
         let normal = self.normal_wall.force(xi, xi_dot);
-        let mut force = n * normal.total;
-        let mut torque = Vec3::zeros();
-        let mut contact = Dissipative { i: i as u32, j: WALL, n, normal: normal.total - normal.elastic, ..Dissipative::default() };
+        let contact = Dissipative {
+            i: i as u32,
+            j: WALL,
+            n,
+            normal: normal.total - normal.elastic,
+            arm: gap,
+            ..Dissipative::default()
+        };
+        let mut c = ContactForce {
+            force: n * normal.total,
+            torque: Vec3::zeros(),
+            contact,
+        };
         if let (true, Some(h)) = (T::ENABLED, history) {
-            contact.arm = gap;
-            let v_c = v_rel - self.predict_spin(s, i).cross(&n) * contact.arm;
-            let v_t = v_c - n * v_c.dot(&n);
-            let out = self.tangential_wall.force(xi, normal.total, &n, &v_t, self.dt, h);
-            tally.stored(&out);
-            contact.tangential = out.force;
-            contact.sliding = out.sliding;
-            force += out.force;
-            torque = n.cross(&out.force) * (-contact.arm);
+            let v_c = v_rel - self.predict_spin(s, i).cross(&n) * gap;
+            Self::add_tangential(
+                &self.tangential_wall,
+                xi,
+                normal.total,
+                &v_c,
+                self.dt,
+                h,
+                &mut c,
+                tally,
+            );
         }
-        Some(ContactForce { force, torque, contact })
+        Some(c)
     }
 }
 
@@ -313,7 +373,11 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             box_reference: Vec3::zeros(),
             displacement_bound: 0.0,
             positions: state.positions,
-            velocities: if state.velocities.is_empty() { vec![Vec3::zeros(); n] } else { state.velocities },
+            velocities: if state.velocities.is_empty() {
+                vec![Vec3::zeros(); n]
+            } else {
+                state.velocities
+            },
             angular_velocities: if state.angular_velocities.is_empty() {
                 vec![Vec3::zeros(); n]
             } else {
@@ -321,7 +385,11 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             },
             list: PairList::new(2.0 * radius, skin),
             active: Vec::new(),
-            wall_history: if T::ENABLED { vec![History::default(); FACES * n] } else { Vec::new() },
+            wall_history: if T::ENABLED {
+                vec![History::default(); FACES * n]
+            } else {
+                Vec::new()
+            },
             wall_touch: vec![0; n],
             acc: Accumulators::default(),
             face_force: [Vec3::zeros(); FACES],
@@ -337,7 +405,10 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         engine.next_forces.iter_mut().for_each(|f| *f = weight);
         let wall_force = engine.compute_forces(0.0);
         // from full-step to half-step velocities
-        let (kick, spin) = (0.5 * engine.constants.dt / engine.mass, 0.5 * engine.constants.dt / engine.inertia);
+        let (kick, spin) = (
+            0.5 * engine.constants.dt / engine.mass,
+            0.5 * engine.constants.dt / engine.inertia,
+        );
         for i in 0..n {
             engine.velocities[i] -= engine.forces[i] * kick;
             engine.angular_velocities[i] -= engine.torques[i] * spin;
@@ -357,7 +428,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     fn rebuild_list(&mut self) {
         let centre = self.drive.centre(self.time());
         let lo = centre - self.drive.half;
-        self.list.rebuild(&self.positions, &lo, &(self.drive.half * 2.0));
+        self.list
+            .rebuild(&self.positions, &lo, &(self.drive.half * 2.0));
         if self.positions.len() >= PARALLEL_PARTICLES {
             self.list.build_incidence(self.positions.len());
         }
@@ -387,7 +459,11 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         // kick, drift and reset as flat f64 loops, which the compiler vectorises
         let top_component;
         {
-            let (x, v, f) = (flat_mut(&mut self.positions), flat_mut(&mut self.velocities), flat(&self.forces));
+            let (x, v, f) = (
+                flat_mut(&mut self.positions),
+                flat_mut(&mut self.velocities),
+                flat(&self.forces),
+            );
             top_component = if n >= PARALLEL_PARTICLES {
                 use rayon::prelude::*;
                 x.par_chunks_mut(PARTICLE_CHUNK)
@@ -410,7 +486,11 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             }
         }
         if T::ENABLED {
-            kernels::kick(flat_mut(&mut self.angular_velocities), flat(&self.torques), 2.0 * spin);
+            kernels::kick(
+                flat_mut(&mut self.angular_velocities),
+                flat(&self.torques),
+                2.0 * spin,
+            );
             if !parallel {
                 flat_mut(&mut self.next_torques).fill(0.0);
             }
@@ -463,7 +543,12 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let centre = self.drive.centre(t);
         let wall_before = centre - self.drive.centre(t - dt);
         let wall_after = self.drive.centre(t + dt) - centre;
-        let (v, f, w, tq) = (&self.velocities, &self.forces, &self.angular_velocities, &self.torques);
+        let (v, f, w, tq) = (
+            &self.velocities,
+            &self.forces,
+            &self.angular_velocities,
+            &self.torques,
+        );
         // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2
         // away; the stored velocities are the half step before (v_n = v + F dt/2m)
         let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
@@ -520,7 +605,10 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     fn compute_forces(&mut self, t: f64) -> Vec3 {
         self.active.clear();
         let kernel = self.kernel();
-        let mut tally = Tally { max_overlap: self.max_overlap, ..Tally::default() };
+        let mut tally = Tally {
+            max_overlap: self.max_overlap,
+            ..Tally::default()
+        };
         let state = Kinematics {
             positions: &self.positions,
             velocities: &self.velocities,
@@ -561,9 +649,22 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             let rel = state.positions[i] - centre;
             for face in 0..FACES {
                 let bit = 1u8 << face;
-                let history = if T::ENABLED { Some(&mut self.wall_history[FACES * i + face]) } else { None };
+                let history = if T::ENABLED {
+                    Some(&mut self.wall_history[FACES * i + face])
+                } else {
+                    None
+                };
                 let live = self.wall_touch[i] & bit != 0;
-                match kernel.wall(i, face, &rel, &wall_velocity, &state, history, live, &mut tally) {
+                match kernel.wall(
+                    i,
+                    face,
+                    &rel,
+                    &wall_velocity,
+                    &state,
+                    history,
+                    live,
+                    &mut tally,
+                ) {
                     None => self.wall_touch[i] &= !bit,
                     Some(c) => {
                         if T::ENABLED {
@@ -594,7 +695,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     fn pair_forces_parallel(&mut self, kernel: &Kernel<N, T>, tally: &mut Tally) {
         use rayon::prelude::*;
         let pairs = &self.list.pairs;
-        self.pair_slots.resize(pairs.len(), (Vec3::zeros(), Vec3::zeros()));
+        self.pair_slots
+            .resize(pairs.len(), (Vec3::zeros(), Vec3::zeros()));
         let state = Kinematics {
             positions: &self.positions,
             velocities: &self.velocities,
@@ -625,23 +727,31 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             tally.absorb(&part);
             self.active.extend(active);
         }
-        let (start, incident, slots) = (&self.list.incident_start, &self.list.incident, &self.pair_slots);
+        let (start, incident, slots) = (
+            &self.list.incident_start,
+            &self.list.incident,
+            &self.pair_slots,
+        );
         let weight = self.gravity * self.mass;
-        self.next_forces.par_iter_mut().zip(self.next_torques.par_iter_mut()).enumerate().for_each(|(i, (f, t))| {
-            *f = weight;
-            *t = Vec3::zeros();
-            for &e in &incident[start[i] as usize..start[i + 1] as usize] {
-                let (force, torque) = slots[(e >> 1) as usize];
-                if e & 1 == 0 {
-                    *f += force;
-                } else {
-                    *f -= force;
+        self.next_forces
+            .par_iter_mut()
+            .zip(self.next_torques.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (f, t))| {
+                *f = weight;
+                *t = Vec3::zeros();
+                for &e in &incident[start[i] as usize..start[i + 1] as usize] {
+                    let (force, torque) = slots[(e >> 1) as usize];
+                    if e & 1 == 0 {
+                        *f += force;
+                    } else {
+                        *f -= force;
+                    }
+                    if T::ENABLED {
+                        *t += torque;
+                    }
                 }
-                if T::ENABLED {
-                    *t += torque;
-                }
-            }
-        });
+            });
     }
 
     fn kernel(&self) -> Kernel<N, T> {
@@ -662,18 +772,38 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     /// Velocities at the current step.
     fn full_velocities(&self) -> Vec<Vec3> {
         let kick = 0.5 * self.constants.dt / self.mass;
-        self.velocities.iter().zip(&self.forces).map(|(v, f)| v + f * kick).collect()
+        self.velocities
+            .iter()
+            .zip(&self.forces)
+            .map(|(v, f)| v + f * kick)
+            .collect()
     }
 
     fn full_spins(&self) -> Vec<Vec3> {
         let spin = 0.5 * self.constants.dt / self.inertia;
-        self.angular_velocities.iter().zip(&self.torques).map(|(w, t)| w + t * spin).collect()
+        self.angular_velocities
+            .iter()
+            .zip(&self.torques)
+            .map(|(w, t)| w + t * spin)
+            .collect()
     }
 
     fn energy(&self) -> EnergySample {
         let r = self.radius;
-        let kt: f64 = self.full_velocities().iter().map(|v| v.norm_squared()).sum::<f64>() * 0.5 * self.mass;
-        let kr: f64 = self.full_spins().iter().map(|w| w.norm_squared()).sum::<f64>() * 0.5 * self.inertia;
+        let kt: f64 = self
+            .full_velocities()
+            .iter()
+            .map(|v| v.norm_squared())
+            .sum::<f64>()
+            * 0.5
+            * self.mass;
+        let kr: f64 = self
+            .full_spins()
+            .iter()
+            .map(|w| w.norm_squared())
+            .sum::<f64>()
+            * 0.5
+            * self.inertia;
         let dt = self.constants.dt;
         let correction = -dt * dt / 8.0
             * (self.forces.iter().map(|f| f.norm_squared()).sum::<f64>() / self.mass
@@ -690,16 +820,29 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         for p in &self.positions {
             let rel = p - centre;
             for axis in 0..3 {
-                for gap in [rel[axis] + self.drive.half[axis], self.drive.half[axis] - rel[axis]] {
+                for gap in [
+                    rel[axis] + self.drive.half[axis],
+                    self.drive.half[axis] - rel[axis],
+                ] {
                     if r - gap > 0.0 {
                         elastic_normal += self.normal_wall.energy(r - gap);
                     }
                 }
             }
         }
-        let elastic_tangential: f64 =
-            self.list.history.iter().chain(self.wall_history.iter()).map(|h| h.energy).sum();
-        let potential_gravity = -self.mass * self.positions.iter().map(|p| self.gravity.dot(p)).sum::<f64>();
+        let elastic_tangential: f64 = self
+            .list
+            .history
+            .iter()
+            .chain(self.wall_history.iter())
+            .map(|h| h.energy)
+            .sum();
+        let potential_gravity = -self.mass
+            * self
+                .positions
+                .iter()
+                .map(|p| self.gravity.dot(p))
+                .sum::<f64>();
         EnergySample {
             time: t,
             step: self.step,
@@ -739,18 +882,36 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let centre = self.drive.centre(t);
         for (i, (p, v)) in self.positions.iter().zip(&self.velocities).enumerate() {
             if !(p.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite())) {
-                return Err(SimError::NotFinite { time: t, step: self.step, particle: i, suggested_dt: self.suggest_dt() });
+                return Err(SimError::NotFinite {
+                    time: t,
+                    step: self.step,
+                    particle: i,
+                    suggested_dt: self.suggest_dt(),
+                });
             }
             let rel = p - centre;
             if (0..3).any(|k| rel[k].abs() > self.drive.half[k]) {
-                return Err(SimError::Escaped { time: t, step: self.step, particle: i, suggested_dt: self.suggest_dt() });
+                return Err(SimError::Escaped {
+                    time: t,
+                    step: self.step,
+                    particle: i,
+                    suggested_dt: self.suggest_dt(),
+                });
             }
         }
         let e = self.energy();
         let error = e.balance_error();
         let scale = e.scale();
-        if !(error.abs() <= self.scene.limits.energy_tolerance * scale) {
-            return Err(SimError::EnergyGrowth { time: t, step: self.step, error, scale, suggested_dt: self.suggest_dt() });
+        // a NaN error fails too
+        let within = error.abs() <= self.scene.limits.energy_tolerance * scale;
+        if !within {
+            return Err(SimError::EnergyGrowth {
+                time: t,
+                step: self.step,
+                error,
+                scale,
+                suggested_dt: self.suggest_dt(),
+            });
         }
         Ok(())
     }
@@ -790,7 +951,11 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             accumulators: self.acc,
             list_builds: self.list.builds,
             displacement_bound: self.displacement_bound,
-            box_reference: [self.box_reference[0], self.box_reference[1], self.box_reference[2]],
+            box_reference: [
+                self.box_reference[0],
+                self.box_reference[1],
+                self.box_reference[2],
+            ],
             face_force: self.face_force.iter().map(|f| [f[0], f[1], f[2]]).collect(),
             contacts: self.contacts,
             wall_contacts: self.wall_contacts,
@@ -823,7 +988,9 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             }
         }
         self.acc = s.accumulators;
-        self.face_force = std::array::from_fn(|f| Vec3::new(s.face_force[f][0], s.face_force[f][1], s.face_force[f][2]));
+        self.face_force = std::array::from_fn(|f| {
+            Vec3::new(s.face_force[f][0], s.face_force[f][1], s.face_force[f][2])
+        });
         self.contacts = s.contacts;
         self.wall_contacts = s.wall_contacts;
         self.max_overlap = s.max_overlap;
@@ -845,7 +1012,12 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         k
     }
 
-    fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError> {
+    fn run_periods(
+        &mut self,
+        periods: u64,
+        sampling: &Sampling,
+        observer: &mut dyn Observer,
+    ) -> Result<(), SimError> {
         let obs = |e: crate::observer::ObserverError| SimError::Observer(e.to_string());
         let first = self.periods_done();
         let last = first + periods;
@@ -858,18 +1030,21 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             period_start_step = self.step;
         }
         let check_every = self.scene.limits.check_every;
-        let due = |every: u64, step: u64| every > 0 && step % every == 0;
+        let due = |every: u64, step: u64| every > 0 && step.is_multiple_of(every);
         if self.step == 0 {
             self.emit(sampling, observer, true).map_err(obs)?;
         }
         while self.step < end_step {
             self.step()?;
             let s = self.step;
-            if s % check_every == 0 {
+            if s.is_multiple_of(check_every) {
                 self.check_health()?;
                 observer.progress(s, end_step);
             }
-            if due(sampling.wall_every, s) || due(sampling.frame_every, s) || due(sampling.energy_every, s) {
+            if due(sampling.wall_every, s)
+                || due(sampling.frame_every, s)
+                || due(sampling.energy_every, s)
+            {
                 self.emit(sampling, observer, false).map_err(obs)?;
             }
             if s == self.period_boundary(period + 1) {
@@ -891,7 +1066,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                 self.check_health()?;
                 observer.period(&summary).map_err(obs)?;
                 let every = sampling.snapshot_every_periods as u64;
-                if every > 0 && period % every == 0 {
+                if every > 0 && period.is_multiple_of(every) {
                     observer.snapshot(&self.snapshot()).map_err(obs)?;
                 }
             }
@@ -901,9 +1076,14 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
     }
 
     /// Calls the observer for whatever is due at this step (everything at `all`).
-    fn emit(&mut self, sampling: &Sampling, observer: &mut dyn Observer, all: bool) -> Result<(), crate::observer::ObserverError> {
+    fn emit(
+        &mut self,
+        sampling: &Sampling,
+        observer: &mut dyn Observer,
+        all: bool,
+    ) -> Result<(), crate::observer::ObserverError> {
         let s = self.step;
-        let due = |every: u64| every > 0 && (all || s % every == 0);
+        let due = |every: u64| every > 0 && (all || s.is_multiple_of(every));
         if due(sampling.wall_every) {
             observer.wall(&self.wall_sample())?;
         }
@@ -932,7 +1112,12 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
 /// What `Simulation` needs of an engine, whatever its contact laws.
 trait Stepper: Send {
     fn step(&mut self) -> Result<(), SimError>;
-    fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError>;
+    fn run_periods(
+        &mut self,
+        periods: u64,
+        sampling: &Sampling,
+        observer: &mut dyn Observer,
+    ) -> Result<(), SimError>;
     fn check_health(&self) -> Result<(), SimError>;
     fn energy(&self) -> EnergySample;
     fn wall_sample(&self) -> WallSample;
@@ -952,7 +1137,12 @@ impl<N: NormalLaw, T: TangentialLaw> Stepper for Engine<N, T> {
     fn step(&mut self) -> Result<(), SimError> {
         Engine::step(self)
     }
-    fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError> {
+    fn run_periods(
+        &mut self,
+        periods: u64,
+        sampling: &Sampling,
+        observer: &mut dyn Observer,
+    ) -> Result<(), SimError> {
         Engine::run_periods(self, periods, sampling, observer)
     }
     fn check_health(&self) -> Result<(), SimError> {
@@ -1007,15 +1197,27 @@ impl Simulation {
     /// The scene's particles inserted at random, at rest.
     pub fn new(scene: &Scene) -> Result<Simulation, SceneError> {
         let positions = random_positions(scene)?;
-        Simulation::with_state(scene, State { positions, ..State::default() })
+        Simulation::with_state(
+            scene,
+            State {
+                positions,
+                ..State::default()
+            },
+        )
     }
 
     /// The scene with particles placed by the caller.
     pub fn with_state(scene: &Scene, state: State) -> Result<Simulation, SceneError> {
         let n = state.positions.len();
-        for (name, len) in [("velocities", state.velocities.len()), ("angular velocities", state.angular_velocities.len())] {
+        for (name, len) in [
+            ("velocities", state.velocities.len()),
+            ("angular velocities", state.angular_velocities.len()),
+        ] {
             if len != 0 && len != n {
-                return Err(SceneError::Invalid { key: "state".into(), why: format!("{len} {name} for {n} particles") });
+                return Err(SceneError::Invalid {
+                    key: "state".into(),
+                    why: format!("{len} {name} for {n} particles"),
+                });
             }
         }
         let constants = Simulation::constants_of(scene);
@@ -1024,20 +1226,38 @@ impl Simulation {
         let frictional = scene.material.friction > 0.0;
         let s = scene.clone();
         let engine: Box<dyn Stepper> = match (scene.contact.model, frictional) {
-            (ContactModel::Viscoelastic, true) => Box::new(Engine::<Viscoelastic, TangentialHistory>::new(s, constants, state)),
-            (ContactModel::Viscoelastic, false) => Box::new(Engine::<Viscoelastic, Frictionless>::new(s, constants, state)),
-            (ContactModel::Hertz, true) => Box::new(Engine::<Hertz, TangentialHistory>::new(s, constants, state)),
-            (ContactModel::Hertz, false) => Box::new(Engine::<Hertz, Frictionless>::new(s, constants, state)),
+            (ContactModel::Viscoelastic, true) => Box::new(
+                Engine::<Viscoelastic, TangentialHistory>::new(s, constants, state),
+            ),
+            (ContactModel::Viscoelastic, false) => Box::new(
+                Engine::<Viscoelastic, Frictionless>::new(s, constants, state),
+            ),
+            (ContactModel::Hertz, true) => {
+                Box::new(Engine::<Hertz, TangentialHistory>::new(s, constants, state))
+            }
+            (ContactModel::Hertz, false) => {
+                Box::new(Engine::<Hertz, Frictionless>::new(s, constants, state))
+            }
         };
-        Ok(Simulation { scene, constants, engine })
+        Ok(Simulation {
+            scene,
+            constants,
+            engine,
+        })
     }
 
     /// Continues from a snapshot of a run of the same scene.
     pub fn resume(scene: &Scene, snapshot: &Snapshot) -> Result<Simulation, SceneError> {
         let constants = Simulation::constants_of(scene);
-        let mismatch = |why: String| SceneError::Invalid { key: "snapshot".into(), why };
+        let mismatch = |why: String| SceneError::Invalid {
+            key: "snapshot".into(),
+            why,
+        };
         if snapshot.dt != constants.dt {
-            return Err(mismatch(format!("taken at dt = {} but the scene gives dt = {}", snapshot.dt, constants.dt)));
+            return Err(mismatch(format!(
+                "taken at dt = {} but the scene gives dt = {}",
+                snapshot.dt, constants.dt
+            )));
         }
         if snapshot.positions.len() != scene.particles.count {
             return Err(mismatch(format!(
@@ -1047,13 +1267,25 @@ impl Simulation {
             )));
         }
         let positions = unpack(&snapshot.positions);
-        let mut sim = Simulation::with_state(scene, State { positions, ..State::default() })?;
-        let wall_len = if scene.material.friction > 0.0 { 6 * scene.particles.count } else { 0 };
+        let mut sim = Simulation::with_state(
+            scene,
+            State {
+                positions,
+                ..State::default()
+            },
+        )?;
+        let wall_len = if scene.material.friction > 0.0 {
+            6 * scene.particles.count
+        } else {
+            0
+        };
         if snapshot.wall_history.len() != wall_len
             || snapshot.pair_history.len() != snapshot.pairs.len()
             || snapshot.face_force.len() != FACES
         {
-            return Err(mismatch("its contact histories do not fit the scene's friction setting".into()));
+            return Err(mismatch(
+                "its contact histories do not fit the scene's friction setting".into(),
+            ));
         }
         sim.engine.restore(snapshot);
         Ok(sim)
@@ -1077,7 +1309,13 @@ impl Simulation {
     /// The recording schedule the scene's `[output]` asks for.
     pub fn sampling(&self) -> Sampling {
         let spp = self.constants.steps_per_period;
-        let every = |per_period: u32| if per_period == 0 { 0 } else { ((spp / per_period as f64).round() as u64).max(1) };
+        let every = |per_period: u32| {
+            if per_period == 0 {
+                0
+            } else {
+                ((spp / per_period as f64).round() as u64).max(1)
+            }
+        };
         let o = &self.scene.output;
         Sampling {
             wall_every: every(o.wall_per_period),
@@ -1116,7 +1354,7 @@ impl Simulation {
         let every = self.scene.limits.check_every;
         for _ in 0..n {
             self.engine.step()?;
-            if self.engine.step_index() % every == 0 {
+            if self.engine.step_index().is_multiple_of(every) {
                 self.engine.check_health()?;
             }
         }
@@ -1124,7 +1362,12 @@ impl Simulation {
     }
 
     /// Runs `periods` more drive periods, reporting to `observer` on `sampling`'s grid.
-    pub fn run_periods(&mut self, periods: u64, sampling: &Sampling, observer: &mut dyn Observer) -> Result<(), SimError> {
+    pub fn run_periods(
+        &mut self,
+        periods: u64,
+        sampling: &Sampling,
+        observer: &mut dyn Observer,
+    ) -> Result<(), SimError> {
         self.engine.run_periods(periods, sampling, observer)
     }
 

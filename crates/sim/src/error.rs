@@ -7,9 +7,15 @@ use std::fmt;
 pub enum SceneError {
     Syntax(String),
     Value(String),
-    UnknownKey { key: String, known: String },
+    UnknownKey {
+        key: String,
+        known: String,
+    },
     Override(String),
-    Invalid { key: String, why: String },
+    Invalid {
+        key: String,
+        why: String,
+    },
     /// The particles do not fit the container.
     Insertion(String),
 }
@@ -34,10 +40,32 @@ impl std::error::Error for SceneError {}
 /// Why a run stopped early. Each carries the time, the step and a time step that would work.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimError {
-    Overlap { time: f64, step: u64, overlap: f64, radius: f64, suggested_dt: f64 },
-    EnergyGrowth { time: f64, step: u64, error: f64, scale: f64, suggested_dt: f64 },
-    NotFinite { time: f64, step: u64, particle: usize, suggested_dt: f64 },
-    Escaped { time: f64, step: u64, particle: usize, suggested_dt: f64 },
+    Overlap {
+        time: f64,
+        step: u64,
+        overlap: f64,
+        radius: f64,
+        suggested_dt: f64,
+    },
+    EnergyGrowth {
+        time: f64,
+        step: u64,
+        error: f64,
+        scale: f64,
+        suggested_dt: f64,
+    },
+    NotFinite {
+        time: f64,
+        step: u64,
+        particle: usize,
+        suggested_dt: f64,
+    },
+    Escaped {
+        time: f64,
+        step: u64,
+        particle: usize,
+        suggested_dt: f64,
+    },
     /// The observer (a recorder) failed; the run stops rather than lose data.
     Observer(String),
 }

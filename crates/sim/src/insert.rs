@@ -52,7 +52,10 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
     let cell = 2.0 * r;
     let lo: Vec<f64> = size.iter().map(|s| -0.5 * s + r).collect();
     let span: Vec<f64> = size.iter().map(|s| s - 2.0 * r).collect();
-    let dims: Vec<usize> = size.iter().map(|s| ((s / cell).ceil() as usize).max(1)).collect();
+    let dims: Vec<usize> = size
+        .iter()
+        .map(|s| ((s / cell).ceil() as usize).max(1))
+        .collect();
     let mut grid: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
     let cell_of = |p: &Vec3| -> [usize; 3] {
         let mut c = [0; 3];
@@ -74,7 +77,9 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
             );
             let c = cell_of(&p);
             let free = neighbours(c, &dims).all(|idx| {
-                grid[idx].iter().all(|&j| (placed[j as usize] - p).norm_squared() >= cell * cell)
+                grid[idx]
+                    .iter()
+                    .all(|&j| (placed[j as usize] - p).norm_squared() >= cell * cell)
             });
             if free {
                 grid[(c[2] * dims[1] + c[1]) * dims[0] + c[0]].push(placed.len() as u32);
@@ -103,7 +108,9 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
 
 fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {
     let range = move |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(dims[k] - 1);
-    range(2).flat_map(move |z| range(1).flat_map(move |y| range(0).map(move |x| (z * dims[1] + y) * dims[0] + x)))
+    range(2).flat_map(move |z| {
+        range(1).flat_map(move |y| range(0).map(move |x| (z * dims[1] + y) * dims[0] + x))
+    })
 }
 
 #[cfg(test)]

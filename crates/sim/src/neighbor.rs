@@ -48,7 +48,10 @@ impl PairList {
             return true;
         }
         let limit = 0.25 * self.skin * self.skin;
-        positions.iter().zip(&self.reference).any(|(p, r)| (p - r).norm_squared() > limit)
+        positions
+            .iter()
+            .zip(&self.reference)
+            .any(|(p, r)| (p - r).norm_squared() > limit)
     }
 
     /// Rebuilds the list from a cell grid over the box (`lo`..`lo + size`), keeping the
@@ -95,9 +98,12 @@ impl PairList {
                 for y in cy.saturating_sub(1)..=(cy + 1).min(dims[1] - 1) {
                     for x in cx.saturating_sub(1)..=(cx + 1).min(dims[0] - 1) {
                         let cc = (z * dims[1] + y) * dims[0] + x;
-                        let items = &self.cell_items[self.cell_start[cc] as usize..self.cell_start[cc + 1] as usize];
+                        let items = &self.cell_items
+                            [self.cell_start[cc] as usize..self.cell_start[cc + 1] as usize];
                         for &j in items {
-                            if j as usize > i && (positions[j as usize] - positions[i]).norm_squared() < cut2 {
+                            if j as usize > i
+                                && (positions[j as usize] - positions[i]).norm_squared() < cut2
+                            {
                                 mine.push(j);
                             }
                         }

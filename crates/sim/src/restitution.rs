@@ -59,20 +59,35 @@ pub fn exact_collision(v_star: f64) -> ExactCollision {
     let (mut x, mut v, mut t) = (0.0_f64, 1.0_f64, 0.0_f64);
     loop {
         let (k1x, k1v) = (v, accel(x, v));
-        let (k2x, k2v) = (v + 0.5 * h * k1v, accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
-        let (k3x, k3v) = (v + 0.5 * h * k2v, accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+        let (k2x, k2v) = (
+            v + 0.5 * h * k1v,
+            accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v),
+        );
+        let (k3x, k3v) = (
+            v + 0.5 * h * k2v,
+            accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v),
+        );
         let (k4x, k4v) = (v + h * k3v, accel(x + h * k3x, v + h * k3v));
         let nx = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
         let nv = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
         // force f = x^(3/2) + c sqrt(x) v; the contact ends where f crosses zero (or x does)
-        let force = |x: f64, v: f64| if x <= 0.0 { 0.0 } else { x.sqrt() * (x + c * v) };
+        let force = |x: f64, v: f64| {
+            if x <= 0.0 {
+                0.0
+            } else {
+                x.sqrt() * (x + c * v)
+            }
+        };
         if t > h && (force(nx, nv) <= 0.0 || nx <= 0.0) {
             // linear interpolation of the crossing for the duration and exit speed
             let f0 = force(x, v);
             let f1 = if nx <= 0.0 { nx } else { force(nx, nv) };
             let frac = if f0 - f1 != 0.0 { f0 / (f0 - f1) } else { 1.0 };
             let v_end = v + frac * (nv - v);
-            return ExactCollision { restitution: -v_end, duration: t + frac * h };
+            return ExactCollision {
+                restitution: -v_end,
+                duration: t + frac * h,
+            };
         }
         x = nx;
         v = nv;
@@ -89,18 +104,31 @@ mod tests {
 
     #[test]
     fn exact_integration_matches_physics_table() {
-        for (vs, e) in [(0.3, 0.902852), (0.5, 0.760037), (1.0, 0.393931), (2.0, 0.09300)] {
+        for (vs, e) in [
+            (0.3, 0.902852),
+            (0.5, 0.760037),
+            (1.0, 0.393931),
+            (2.0, 0.09300),
+        ] {
             let got = exact_collision(vs).restitution;
             assert!((got - e).abs() < 2e-5, "v*={vs}: {got} vs {e}");
         }
         let elastic = exact_collision(0.0);
         assert!((elastic.restitution - 1.0).abs() < 1e-6);
-        assert!((elastic.duration - HERTZ_TIME).abs() < 1e-4, "{}", elastic.duration);
+        assert!(
+            (elastic.duration - HERTZ_TIME).abs() < 1e-4,
+            "{}",
+            elastic.duration
+        );
     }
 
     #[test]
     fn pade_matches_physics_table() {
-        for (vs, p14, p36) in [(0.3, 0.902887, 0.902852), (1.0, 0.398728, 0.394032), (2.0, 0.10135, 0.09361)] {
+        for (vs, p14, p36) in [
+            (0.3, 0.902887, 0.902852),
+            (1.0, 0.398728, 0.394032),
+            (2.0, 0.10135, 0.09361),
+        ] {
             // the table is rounded to its last digit
             assert!((pade_1_4(vs) - p14).abs() < 5e-6);
             assert!((pade_3_6(vs) - p36).abs() < 5e-6);
@@ -109,8 +137,18 @@ mod tests {
 
     #[test]
     fn inversion_matches_physics_table() {
-        for (e, vs) in [(0.95, 0.21163), (0.9, 0.30469), (0.8, 0.44848), (0.6, 0.70099), (0.5, 0.83549)] {
-            assert!((v_star_for(e) - vs).abs() < 2e-4, "e={e}: {}", v_star_for(e));
+        for (e, vs) in [
+            (0.95, 0.21163),
+            (0.9, 0.30469),
+            (0.8, 0.44848),
+            (0.6, 0.70099),
+            (0.5, 0.83549),
+        ] {
+            assert!(
+                (v_star_for(e) - vs).abs() < 2e-4,
+                "e={e}: {}",
+                v_star_for(e)
+            );
         }
     }
 
@@ -118,6 +156,9 @@ mod tests {
     fn viscoelastic_contact_is_shorter_than_hertz() {
         let r03 = exact_collision(0.3).duration / HERTZ_TIME;
         let r10 = exact_collision(1.0).duration / HERTZ_TIME;
-        assert!((r03 - 0.983).abs() < 2e-3 && (r10 - 0.855).abs() < 2e-3, "{r03} {r10}");
+        assert!(
+            (r03 - 0.983).abs() < 2e-3 && (r10 - 0.855).abs() < 2e-3,
+            "{r03} {r10}"
+        );
     }
 }

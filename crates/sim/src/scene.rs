@@ -163,49 +163,82 @@ impl Default for Scene {
 
 impl Default for Container {
     fn default() -> Self {
-        Container { size: [0.05, 0.05, 0.05] }
+        Container {
+            size: [0.05, 0.05, 0.05],
+        }
     }
 }
 
 impl Default for Drive {
     fn default() -> Self {
-        Drive { axis: Axis::X, amplitude: 0.0128, frequency: 5.0 }
+        Drive {
+            axis: Axis::X,
+            amplitude: 0.0128,
+            frequency: 5.0,
+        }
     }
 }
 
 impl Default for Particles {
     fn default() -> Self {
-        Particles { count: 507, radius: 0.002, density: 7800.0 }
+        Particles {
+            count: 507,
+            radius: 0.002,
+            density: 7800.0,
+        }
     }
 }
 
 impl Default for Material {
     fn default() -> Self {
-        Material { youngs_modulus: 203e9, poisson_ratio: 0.3, restitution: 0.9, friction: 0.1 }
+        Material {
+            youngs_modulus: 203e9,
+            poisson_ratio: 0.3,
+            restitution: 0.9,
+            friction: 0.1,
+        }
     }
 }
 
 impl Default for Contact {
     fn default() -> Self {
-        Contact { model: ContactModel::Viscoelastic, reference_velocity: None, skin: 0.1 }
+        Contact {
+            model: ContactModel::Viscoelastic,
+            reference_velocity: None,
+            skin: 0.1,
+        }
     }
 }
 
 impl Default for Time {
     fn default() -> Self {
-        Time { dt: None, dt_fraction: None, periods: 25, gravity: [0.0; 3] }
+        Time {
+            dt: None,
+            dt_fraction: None,
+            periods: 25,
+            gravity: [0.0; 3],
+        }
     }
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Output { wall_per_period: 2000, frames_per_period: 100, energy_per_period: 100, snapshots_per_period: 1 }
+        Output {
+            wall_per_period: 2000,
+            frames_per_period: 100,
+            energy_per_period: 100,
+            snapshots_per_period: 1,
+        }
     }
 }
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits { max_overlap: 0.05, energy_tolerance: 1e-3, check_every: 1000 }
+        Limits {
+            max_overlap: 0.05,
+            energy_tolerance: 1e-3,
+            check_every: 1000,
+        }
     }
 }
 
@@ -227,7 +260,10 @@ impl Scene {
         // through text again so a type error comes with a span that names its key
         let resolved = toml::to_string(&table).map_err(|e| SceneError::Value(e.to_string()))?;
         let scene: Scene = toml::from_str(&resolved).map_err(|e| {
-            let key = e.span().map(|span| key_at(&resolved, span.start)).unwrap_or_default();
+            let key = e
+                .span()
+                .map(|span| key_at(&resolved, span.start))
+                .unwrap_or_default();
             SceneError::Value(format!("{key}: {}", e.message()))
         })?;
         scene.validate()?;
@@ -264,7 +300,9 @@ impl Scene {
 
     /// Speed (m/s) at which the scene's restitution holds exactly.
     pub fn reference_velocity(&self) -> f64 {
-        self.contact.reference_velocity.unwrap_or_else(|| self.top_wall_speed())
+        self.contact
+            .reference_velocity
+            .unwrap_or_else(|| self.top_wall_speed())
     }
 
     pub fn particle_mass(&self) -> f64 {
@@ -285,34 +323,57 @@ impl Scene {
     }
 
     fn validate(&self) -> Result<(), SceneError> {
-        let bad = |key: &str, why: String| Err(SceneError::Invalid { key: key.to_string(), why });
+        let bad = |key: &str, why: String| {
+            Err(SceneError::Invalid {
+                key: key.to_string(),
+                why,
+            })
+        };
         for (i, s) in self.container.size.iter().enumerate() {
             if !(s.is_finite() && *s > 0.0) {
-                return bad("container.size", format!("component {i} is {s}; sizes are positive lengths in m"));
+                return bad(
+                    "container.size",
+                    format!("component {i} is {s}; sizes are positive lengths in m"),
+                );
             }
             if *s <= 2.0 * self.particles.radius {
                 return bad(
                     "container.size",
-                    format!("component {i} ({s} m) must exceed a particle diameter ({} m)", 2.0 * self.particles.radius),
+                    format!(
+                        "component {i} ({s} m) must exceed a particle diameter ({} m)",
+                        2.0 * self.particles.radius
+                    ),
                 );
             }
         }
         positive("drive.frequency", self.drive.frequency)?;
         if !(self.drive.amplitude.is_finite() && self.drive.amplitude >= 0.0) {
-            return bad("drive.amplitude", format!("{} is not a length >= 0 in m", self.drive.amplitude));
+            return bad(
+                "drive.amplitude",
+                format!("{} is not a length >= 0 in m", self.drive.amplitude),
+            );
         }
         if self.particles.count == 0 {
-            return bad("particles.count", "a damper needs at least one particle".into());
+            return bad(
+                "particles.count",
+                "a damper needs at least one particle".into(),
+            );
         }
         if self.particles.count > u32::MAX as usize / 2 {
-            return bad("particles.count", format!("{} is more than this engine indexes", self.particles.count));
+            return bad(
+                "particles.count",
+                format!("{} is more than this engine indexes", self.particles.count),
+            );
         }
         positive("particles.radius", self.particles.radius)?;
         positive("particles.density", self.particles.density)?;
         positive("material.youngs_modulus", self.material.youngs_modulus)?;
         let nu = self.material.poisson_ratio;
         if !(nu > -1.0 && nu < 0.5) {
-            return bad("material.poisson_ratio", format!("{nu} is outside (-1, 0.5)"));
+            return bad(
+                "material.poisson_ratio",
+                format!("{nu} is outside (-1, 0.5)"),
+            );
         }
         let e = self.material.restitution;
         if !(e > 0.0 && e <= 1.0) {
@@ -326,35 +387,54 @@ impl Scene {
         }
         let mu = self.material.friction;
         if !(mu.is_finite() && mu >= 0.0) {
-            return bad("material.friction", format!("{mu} is not a coefficient >= 0"));
+            return bad(
+                "material.friction",
+                format!("{mu} is not a coefficient >= 0"),
+            );
         }
         if let Some(v) = self.contact.reference_velocity {
             positive("contact.reference_velocity", v)?;
         } else if self.contact.model == ContactModel::Viscoelastic && self.top_wall_speed() <= 0.0 {
             return bad(
                 "contact.reference_velocity",
-                "the box does not move (amplitude 0), so give the speed at which restitution holds".into(),
+                "the box does not move (amplitude 0), so give the speed at which restitution holds"
+                    .into(),
             );
         }
         if !(self.contact.skin.is_finite() && self.contact.skin > 0.0 && self.contact.skin <= 2.0) {
-            return bad("contact.skin", format!("{} is outside (0, 2] (a fraction of the radius)", self.contact.skin));
+            return bad(
+                "contact.skin",
+                format!(
+                    "{} is outside (0, 2] (a fraction of the radius)",
+                    self.contact.skin
+                ),
+            );
         }
         match (self.time.dt, self.time.dt_fraction) {
             (Some(_), Some(_)) => {
-                return bad("time.dt", "give either time.dt or time.dt_fraction, not both".into());
+                return bad(
+                    "time.dt",
+                    "give either time.dt or time.dt_fraction, not both".into(),
+                );
             }
             (Some(dt), None) => positive("time.dt", dt)?,
             (None, Some(f)) => {
                 positive("time.dt_fraction", f)?;
                 if f > 0.5 {
-                    return bad("time.dt_fraction", format!("{f} of a contact time cannot resolve a contact; use <= 0.05"));
+                    return bad(
+                        "time.dt_fraction",
+                        format!("{f} of a contact time cannot resolve a contact; use <= 0.05"),
+                    );
                 }
             }
             (None, None) => {}
         }
         for g in self.time.gravity {
             if !g.is_finite() {
-                return bad("time.gravity", "components must be finite numbers in m/s^2".into());
+                return bad(
+                    "time.gravity",
+                    "components must be finite numbers in m/s^2".into(),
+                );
             }
         }
         positive("limits.max_overlap", self.limits.max_overlap)?;
@@ -370,15 +450,20 @@ fn positive(key: &str, v: f64) -> Result<(), SceneError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(SceneError::Invalid { key: key.into(), why: format!("{v} must be a positive number") })
+        Err(SceneError::Invalid {
+            key: key.into(),
+            why: format!("{v} must be a positive number"),
+        })
     }
 }
 
 /// Applies one `KEY=VALUE` override to the scene table; VALUE is TOML (bare words become strings).
 fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), SceneError> {
-    let (key, raw) = item
-        .split_once('=')
-        .ok_or_else(|| SceneError::Override(format!("'{item}' is not KEY=VALUE (e.g. drive.amplitude=0.02)")))?;
+    let (key, raw) = item.split_once('=').ok_or_else(|| {
+        SceneError::Override(format!(
+            "'{item}' is not KEY=VALUE (e.g. drive.amplitude=0.02)"
+        ))
+    })?;
     let key = key.trim();
     let raw = raw.trim();
     check_key_known(key)?;
@@ -390,10 +475,12 @@ fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), SceneError>
     let last = parts.pop().expect("split yields one part");
     let mut node = table;
     for part in parts {
-        let entry = node.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        node = entry
-            .as_table_mut()
-            .ok_or_else(|| SceneError::Override(format!("'{part}' in '{key}' is a value, not a table")))?;
+        let entry = node
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = entry.as_table_mut().ok_or_else(|| {
+            SceneError::Override(format!("'{part}' in '{key}' is a value, not a table"))
+        })?;
     }
     node.insert(last.to_string(), value);
     Ok(())
@@ -409,16 +496,25 @@ fn key_at(text: &str, at: usize) -> String {
         .rev()
         .find_map(|l| l.trim().strip_prefix('[').and_then(|l| l.strip_suffix(']')))
         .unwrap_or("");
-    if section.is_empty() { key.to_string() } else { format!("{section}.{key}") }
+    if section.is_empty() {
+        key.to_string()
+    } else {
+        format!("{section}.{key}")
+    }
 }
 
 /// All dotted keys a scene may hold.
 pub fn known_keys() -> Vec<String> {
-    let table: toml::Table = toml::from_str(&Scene::default().to_toml()).expect("default scene parses");
+    let table: toml::Table =
+        toml::from_str(&Scene::default().to_toml()).expect("default scene parses");
     let mut keys = Vec::new();
     fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
         for (k, v) in t {
-            let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+            let path = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
             match v {
                 toml::Value::Table(sub) => walk(sub, &path, out),
                 _ => out.push(path),
@@ -437,15 +533,30 @@ fn check_key_known(key: &str) -> Result<(), SceneError> {
         return Ok(());
     }
     let section = key.split('.').next().unwrap_or("");
-    let near: Vec<&str> = keys.iter().filter(|k| k.split('.').next() == Some(section)).map(|s| s.as_str()).collect();
-    let hint = if near.is_empty() { keys.join(", ") } else { near.join(", ") };
-    Err(SceneError::UnknownKey { key: key.to_string(), known: hint })
+    let near: Vec<&str> = keys
+        .iter()
+        .filter(|k| k.split('.').next() == Some(section))
+        .map(|s| s.as_str())
+        .collect();
+    let hint = if near.is_empty() {
+        keys.join(", ")
+    } else {
+        near.join(", ")
+    };
+    Err(SceneError::UnknownKey {
+        key: key.to_string(),
+        known: hint,
+    })
 }
 
 /// Rejects unknown keys anywhere in the file, naming them (serde alone names only the field).
 fn check_keys(table: &toml::Table, prefix: &str) -> Result<(), SceneError> {
     for (k, v) in table {
-        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match v {
             toml::Value::Table(sub) => check_keys(sub, &path)?,
             _ => check_key_known(&path)?,
@@ -474,21 +585,35 @@ mod tests {
 
     #[test]
     fn unknown_key_is_named() {
-        let err = Scene::seed_with(&["drive.amplitud=0.02".into()]).unwrap_err().to_string();
-        assert!(err.contains("drive.amplitud") && err.contains("drive.amplitude"), "{err}");
-        let err = Scene::from_toml("[drive]\nspeed = 3").unwrap_err().to_string();
+        let err = Scene::seed_with(&["drive.amplitud=0.02".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("drive.amplitud") && err.contains("drive.amplitude"),
+            "{err}"
+        );
+        let err = Scene::from_toml("[drive]\nspeed = 3")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("drive.speed"), "{err}");
     }
 
     #[test]
     fn bad_value_is_named() {
-        let err = Scene::seed_with(&["material.restitution=1.5".into()]).unwrap_err().to_string();
+        let err = Scene::seed_with(&["material.restitution=1.5".into()])
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("material.restitution"), "{err}");
-        let err = Scene::seed_with(&["particles.count=lots".into()]).unwrap_err().to_string();
+        let err = Scene::seed_with(&["particles.count=lots".into()])
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("particles.count"), "{err}");
-        let err = Scene::from_toml("seed = 1\n[drive]\nfrequency = \"fast\"").unwrap_err().to_string();
+        let err = Scene::from_toml("seed = 1\n[drive]\nfrequency = \"fast\"")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("drive.frequency"), "{err}");
-        let err = Scene::seed_with(&["time.dt=1e-7".into(), "time.dt_fraction=0.01".into()]).unwrap_err();
+        let err =
+            Scene::seed_with(&["time.dt=1e-7".into(), "time.dt_fraction=0.01".into()]).unwrap_err();
         assert!(err.to_string().contains("not both"));
     }
 }

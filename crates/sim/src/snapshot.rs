@@ -48,9 +48,16 @@ pub(crate) fn unpack(v: &[[f64; 3]]) -> Vec<Vec3> {
 }
 
 pub(crate) fn pack_history(h: &[History]) -> Vec<[f64; 4]> {
-    h.iter().map(|h| [h.spring[0], h.spring[1], h.spring[2], h.energy]).collect()
+    h.iter()
+        .map(|h| [h.spring[0], h.spring[1], h.spring[2], h.energy])
+        .collect()
 }
 
 pub(crate) fn unpack_history(h: &[[f64; 4]]) -> Vec<History> {
-    h.iter().map(|x| History { spring: Vec3::new(x[0], x[1], x[2]), energy: x[3] }).collect()
+    h.iter()
+        .map(|x| History {
+            spring: Vec3::new(x[0], x[1], x[2]),
+            energy: x[3],
+        })
+        .collect()
 }

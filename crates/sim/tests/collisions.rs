@@ -9,7 +9,16 @@ fn scene(extra: &[&str]) -> Scene {
 }
 
 /// Impact speeds and restitutions that put v* across [0.05, 1.5].
-const CASES: &[(&str, f64)] = &[("0.999", 0.8), ("0.95", 0.3), ("0.9", 0.82), ("0.9", 3.0), ("0.7", 1.0), ("0.4", 2.0), ("0.25", 1.5), ("0.18", 0.9)];
+const CASES: &[(&str, f64)] = &[
+    ("0.999", 0.8),
+    ("0.95", 0.3),
+    ("0.9", 0.82),
+    ("0.9", 3.0),
+    ("0.7", 1.0),
+    ("0.4", 2.0),
+    ("0.25", 1.5),
+    ("0.18", 0.9),
+];
 
 #[test]
 fn restitution_matches_exact_solution_particle_and_wall() {
@@ -21,13 +30,26 @@ fn restitution_matches_exact_solution_particle_and_wall() {
             let exact = exact_collision(r.v_star).restitution;
             covered = (covered.0.min(r.v_star), covered.1.max(r.v_star));
             let err = (r.restitution - exact).abs() / exact;
-            assert!(err < 0.005, "{target:?} e={e} v={v}: v*={:.3} measured {:.5} exact {:.5}", r.v_star, r.restitution, exact);
+            assert!(
+                err < 0.005,
+                "{target:?} e={e} v={v}: v*={:.3} measured {:.5} exact {:.5}",
+                r.v_star,
+                r.restitution,
+                exact
+            );
             // the Pade [3/6] the scene constants come from: 0.03% up to v* = 1, 1% at 1.5
             let pade_err = (r.restitution_model - exact).abs() / exact;
-            assert!(pade_err < if r.v_star <= 1.0 { 3e-4 } else { 1e-2 }, "v*={}: Pade off by {pade_err}", r.v_star);
+            assert!(
+                pade_err < if r.v_star <= 1.0 { 3e-4 } else { 1e-2 },
+                "v*={}: Pade off by {pade_err}",
+                r.v_star
+            );
         }
     }
-    assert!(covered.0 <= 0.05 && covered.1 >= 1.5, "v* covered only {covered:?}");
+    assert!(
+        covered.0 <= 0.05 && covered.1 >= 1.5,
+        "v* covered only {covered:?}"
+    );
 }
 
 #[test]
@@ -36,7 +58,11 @@ fn scene_restitution_holds_at_reference_speed_for_both_contact_kinds() {
     let v_ref = s.reference_velocity();
     for target in [Target::Particle, Target::Wall] {
         let r = collide(&s, target, v_ref).unwrap();
-        assert!((r.restitution - 0.9).abs() < 0.9 * 0.005, "{target:?}: {}", r.restitution);
+        assert!(
+            (r.restitution - 0.9).abs() < 0.9 * 0.005,
+            "{target:?}: {}",
+            r.restitution
+        );
     }
 }
 
@@ -46,7 +72,12 @@ fn elastic_contact_lasts_the_hertz_time() {
     for target in [Target::Particle, Target::Wall] {
         for v in [0.1, 0.82, 3.0] {
             let r = collide(&s, target, v).unwrap();
-            assert!((r.contact_time / r.hertz_time - 1.0).abs() < 0.01, "{target:?} v={v}: {} vs {}", r.contact_time, r.hertz_time);
+            assert!(
+                (r.contact_time / r.hertz_time - 1.0).abs() < 0.01,
+                "{target:?} v={v}: {} vs {}",
+                r.contact_time,
+                r.hertz_time
+            );
             assert!((r.restitution - 1.0).abs() < 1e-4, "{}", r.restitution);
         }
     }
@@ -59,7 +90,10 @@ fn liggghts_hertz_restitution_is_the_same_at_every_speed() {
     // LIGGGHTS's damping (Tsuji's form) makes e independent of speed, but with the
     // no-attraction clip the value is only near the nominal e: this is the seed tool's behaviour.
     let s = scene(&["contact.model=hertz", "material.restitution=0.7"]);
-    let measured: Vec<f64> = [0.1, 1.0, 5.0].iter().map(|&v| collide(&s, Target::Particle, v).unwrap().restitution).collect();
+    let measured: Vec<f64> = [0.1, 1.0, 5.0]
+        .iter()
+        .map(|&v| collide(&s, Target::Particle, v).unwrap().restitution)
+        .collect();
     for e in &measured {
         assert!((e - measured[0]).abs() < 1e-3, "{measured:?}");
         assert!((e - 0.7).abs() < 0.7 * 0.05, "{measured:?}");

@@ -27,9 +27,21 @@ fn energy_balance_of_driven_seed_run_closes_to_the_integration_error() {
     // of the wall work); a bookkeeping slip would be first order or not fall at all.
     let coarse = seed_balance(2e-7, 400_000);
     let fine = seed_balance(1e-7, 800_000);
-    assert!((coarse.1 - fine.1).abs() < 0.05 * fine.1, "work {coarse:?} vs {fine:?}");
-    assert!(fine.0.abs() < 5e-5, "balance off by {:.2e} of the work at dt = 1e-7", fine.0);
-    assert!(fine.0.abs() < coarse.0.abs() / 3.0, "error does not converge: {:.2e} -> {:.2e}", coarse.0, fine.0);
+    assert!(
+        (coarse.1 - fine.1).abs() < 0.05 * fine.1,
+        "work {coarse:?} vs {fine:?}"
+    );
+    assert!(
+        fine.0.abs() < 5e-5,
+        "balance off by {:.2e} of the work at dt = 1e-7",
+        fine.0
+    );
+    assert!(
+        fine.0.abs() < coarse.0.abs() / 3.0,
+        "error does not converge: {:.2e} -> {:.2e}",
+        coarse.0,
+        fine.0
+    );
 }
 
 #[test]
@@ -44,7 +56,8 @@ fn period_summaries_are_the_wall_work_between_period_boundaries() {
             Ok(())
         }
     }
-    sim.run_periods(2, &sim.sampling(), &mut Collect(&mut periods)).unwrap();
+    sim.run_periods(2, &sim.sampling(), &mut Collect(&mut periods))
+        .unwrap();
     let e = sim.energy();
     assert_eq!(periods.len(), 2);
     assert_eq!(periods[1].step_end, 250_000);
@@ -54,12 +67,26 @@ fn period_summaries_are_the_wall_work_between_period_boundaries() {
 
 #[test]
 fn elastic_grains_in_a_box_at_rest_keep_their_kinetic_energy() {
-    let s = scene(&["material.restitution=1", "material.friction=0", "drive.amplitude=0", "contact.reference_velocity=1"]);
-    let mut state = State { positions: gdamp_sim::insert::random_positions(&s).unwrap(), ..State::default() };
+    let s = scene(&[
+        "material.restitution=1",
+        "material.friction=0",
+        "drive.amplitude=0",
+        "contact.reference_velocity=1",
+    ]);
+    let mut state = State {
+        positions: gdamp_sim::insert::random_positions(&s).unwrap(),
+        ..State::default()
+    };
     // random velocities of about 0.5 m/s
     let mut rng = gdamp_sim::insert::Rng::new(7);
     state.velocities = (0..state.positions.len())
-        .map(|_| Vec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5))
+        .map(|_| {
+            Vec3::new(
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+            )
+        })
         .collect();
     let mut sim = Simulation::with_state(&s, state).unwrap();
     let e0 = sim.energy().kinetic_translational;
@@ -69,20 +96,34 @@ fn elastic_grains_in_a_box_at_rest_keep_their_kinetic_energy() {
         let e = sim.energy();
         // between samples some energy is in contacts; their sum must hold
         let total = e.kinetic_translational + e.elastic_normal;
-        assert!((total - e0).abs() / e0 < 1e-6, "energy drifted by {:.2e}", (total - e0) / e0);
+        assert!(
+            (total - e0).abs() / e0 < 1e-6,
+            "energy drifted by {:.2e}",
+            (total - e0) / e0
+        );
         last_kinetic = e.kinetic_translational;
     }
-    assert!(sim.list_builds() > 1, "the grains should have moved through the list");
+    assert!(
+        sim.list_builds() > 1,
+        "the grains should have moved through the list"
+    );
     assert!(last_kinetic > 0.99 * e0);
 }
 
 #[test]
 fn frictional_pair_contacts_conserve_linear_and_angular_momentum() {
-    let s = scene(&["drive.amplitude=0", "contact.reference_velocity=1", "container.size=[0.2, 0.2, 0.2]"]);
+    let s = scene(&[
+        "drive.amplitude=0",
+        "contact.reference_velocity=1",
+        "container.size=[0.2, 0.2, 0.2]",
+    ]);
     let r = s.particles.radius;
     // an oblique, spinning impact so friction acts
     let state = State {
-        positions: vec![Vec3::new(-r * 1.01, -0.8 * r, 0.0), Vec3::new(r * 1.01, 0.8 * r, 0.0)],
+        positions: vec![
+            Vec3::new(-r * 1.01, -0.8 * r, 0.0),
+            Vec3::new(r * 1.01, 0.8 * r, 0.0),
+        ],
         velocities: vec![Vec3::new(0.5, 0.1, 0.05), Vec3::new(-0.5, 0.0, -0.1)],
         angular_velocities: vec![Vec3::new(10.0, -40.0, 90.0), Vec3::new(0.0, 30.0, -20.0)],
     };
@@ -103,9 +144,15 @@ fn frictional_pair_contacts_conserve_linear_and_angular_momentum() {
     let (p0, l0) = momenta(&sim);
     sim.steps(30_000).unwrap();
     let e = sim.energy();
-    assert!(e.dissipated_tangential + e.dissipated_sliding > 0.0, "friction never acted");
+    assert!(
+        e.dissipated_tangential + e.dissipated_sliding > 0.0,
+        "friction never acted"
+    );
     let (p1, l1) = momenta(&sim);
-    assert!((p1 - p0).norm() < 1e-12 * p0.norm().max(1e-3), "{p0} -> {p1}");
+    assert!(
+        (p1 - p0).norm() < 1e-12 * p0.norm().max(1e-3),
+        "{p0} -> {p1}"
+    );
     assert!((l1 - l0).norm() < 1e-10 * l0.norm(), "{l0} -> {l1}");
 }
 
@@ -135,14 +182,30 @@ fn sphere_sliding_on_a_plane_rolls_at_five_sevenths() {
     sim.steps(800_000).unwrap();
     let v = sim.velocities()[0][0];
     let w = sim.angular_velocities()[0][1];
-    assert!((v / v0 - 5.0 / 7.0).abs() < 2e-3, "rolls at {} of v0", v / v0);
-    assert!((w * r - v).abs() / v < 2e-3, "not rolling: w r = {}, v = {v}", w * r);
+    assert!(
+        (v / v0 - 5.0 / 7.0).abs() < 2e-3,
+        "rolls at {} of v0",
+        v / v0
+    );
+    assert!(
+        (w * r - v).abs() / v < 2e-3,
+        "not rolling: w r = {}, v = {v}",
+        w * r
+    );
     // the energy lost is the sliding friction's work, m v0^2 / 2 * 2/7, plus what the Mindlin
     // spring's damping takes at the stick transition and in the first bounces on the floor
     let e = sim.energy();
     let lost = 0.5 * m * v0 * v0 * (2.0 / 7.0);
-    assert!((e.dissipated_sliding - lost).abs() / lost < 0.02, "sliding took {} vs {lost}", e.dissipated_sliding);
-    assert!((e.dissipated() - lost).abs() / lost < 0.02, "dissipated {} vs {lost}", e.dissipated());
+    assert!(
+        (e.dissipated_sliding - lost).abs() / lost < 0.02,
+        "sliding took {} vs {lost}",
+        e.dissipated_sliding
+    );
+    assert!(
+        (e.dissipated() - lost).abs() / lost < 0.02,
+        "dissipated {} vs {lost}",
+        e.dissipated()
+    );
 }
 
 #[test]
@@ -155,7 +218,11 @@ fn neighbour_list_finds_every_contact_over_a_long_run() {
         let touching = brute_force_pairs(sim.positions(), 2.0 * r);
         let listed = sim.neighbour_pairs();
         for p in &touching {
-            assert!(listed.binary_search(p).is_ok(), "pair {p:?} in contact but not listed at step {}", sim.step_index());
+            assert!(
+                listed.binary_search(p).is_ok(),
+                "pair {p:?} in contact but not listed at step {}",
+                sim.step_index()
+            );
         }
     }
     assert!(sim.list_builds() > 2);
@@ -176,10 +243,17 @@ fn wall_contacts_equal_brute_force_over_a_long_run() {
             .iter()
             .map(|p| {
                 let rel = [p[0] - box_x, p[1], p[2]];
-                rel.iter().map(|x| (x + half < r) as u32 + (half - x < r) as u32).sum::<u32>()
+                rel.iter()
+                    .map(|x| (x + half < r) as u32 + (half - x < r) as u32)
+                    .sum::<u32>()
             })
             .sum::<u32>();
-        assert_eq!(sim.energy().wall_contacts, brute, "at step {}", sim.step_index());
+        assert_eq!(
+            sim.energy().wall_contacts,
+            brute,
+            "at step {}",
+            sim.step_index()
+        );
         seen += brute;
     }
     assert!(seen > 0, "no wall contact was ever checked");
@@ -195,7 +269,10 @@ fn same_seed_gives_bit_identical_states() {
     };
     let (a, b) = (run(), run());
     assert_eq!(a, b);
-    let other = Scene { seed: 2, ..s.clone() };
+    let other = Scene {
+        seed: 2,
+        ..s.clone()
+    };
     let mut sim = Simulation::new(&other).unwrap();
     sim.steps(10).unwrap();
     assert_ne!(sim.snapshot().positions, a.positions);

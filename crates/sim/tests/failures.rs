@@ -9,7 +9,8 @@ fn scene(extra: &[&str]) -> Scene {
 
 fn run_until_error(s: &Scene, steps: u64) -> SimError {
     let mut sim = Simulation::new(s).unwrap();
-    sim.steps(steps).expect_err("the run should have been stopped")
+    sim.steps(steps)
+        .expect_err("the run should have been stopped")
 }
 
 #[test]
@@ -34,9 +35,19 @@ fn non_finite_state_is_reported() {
     let s = scene(&[]);
     let mut positions = gdamp_sim::insert::random_positions(&s).unwrap();
     positions[3] = Vec3::new(f64::NAN, 0.0, 0.0);
-    let sim = Simulation::with_state(&s, State { positions, ..State::default() }).unwrap();
+    let sim = Simulation::with_state(
+        &s,
+        State {
+            positions,
+            ..State::default()
+        },
+    )
+    .unwrap();
     let err = sim.check_health().unwrap_err();
-    assert!(matches!(err, SimError::NotFinite { particle: 3, .. }), "{err}");
+    assert!(
+        matches!(err, SimError::NotFinite { particle: 3, .. }),
+        "{err}"
+    );
 }
 
 #[test]
@@ -44,9 +55,19 @@ fn particle_outside_the_container_is_reported() {
     let s = scene(&["limits.max_overlap=100"]);
     let mut positions = gdamp_sim::insert::random_positions(&s).unwrap();
     positions[7] = Vec3::new(0.0, 0.0, 0.03);
-    let sim = Simulation::with_state(&s, State { positions, ..State::default() }).unwrap();
+    let sim = Simulation::with_state(
+        &s,
+        State {
+            positions,
+            ..State::default()
+        },
+    )
+    .unwrap();
     let err = sim.check_health().unwrap_err();
-    assert!(matches!(err, SimError::Escaped { particle: 7, .. }), "{err}");
+    assert!(
+        matches!(err, SimError::Escaped { particle: 7, .. }),
+        "{err}"
+    );
 }
 
 #[test]

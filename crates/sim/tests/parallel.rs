@@ -7,7 +7,10 @@ use gdamp_sim::{Scene, Simulation};
 const PAIR_CHUNK_MIN: usize = 4096;
 
 fn run_with_threads(threads: usize, scene: &Scene, steps: u64) -> gdamp_sim::snapshot::Snapshot {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         let mut sim = Simulation::new(scene).unwrap();
         sim.steps(steps).unwrap();
@@ -29,7 +32,10 @@ fn large_scene_results_do_not_depend_on_thread_count() {
     .unwrap();
     let one = run_with_threads(1, &s, 3000);
     let two = run_with_threads(2, &s, 3000);
-    assert!(one.pairs.len() > PAIR_CHUNK_MIN, "too few pairs to exercise the parallel path");
+    assert!(
+        one.pairs.len() > PAIR_CHUNK_MIN,
+        "too few pairs to exercise the parallel path"
+    );
     assert!(one.contacts + one.wall_contacts > 0, "no contact happened");
     assert_eq!(one, two);
 }

@@ -15,7 +15,15 @@ impl TangentialLaw for Frictionless {
     }
 
     #[inline(always)]
-    fn force(&self, _: f64, _: f64, _: &Vec3, _: &Vec3, _: f64, _: &mut History) -> TangentialOutcome {
+    fn force(
+        &self,
+        _: f64,
+        _: f64,
+        _: &Vec3,
+        _: &Vec3,
+        _: f64,
+        _: &mut History,
+    ) -> TangentialOutcome {
         TangentialOutcome::default()
     }
 }

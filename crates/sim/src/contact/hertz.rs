@@ -19,7 +19,10 @@ impl NormalLaw for Hertz {
         let sn_over_root_xi = 2.0 * pair.youngs * pair.radius.sqrt();
         Hertz {
             stiffness: 4.0 / 3.0 * pair.youngs * pair.radius.sqrt(),
-            damping: -2.0 * (5.0_f64 / 6.0).sqrt() * pair.damping_ratio * (sn_over_root_xi * pair.mass).sqrt(),
+            damping: -2.0
+                * (5.0_f64 / 6.0).sqrt()
+                * pair.damping_ratio
+                * (sn_over_root_xi * pair.mass).sqrt(),
         }
     }
 
@@ -27,7 +30,10 @@ impl NormalLaw for Hertz {
     fn force(&self, xi: f64, xi_dot: f64) -> NormalForce {
         let root = xi.sqrt();
         let elastic = self.stiffness * root * xi;
-        NormalForce { total: (elastic + self.damping * root.sqrt() * xi_dot).max(0.0), elastic }
+        NormalForce {
+            total: (elastic + self.damping * root.sqrt() * xi_dot).max(0.0),
+            elastic,
+        }
     }
 
     #[inline(always)]

@@ -44,5 +44,13 @@ pub trait TangentialLaw: Copy + Send + Sync + 'static {
     const ENABLED: bool;
     fn new(pair: &PairConstants) -> Self;
     /// Updates `history` for one step and returns the tangential force on body i.
-    fn force(&self, xi: f64, normal: f64, n: &Vec3, v_t: &Vec3, dt: f64, history: &mut History) -> TangentialOutcome;
+    fn force(
+        &self,
+        xi: f64,
+        normal: f64,
+        n: &Vec3,
+        v_t: &Vec3,
+        dt: f64,
+        history: &mut History,
+    ) -> TangentialOutcome;
 }

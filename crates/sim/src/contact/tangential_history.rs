@@ -31,13 +31,24 @@ impl TangentialLaw for TangentialHistory {
         let st_over_root_xi = 8.0 * pair.shear * pair.radius.sqrt();
         TangentialHistory {
             stiffness: st_over_root_xi,
-            damping: -2.0 * (5.0_f64 / 6.0).sqrt() * pair.damping_ratio * (st_over_root_xi * pair.mass).sqrt(),
+            damping: -2.0
+                * (5.0_f64 / 6.0).sqrt()
+                * pair.damping_ratio
+                * (st_over_root_xi * pair.mass).sqrt(),
             friction: pair.friction,
         }
     }
 
     #[inline]
-    fn force(&self, xi: f64, normal: f64, n: &Vec3, v_t: &Vec3, dt: f64, h: &mut History) -> TangentialOutcome {
+    fn force(
+        &self,
+        xi: f64,
+        normal: f64,
+        n: &Vec3,
+        v_t: &Vec3,
+        dt: f64,
+        h: &mut History,
+    ) -> TangentialOutcome {
         let root = xi.sqrt();
         let k = self.stiffness * root;
         let gamma = self.damping * root.sqrt();
@@ -54,14 +65,26 @@ impl TangentialLaw for TangentialHistory {
         let magnitude = force.norm();
         let sliding = magnitude > cap;
         if sliding {
-            force *= if magnitude > 0.0 { cap / magnitude } else { 0.0 };
+            force *= if magnitude > 0.0 {
+                cap / magnitude
+            } else {
+                0.0
+            };
             // the spring keeps only what the capped force allows
-            s = if k > 0.0 { -(force + gamma * v_t) / k } else { Vec3::zeros() };
+            s = if k > 0.0 {
+                -(force + gamma * v_t) / k
+            } else {
+                Vec3::zeros()
+            };
         }
         let energy = 0.5 * k * s.norm_squared();
         let stored_change = energy - h.energy;
         h.spring = s;
         h.energy = energy;
-        TangentialOutcome { force, stored_change, sliding }
+        TangentialOutcome {
+            force,
+            stored_change,
+            sliding,
+        }
     }
 }

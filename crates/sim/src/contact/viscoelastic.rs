@@ -14,14 +14,20 @@ impl NormalLaw for Viscoelastic {
     const NAME: &'static str = "viscoelastic";
 
     fn new(pair: &PairConstants) -> Self {
-        Viscoelastic { rho_h: pair.rho_h, damping: 1.5 * pair.dissipative_constant * pair.rho_h }
+        Viscoelastic {
+            rho_h: pair.rho_h,
+            damping: 1.5 * pair.dissipative_constant * pair.rho_h,
+        }
     }
 
     #[inline(always)]
     fn force(&self, xi: f64, xi_dot: f64) -> NormalForce {
         let root = xi.sqrt();
         let elastic = self.rho_h * xi * root;
-        NormalForce { total: (elastic + self.damping * root * xi_dot).max(0.0), elastic }
+        NormalForce {
+            total: (elastic + self.damping * root * xi_dot).max(0.0),
+            elastic,
+        }
     }
 
     #[inline(always)]
