@@ -647,8 +647,19 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         for &i in &self.near_wall {
             let i = i as usize;
             let rel = state.positions[i] - centre;
+            let touch = self.wall_touch[i];
             for face in 0..FACES {
                 let bit = 1u8 << face;
+                // most near particles are near one face only: skip the others cheaply
+                let axis = face / 2;
+                let gap = if face % 2 == 0 {
+                    rel[axis] + kernel.half[axis]
+                } else {
+                    kernel.half[axis] - rel[axis]
+                };
+                if gap >= kernel.radius && touch & bit == 0 {
+                    continue;
+                }
                 let history = if T::ENABLED {
                     Some(&mut self.wall_history[FACES * i + face])
                 } else {
