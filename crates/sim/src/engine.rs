@@ -50,6 +50,15 @@ fn flat_mut(v: &mut [Vec3]) -> &mut [f64] {
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 3 * v.len()) }
 }
 
+/// Adds particle i to `list` once per evaluation (at `stamp`).
+#[inline(always)]
+fn mark(marks: &mut [u64], list: &mut Vec<u32>, stamp: u64, i: usize) {
+    if marks[i] != stamp {
+        marks[i] = stamp;
+        list.push(i as u32);
+    }
+}
+
 /// Marks a wall as the second body of a contact.
 const WALL: u32 = u32::MAX;
 
@@ -325,6 +334,12 @@ struct Engine<N: NormalLaw, T: TangentialLaw> {
     next_torques: Vec<Vec3>,
     /// Particles within a radius plus a skin of a wall when the lists were built: the wall loop's work list.
     near_wall: Vec<u32>,
+    /// Particles with a contact at the last force evaluation, and at the one before (whose
+    /// accumulators `next_forces` still holds); `marks` dedups them (step of the last mark).
+    touched: Vec<u32>,
+    stale_touched: Vec<u32>,
+    next_touched: Vec<u32>,
+    marks: Vec<u64>,
     /// Per-pair force and torque of the parallel path.
     pair_slots: Vec<(Vec3, Vec3)>,
     /// Box centre when the lists were built.
@@ -370,6 +385,10 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             next_torques: vec![Vec3::zeros(); n],
             near_wall: Vec::new(),
             pair_slots: Vec::new(),
+            touched: Vec::new(),
+            stale_touched: Vec::new(),
+            next_touched: Vec::new(),
+            marks: vec![u64::MAX; n],
             box_reference: Vec3::zeros(),
             displacement_bound: 0.0,
             positions: state.positions,
@@ -450,40 +469,31 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         }
     }
 
-    /// One velocity-Verlet step, in leapfrog form: kick by the whole step, drift, new forces.
-    fn step(&mut self) -> Result<(), SimError> {
+    /// The dense update: every particle kicked, drifted, its accumulators reset (with gravity, or
+    /// on the parallel path, whose gather writes every force).
+    /// Returns the largest velocity component.
+    fn dense_kick_drift(&mut self, kick: f64, spin: f64) -> f64 {
         let dt = self.constants.dt;
-        let kick = 0.5 * dt / self.mass;
-        let spin = 0.5 * dt / self.inertia;
         let n = self.positions.len();
-        // kick, drift and reset as flat f64 loops, which the compiler vectorises
-        let top_component;
-        {
-            let (x, v, f) = (
-                flat_mut(&mut self.positions),
-                flat_mut(&mut self.velocities),
-                flat(&self.forces),
-            );
-            top_component = if n >= PARALLEL_PARTICLES {
-                use rayon::prelude::*;
-                x.par_chunks_mut(PARTICLE_CHUNK)
-                    .zip(v.par_chunks_mut(PARTICLE_CHUNK))
-                    .zip(f.par_chunks(PARTICLE_CHUNK))
-                    .map(|((x, v), f)| kernels::kick_drift(x, v, f, 2.0 * kick, dt))
-                    .reduce(|| 0.0, f64::max)
-            } else {
-                kernels::kick_drift(x, v, f, 2.0 * kick, dt)
-            };
-        }
-        let weight = self.gravity * self.mass;
         let parallel = n >= PARALLEL_PARTICLES;
-        // the parallel path's gather writes every force, so needs no reset
+        let (x, v, f) = (
+            flat_mut(&mut self.positions),
+            flat_mut(&mut self.velocities),
+            flat(&self.forces),
+        );
+        let top = if parallel {
+            use rayon::prelude::*;
+            x.par_chunks_mut(PARTICLE_CHUNK)
+                .zip(v.par_chunks_mut(PARTICLE_CHUNK))
+                .zip(f.par_chunks(PARTICLE_CHUNK))
+                .map(|((x, v), f)| kernels::kick_drift(x, v, f, 2.0 * kick, dt))
+                .reduce(|| 0.0, f64::max)
+        } else {
+            kernels::kick_drift(x, v, f, 2.0 * kick, dt)
+        };
+        let weight = self.gravity * self.mass;
         if !parallel {
-            if weight == Vec3::zeros() {
-                flat_mut(&mut self.next_forces).fill(0.0);
-            } else {
-                self.next_forces.fill(weight);
-            }
+            self.next_forces.fill(weight);
         }
         if T::ENABLED {
             kernels::kick(
@@ -494,6 +504,41 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             if !parallel {
                 flat_mut(&mut self.next_torques).fill(0.0);
             }
+        }
+        top
+    }
+
+    /// The serial path without gravity keeps track of which particles felt a force.
+    fn sparse(&self) -> bool {
+        self.positions.len() < PARALLEL_PARTICLES && self.gravity == Vec3::zeros()
+    }
+
+    /// One velocity-Verlet step, in leapfrog form: kick by the whole step, drift, new forces.
+    fn step(&mut self) -> Result<(), SimError> {
+        let dt = self.constants.dt;
+        let kick = 0.5 * dt / self.mass;
+        let spin = 0.5 * dt / self.inertia;
+        let n = self.positions.len();
+        let top_component;
+        if self.sparse() {
+            // Without gravity only the particles that touched something felt a force: kick just
+            // those (v + 0 is v, so this is the dense update to the bit), clear just the
+            // accumulators the last evaluation but one used, then drift everyone.
+            for &i in &self.touched {
+                let i = i as usize;
+                self.velocities[i] += self.forces[i] * (2.0 * kick);
+                if T::ENABLED {
+                    self.angular_velocities[i] += self.torques[i] * (2.0 * spin);
+                }
+            }
+            for &i in &self.stale_touched {
+                self.next_forces[i as usize] = Vec3::zeros();
+                self.next_torques[i as usize] = Vec3::zeros();
+            }
+            let (x, v) = (flat_mut(&mut self.positions), flat(&self.velocities));
+            top_component = kernels::drift(x, v, dt);
+        } else {
+            top_component = self.dense_kick_drift(kick, spin);
         }
         self.step += 1;
         // Rebuild the lists once some particle, or the box, may have moved half the skin since
@@ -628,6 +673,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                         self.next_torques[iu] += c.torque;
                         self.next_torques[ju] += c.torque;
                     }
+                    mark(&mut self.marks, &mut self.next_touched, self.step, iu);
+                    mark(&mut self.marks, &mut self.next_touched, self.step, ju);
                     self.active.push(c.contact);
                 }
             }
@@ -683,6 +730,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                             self.next_torques[i] += c.torque;
                         }
                         wall_contacts += 1;
+                        mark(&mut self.marks, &mut self.next_touched, self.step, i);
                         self.next_forces[i] += c.force;
                         self.face_force[face] += c.force;
                         self.active.push(c.contact);
@@ -697,6 +745,10 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.max_overlap = tally.max_overlap;
         std::mem::swap(&mut self.forces, &mut self.next_forces);
         std::mem::swap(&mut self.torques, &mut self.next_torques);
+        // the old touched set now names the nonzero entries of next_forces
+        std::mem::swap(&mut self.stale_touched, &mut self.touched);
+        std::mem::swap(&mut self.touched, &mut self.next_touched);
+        self.next_touched.clear();
         self.face_force.iter().sum()
     }
 
@@ -988,6 +1040,16 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.displacement_bound = s.displacement_bound;
         self.box_reference = Vec3::from(s.box_reference);
         self.find_near_wall();
+        // the particles that felt a force at the snapshot's step; fresh accumulators
+        self.touched = (0..self.positions.len() as u32)
+            .filter(|&i| {
+                self.forces[i as usize] != Vec3::zeros()
+                    || self.torques[i as usize] != Vec3::zeros()
+            })
+            .collect();
+        self.stale_touched.clear();
+        self.next_forces.fill(Vec3::zeros());
+        self.next_torques.fill(Vec3::zeros());
         if self.positions.len() >= PARALLEL_PARTICLES {
             self.list.build_incidence(self.positions.len());
         }
@@ -1427,7 +1489,21 @@ mod kernels {
             v[k] += f[k] * kick;
             x[k] += v[k] * dt;
         }
-        // four independent maxima so the reduction vectorises too
+        max_abs(v)
+    }
+
+    #[inline(always)]
+    fn drift_body(x: &mut [f64], v: &[f64], dt: f64) -> f64 {
+        let x = &mut x[..v.len()];
+        for k in 0..v.len() {
+            x[k] += v[k] * dt;
+        }
+        max_abs(v)
+    }
+
+    // four independent maxima so the reduction vectorises
+    #[inline(always)]
+    fn max_abs(v: &[f64]) -> f64 {
         let mut top = [0.0_f64; 4];
         for chunk in v.chunks_exact(4) {
             for j in 0..4 {
@@ -1439,6 +1515,22 @@ mod kernels {
             top[0] = top[0].max(a.abs());
         }
         top[0].max(top[1]).max(top[2]).max(top[3])
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn drift_avx2(x: &mut [f64], v: &[f64], dt: f64) -> f64 {
+        drift_body(x, v, dt)
+    }
+
+    /// x += v dt; returns max |v_k|.
+    pub fn drift(x: &mut [f64], v: &[f64], dt: f64) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { drift_avx2(x, v, dt) };
+        }
+        drift_body(x, v, dt)
     }
 
     #[inline(always)]
