@@ -508,9 +508,9 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         top
     }
 
-    /// The serial path without gravity keeps track of which particles felt a force.
+    /// Without gravity, track which particles felt a force and update only those.
     fn sparse(&self) -> bool {
-        self.positions.len() < PARALLEL_PARTICLES && self.gravity == Vec3::zeros()
+        self.gravity == Vec3::zeros()
     }
 
     /// One velocity-Verlet step, in leapfrog form: kick by the whole step, drift, new forces.
@@ -536,7 +536,15 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                 self.next_torques[i as usize] = Vec3::zeros();
             }
             let (x, v) = (flat_mut(&mut self.positions), flat(&self.velocities));
-            top_component = kernels::drift(x, v, dt);
+            top_component = if n >= PARALLEL_PARTICLES {
+                use rayon::prelude::*;
+                x.par_chunks_mut(PARTICLE_CHUNK)
+                    .zip(v.par_chunks(PARTICLE_CHUNK))
+                    .map(|(x, v)| kernels::drift(x, v, dt))
+                    .reduce(|| 0.0, f64::max)
+            } else {
+                kernels::drift(x, v, dt)
+            };
         } else {
             top_component = self.dense_kick_drift(kick, spin);
         }
@@ -795,26 +803,59 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             &self.list.incident,
             &self.pair_slots,
         );
-        let weight = self.gravity * self.mass;
-        self.next_forces
-            .par_iter_mut()
-            .zip(self.next_torques.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (f, t))| {
-                *f = weight;
-                *t = Vec3::zeros();
-                for &e in &incident[start[i] as usize..start[i + 1] as usize] {
-                    let (force, torque) = slots[(e >> 1) as usize];
-                    if e & 1 == 0 {
-                        *f += force;
-                    } else {
-                        *f -= force;
-                    }
-                    if T::ENABLED {
-                        *t += torque;
-                    }
+        // the sum of particle i's pair forces and torques, in pair order
+        let gather = |i: usize| {
+            let (mut f, mut t) = (Vec3::zeros(), Vec3::zeros());
+            for &e in &incident[start[i] as usize..start[i + 1] as usize] {
+                let (force, torque) = slots[(e >> 1) as usize];
+                if e & 1 == 0 {
+                    f += force;
+                } else {
+                    f -= force;
                 }
-            });
+                if T::ENABLED {
+                    t += torque;
+                }
+            }
+            (f, t)
+        };
+        if self.sparse() {
+            // only the touched particles have pair forces; their accumulators start at zero
+            for c in &self.active {
+                mark(
+                    &mut self.marks,
+                    &mut self.next_touched,
+                    self.step,
+                    c.i as usize,
+                );
+                mark(
+                    &mut self.marks,
+                    &mut self.next_touched,
+                    self.step,
+                    c.j as usize,
+                );
+            }
+            let sums: Vec<(Vec3, Vec3)> = self
+                .next_touched
+                .par_iter()
+                .map(|&i| gather(i as usize))
+                .collect();
+            for (&i, (f, t)) in self.next_touched.iter().zip(sums) {
+                self.next_forces[i as usize] += f;
+                self.next_torques[i as usize] += t;
+            }
+        } else {
+            let weight = self.gravity * self.mass;
+            self.next_forces
+                .par_iter_mut()
+                .zip(self.next_torques.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (f, t))| {
+                    let (pf, pt) = gather(i);
+                    *f = weight + pf;
+                    *t = pt;
+                });
+        }
     }
 
     fn kernel(&self) -> Kernel<N, T> {
