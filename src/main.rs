@@ -4,6 +4,7 @@
 mod cmd;
 mod recorder;
 mod scene_args;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -34,6 +35,9 @@ enum Command {
     Analyze(cmd::analyze::Args),
     /// The quasi-particle model's eta for a scene, without simulating.
     Predict(cmd::predict::Args),
+    /// Run every combination of --vary values as its own recorded run, in parallel, resumable;
+    /// a results table and a chart of eta.
+    Sweep(cmd::sweep::Args),
 }
 
 fn main() {
@@ -46,6 +50,7 @@ fn main() {
         Command::Scene(a) => cmd::scene::main(a),
         Command::Analyze(a) => cmd::analyze::main(a),
         Command::Predict(a) => cmd::predict::main(a),
+        Command::Sweep(a) => cmd::sweep::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -7,3 +7,4 @@ pub mod info;
 pub mod predict;
 pub mod run;
 pub mod scene;
+pub mod sweep;

@@ -8,7 +8,8 @@
 //! - [`regime`]: collect-and-collide, gaseous or clumped, from measured features;
 //! - [`quasi`]: the quasi-particle model (also without a log: [`quasi::predict`]);
 //! - [`analysis`]: all of it for one log; [`report`] as text;
-//! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts.
+//! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts;
+//! - [`study`]: results tables and charts of many runs (sweeps, convergence studies).
 //!
 //! ```no_run
 //! let rec = gdamp_analyze::load::read("run.mcap")?;
@@ -28,6 +29,7 @@ pub mod quasi;
 pub mod regime;
 pub mod report;
 pub mod steady;
+pub mod study;
 pub mod tables;
 
 pub use analysis::{analyse, Analysis};

@@ -15,8 +15,12 @@ use crate::load::Recording;
 use crate::quasi::{collision_phase, eta_of_phase};
 
 static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 const SIZE: (u32, u32) = (900, 560);
+
+pub(crate) fn register_embedded_font() -> Result<()> {
+    register_font()
+}
 
 fn register_font() -> Result<()> {
     static ONCE: Once = Once::new();

@@ -1,0 +1,303 @@
+//! Tables and charts of many runs (`gdamp sweep`, `gdamp converge`): a results table of typed
+//! columns written as CSV and Parquet, and a chart of curves with optional error bars.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use polars::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::plot::{register_embedded_font, FAMILY};
+
+/// One column of a results table; `None` is a missing value (null in Parquet, empty in CSV).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ResultColumn {
+    F64(String, Vec<Option<f64>>),
+    U64(String, Vec<Option<u64>>),
+    Str(String, Vec<Option<String>>),
+}
+
+impl ResultColumn {
+    fn len(&self) -> usize {
+        match self {
+            ResultColumn::F64(_, v) => v.len(),
+            ResultColumn::U64(_, v) => v.len(),
+            ResultColumn::Str(_, v) => v.len(),
+        }
+    }
+
+    fn to_polars(&self) -> Column {
+        match self {
+            ResultColumn::F64(n, v) => Column::new(n.as_str().into(), v.as_slice()),
+            ResultColumn::U64(n, v) => Column::new(n.as_str().into(), v.as_slice()),
+            ResultColumn::Str(n, v) => Column::new(n.as_str().into(), v.as_slice()),
+        }
+    }
+}
+
+/// Writes `columns` as `dir/name.csv` and `dir/name.parquet`; returns the files written.
+pub fn write_results(dir: &Path, name: &str, columns: &[ResultColumn]) -> Result<Vec<PathBuf>> {
+    let height = columns.first().map(|c| c.len()).unwrap_or(0);
+    let mut df = DataFrame::new(height, columns.iter().map(|c| c.to_polars()).collect())
+        .map_err(|e| Error::Scene(format!("cannot build the results table: {e}")))?;
+    let mut written = Vec::new();
+    for ext in ["csv", "parquet"] {
+        let path = dir.join(format!("{name}.{ext}"));
+        // written beside and renamed, so a reader never sees half a table
+        let tmp = dir.join(format!(".{name}.{ext}.tmp"));
+        let err = |reason: String| Error::Write {
+            path: path.clone(),
+            reason,
+        };
+        let file = File::create(&tmp).map_err(|e| err(e.to_string()))?;
+        if ext == "csv" {
+            CsvWriter::new(file)
+                .finish(&mut df)
+                .map_err(|e| err(e.to_string()))?;
+        } else {
+            ParquetWriter::new(file)
+                .with_compression(ParquetCompression::Zstd(None))
+                .finish(&mut df)
+                .map_err(|e| err(e.to_string()))?;
+        }
+        std::fs::rename(&tmp, &path).map_err(|e| err(e.to_string()))?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// One curve of a [`Chart`]: points (x, y, optional error half-width), drawn as a line with
+/// markers, or dashed without markers (`model`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve {
+    pub label: String,
+    pub points: Vec<(f64, f64, Option<f64>)>,
+    pub model: bool,
+}
+
+/// Points drawn as large hollow markers on top of the curves (e.g. where a method breaks down).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marks {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Chart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub log_x: bool,
+    pub log_y: bool,
+    pub curves: Vec<Curve>,
+    pub marks: Vec<Marks>,
+}
+
+const SIZE: (u32, u32) = (900, 560);
+
+fn palette(i: usize) -> RGBColor {
+    const P: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(23, 190, 207),
+    ];
+    P[i % P.len()]
+}
+
+fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite() && (!log || *x > 0.0))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return if log { (0.1, 10.0) } else { (0.0, 1.0) };
+    }
+    if log {
+        let (l, h) = (lo.log10(), hi.log10());
+        let pad = ((h - l) * 0.08).max(0.05);
+        (10f64.powf(l - pad), 10f64.powf(h + pad))
+    } else {
+        let span = (hi - lo).abs().max(1e-12 * hi.abs().max(1.0));
+        (lo - 0.08 * span, hi + 0.08 * span)
+    }
+}
+
+type DrawResult = std::result::Result<(), String>;
+
+fn e2s<E: std::fmt::Debug>(e: E) -> String {
+    format!("{e:?}")
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Chart) -> DrawResult {
+    root.fill(&WHITE).map_err(e2s)?;
+    let xs = c
+        .curves
+        .iter()
+        .flat_map(|k| k.points.iter().map(|p| p.0))
+        .chain(c.marks.iter().flat_map(|m| m.points.iter().map(|p| p.0)));
+    let ys = c
+        .curves
+        .iter()
+        .flat_map(|k| {
+            k.points.iter().flat_map(|p| {
+                let e = p.2.unwrap_or(0.0);
+                [p.1 - e, p.1 + e, p.1]
+            })
+        })
+        .chain(c.marks.iter().flat_map(|m| m.points.iter().map(|p| p.1)));
+    let (x0, x1) = range(xs, c.log_x);
+    let (y0, y1) = range(ys, c.log_y);
+    // plotters types the chart by its axes: one body for the four combinations
+    macro_rules! body {
+        ($xr:expr, $yr:expr) => {{
+            let mut chart = ChartBuilder::on(&root)
+                .caption(&c.title, (FAMILY, 20))
+                .margin(12)
+                .x_label_area_size(42)
+                .y_label_area_size(72)
+                .build_cartesian_2d($xr, $yr)
+                .map_err(e2s)?;
+            chart
+                .configure_mesh()
+                .x_desc(c.x_label.as_str())
+                .y_desc(c.y_label.as_str())
+                .label_style((FAMILY, 15))
+                .draw()
+                .map_err(e2s)?;
+            for (i, k) in c.curves.iter().enumerate() {
+                let colour = palette(i);
+                let pts: Vec<(f64, f64)> = k
+                    .points
+                    .iter()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .map(|p| (p.0, p.1))
+                    .collect();
+                if k.model {
+                    chart
+                        .draw_series(DashedLineSeries::new(pts, 6, 4, colour.stroke_width(2)))
+                        .map_err(e2s)?
+                        .label(k.label.clone())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(1))
+                        });
+                    continue;
+                }
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                    .map_err(e2s)?
+                    .label(k.label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+                    .map_err(e2s)?;
+                let bars: Vec<_> = k
+                    .points
+                    .iter()
+                    .filter_map(|p| {
+                        let e = p.2?;
+                        (p.0.is_finite() && p.1.is_finite() && e > 0.0)
+                            .then(|| PathElement::new(vec![(p.0, p.1 - e), (p.0, p.1 + e)], colour))
+                    })
+                    .collect();
+                chart.draw_series(bars).map_err(e2s)?;
+            }
+            for m in &c.marks {
+                chart
+                    .draw_series(
+                        m.points
+                            .iter()
+                            .filter(|p| p.0.is_finite() && p.1.is_finite())
+                            .map(|&p| Cross::new(p, 8, BLACK.stroke_width(2))),
+                    )
+                    .map_err(e2s)?
+                    .label(m.label.clone())
+                    .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
+            }
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 14))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::LowerRight)
+                .draw()
+                .map_err(e2s)?;
+        }};
+    }
+    match (c.log_x, c.log_y) {
+        (false, false) => body!(x0..x1, y0..y1),
+        (true, false) => body!((x0..x1).log_scale(), y0..y1),
+        (false, true) => body!(x0..x1, (y0..y1).log_scale()),
+        (true, true) => body!((x0..x1).log_scale(), (y0..y1).log_scale()),
+    }
+    root.present().map_err(e2s)
+}
+
+/// Draws `chart` into `dir/name.svg` and `dir/name.png` (text in the embedded font).
+pub fn write_chart(dir: &Path, name: &str, chart: &Chart) -> Result<Vec<PathBuf>> {
+    register_embedded_font()?;
+    let svg = dir.join(format!("{name}.svg"));
+    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), chart).map_err(|reason| {
+        Error::Write {
+            path: svg.clone(),
+            reason,
+        }
+    })?;
+    let png = dir.join(format!("{name}.png"));
+    draw(BitMapBackend::new(&png, SIZE).into_drawing_area(), chart).map_err(|reason| {
+        Error::Write {
+            path: png.clone(),
+            reason,
+        }
+    })?;
+    Ok(vec![svg, png])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_and_chart_are_written() {
+        let dir = std::env::temp_dir().join(format!("gdamp-study-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let cols = vec![
+            ResultColumn::F64("a".into(), vec![Some(1.0), None]),
+            ResultColumn::U64("n".into(), vec![Some(3), Some(4)]),
+            ResultColumn::Str("s".into(), vec![None, Some("x".into())]),
+        ];
+        let files = write_results(&dir, "results", &cols).unwrap();
+        let csv = std::fs::read_to_string(&files[0]).unwrap();
+        assert_eq!(csv.lines().next().unwrap(), "a,n,s");
+        assert_eq!(csv.lines().count(), 3);
+        for log in [false, true] {
+            let chart = Chart {
+                title: "t".into(),
+                x_label: "x".into(),
+                y_label: "y".into(),
+                log_x: log,
+                log_y: log,
+                curves: vec![Curve {
+                    label: "c".into(),
+                    points: vec![(1.0, 1.0, Some(0.1)), (2.0, 3.0, None)],
+                    model: false,
+                }],
+                marks: vec![Marks {
+                    label: "m".into(),
+                    points: vec![(2.0, 3.0)],
+                }],
+            };
+            let files = write_chart(&dir, "chart", &chart).unwrap();
+            assert!(std::fs::metadata(&files[1]).unwrap().len() > 1000);
+        }
+    }
+}

@@ -1,0 +1,444 @@
+//! `gdamp sweep`: every combination of the `--vary` values as its own recorded run, in
+//! parallel, resumable; a results table (CSV, Parquet) and a chart of eta.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, ResultColumn};
+use gdamp_record::{LogWriter, WriterOptions};
+use gdamp_sim::{Scene, Simulation};
+
+use crate::recorder::{metadata, Recorder};
+use crate::scene_args::{CliResult, SceneArgs};
+use crate::sweep::{self, Combo, Plan, RunResult, Vary};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// A key and its values: KEY=V1,V2,... or KEY=START..STOP:N (N values) or
+    /// KEY=START..STOP:Nlog (log-spaced). Repeat for more keys; every combination runs.
+    #[arg(long = "vary", value_name = "KEY=VALUES", required = true)]
+    vary: Vec<String>,
+    /// Runs at once (default: the available cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Directory for the logs, the results table and the chart (default: sweep-SCENE).
+    #[arg(short = 'o', long = "output")]
+    output: Option<PathBuf>,
+    /// Drive periods per run (default: the scene's time.periods).
+    #[arg(long, conflicts_with = "until_steady")]
+    periods: Option<u32>,
+    /// Stop each run once the standard error of its steady eta is <= TOL.
+    #[arg(long, value_name = "TOL")]
+    until_steady: Option<f64>,
+    /// With --until-steady: fewest periods per run.
+    #[arg(long, default_value_t = 4, requires = "until_steady")]
+    min_periods: u32,
+    /// With --until-steady: most periods per run (default: the scene's time.periods).
+    #[arg(long, requires = "until_steady")]
+    max_periods: Option<u32>,
+}
+
+struct Job {
+    combo: Combo,
+    name: String,
+    scene: Scene,
+    fingerprint: String,
+}
+
+pub fn main(args: Args) -> CliResult {
+    let varies: Vec<Vary> = args
+        .vary
+        .iter()
+        .map(|s| sweep::parse_vary(s))
+        .collect::<Result<_, _>>()?;
+    sweep::check_varies(&varies)?;
+    let base = args.scene.load()?;
+    let plan = match args.until_steady {
+        Some(tol) => {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(format!("--until-steady {tol}: give a positive standard error").into());
+            }
+            let max = args.max_periods.unwrap_or(base.time.periods);
+            if max < args.min_periods {
+                return Err(format!(
+                    "--max-periods {max} is below --min-periods {}",
+                    args.min_periods
+                )
+                .into());
+            }
+            Plan::UntilSteady {
+                tol,
+                min: args.min_periods,
+                max,
+            }
+        }
+        None => Plan::Periods(args.periods.unwrap_or(base.time.periods)),
+    };
+    if plan.max_periods() == 0 {
+        return Err("a sweep run needs at least one period".into());
+    }
+    // every scene is resolved before anything runs: a bad value stops the sweep at once
+    let mut jobs = Vec::new();
+    for combo in sweep::expand(&varies) {
+        let scene = args
+            .scene
+            .load_with(&sweep::overrides(&combo))
+            .map_err(|e| format!("sweep point {}: {e}", sweep::overrides(&combo).join(" ")))?;
+        let name = sweep::run_name(&combo);
+        let fingerprint = sweep::fingerprint(&scene.to_toml(), &plan);
+        jobs.push(Job {
+            combo,
+            name,
+            scene,
+            fingerprint,
+        });
+    }
+    let dir = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", base.name)));
+    let runs = dir.join("runs");
+    std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))?;
+
+    let mut results: Vec<Option<RunResult>> = jobs
+        .iter()
+        .map(|j| sweep::finished(&runs, &j.name, &j.fingerprint))
+        .collect();
+    let todo: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
+    let reused = jobs.len() - todo.len();
+    let threads = args
+        .jobs
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1)
+        .min(todo.len().max(1));
+    eprintln!(
+        "sweep of {} runs ({} to run, {reused} already finished) with {threads} jobs -> {}",
+        jobs.len(),
+        todo.len(),
+        dir.display()
+    );
+    let bar = progress_bar(todo.len() as u64 * plan.max_periods() as u64);
+    let started = std::time::Instant::now();
+    let next = AtomicUsize::new(0);
+    let done = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&i) = todo.get(k) else { break };
+                let r = run_one(&jobs[i], &plan, &runs, bar.as_ref());
+                if let Err(e) = sweep::save(&runs, &r) {
+                    eprintln!("warning: cannot write the result of {}: {e}", r.name);
+                }
+                let line = match &r.error {
+                    None => format!(
+                        "done {}: eta {} in {} periods, {:.1} s",
+                        r.name,
+                        opt(r.eta_mean, 4),
+                        r.periods,
+                        r.wall_time
+                    ),
+                    Some(e) => format!("failed {}: {e}", r.name),
+                };
+                match &bar {
+                    Some(b) => b.println(line),
+                    None => eprintln!("{line}"),
+                }
+                done.lock().expect("no worker panics").push((i, r));
+            });
+        }
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    for (i, r) in done.into_inner().expect("no worker panics") {
+        results[i] = Some(r);
+    }
+    let results: Vec<RunResult> = results.into_iter().flatten().collect();
+    let mut written = write_results(&dir, "results", &columns(&varies, &results))?;
+    match chart(&args.scene, &varies, &results) {
+        Some(c) => written.extend(write_chart(&dir, "eta", &c)?),
+        None => eprintln!(
+            "no chart: the first varied key ({}) does not take numbers",
+            varies[0].key
+        ),
+    }
+    print_table(&varies, &results);
+    println!(
+        "ran {} runs, reused {reused} finished runs, {:.1} s wall",
+        todo.len(),
+        started.elapsed().as_secs_f64()
+    );
+    for w in written {
+        eprintln!("wrote {}", w.display());
+    }
+    Ok(())
+}
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map(|v| format!("{v:.digits$}"))
+        .unwrap_or_else(|| "-".into())
+}
+
+fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() || len == 0 {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template(
+        "{bar:30} {pos}/{len} periods | {elapsed} | ETA {eta}",
+    )
+    .expect("static template");
+    bar.set_style(style);
+    Some(bar)
+}
+
+/// Runs and records one combination; a failure is a result, not an error.
+fn run_one(job: &Job, plan: &Plan, runs: &Path, bar: Option<&indicatif::ProgressBar>) -> RunResult {
+    let log = sweep::log_path(runs, &job.name);
+    let mut r = RunResult {
+        name: job.name.clone(),
+        values: job.combo.clone(),
+        fingerprint: job.fingerprint.clone(),
+        status: "ok".into(),
+        log: log
+            .strip_prefix(runs.parent().unwrap_or(runs))
+            .unwrap_or(&log)
+            .display()
+            .to_string(),
+        ..RunResult::default()
+    };
+    let started = std::time::Instant::now();
+    let outcome = record(job, plan, &log, bar, &mut r);
+    r.wall_time = started.elapsed().as_secs_f64();
+    if let Some(b) = bar {
+        // a run that stopped early gives back the periods it did not need
+        b.inc(plan.max_periods().saturating_sub(r.periods) as u64);
+    }
+    if let Err(e) = outcome {
+        r.status = "failed".into();
+        r.error = Some(e.to_string());
+        if let Some(se) = e.downcast_ref::<gdamp_sim::SimError>() {
+            r.error_kind = Some(se.kind().into());
+            r.suggested_dt = se.suggested_dt();
+        }
+    }
+    if r.periods > 0 {
+        match gdamp_analyze::analyse_log(&log) {
+            Ok((_, a)) => {
+                r.eta_mean = a.eta_mean;
+                r.eta_std = a.eta_std;
+                r.eta_stderr = a.eta_stderr;
+                r.steady_from = a.steady_from;
+                r.regime = Some(a.regime.clone());
+                r.regime_confidence = Some(a.regime_confidence);
+                r.eta_model_measured_gap = a.quasi_particle.eta_model;
+            }
+            Err(e) => {
+                r.error.get_or_insert_with(|| format!("analysis: {e}"));
+            }
+        }
+    }
+    r.eta_quasi_particle = prediction(&job.scene);
+    r
+}
+
+fn record(
+    job: &Job,
+    plan: &Plan,
+    log: &Path,
+    bar: Option<&indicatif::ProgressBar>,
+    r: &mut RunResult,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut sim = Simulation::new(&job.scene)?;
+    r.dt = sim.dt();
+    // a log without a result is a killed run's: it is redone from the start
+    let writer = LogWriter::create(log, WriterOptions::default())?;
+    let sampling = sim.sampling();
+    let mut recorder = Recorder::new(writer, &sampling);
+    recorder.writer.write_metadata(&metadata(&sim, None))?;
+    let mut eff = Vec::new();
+    let mut outcome = Ok(());
+    while !plan.done(&eff) {
+        if let Err(e) = sim.run_periods(1, &sampling, &mut recorder) {
+            outcome = Err(e);
+            break;
+        }
+        eff.extend(recorder.periods.last().map(|p| p.efficiency));
+        if let Some(b) = bar {
+            b.inc(1);
+        }
+    }
+    r.periods = eff.len() as u32;
+    r.steps = sim.step_index();
+    let Recorder { writer, .. } = recorder;
+    writer.finish()?;
+    Ok(outcome?)
+}
+
+/// The quasi-particle model's eta for the scene alone (as `gdamp predict`), if it applies.
+fn prediction(scene: &Scene) -> Option<f64> {
+    let params = gdamp_analyze::SceneParams::from_toml(&scene.to_toml()).ok()?;
+    gdamp_analyze::quasi::predict(&params, 0.60).ok()?.eta_model
+}
+
+fn columns(varies: &[Vary], results: &[RunResult]) -> Vec<ResultColumn> {
+    let mut cols = Vec::new();
+    for (k, v) in varies.iter().enumerate() {
+        let vals: Vec<&str> = results.iter().map(|r| r.values[k].1.as_str()).collect();
+        let nums: Option<Vec<f64>> = vals.iter().map(|s| s.parse().ok()).collect();
+        cols.push(match nums {
+            Some(n) => ResultColumn::F64(v.key.clone(), n.into_iter().map(Some).collect()),
+            None => ResultColumn::Str(
+                v.key.clone(),
+                vals.iter().map(|s| Some(s.to_string())).collect(),
+            ),
+        });
+    }
+    let f = |name: &str, g: fn(&RunResult) -> Option<f64>| {
+        ResultColumn::F64(name.into(), results.iter().map(g).collect())
+    };
+    let s = |name: &str, g: fn(&RunResult) -> Option<String>| {
+        ResultColumn::Str(name.into(), results.iter().map(g).collect())
+    };
+    let u = |name: &str, g: fn(&RunResult) -> Option<u64>| {
+        ResultColumn::U64(name.into(), results.iter().map(g).collect())
+    };
+    cols.extend([
+        s("status", |r| Some(r.status.clone())),
+        f("eta_mean", |r| r.eta_mean),
+        f("eta_std", |r| r.eta_std),
+        f("eta_stderr", |r| r.eta_stderr),
+        u("steady_from", |r| r.steady_from.map(u64::from)),
+        s("regime", |r| r.regime.clone()),
+        f("regime_confidence", |r| r.regime_confidence),
+        f("eta_quasi_particle", |r| r.eta_quasi_particle),
+        f("eta_model_measured_gap", |r| r.eta_model_measured_gap),
+        u("periods", |r| Some(r.periods.into())),
+        u("steps", |r| Some(r.steps)),
+        f("wall_time_s", |r| Some(r.wall_time)),
+        f("dt", |r| Some(r.dt)),
+        s("error_kind", |r| r.error_kind.clone()),
+        f("suggested_dt", |r| r.suggested_dt),
+        s("error", |r| r.error.clone()),
+        s("log", |r| Some(r.log.clone())),
+    ]);
+    cols
+}
+
+/// Eta against the first key, one curve per value of the others, with the quasi-particle
+/// model (from the scene) dashed beside each.
+fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Chart> {
+    let xs: Vec<f64> = varies[0]
+        .values
+        .iter()
+        .map(|v| v.parse().ok())
+        .collect::<Option<_>>()?;
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let mut groups: Vec<(Combo, Vec<&RunResult>)> = Vec::new();
+    for r in results {
+        let rest: Combo = r.values[1..].to_vec();
+        match groups.iter_mut().find(|g| g.0 == rest) {
+            Some(g) => g.1.push(r),
+            None => groups.push((rest, vec![r])),
+        }
+    }
+    let mut curves = Vec::new();
+    for (rest, rs) in &groups {
+        let label = if rest.is_empty() {
+            "simulated (bars: std)".to_string()
+        } else {
+            sweep::overrides(rest).join(", ")
+        };
+        curves.push(Curve {
+            label,
+            points: rs
+                .iter()
+                .filter_map(|r| {
+                    let x: f64 = r.values[0].1.parse().ok()?;
+                    Some((x, r.eta_mean?, r.eta_std))
+                })
+                .collect(),
+            model: false,
+        });
+    }
+    // the model curve, densely between the swept ends, for each group
+    let key = &varies[0].key;
+    for (rest, _) in &groups {
+        let points: Vec<(f64, f64, Option<f64>)> = (0..=80)
+            .filter_map(|i| {
+                let f = i as f64 / 80.0;
+                let x = if varies[0].log && lo > 0.0 {
+                    (lo.ln() + f * (hi.ln() - lo.ln())).exp()
+                } else {
+                    lo + f * (hi - lo)
+                };
+                let mut o = sweep::overrides(rest);
+                o.push(format!("{key}={}", sweep::number_text(x)));
+                let s = scene.load_with(&o).ok()?;
+                Some((x, prediction(&s)?, None))
+            })
+            .collect();
+        if points.is_empty() {
+            continue;
+        }
+        let label = if rest.is_empty() {
+            "quasi-particle model (packing 0.60)".to_string()
+        } else {
+            format!("model, {}", sweep::overrides(rest).join(", "))
+        };
+        curves.push(Curve {
+            label,
+            points,
+            model: true,
+        });
+    }
+    Some(Chart {
+        title: format!("eta against {key}"),
+        x_label: key.clone(),
+        y_label: "eta (steady mean)".into(),
+        log_x: varies[0].log,
+        log_y: false,
+        curves,
+        marks: Vec::new(),
+    })
+}
+
+fn print_table(varies: &[Vary], results: &[RunResult]) {
+    let mut head: Vec<String> = varies.iter().map(|v| v.key.clone()).collect();
+    head.extend(
+        [
+            "eta_mean", "eta_std", "regime", "eta_qp", "periods", "wall_s", "status",
+        ]
+        .map(String::from),
+    );
+    println!("{}", head.join("\t"));
+    for r in results {
+        let mut row: Vec<String> = r.values.iter().map(|(_, v)| v.clone()).collect();
+        row.extend([
+            opt(r.eta_mean, 4),
+            opt(r.eta_std, 4),
+            r.regime.clone().unwrap_or_else(|| "-".into()),
+            opt(r.eta_quasi_particle, 4),
+            r.periods.to_string(),
+            format!("{:.1}", r.wall_time),
+            match &r.error_kind {
+                Some(k) => format!("failed ({k})"),
+                None => r.status.clone(),
+            },
+        ]);
+        println!("{}", row.join("\t"));
+    }
+}

@@ -1,0 +1,376 @@
+//! The bookkeeping of a parameter sweep, apart from the engine: parsing `--vary`, expanding the
+//! combinations, naming each run, and the per-run result files that let a restarted sweep skip
+//! the runs it already finished.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// One `--vary KEY=...`: a scene key and the values (as `--set` text) it takes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    pub key: String,
+    pub values: Vec<String>,
+    /// Given as a log-spaced range: chart its axis logarithmically.
+    pub log: bool,
+}
+
+/// Shortest decimal text that reads back as `x` rounded to 9 significant digits (so a range
+/// gives 0.3, not 0.30000000000000004).
+pub fn number_text(x: f64) -> String {
+    let rounded: f64 = format!("{x:.8e}").parse().unwrap_or(x);
+    format!("{rounded}")
+}
+
+/// Parses `KEY=V1,V2,...`, `KEY=START..STOP:N` (N values, linear) or `KEY=START..STOP:Nlog`
+/// (N values, log-spaced). Errors say what is wrong with the text.
+pub fn parse_vary(spec: &str) -> Result<Vary, String> {
+    let bad = |why: String| format!("bad --vary '{spec}': {why}");
+    let (key, rhs) = spec.split_once('=').ok_or_else(|| {
+        bad("expected KEY=LIST or KEY=START..STOP:N (e.g. drive.amplitude=0.004..0.05:15)".into())
+    })?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(bad("the key before '=' is empty".into()));
+    }
+    if !gdamp_sim::scene::known_keys().iter().any(|k| k == key) {
+        let section = key.split('.').next().unwrap_or("");
+        let near: Vec<String> = gdamp_sim::scene::known_keys()
+            .into_iter()
+            .filter(|k| k.split('.').next() == Some(section))
+            .collect();
+        return Err(bad(format!(
+            "unknown scene key '{key}'{}",
+            if near.is_empty() {
+                String::new()
+            } else {
+                format!("; keys of [{section}]: {}", near.join(", "))
+            }
+        )));
+    }
+    let rhs = rhs.trim();
+    if let Some((range, count)) = rhs.split_once(':') {
+        let (start, stop) = range
+            .split_once("..")
+            .ok_or_else(|| bad(format!("'{range}' is not START..STOP")))?;
+        let num = |s: &str, what: &str| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| bad(format!("{what} '{}' is not a number", s.trim())))
+        };
+        let (a, b) = (num(start, "START")?, num(stop, "STOP")?);
+        let count = count.trim();
+        let (n, log) = match count.strip_suffix("log") {
+            Some(n) => (n, true),
+            None => (count, false),
+        };
+        let n: usize = n.trim().parse().map_err(|_| {
+            bad(format!(
+                "N '{count}' is not a whole number of values (optionally followed by 'log')"
+            ))
+        })?;
+        if n == 0 {
+            return Err(bad("N must be at least 1".into()));
+        }
+        if n == 1 && a != b {
+            return Err(bad(format!(
+                "one value cannot span {a}..{b}; give N >= 2 or a single value"
+            )));
+        }
+        if log && (a <= 0.0 || b <= 0.0) {
+            return Err(bad(format!(
+                "a log-spaced range needs positive ends, not {a}..{b}"
+            )));
+        }
+        let values = (0..n)
+            .map(|i| {
+                let f = if n == 1 {
+                    0.0
+                } else {
+                    i as f64 / (n - 1) as f64
+                };
+                let x = if log {
+                    (a.ln() + f * (b.ln() - a.ln())).exp()
+                } else {
+                    a + f * (b - a)
+                };
+                number_text(x)
+            })
+            .collect();
+        return Ok(Vary {
+            key: key.into(),
+            values,
+            log,
+        });
+    }
+    let values: Vec<String> = rhs.split(',').map(|v| v.trim().to_string()).collect();
+    if values.iter().any(|v| v.is_empty()) {
+        return Err(bad("an empty value in the list (V1,V2,...)".into()));
+    }
+    Ok(Vary {
+        key: key.into(),
+        values,
+        log: false,
+    })
+}
+
+/// Checks a set of `--vary`: at least one, no key twice.
+pub fn check_varies(varies: &[Vary]) -> Result<(), String> {
+    if varies.is_empty() {
+        return Err("a sweep needs at least one --vary KEY=VALUES".into());
+    }
+    for (i, v) in varies.iter().enumerate() {
+        if varies[..i].iter().any(|w| w.key == v.key) {
+            return Err(format!("--vary {} is given twice", v.key));
+        }
+    }
+    Ok(())
+}
+
+/// One combination: (key, value) per varied key, in the order of the `--vary` options.
+pub type Combo = Vec<(String, String)>;
+
+/// Every combination; the first key varies slowest.
+pub fn expand(varies: &[Vary]) -> Vec<Combo> {
+    let mut out: Vec<Combo> = vec![Vec::new()];
+    for v in varies {
+        out = out
+            .into_iter()
+            .flat_map(|c| {
+                v.values.iter().map(move |x| {
+                    let mut c = c.clone();
+                    c.push((v.key.clone(), x.clone()));
+                    c
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// The `--set` overrides of a combination.
+pub fn overrides(combo: &Combo) -> Vec<String> {
+    combo.iter().map(|(k, v)| format!("{k}={v}")).collect()
+}
+
+/// A file name for a combination, readable and unique: `drive.amplitude=0.01_material.friction=0.1`.
+pub fn run_name(combo: &Combo) -> String {
+    combo
+        .iter()
+        .map(|(k, v)| {
+            let v: String = v
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '+') {
+                        c
+                    } else {
+                        '~'
+                    }
+                })
+                .collect();
+            format!("{k}={v}")
+        })
+        .collect::<Vec<_>>()
+        .join("_")
+}
+
+/// How long each run goes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Plan {
+    Periods(u32),
+    /// Stop once the steady eta's standard error is <= tol, between min and max periods.
+    UntilSteady {
+        tol: f64,
+        min: u32,
+        max: u32,
+    },
+}
+
+impl Plan {
+    pub fn max_periods(&self) -> u32 {
+        match self {
+            Plan::Periods(n) => *n,
+            Plan::UntilSteady { max, .. } => *max,
+        }
+    }
+
+    /// Whether a run with these per-period efficiencies may stop now.
+    pub fn done(&self, efficiencies: &[f64]) -> bool {
+        let n = efficiencies.len() as u32;
+        match self {
+            Plan::Periods(p) => n >= *p,
+            Plan::UntilSteady { tol, min, max } => {
+                n >= *max || (n >= (*min).max(2) && steady_stderr(efficiencies) <= *tol)
+            }
+        }
+    }
+}
+
+/// Standard error of the steady mean (MSER truncation, as `gdamp analyze`); infinite if unknown.
+pub fn steady_stderr(efficiencies: &[f64]) -> f64 {
+    match gdamp_analyze::steady::detect(efficiencies) {
+        Some(s) if s.count >= 2 && s.stderr.is_finite() => s.stderr,
+        _ => f64::INFINITY,
+    }
+}
+
+/// What one run gave: written to `runs/NAME.json` once its log is finished.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub name: String,
+    pub values: Vec<(String, String)>,
+    /// The resolved scene and the plan: a result for anything else is stale and rerun.
+    pub fingerprint: String,
+    /// "ok" or "failed".
+    pub status: String,
+    pub error: Option<String>,
+    pub error_kind: Option<String>,
+    pub suggested_dt: Option<f64>,
+    pub eta_mean: Option<f64>,
+    pub eta_std: Option<f64>,
+    pub eta_stderr: Option<f64>,
+    pub steady_from: Option<u32>,
+    pub regime: Option<String>,
+    pub regime_confidence: Option<f64>,
+    /// The quasi-particle model with the gap measured in the run (null where not applicable).
+    pub eta_model_measured_gap: Option<f64>,
+    /// The quasi-particle model from the scene alone (`gdamp predict`, packing 0.60).
+    pub eta_quasi_particle: Option<f64>,
+    pub wall_time: f64,
+    pub steps: u64,
+    pub periods: u32,
+    pub dt: f64,
+    pub log: String,
+}
+
+/// The fingerprint of a run: its resolved scene and its plan.
+pub fn fingerprint(scene_toml: &str, plan: &Plan) -> String {
+    format!(
+        "{}\n# plan: {}",
+        scene_toml,
+        serde_json::to_string(plan).expect("a plan serialises")
+    )
+}
+
+pub fn result_path(runs: &Path, name: &str) -> PathBuf {
+    runs.join(format!("{name}.json"))
+}
+
+pub fn log_path(runs: &Path, name: &str) -> PathBuf {
+    runs.join(format!("{name}.mcap"))
+}
+
+/// The finished result of this run, if one was written for the same scene and plan.
+pub fn finished(runs: &Path, name: &str, fingerprint: &str) -> Option<RunResult> {
+    let text = std::fs::read_to_string(result_path(runs, name)).ok()?;
+    let r: RunResult = serde_json::from_str(&text).ok()?;
+    (r.fingerprint == fingerprint).then_some(r)
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename: the file is whole or absent.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let tmp = path.with_extension("json.tmp");
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    drop(f);
+    std::fs::rename(&tmp, path)
+}
+
+pub fn save(runs: &Path, r: &RunResult) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(r).expect("a result serialises");
+    write_atomic(&result_path(runs, &r.name), text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_and_ranges_parse() {
+        let v = parse_vary("material.friction=0.1, 0.3,0.5").unwrap();
+        assert_eq!(v.key, "material.friction");
+        assert_eq!(v.values, ["0.1", "0.3", "0.5"]);
+        let v = parse_vary("drive.amplitude=0.004..0.05:3").unwrap();
+        assert_eq!(v.values, ["0.004", "0.027", "0.05"]);
+        assert!(!v.log);
+        let v = parse_vary("material.youngs_modulus=1e7..1e9:3log").unwrap();
+        assert_eq!(v.values, ["10000000", "100000000", "1000000000"]);
+        assert!(v.log);
+        let v = parse_vary("contact.model=viscoelastic,hertz").unwrap();
+        assert_eq!(v.values, ["viscoelastic", "hertz"]);
+    }
+
+    #[test]
+    fn bad_specs_say_what_is_wrong() {
+        for (spec, says) in [
+            ("drive.amplitude", "expected KEY=LIST"),
+            ("drive.amplitdue=1,2", "unknown scene key 'drive.amplitdue'"),
+            ("drive.amplitude=1..x:3", "STOP 'x' is not a number"),
+            ("drive.amplitude=1..2:three", "N 'three'"),
+            ("drive.amplitude=0..2:3log", "positive ends"),
+            ("drive.amplitude=1,,2", "empty value"),
+            ("drive.amplitude=1..2:0", "at least 1"),
+        ] {
+            let e = parse_vary(spec).unwrap_err();
+            assert!(e.contains(says), "{spec}: {e}");
+        }
+        let a = parse_vary("drive.amplitude=1,2").unwrap();
+        assert!(check_varies(&[a.clone(), a]).unwrap_err().contains("twice"));
+        assert!(check_varies(&[]).is_err());
+    }
+
+    #[test]
+    fn combinations_expand_first_key_slowest() {
+        let a = parse_vary("drive.amplitude=1,2").unwrap();
+        let b = parse_vary("material.friction=0.1,0.2,0.3").unwrap();
+        let c = expand(&[a, b]);
+        assert_eq!(c.len(), 6);
+        assert_eq!(
+            overrides(&c[1]),
+            ["drive.amplitude=1", "material.friction=0.2"]
+        );
+        assert_eq!(run_name(&c[5]), "drive.amplitude=2_material.friction=0.3");
+        let names: std::collections::BTreeSet<_> = c.iter().map(run_name).collect();
+        assert_eq!(names.len(), 6);
+    }
+
+    #[test]
+    fn plans_stop_when_they_should() {
+        let p = Plan::UntilSteady {
+            tol: 0.01,
+            min: 3,
+            max: 10,
+        };
+        assert!(!p.done(&[0.5, 0.5]));
+        assert!(p.done(&[0.5, 0.5, 0.5]));
+        assert!(!p.done(&[0.1, 0.9, 0.1, 0.9]));
+        assert!(p.done(&[0.1, 0.9, 0.1, 0.9, 0.1, 0.9, 0.1, 0.9, 0.1, 0.9]));
+        assert!(Plan::Periods(2).done(&[0.1, 0.2]));
+        assert!(!Plan::Periods(2).done(&[0.1]));
+    }
+
+    #[test]
+    fn results_resume_only_for_the_same_run() {
+        let dir = std::env::temp_dir().join(format!("gdamp-sweep-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fp = fingerprint("name = 'x'", &Plan::Periods(2));
+        let r = RunResult {
+            name: "a=1".into(),
+            fingerprint: fp.clone(),
+            status: "ok".into(),
+            ..RunResult::default()
+        };
+        save(&dir, &r).unwrap();
+        assert_eq!(finished(&dir, "a=1", &fp), Some(r));
+        assert_eq!(
+            finished(&dir, "a=1", &fingerprint("name = 'x'", &Plan::Periods(3))),
+            None
+        );
+        assert_eq!(finished(&dir, "a=2", &fp), None);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

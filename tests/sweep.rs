@@ -1,0 +1,183 @@
+//! End-to-end: `gdamp sweep` on the small fast scene, one or two periods per run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gdamp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gdamp"))
+        .args(args)
+        .output()
+        .expect("gdamp runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = gdamp(args);
+    assert!(
+        out.status.success(),
+        "gdamp {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn scene() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/scenes/small-fast.toml")
+        .display()
+        .to_string()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gdamp-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// The CSV as rows of (column, value) maps.
+fn rows(dir: &Path) -> Vec<std::collections::BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            // the error column may hold commas: only the leading columns are compared
+            head.iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_two_by_two_sweep_tables_every_run_and_resumes_without_rerunning() {
+    let dir = temp_dir("grid");
+    let d = dir.display().to_string();
+    let s = scene();
+    let args = [
+        "sweep",
+        s.as_str(),
+        "--vary",
+        "drive.amplitude=0.008,0.0128",
+        "--vary",
+        "material.friction=0.1,0.3",
+        "--periods",
+        "1",
+        "--jobs",
+        "2",
+        "-o",
+        d.as_str(),
+    ];
+    let out = ok(&args);
+    assert!(out.contains("ran 4 runs, reused 0 finished runs"), "{out}");
+    let r = rows(&dir);
+    assert_eq!(r.len(), 4);
+    let grid: Vec<(String, String)> = r
+        .iter()
+        .map(|m| (m["drive.amplitude"].clone(), m["material.friction"].clone()))
+        .collect();
+    assert_eq!(
+        grid,
+        [
+            ("0.008", "0.1"),
+            ("0.008", "0.3"),
+            ("0.0128", "0.1"),
+            ("0.0128", "0.3")
+        ]
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+    );
+    for m in &r {
+        assert_eq!(m["status"], "ok", "{m:?}");
+        assert_eq!(m["periods"], "1");
+        assert_eq!(m["steps"], "100000");
+        let eta: f64 = m["eta_mean"].parse().unwrap();
+        assert!(eta > 0.0 && eta < 1.2, "{m:?}");
+        assert!(!m["regime"].is_empty());
+        assert!(dir.join(&m["log"]).exists(), "{m:?}");
+    }
+    for f in ["results.parquet", "eta.svg", "eta.png"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let info = ok(&["info", dir.join(&r[0]["log"]).to_str().unwrap()]);
+    assert!(
+        info.contains("complete") && !info.contains("incomplete"),
+        "{info}"
+    );
+
+    // restarted: nothing runs again, the logs stay as they were
+    let log = dir.join(&r[3]["log"]);
+    let before = std::fs::metadata(&log).unwrap().modified().unwrap();
+    let out = ok(&args);
+    assert!(out.contains("ran 0 runs, reused 4 finished runs"), "{out}");
+    assert_eq!(std::fs::metadata(&log).unwrap().modified().unwrap(), before);
+    assert_eq!(rows(&dir).len(), 4);
+
+    // a run killed before its result was written (its log cut short) is redone, alone
+    let name = log.file_stem().unwrap().to_str().unwrap().to_string();
+    std::fs::remove_file(dir.join("runs").join(format!("{name}.json"))).unwrap();
+    let bytes = std::fs::read(&log).unwrap();
+    std::fs::write(&log, &bytes[..bytes.len() / 3]).unwrap();
+    let out = ok(&args);
+    assert!(out.contains("ran 1 runs, reused 3 finished runs"), "{out}");
+    assert_eq!(std::fs::read(&log).unwrap().len(), bytes.len());
+    assert_eq!(rows(&dir)[3]["eta_mean"], r[3]["eta_mean"]);
+
+    // another plan is another run
+    let mut two = args.to_vec();
+    two[7] = "2";
+    let out = ok(&two);
+    assert!(out.contains("ran 4 runs, reused 0 finished runs"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_failing_run_is_a_row_with_its_error_and_until_steady_stops_early() {
+    let dir = temp_dir("fail");
+    let d = dir.display().to_string();
+    let s = scene();
+    let out = ok(&[
+        "sweep",
+        s.as_str(),
+        "--vary",
+        "time.dt=2e-7,2e-5",
+        "--until-steady",
+        "10",
+        "--min-periods",
+        "2",
+        "--max-periods",
+        "5",
+        "-o",
+        d.as_str(),
+    ]);
+    assert!(out.contains("ran 2 runs"), "{out}");
+    let r = rows(&dir);
+    assert_eq!(r.len(), 2);
+    assert_eq!(r[0]["status"], "ok");
+    // a tolerance every run meets: the minimum number of periods
+    assert_eq!(r[0]["periods"], "2");
+    assert_eq!(r[1]["status"], "failed");
+    assert_eq!(r[1]["error_kind"], "overlap");
+    assert!(r[1]["suggested_dt"].parse::<f64>().unwrap() > 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_vary_says_what_is_wrong() {
+    let s = scene();
+    for (vary, says) in [
+        ("drive.amplitude", "expected KEY=LIST"),
+        (
+            "drive.amplitdue=0.01,0.02",
+            "unknown scene key 'drive.amplitdue'",
+        ),
+        ("drive.amplitude=0.01..0.02:x", "N 'x'"),
+        ("drive.amplitude=0..0.02:3log", "positive ends"),
+        ("drive.amplitude=abc", "drive.amplitude"),
+    ] {
+        let out = gdamp(&["sweep", s.as_str(), "--vary", vary, "-o", "/nonexistent/x"]);
+        assert!(!out.status.success(), "{vary}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{vary}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
