@@ -3,39 +3,11 @@
 //! the scene files and the raw log (through gdamp-record), never copied from the analysis.
 
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use gdamp_record::LogReader;
 
-fn gdamp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gdamp"))
-        .args(args)
-        .output()
-        .expect("gdamp runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = gdamp(args);
-    assert!(
-        out.status.success(),
-        "gdamp {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = gdamp(args);
-    assert!(!out.status.success(), "gdamp {args:?} should fail");
-    let stderr = String::from_utf8(out.stderr).unwrap();
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    stderr
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::*;
 
 fn log(name: &str) -> String {
     root()
@@ -51,19 +23,6 @@ fn scene_file(name: &str) -> String {
         .join(format!("{name}.toml"))
         .display()
         .to_string()
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdamp-analyze-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    let _ = std::fs::remove_file(&p);
-    let _ = std::fs::remove_dir_all(&p);
-    p
-}
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
 }
 
 fn analyze(path: &str) -> serde_json::Value {

@@ -1,52 +1,7 @@
 //! End-to-end: the real `gdamp` program as a user runs it.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn gdamp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gdamp"))
-        .args(args)
-        .output()
-        .expect("gdamp runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = gdamp(args);
-    assert!(
-        out.status.success(),
-        "gdamp {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = gdamp(args);
-    assert!(!out.status.success(), "gdamp {args:?} should fail");
-    let stderr = String::from_utf8(out.stderr).unwrap();
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    stderr
-}
-
-fn fixture(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/scenes")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdamp-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    let _ = std::fs::remove_file(&p);
-    p
-}
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
-}
+mod common;
+use common::*;
 
 /// Efficiency per period from `gdamp run`'s table.
 fn efficiencies(stdout: &str) -> Vec<String> {

@@ -7,68 +7,20 @@
 //! before the next report and before any further step).
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-fn gdamp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gdamp"))
-        .args(args)
-        .output()
-        .expect("gdamp runs")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = gdamp(args);
-    assert!(
-        out.status.success(),
-        "gdamp {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn stdout(args: &[&str]) -> String {
-    String::from_utf8(ok(args).stdout).unwrap()
-}
-
-/// Runs a command that must fail with an error message, not a panic; returns its stderr.
-fn fails(args: &[&str]) -> String {
-    let out = gdamp(args);
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!out.status.success(), "gdamp {args:?} should fail");
-    assert_eq!(out.status.code(), Some(1), "gdamp {args:?}: {stderr}");
-    assert!(
-        !stderr.contains("panicked"),
-        "gdamp {args:?} panicked: {stderr}"
-    );
-    assert!(stderr.starts_with("error: "), "gdamp {args:?}: {stderr}");
-    stderr
-}
-
-fn fixture(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/scenes")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdamp-recording-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    let _ = std::fs::remove_file(&p);
-    p
-}
+mod common;
+use common::*;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
 fn info_json(log: &Path) -> serde_json::Value {
-    let text = stdout(&["info", "--json", s(log)]);
+    let text = ok(&["info", "--json", s(log)]);
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
 }
 
@@ -103,7 +55,7 @@ fn official_reader_agrees(log: &Path) {
         return;
     };
     let info = log.with_extension("info.json");
-    std::fs::write(&info, stdout(&["info", "--json", s(log)])).unwrap();
+    std::fs::write(&info, ok(&["info", "--json", s(log)])).unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/conformance/check_log.py");
     let out = Command::new(py)
         .arg(script)
@@ -208,7 +160,7 @@ fn a_run_killed_with_sigkill_loses_at_most_one_period_and_resumes_from_its_log()
     assert_eq!(recovered_messages, info["message_count"].as_u64().unwrap());
     let recovered_t = recovery["last_time"].as_f64().expect("a recovered time");
     assert_eq!(recovered_t, info["end_time"].as_f64().unwrap());
-    let text = stdout(&["info", s(&log)]);
+    let text = ok(&["info", s(&log)]);
     let status_line = text.lines().find(|l| l.starts_with("status:")).unwrap();
     assert!(
         status_line.contains("INCOMPLETE")
@@ -252,7 +204,7 @@ fn a_run_killed_with_sigkill_loses_at_most_one_period_and_resumes_from_its_log()
 
     // Resume from the recovered log: the next period is exactly that of an uninterrupted run.
     let resumed = temp("killed-continued.mcap");
-    let out = ok(&[
+    let out = ok_output(&[
         "run",
         "--resume",
         s(&log),
@@ -280,7 +232,7 @@ fn a_run_killed_with_sigkill_loses_at_most_one_period_and_resumes_from_its_log()
     );
     let whole = temp("uninterrupted.mcap");
     let periods = (recovered_periods + 1).to_string();
-    ok(&["run", &scene, "--periods", &periods, "-o", s(&whole)]);
+    ok_output(&["run", &scene, "--periods", &periods, "-o", s(&whole)]);
     let whole_info = info_json(&whole);
     for (what, key) in [
         ("period", "work"),
@@ -298,7 +250,7 @@ fn a_run_killed_with_sigkill_loses_at_most_one_period_and_resumes_from_its_log()
 #[test]
 fn info_text_names_every_channel_with_its_count_span_and_scene() {
     let log = temp("one-period.mcap");
-    ok(&[
+    ok_output(&[
         "run",
         &fixture("small-fast.toml"),
         "--periods",
@@ -307,7 +259,7 @@ fn info_text_names_every_channel_with_its_count_span_and_scene() {
         s(&log),
     ]);
     let info = info_json(&log);
-    let text = stdout(&["info", s(&log)]);
+    let text = ok(&["info", s(&log)]);
     assert!(text.contains("status:   complete"), "{text}");
     assert!(
         text.contains(&format!("messages: {}", info["message_count"])),
@@ -380,7 +332,7 @@ fn info_text_names_every_channel_with_its_count_span_and_scene() {
 #[test]
 fn damaged_and_foreign_files_get_clear_errors_not_panics() {
     let log = temp("good.mcap");
-    ok(&[
+    ok_output(&[
         "run",
         &fixture("small-fast.toml"),
         "--periods",
@@ -401,12 +353,12 @@ fn damaged_and_foreign_files_get_clear_errors_not_panics() {
         ("header-only.mcap", &bytes[..20]),
     ] {
         let p = write(name, data);
-        let err = fails(&["info", s(&p)]);
+        let err = fails_cleanly(&["info", s(&p)]);
         assert!(
             err.contains(s(&p)) && err.contains("nothing to recover"),
             "{err}"
         );
-        let err = fails(&[
+        let err = fails_cleanly(&[
             "run",
             "--resume",
             s(&p),
@@ -423,12 +375,12 @@ fn damaged_and_foreign_files_get_clear_errors_not_panics() {
     let at = foreign.windows(5).position(|w| w == b"gdamp").unwrap();
     foreign[at..at + 5].copy_from_slice(b"other");
     let p = write("foreign.mcap", &foreign);
-    let err = fails(&["info", s(&p)]);
+    let err = fails_cleanly(&["info", s(&p)]);
     assert!(
         err.contains("not a gdamp log") && err.contains("'other'"),
         "{err}"
     );
-    let err = fails(&[
+    let err = fails_cleanly(&[
         "run",
         "--resume",
         s(&p),
@@ -443,25 +395,25 @@ fn damaged_and_foreign_files_get_clear_errors_not_panics() {
     let mut flipped = bytes.clone();
     flipped[bytes.len() / 4] ^= 0x40;
     let p = write("flipped.mcap", &flipped);
-    let err = fails(&["info", s(&p)]);
+    let err = fails_cleanly(&["info", s(&p)]);
     assert!(err.contains("corrupt") && err.contains("offset"), "{err}");
 
     // cut mid-chunk: read up to the last complete chunk, with a warning
     let p = write("cut.mcap", &bytes[..bytes.len() * 3 / 4]);
-    let text = stdout(&["info", s(&p)]);
+    let text = ok(&["info", s(&p)]);
     assert!(
         text.contains("INCOMPLETE") && text.contains("trailing bytes are lost"),
         "{text}"
     );
 
     // not a file at all
-    let err = fails(&["info", s(&std::env::temp_dir())]);
+    let err = fails_cleanly(&["info", s(&std::env::temp_dir())]);
     assert!(err.contains("cannot read"), "{err}");
 }
 
 #[test]
 fn bench_record_reports_the_overhead_and_log_size_per_period() {
-    let out = stdout(&[
+    let out = ok(&[
         "bench",
         &fixture("small-fast.toml"),
         "--form-periods",
@@ -502,7 +454,7 @@ fn bench_record_reports_the_overhead_and_log_size_per_period() {
     let per_period = t("bytes_per_period");
     assert!(per_period > 50e3 && per_period < 1e6, "{rec}");
     assert_eq!(per_period, t("log_bytes"));
-    let text = stdout(&[
+    let text = ok(&[
         "bench",
         &fixture("small-fast.toml"),
         "--form-periods",
