@@ -41,19 +41,6 @@ impl PairList {
         }
     }
 
-    /// True once some particle may have come within the contact distance of one not listed.
-    #[inline]
-    pub fn stale(&self, positions: &[Vec3]) -> bool {
-        if self.reference.len() != positions.len() {
-            return true;
-        }
-        let limit = 0.25 * self.skin * self.skin;
-        positions
-            .iter()
-            .zip(&self.reference)
-            .any(|(p, r)| (p - r).norm_squared() > limit)
-    }
-
     /// Rebuilds the list from a cell grid over the box (`lo`..`lo + size`), keeping the
     /// history of every pair that stays listed.
     pub fn rebuild(&mut self, positions: &[Vec3], lo: &Vec3, size: &Vec3) {
