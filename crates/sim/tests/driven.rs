@@ -290,3 +290,28 @@ fn resumed_run_is_bit_identical_to_an_unbroken_one() {
     assert_eq!(second.snapshot(), whole.snapshot());
     let _ = NoObserver;
 }
+
+#[test]
+fn kicking_only_touched_grains_matches_kicking_all() {
+    // Without gravity the engine kicks only grains that touched something; a vanishing gravity
+    // (1e-300 m/s^2, far below any value it could change) makes it take the dense path instead.
+    let run = |gravity: &str| {
+        let s = scene(&["time.dt=2e-7", gravity]);
+        let mut sim = Simulation::new(&s).unwrap();
+        sim.steps(60_000).unwrap();
+        sim.snapshot()
+    };
+    let sparse = run("time.gravity=[0.0, 0.0, 0.0]");
+    let dense = run("time.gravity=[0.0, 0.0, -1e-300]");
+    assert!(sparse.contacts + sparse.wall_contacts > 0 || sparse.accumulators.wall_work > 0.0);
+    assert_eq!(sparse.positions, dense.positions);
+    // components no force ever acted on are 0 in one and ~1e-300 in the other
+    for (a, b) in sparse.velocities.iter().zip(&dense.velocities) {
+        for k in 0..3 {
+            if a[k].abs() > 1e-200 || b[k].abs() > 1e-200 {
+                assert_eq!(a[k], b[k]);
+            }
+        }
+    }
+    assert_eq!(sparse.accumulators.wall_work, dense.accumulators.wall_work);
+}
