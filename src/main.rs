@@ -38,6 +38,8 @@ enum Command {
     /// Run every combination of --vary values as its own recorded run, in parallel, resumable;
     /// a results table and a chart of eta.
     Sweep(cmd::sweep::Args),
+    /// Cost against accuracy: the scene at a ladder of time steps with both contact models.
+    Converge(cmd::converge::Args),
 }
 
 fn main() {
@@ -51,6 +53,7 @@ fn main() {
         Command::Analyze(a) => cmd::analyze::main(a),
         Command::Predict(a) => cmd::predict::main(a),
         Command::Sweep(a) => cmd::sweep::main(a),
+        Command::Converge(a) => cmd::converge::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -1,36 +1,12 @@
 //! End-to-end: `gdamp sweep` on the small fast scene, one or two periods per run.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn gdamp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gdamp"))
-        .args(args)
-        .output()
-        .expect("gdamp runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = gdamp(args);
-    assert!(
-        out.status.success(),
-        "gdamp {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+mod common;
+use common::{fixture, gdamp, ok, temp};
 
 fn scene() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/scenes/small-fast.toml")
-        .display()
-        .to_string()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdamp-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+    fixture("small-fast.toml")
 }
 
 /// The CSV as rows of (column, value) maps.
@@ -51,7 +27,7 @@ fn rows(dir: &Path) -> Vec<std::collections::BTreeMap<String, String>> {
 
 #[test]
 fn a_two_by_two_sweep_tables_every_run_and_resumes_without_rerunning() {
-    let dir = temp_dir("grid");
+    let dir = temp("grid");
     let d = dir.display().to_string();
     let s = scene();
     let args = [
@@ -132,7 +108,7 @@ fn a_two_by_two_sweep_tables_every_run_and_resumes_without_rerunning() {
 
 #[test]
 fn a_failing_run_is_a_row_with_its_error_and_until_steady_stops_early() {
-    let dir = temp_dir("fail");
+    let dir = temp("fail");
     let d = dir.display().to_string();
     let s = scene();
     let out = ok(&[

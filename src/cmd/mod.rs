@@ -3,6 +3,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod collide;
+pub mod converge;
 pub mod info;
 pub mod predict;
 pub mod run;

@@ -413,6 +413,7 @@ fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Ch
         log_y: false,
         curves,
         marks: Vec::new(),
+        legend_top: false,
     })
 }
 

@@ -93,6 +93,8 @@ pub struct Chart {
     pub log_y: bool,
     pub curves: Vec<Curve>,
     pub marks: Vec<Marks>,
+    /// Legend in the upper right corner (default: lower right).
+    pub legend_top: bool,
 }
 
 const SIZE: (u32, u32) = (900, 560);
@@ -228,7 +230,11 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Chart) -> DrawResu
                 .label_font((FAMILY, 14))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .position(SeriesLabelPosition::LowerRight)
+                .position(if c.legend_top {
+                    SeriesLabelPosition::UpperRight
+                } else {
+                    SeriesLabelPosition::LowerRight
+                })
                 .draw()
                 .map_err(e2s)?;
         }};
@@ -295,6 +301,7 @@ mod tests {
                     label: "m".into(),
                     points: vec![(2.0, 3.0)],
                 }],
+                legend_top: log,
             };
             let files = write_chart(&dir, "chart", &chart).unwrap();
             assert!(std::fs::metadata(&files[1]).unwrap().len() > 1000);
