@@ -285,9 +285,59 @@ pub fn save(runs: &Path, r: &RunResult) -> std::io::Result<()> {
     write_atomic(&result_path(runs, &r.name), text.as_bytes())
 }
 
+/// A sweep file (`fixtures/studies/*.toml`): a base scene, overrides and the `--vary` lists.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// What the study asks (shown when it runs).
+    #[serde(default)]
+    pub question: String,
+    /// Scene file, relative to the study file (absent: the seed scene).
+    pub scene: Option<String>,
+    /// `--set` overrides of the base scene.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// `--vary` specifications, first the chart's x axis.
+    pub vary: Vec<String>,
+    pub periods: Option<u32>,
+    pub until_steady: Option<f64>,
+    pub min_periods: Option<u32>,
+    pub max_periods: Option<u32>,
+}
+
+impl Study {
+    pub fn from_toml(text: &str) -> Result<Study, String> {
+        let s: Study = toml::from_str(text).map_err(|e| e.message().to_string())?;
+        if s.vary.is_empty() {
+            return Err("the study has no vary = [\"KEY=VALUES\", ...]".into());
+        }
+        Ok(s)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shipped_studies_parse() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/studies");
+        let mut n = 0;
+        for e in std::fs::read_dir(dir).unwrap() {
+            let path = e.unwrap().path();
+            if path.extension().is_some_and(|x| x == "toml") {
+                let s = Study::from_toml(&std::fs::read_to_string(&path).unwrap())
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                for v in &s.vary {
+                    parse_vary(v).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                }
+                n += 1;
+            }
+        }
+        assert!(n >= 5);
+        assert!(Study::from_toml("vary = []").is_err());
+        assert!(Study::from_toml("vary = ['a=1']\nbogus = 1").is_err());
+    }
 
     #[test]
     fn lists_and_ranges_parse() {

@@ -157,3 +157,53 @@ fn a_bad_vary_says_what_is_wrong() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+#[test]
+fn a_study_file_gives_the_scene_the_values_and_the_run_length() {
+    let dir = temp("study");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("tiny.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "question = \"a test\"\nscene = {:?}\nset = [\"drive.frequency=50\"]\nvary = [\"material.restitution=0.5,0.9\"]\nperiods = 1\n",
+            scene()
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = ok(&[
+        "sweep",
+        "--study",
+        study.to_str().unwrap(),
+        "-o",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.contains("ran 2 runs"), "{out}");
+    let r = rows(&out_dir);
+    assert_eq!(r.len(), 2);
+    assert_eq!(r[1]["material.restitution"], "0.9");
+    assert_eq!(r[1]["periods"], "1");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_shipped_study_resolves_all_its_scenes() {
+    let studies = common::root().join("fixtures/studies");
+    for e in std::fs::read_dir(&studies).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        let out_dir = temp(path.file_stem().unwrap().to_str().unwrap());
+        let out = ok(&[
+            "sweep",
+            "--study",
+            path.to_str().unwrap(),
+            "--dry-run",
+            "-o",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(out.contains("to run"), "{}: {out}", path.display());
+    }
+}

@@ -73,6 +73,9 @@ struct Point {
     eta_mean: Option<f64>,
     eta_stderr: Option<f64>,
     eta_error: Option<f64>,
+    /// The error that the period-to-period spread alone gives: the standard errors of this run
+    /// and the finest combined, relative to the finest eta.
+    eta_noise: Option<f64>,
     restitution_particle: Option<f64>,
     restitution_wall: Option<f64>,
     restitution_error: Option<f64>,
@@ -161,13 +164,20 @@ fn grade(points: &mut [Point]) {
             .iter()
             .filter(|p| p.model == m && p.eta_mean.is_some() && p.status == "ok")
             .min_by(|a, b| a.fraction.total_cmp(&b.fraction))
-            .and_then(|p| p.eta_mean);
+            .map(|p| (p.eta_mean, p.eta_stderr.unwrap_or(0.0)));
         for p in points.iter_mut().filter(|p| p.model == m) {
-            p.eta_error = match (p.eta_mean, finest) {
-                (Some(e), Some(f)) if p.error.is_none() => Some((e - f).abs() / f.abs()),
-                _ => None,
+            (p.eta_error, p.eta_noise) = match (p.eta_mean, finest) {
+                (Some(e), Some((Some(f), sf))) if p.error.is_none() => (
+                    Some((e - f).abs() / f.abs()),
+                    Some(p.eta_stderr.unwrap_or(0.0).hypot(sf) / f.abs()),
+                ),
+                _ => (None, None),
             };
-            let bad = p.eta_error.is_some_and(|e| e > ACCURACY)
+            // a difference within twice the statistical noise is not a time-step error
+            let beyond_noise = p
+                .eta_error
+                .is_some_and(|e| e > 2.0 * p.eta_noise.unwrap_or(0.0));
+            let bad = (beyond_noise && p.eta_error.is_some_and(|e| e > ACCURACY))
                 || p.restitution_error.is_some_and(|e| e > ACCURACY);
             if p.status == "ok" && bad {
                 p.status = "inaccurate".into();
@@ -252,20 +262,21 @@ pub fn main(args: Args) -> CliResult {
     let mut written = write_results(&dir, "converge", &columns(&points))?;
     written.extend(write_chart(&dir, "converge", &chart(&base.name, &points))?);
     println!(
-        "{:>12} {:>8} {:>11} {:>10} {:>9} {:>10} {:>10} {:>10}  status",
-        "model", "tau_H/dt", "dt [s]", "s/period", "eta", "eta err", "e_pp", "e err"
+        "{:>12} {:>8} {:>11} {:>10} {:>9} {:>10} {:>10} {:>10} {:>10}  status",
+        "model", "tau_H/dt", "dt [s]", "s/period", "eta", "eta err", "noise", "e_pp", "e err"
     );
     for p in &points {
         let o = |x: Option<f64>, d: usize| x.map_or("-".to_string(), |v| format!("{v:.d$}"));
         let pct = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{:.3}%", 100.0 * v));
         println!(
-            "{:>12} {:>8.0} {:>11.3e} {:>10.3} {:>9} {:>10} {:>10} {:>10}  {}",
+            "{:>12} {:>8.0} {:>11.3e} {:>10.3} {:>9} {:>10} {:>10} {:>10} {:>10}  {}",
             p.model,
             1.0 / p.fraction,
             p.dt,
             p.cost,
             o(p.eta_mean, 4),
             pct(p.eta_error),
+            pct(p.eta_noise),
             o(p.restitution_particle, 4),
             pct(p.restitution_error),
             p.status
@@ -274,7 +285,7 @@ pub fn main(args: Args) -> CliResult {
     for m in ["viscoelastic", "hertz"] {
         match recommended(&points, m) {
             Some(p) => println!(
-                "{m}: cheapest time step within {:.0}% of the finest: dt = tau_H/{:.0} = {:.3e} s, {:.3} s per period",
+                "{m}: cheapest time step within {:.0}% of the finest (or its noise): dt = tau_H/{:.0} = {:.3e} s, {:.3} s per period",
                 100.0 * ACCURACY,
                 1.0 / p.fraction,
                 p.dt,
@@ -323,6 +334,7 @@ fn columns(points: &[Point]) -> Vec<ResultColumn> {
         f("eta_mean", |p| p.eta_mean),
         f("eta_stderr", |p| p.eta_stderr),
         f("eta_error", |p| p.eta_error),
+        f("eta_noise", |p| p.eta_noise),
         f("restitution_particle", |p| p.restitution_particle),
         f("restitution_wall", |p| p.restitution_wall),
         f("restitution_error", |p| p.restitution_error),
@@ -408,6 +420,13 @@ mod tests {
         assert!((ps[2].eta_error.unwrap() - 0.005).abs() < 1e-12);
         assert_eq!(ps[3].eta_error, Some(0.0));
         assert_eq!(recommended(&ps, "hertz").unwrap().fraction, 0.02);
+        // a difference within the statistical noise is not a time-step error
+        let mut noisy = vec![pt("hertz", 0.05, 0.42, "ok"), pt("hertz", 0.01, 0.4, "ok")];
+        noisy[0].eta_stderr = Some(0.01);
+        noisy[1].eta_stderr = Some(0.01);
+        grade(&mut noisy);
+        assert_eq!(noisy[0].status, "ok");
+        assert!((noisy[0].eta_noise.unwrap() - 0.01f64.hypot(0.01) / 0.4).abs() < 1e-12);
         assert!(recommended(&ps, "viscoelastic").is_none());
     }
 }

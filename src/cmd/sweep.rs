@@ -20,8 +20,16 @@ pub struct Args {
     scene: SceneArgs,
     /// A key and its values: KEY=V1,V2,... or KEY=START..STOP:N (N values) or
     /// KEY=START..STOP:Nlog (log-spaced). Repeat for more keys; every combination runs.
-    #[arg(long = "vary", value_name = "KEY=VALUES", required = true)]
+    #[arg(
+        long = "vary",
+        value_name = "KEY=VALUES",
+        required_unless_present = "study"
+    )]
     vary: Vec<String>,
+    /// A sweep file (fixtures/studies/): base scene, overrides, vary lists and run lengths;
+    /// options given here come on top.
+    #[arg(long, value_name = "FILE", conflicts_with = "scene")]
+    study: Option<PathBuf>,
     /// Runs at once (default: the available cores).
     #[arg(long)]
     jobs: Option<usize>,
@@ -40,6 +48,9 @@ pub struct Args {
     /// With --until-steady: most periods per run (default: the scene's time.periods).
     #[arg(long, requires = "until_steady")]
     max_periods: Option<u32>,
+    /// Resolve every scene and list the runs (finished or to run), run nothing.
+    #[arg(long)]
+    dry_run: bool,
 }
 
 struct Job {
@@ -49,7 +60,10 @@ struct Job {
     fingerprint: String,
 }
 
-pub fn main(args: Args) -> CliResult {
+pub fn main(mut args: Args) -> CliResult {
+    if let Some(path) = args.study.clone() {
+        apply_study(&mut args, &path)?;
+    }
     let varies: Vec<Vary> = args
         .vary
         .iter()
@@ -102,7 +116,6 @@ pub fn main(args: Args) -> CliResult {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", base.name)));
     let runs = dir.join("runs");
-    std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))?;
 
     let mut results: Vec<Option<RunResult>> = jobs
         .iter()
@@ -110,6 +123,26 @@ pub fn main(args: Args) -> CliResult {
         .collect();
     let todo: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
     let reused = jobs.len() - todo.len();
+    if args.dry_run {
+        for (j, r) in jobs.iter().zip(&results) {
+            let c = Simulation::constants_of(&j.scene);
+            println!(
+                "{}\t{}\tdt = {:.3e} s\t{:.0} steps per period",
+                if r.is_some() { "finished" } else { "to run" },
+                j.name,
+                c.dt,
+                c.steps_per_period
+            );
+        }
+        println!(
+            "{} runs ({} to run, {reused} finished), {:?}",
+            jobs.len(),
+            todo.len(),
+            plan
+        );
+        return Ok(());
+    }
+    std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))?;
     let threads = args
         .jobs
         .unwrap_or_else(|| {
@@ -179,6 +212,37 @@ pub fn main(args: Args) -> CliResult {
     );
     for w in written {
         eprintln!("wrote {}", w.display());
+    }
+    Ok(())
+}
+
+/// Fills what the command line leaves open from a study file.
+fn apply_study(args: &mut Args, path: &Path) -> CliResult {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read study {}: {e}", path.display()))?;
+    let study = sweep::Study::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if !study.question.is_empty() {
+        eprintln!("{}: {}", path.display(), study.question.trim());
+    }
+    let here = path.parent().unwrap_or(Path::new("."));
+    args.scene.scene = study.scene.as_ref().map(|s| here.join(s));
+    let mut set = study.set.clone();
+    set.append(&mut args.scene.set);
+    args.scene.set = set;
+    let mut vary = study.vary.clone();
+    vary.append(&mut args.vary);
+    args.vary = vary;
+    if args.periods.is_none() && args.until_steady.is_none() {
+        args.periods = study.periods;
+        args.until_steady = study.until_steady;
+        if args.until_steady.is_some() {
+            args.min_periods = study.min_periods.unwrap_or(args.min_periods);
+            args.max_periods = args.max_periods.or(study.max_periods);
+        }
+    }
+    if args.output.is_none() {
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        args.output = stem.map(|s| PathBuf::from(format!("sweep-{s}")));
     }
     Ok(())
 }
