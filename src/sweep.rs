@@ -208,10 +208,14 @@ impl Plan {
     }
 }
 
-/// Standard error of the steady mean (MSER truncation, as `gdamp analyze`); infinite if unknown.
+/// Fewest steady periods whose spread is trusted to stop a run.
+pub const MIN_STEADY: usize = 3;
+
+/// Standard error of the steady mean (MSER truncation, as `gdamp analyze`); infinite while
+/// fewer than [`MIN_STEADY`] periods are steady (two values say little about their spread).
 pub fn steady_stderr(efficiencies: &[f64]) -> f64 {
     match gdamp_analyze::steady::detect(efficiencies) {
-        Some(s) if s.count >= 2 && s.stderr.is_finite() => s.stderr,
+        Some(s) if s.count >= MIN_STEADY && s.stderr.is_finite() => s.stderr,
         _ => f64::INFINITY,
     }
 }
@@ -397,6 +401,8 @@ mod tests {
         };
         assert!(!p.done(&[0.5, 0.5]));
         assert!(p.done(&[0.5, 0.5, 0.5]));
+        // a transient then two equal values: too few steady periods to trust
+        assert!(!p.done(&[0.9, 0.5, 0.3, 0.3]));
         assert!(!p.done(&[0.1, 0.9, 0.1, 0.9]));
         assert!(p.done(&[0.1, 0.9, 0.1, 0.9, 0.1, 0.9, 0.1, 0.9, 0.1, 0.9]));
         assert!(Plan::Periods(2).done(&[0.1, 0.2]));

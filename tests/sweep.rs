@@ -129,8 +129,8 @@ fn a_failing_run_is_a_row_with_its_error_and_until_steady_stops_early() {
     let r = rows(&dir);
     assert_eq!(r.len(), 2);
     assert_eq!(r[0]["status"], "ok");
-    // a tolerance every run meets: the minimum number of periods
-    assert_eq!(r[0]["periods"], "2");
+    // a tolerance every run meets: stops at the fewest steady periods trusted (3), before the max
+    assert_eq!(r[0]["periods"], "3");
     assert_eq!(r[1]["status"], "failed");
     assert_eq!(r[1]["error_kind"], "overlap");
     assert!(r[1]["suggested_dt"].parse::<f64>().unwrap() > 0.0);

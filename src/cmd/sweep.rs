@@ -281,7 +281,8 @@ fn run_one(job: &Job, plan: &Plan, runs: &Path, bar: Option<&indicatif::Progress
         ..RunResult::default()
     };
     let started = std::time::Instant::now();
-    let outcome = record(job, plan, &log, bar, &mut r);
+    let mut eff = Vec::new();
+    let outcome = record(job, plan, &log, bar, &mut r, &mut eff);
     r.wall_time = started.elapsed().as_secs_f64();
     if let Some(b) = bar {
         // a run that stopped early gives back the periods it did not need
@@ -295,13 +296,17 @@ fn run_one(job: &Job, plan: &Plan, runs: &Path, bar: Option<&indicatif::Progress
             r.suggested_dt = se.suggested_dt();
         }
     }
+    // eta from the engine's exact per-period values (the log's analysis can miss the last
+    // period when its end falls between /wall samples), steady part as `gdamp analyze` finds it
+    if let Some(s) = gdamp_analyze::steady::detect(&eff) {
+        r.eta_mean = Some(s.mean);
+        r.eta_std = Some(s.std);
+        r.eta_stderr = Some(s.stderr);
+        r.steady_from = Some(s.start as u32);
+    }
     if r.periods > 0 {
         match gdamp_analyze::analyse_log(&log) {
             Ok((_, a)) => {
-                r.eta_mean = a.eta_mean;
-                r.eta_std = a.eta_std;
-                r.eta_stderr = a.eta_stderr;
-                r.steady_from = a.steady_from;
                 r.regime = Some(a.regime.clone());
                 r.regime_confidence = Some(a.regime_confidence);
                 r.eta_model_measured_gap = a.quasi_particle.eta_model;
@@ -321,6 +326,7 @@ fn record(
     log: &Path,
     bar: Option<&indicatif::ProgressBar>,
     r: &mut RunResult,
+    eff: &mut Vec<f64>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let mut sim = Simulation::new(&job.scene)?;
     r.dt = sim.dt();
@@ -329,9 +335,8 @@ fn record(
     let sampling = sim.sampling();
     let mut recorder = Recorder::new(writer, &sampling);
     recorder.writer.write_metadata(&metadata(&sim, None))?;
-    let mut eff = Vec::new();
     let mut outcome = Ok(());
-    while !plan.done(&eff) {
+    while !plan.done(eff) {
         if let Err(e) = sim.run_periods(1, &sampling, &mut recorder) {
             outcome = Err(e);
             break;
