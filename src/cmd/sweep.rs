@@ -463,6 +463,14 @@ fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Ch
         if points.is_empty() {
             continue;
         }
+        // the model ignores most keys (friction, restitution): one curve where they agree
+        if let Some(same) = curves
+            .iter_mut()
+            .find(|c: &&mut Curve| c.model && c.points == points)
+        {
+            same.label = "quasi-particle model (packing 0.60)".into();
+            continue;
+        }
         let label = if rest.is_empty() {
             "quasi-particle model (packing 0.60)".to_string()
         } else {
