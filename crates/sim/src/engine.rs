@@ -50,6 +50,15 @@ fn flat_mut(v: &mut [Vec3]) -> &mut [f64] {
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 3 * v.len()) }
 }
 
+/// Half-step values advanced by half a kick: v(n-1/2) + F(n) dt/2m, the full-step values.
+fn half_kicked(half_step: &[Vec3], rates: &[Vec3], factor: f64) -> Vec<Vec3> {
+    half_step
+        .iter()
+        .zip(rates)
+        .map(|(v, f)| v + f * factor)
+        .collect()
+}
+
 /// Adds particle i to `list` once per evaluation (at `stamp`).
 #[inline(always)]
 fn mark(marks: &mut [u64], list: &mut Vec<u32>, stamp: u64, i: usize) {
@@ -875,21 +884,19 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
 
     /// Velocities at the current step.
     fn full_velocities(&self) -> Vec<Vec3> {
-        let kick = 0.5 * self.constants.dt / self.mass;
-        self.velocities
-            .iter()
-            .zip(&self.forces)
-            .map(|(v, f)| v + f * kick)
-            .collect()
+        half_kicked(
+            &self.velocities,
+            &self.forces,
+            0.5 * self.constants.dt / self.mass,
+        )
     }
 
     fn full_spins(&self) -> Vec<Vec3> {
-        let spin = 0.5 * self.constants.dt / self.inertia;
-        self.angular_velocities
-            .iter()
-            .zip(&self.torques)
-            .map(|(w, t)| w + t * spin)
-            .collect()
+        half_kicked(
+            &self.angular_velocities,
+            &self.torques,
+            0.5 * self.constants.dt / self.inertia,
+        )
     }
 
     fn energy(&self) -> EnergySample {
