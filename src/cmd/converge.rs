@@ -213,14 +213,7 @@ pub fn main(args: Args) -> CliResult {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("converge-{}", base.name)));
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let threads = args
-        .jobs
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .clamp(1, scenes.len());
+    let threads = super::job_count(args.jobs, scenes.len());
     eprintln!(
         "{}: {} time steps x 2 models, {periods} periods each, {threads} jobs -> {}",
         base.name,

@@ -143,15 +143,7 @@ pub fn main(mut args: Args) -> CliResult {
         return Ok(());
     }
     std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))?;
-    let threads = args
-        .jobs
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1)
-        .min(todo.len().max(1));
+    let threads = super::job_count(args.jobs, todo.len());
     eprintln!(
         "sweep of {} runs ({} to run, {reused} already finished) with {threads} jobs -> {}",
         jobs.len(),
