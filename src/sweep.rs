@@ -22,10 +22,85 @@ pub fn number_text(x: f64) -> String {
     format!("{rounded}")
 }
 
+/// One `--vary`: a single key, or several keys joined by `&` that take their values together
+/// (the i-th run of the group has the i-th value of every key), e.g.
+/// `particles.count=250,507,1000 & particles.radius=0.0025315,0.002,0.0015948`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VaryGroup {
+    /// At least one; all with the same number of values.
+    pub members: Vec<Vary>,
+}
+
+impl VaryGroup {
+    /// How many values each key takes (the runs this group contributes to the product).
+    pub fn count(&self) -> usize {
+        self.members[0].values.len()
+    }
+
+    /// The first key: the chart's x axis when this group comes first.
+    pub fn first(&self) -> &Vary {
+        &self.members[0]
+    }
+
+    /// `particles.count & particles.radius`.
+    pub fn keys(&self) -> String {
+        self.members
+            .iter()
+            .map(|v| v.key.as_str())
+            .collect::<Vec<_>>()
+            .join(" & ")
+    }
+}
+
+/// Parses one `--vary`: `KEY=VALUES`, or several `KEY=VALUES` joined by `&` to vary those keys
+/// together (each with the same number of values). Errors name the keys and their counts.
+pub fn parse_group(spec: &str) -> Result<VaryGroup, String> {
+    if !spec.contains('&') {
+        return Ok(VaryGroup {
+            members: vec![parse_vary(spec)?],
+        });
+    }
+    let bad = |why: String| format!("bad --vary '{spec}': {why}");
+    let mut members: Vec<Vary> = Vec::new();
+    for part in spec.split('&') {
+        let part = part.trim();
+        if part.is_empty() {
+            return Err(bad(
+                "nothing on one side of '&' (keys varied together: KEY=VALUES & KEY=VALUES)".into(),
+            ));
+        }
+        let v = parse_key_values(part).map_err(|why| bad(format!("in '{part}': {why}")))?;
+        if members.iter().any(|m| m.key == v.key) {
+            return Err(bad(format!("{} is given twice", v.key)));
+        }
+        members.push(v);
+    }
+    let n = members[0].values.len();
+    if members.iter().any(|m| m.values.len() != n) {
+        let counts: Vec<String> = members
+            .iter()
+            .map(|m| {
+                let k = m.values.len();
+                format!("{} has {k} value{}", m.key, if k == 1 { "" } else { "s" })
+            })
+            .collect();
+        return Err(bad(format!(
+            "keys varied together ('&') need the same number of values: {}",
+            counts.join(", ")
+        )));
+    }
+    Ok(VaryGroup { members })
+}
+
 /// Parses `KEY=V1,V2,...`, `KEY=START..STOP:N` (N values, linear) or `KEY=START..STOP:Nlog`
 /// (N values, log-spaced). Errors say what is wrong with the text.
 pub fn parse_vary(spec: &str) -> Result<Vary, String> {
-    let bad = |why: String| format!("bad --vary '{spec}': {why}");
+    parse_key_values(spec).map_err(|why| format!("bad --vary '{spec}': {why}"))
+}
+
+/// [`parse_vary`] without the `bad --vary '...'` around the reason.
+fn parse_key_values(spec: &str) -> Result<Vary, String> {
+    let bad = |why: String| why;
     let (key, rhs) = spec.split_once('=').ok_or_else(|| {
         bad("expected KEY=LIST or KEY=START..STOP:N (e.g. drive.amplitude=0.004..0.05:15)".into())
     })?;
@@ -116,32 +191,44 @@ pub fn parse_vary(spec: &str) -> Result<Vary, String> {
     })
 }
 
-/// Checks a set of `--vary`: at least one, no key twice.
-pub fn check_varies(varies: &[Vary]) -> Result<(), String> {
-    if varies.is_empty() {
+/// Checks a set of `--vary`: at least one, no key twice (in one group or across groups).
+pub fn check_varies(groups: &[VaryGroup]) -> Result<(), String> {
+    if groups.is_empty() {
         return Err("a sweep needs at least one --vary KEY=VALUES".into());
     }
-    for (i, v) in varies.iter().enumerate() {
-        if varies[..i].iter().any(|w| w.key == v.key) {
+    let keys = all_keys(groups);
+    for (i, v) in keys.iter().enumerate() {
+        if keys[..i].iter().any(|w| w.key == v.key) {
             return Err(format!("--vary {} is given twice", v.key));
         }
     }
     Ok(())
 }
 
-/// One combination: (key, value) per varied key, in the order of the `--vary` options.
+/// Every varied key, in the order of the `--vary` options and within a group of its `&`: the
+/// order of a [`Combo`]'s pairs and of the results table's columns.
+pub fn all_keys(groups: &[VaryGroup]) -> Vec<&Vary> {
+    groups.iter().flat_map(|g| &g.members).collect()
+}
+
+/// One combination: (key, value) per varied key, in the order of [`all_keys`].
 pub type Combo = Vec<(String, String)>;
 
-/// Every combination; the first key varies slowest.
-pub fn expand(varies: &[Vary]) -> Vec<Combo> {
+/// Every combination of the groups (the keys of a group move together); the first group
+/// varies slowest.
+pub fn expand(groups: &[VaryGroup]) -> Vec<Combo> {
     let mut out: Vec<Combo> = vec![Vec::new()];
-    for v in varies {
+    for g in groups {
         out = out
             .into_iter()
             .flat_map(|c| {
-                v.values.iter().map(move |x| {
+                (0..g.count()).map(move |i| {
                     let mut c = c.clone();
-                    c.push((v.key.clone(), x.clone()));
+                    c.extend(
+                        g.members
+                            .iter()
+                            .map(|v| (v.key.clone(), v.values[i].clone())),
+                    );
                     c
                 })
             })
@@ -301,7 +388,8 @@ pub struct Study {
     /// `--set` overrides of the base scene.
     #[serde(default)]
     pub set: Vec<String>,
-    /// `--vary` specifications, first the chart's x axis.
+    /// `--vary` specifications (`KEY=VALUES`, or `KEY=VALUES & KEY=VALUES` for keys varied
+    /// together), first the chart's x axis.
     pub vary: Vec<String>,
     pub periods: Option<u32>,
     pub until_steady: Option<f64>,
@@ -332,13 +420,16 @@ mod tests {
             if path.extension().is_some_and(|x| x == "toml") {
                 let s = Study::from_toml(&std::fs::read_to_string(&path).unwrap())
                     .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-                for v in &s.vary {
-                    parse_vary(v).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-                }
+                let groups: Vec<VaryGroup> = s
+                    .vary
+                    .iter()
+                    .map(|v| parse_group(v).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
+                    .collect();
+                check_varies(&groups).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
                 n += 1;
             }
         }
-        assert!(n >= 5);
+        assert!(n >= 6);
         assert!(Study::from_toml("vary = []").is_err());
         assert!(Study::from_toml("vary = ['a=1']\nbogus = 1").is_err());
     }
@@ -372,15 +463,19 @@ mod tests {
             let e = parse_vary(spec).unwrap_err();
             assert!(e.contains(says), "{spec}: {e}");
         }
-        let a = parse_vary("drive.amplitude=1,2").unwrap();
+        let a = parse_group("drive.amplitude=1,2").unwrap();
         assert!(check_varies(&[a.clone(), a]).unwrap_err().contains("twice"));
         assert!(check_varies(&[]).is_err());
+        let g = parse_group("material.friction=0,1 & drive.amplitude=3,4").unwrap();
+        let a = parse_group("drive.amplitude=1,2").unwrap();
+        let e = check_varies(&[g, a]).unwrap_err();
+        assert!(e.contains("drive.amplitude is given twice"), "{e}");
     }
 
     #[test]
     fn combinations_expand_first_key_slowest() {
-        let a = parse_vary("drive.amplitude=1,2").unwrap();
-        let b = parse_vary("material.friction=0.1,0.2,0.3").unwrap();
+        let a = parse_group("drive.amplitude=1,2").unwrap();
+        let b = parse_group("material.friction=0.1,0.2,0.3").unwrap();
         let c = expand(&[a, b]);
         assert_eq!(c.len(), 6);
         assert_eq!(
@@ -390,6 +485,57 @@ mod tests {
         assert_eq!(run_name(&c[5]), "drive.amplitude=2_material.friction=0.3");
         let names: std::collections::BTreeSet<_> = c.iter().map(run_name).collect();
         assert_eq!(names.len(), 6);
+    }
+
+    #[test]
+    fn keys_joined_by_ampersand_vary_together() {
+        let g = parse_group("particles.count=250,507,1000 &particles.radius=3..1:3").unwrap();
+        assert_eq!(g.count(), 3);
+        assert_eq!(g.keys(), "particles.count & particles.radius");
+        assert_eq!(g.members[0].values, ["250", "507", "1000"]);
+        let h = parse_group("drive.amplitude=0.01,0.02").unwrap();
+        let c = expand(&[g.clone(), h.clone()]);
+        assert_eq!(c.len(), 6);
+        assert_eq!(
+            overrides(&c[3]),
+            [
+                "particles.count=507",
+                "particles.radius=2",
+                "drive.amplitude=0.02"
+            ]
+        );
+        assert_eq!(
+            run_name(&c[4]),
+            "particles.count=1000_particles.radius=1_drive.amplitude=0.01"
+        );
+        let c = expand(&[h, g]);
+        assert_eq!(
+            run_name(&c[1]),
+            "drive.amplitude=0.01_particles.count=507_particles.radius=2"
+        );
+        for (spec, says) in [
+            (
+                "particles.count=1,2,3 & particles.radius=1,2",
+                "particles.count has 3 values, particles.radius has 2 values",
+            ),
+            (
+                "particles.count=1,2 & particles.radius=1 & drive.amplitude=1,2",
+                "particles.radius has 1 value,",
+            ),
+            ("particles.count=1,2 & ", "nothing on one side of '&'"),
+            (
+                "particles.count=1,2 & particles.count=3,4",
+                "particles.count is given twice",
+            ),
+            (
+                "particles.count=1,2 & particles.radus=1,2",
+                "in 'particles.radus=1,2': unknown scene key 'particles.radus'",
+            ),
+        ] {
+            let e = parse_group(spec).unwrap_err();
+            assert!(e.contains(says), "{spec}: {e}");
+            assert!(e.starts_with(&format!("bad --vary '{spec}'")), "{e}");
+        }
     }
 
     #[test]

@@ -207,3 +207,258 @@ fn every_shipped_study_resolves_all_its_scenes() {
         assert!(out.contains("to run"), "{}: {out}", path.display());
     }
 }
+
+/// The run names a dry run plans, in order.
+fn planned(out: &str) -> Vec<String> {
+    out.lines()
+        .filter_map(|l| l.strip_prefix("to run\t"))
+        .map(|l| l.split('\t').next().unwrap().to_string())
+        .collect()
+}
+
+/// Particle number at constant mass, in small: three grain counts with their radii.
+const NUMBER: &str = "particles.count=80,100,120 & particles.radius=0.0022,0.002,0.0018";
+
+#[test]
+fn keys_joined_by_ampersand_plan_pairs_not_their_product() {
+    let s = scene();
+    let out = ok(&["sweep", s.as_str(), "--vary", NUMBER, "--dry-run"]);
+    assert_eq!(
+        planned(&out),
+        [
+            "particles.count=80_particles.radius=0.0022",
+            "particles.count=100_particles.radius=0.002",
+            "particles.count=120_particles.radius=0.0018",
+        ],
+        "{out}"
+    );
+    assert!(out.contains("3 runs (3 to run, 0 finished)"), "{out}");
+    assert!(
+        out.contains("varied: particles.count & particles.radius (3 together)"),
+        "{out}"
+    );
+    // spaces around '&' are optional, and a range may go with a list
+    let out = ok(&[
+        "sweep",
+        s.as_str(),
+        "--vary",
+        "particles.count=80..120:3&particles.radius=0.0022,0.002,0.0018",
+        "--dry-run",
+    ]);
+    assert_eq!(
+        planned(&out)[2],
+        "particles.count=120_particles.radius=0.0018"
+    );
+    assert_eq!(planned(&out).len(), 3);
+    // the syntax is in the help
+    let help = ok(&["sweep", "--help"]);
+    assert!(help.contains("KEY=VALUES & KEY=VALUES"), "{help}");
+    assert!(
+        help.contains("particles.count=250,507,1000 & particles.radius="),
+        "{help}"
+    );
+}
+
+#[test]
+fn keys_joined_by_ampersand_with_different_lengths_fail_naming_keys_and_lengths() {
+    let s = scene();
+    for (vary, says) in [
+        (
+            "particles.count=80,100,120 & particles.radius=0.0022,0.002",
+            "particles.count has 3 values, particles.radius has 2 values",
+        ),
+        (
+            "particles.count=80..120:4 & particles.radius=0.0022,0.002,0.0018",
+            "particles.count has 4 values, particles.radius has 3 values",
+        ),
+        (
+            "particles.count=80,100 & particles.radius=0.002",
+            "particles.count has 2 values, particles.radius has 1 value",
+        ),
+        ("particles.count=80,100 &", "nothing on one side of '&'"),
+        (
+            "particles.count=80,100 & particles.count=90,110",
+            "particles.count is given twice",
+        ),
+        (
+            "particles.count=80,100 & particles.radios=0.002,0.001",
+            "unknown scene key 'particles.radios'",
+        ),
+    ] {
+        let err = common::fails_cleanly(&["sweep", s.as_str(), "--vary", vary, "--dry-run"]);
+        assert!(err.contains(says), "{vary}: {err}");
+        assert!(
+            err.contains(&format!("bad --vary '{vary}'")),
+            "{vary}: {err}"
+        );
+    }
+    // a key both in a group and on its own
+    let err = common::fails_cleanly(&[
+        "sweep",
+        s.as_str(),
+        "--vary",
+        NUMBER,
+        "--vary",
+        "particles.radius=0.001,0.002",
+        "--dry-run",
+    ]);
+    assert!(
+        err.contains("--vary particles.radius is given twice"),
+        "{err}"
+    );
+    // the same from a study file
+    let dir = temp("mismatch");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("bad.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "scene = {:?}\nvary = [\"particles.count=80,100,120 & particles.radius=0.0022,0.002\"]\nperiods = 1\n",
+            scene()
+        ),
+    )
+    .unwrap();
+    let err = common::fails_cleanly(&["sweep", "--study", study.to_str().unwrap(), "--dry-run"]);
+    assert!(
+        err.contains("particles.count has 3 values, particles.radius has 2 values"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn keys_joined_by_ampersand_combine_with_another_key_as_one_key() {
+    let s = scene();
+    let pairs = [
+        "particles.count=80_particles.radius=0.0022",
+        "particles.count=100_particles.radius=0.002",
+        "particles.count=120_particles.radius=0.0018",
+    ];
+    let amplitudes = ["drive.amplitude=0.008", "drive.amplitude=0.0128"];
+    // the group first: it varies slowest
+    let out = ok(&[
+        "sweep",
+        s.as_str(),
+        "--vary",
+        NUMBER,
+        "--vary",
+        "drive.amplitude=0.008,0.0128",
+        "--dry-run",
+    ]);
+    let want: Vec<String> = pairs
+        .iter()
+        .flat_map(|p| amplitudes.iter().map(move |a| format!("{p}_{a}")))
+        .collect();
+    assert_eq!(planned(&out), want, "{out}");
+    assert!(out.contains("6 runs (6 to run"), "{out}");
+    assert!(
+        out.contains(
+            "varied: particles.count & particles.radius (3 together) x drive.amplitude (2)"
+        ),
+        "{out}"
+    );
+    // the group second
+    let out = ok(&[
+        "sweep",
+        s.as_str(),
+        "--vary",
+        "drive.amplitude=0.008,0.0128",
+        "--vary",
+        NUMBER,
+        "--dry-run",
+    ]);
+    let want2: Vec<String> = amplitudes
+        .iter()
+        .flat_map(|a| pairs.iter().map(move |p| format!("{a}_{p}")))
+        .collect();
+    assert_eq!(planned(&out), want2, "{out}");
+    // a study file with the group, the other key from the command line: the same plan
+    let dir = temp("covary-study");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("number.toml");
+    std::fs::write(
+        &study,
+        format!("scene = {:?}\nvary = [{NUMBER:?}]\nperiods = 1\n", scene()),
+    )
+    .unwrap();
+    let out = ok(&[
+        "sweep",
+        "--study",
+        study.to_str().unwrap(),
+        "--vary",
+        "drive.amplitude=0.008,0.0128",
+        "--dry-run",
+        "-o",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(planned(&out), want, "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn co_varied_runs_carry_both_keys_in_names_results_and_tables() {
+    let dir = temp("covary-run");
+    let d = dir.display().to_string();
+    let s = scene();
+    let out = ok(&[
+        "sweep",
+        s.as_str(),
+        "--vary",
+        "particles.count=100,120 & particles.radius=0.002,0.0018",
+        "--periods",
+        "1",
+        "--jobs",
+        "2",
+        "-o",
+        d.as_str(),
+    ]);
+    assert!(out.contains("ran 2 runs"), "{out}");
+    // the printed table has a column per key
+    let head = out.lines().next().unwrap();
+    assert!(
+        head.starts_with("particles.count\tparticles.radius\teta_mean"),
+        "{out}"
+    );
+    let r = rows(&dir);
+    // numeric columns (the count is written as a float, like every numeric key)
+    let pairs: Vec<(f64, f64)> = r
+        .iter()
+        .map(|m| {
+            (
+                m["particles.count"].parse().unwrap(),
+                m["particles.radius"].parse().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(pairs, [(100.0, 0.002), (120.0, 0.0018)]);
+    for (m, name) in r.iter().zip([
+        "particles.count=100_particles.radius=0.002",
+        "particles.count=120_particles.radius=0.0018",
+    ]) {
+        assert_eq!(m["status"], "ok", "{m:?}");
+        assert_eq!(m["log"], format!("runs/{name}.mcap"));
+        assert!(dir.join(&m["log"]).exists(), "{m:?}");
+        let result = common::json(
+            &std::fs::read_to_string(dir.join("runs").join(format!("{name}.json"))).unwrap(),
+        );
+        assert_eq!(result["name"], name);
+        let (count, radius) = name.split_once('_').unwrap();
+        let values = serde_json::json!([
+            ["particles.count", count.split_once('=').unwrap().1],
+            ["particles.radius", radius.split_once('=').unwrap().1]
+        ]);
+        assert_eq!(result["values"], values, "{result}");
+    }
+    // the log's scene is the co-varied one
+    let info = ok(&["info", dir.join(&r[1]["log"]).to_str().unwrap()]);
+    assert!(
+        info.contains("count = 120") && info.contains("radius = 0.0018"),
+        "{info}"
+    );
+    for f in ["results.parquet", "eta.svg", "eta.png"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let svg = std::fs::read_to_string(dir.join("eta.svg")).unwrap();
+    assert!(svg.contains("with particles.radius"), "chart title");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,5 +1,6 @@
 //! `gdamp sweep`: every combination of the `--vary` values as its own recorded run, in
-//! parallel, resumable; a results table (CSV, Parquet) and a chart of eta.
+//! parallel, resumable; a results table (CSV, Parquet) and a chart of eta. Keys joined by `&`
+//! in one `--vary` move together (one run per value index, not their product).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -12,7 +13,7 @@ use gdamp_sim::{Scene, Simulation};
 
 use crate::recorder::{metadata, Recorder};
 use crate::scene_args::{CliResult, SceneArgs};
-use crate::sweep::{self, Combo, Plan, RunResult, Vary};
+use crate::sweep::{self, Combo, Plan, RunResult, VaryGroup};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -20,9 +21,16 @@ pub struct Args {
     scene: SceneArgs,
     /// A key and its values: KEY=V1,V2,... or KEY=START..STOP:N (N values) or
     /// KEY=START..STOP:Nlog (log-spaced). Repeat for more keys; every combination runs.
+    /// Keys joined by '&' vary together: "KEY=VALUES & KEY=VALUES".
+    ///
+    /// In such a group the i-th run takes the i-th value of every key, so each key needs the
+    /// same number of values (quote the group for the shell: '&' is special there). The
+    /// group combines with the other --vary options like a single key; the first key of the
+    /// first --vary is the chart's x axis. E.g. particle number at constant mass:
+    /// --vary "particles.count=250,507,1000 & particles.radius=0.0025315,0.002,0.0015948"
     #[arg(
         long = "vary",
-        value_name = "KEY=VALUES",
+        value_name = "KEY=VALUES[ & KEY=VALUES...]",
         required_unless_present = "study"
     )]
     vary: Vec<String>,
@@ -64,10 +72,10 @@ pub fn main(mut args: Args) -> CliResult {
     if let Some(path) = args.study.clone() {
         apply_study(&mut args, &path)?;
     }
-    let varies: Vec<Vary> = args
+    let varies: Vec<VaryGroup> = args
         .vary
         .iter()
-        .map(|s| sweep::parse_vary(s))
+        .map(|s| sweep::parse_group(s))
         .collect::<Result<_, _>>()?;
     sweep::check_varies(&varies)?;
     let base = args.scene.load()?;
@@ -124,6 +132,14 @@ pub fn main(mut args: Args) -> CliResult {
     let todo: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
     let reused = jobs.len() - todo.len();
     if args.dry_run {
+        let product: Vec<String> = varies
+            .iter()
+            .map(|g| match g.members.len() {
+                1 => format!("{} ({})", g.keys(), g.count()),
+                _ => format!("{} ({} together)", g.keys(), g.count()),
+            })
+            .collect();
+        println!("varied: {}", product.join(" x "));
         for (j, r) in jobs.iter().zip(&results) {
             let c = Simulation::constants_of(&j.scene);
             println!(
@@ -193,7 +209,7 @@ pub fn main(mut args: Args) -> CliResult {
         Some(c) => written.extend(write_chart(&dir, "eta", &c)?),
         None => eprintln!(
             "no chart: the first varied key ({}) does not take numbers",
-            varies[0].key
+            varies[0].first().key
         ),
     }
     print_table(&varies, &results);
@@ -351,9 +367,9 @@ fn prediction(scene: &Scene) -> Option<f64> {
     gdamp_analyze::quasi::predict(&params, 0.60).ok()?.eta_model
 }
 
-fn columns(varies: &[Vary], results: &[RunResult]) -> Vec<ResultColumn> {
+fn columns(varies: &[VaryGroup], results: &[RunResult]) -> Vec<ResultColumn> {
     let mut cols = Vec::new();
-    for (k, v) in varies.iter().enumerate() {
+    for (k, v) in sweep::all_keys(varies).into_iter().enumerate() {
         let vals: Vec<&str> = results.iter().map(|r| r.values[k].1.as_str()).collect();
         let nums: Option<Vec<f64>> = vals.iter().map(|s| s.parse().ok()).collect();
         cols.push(match nums {
@@ -395,10 +411,14 @@ fn columns(varies: &[Vary], results: &[RunResult]) -> Vec<ResultColumn> {
     cols
 }
 
-/// Eta against the first key, one curve per value of the others, with the quasi-particle
-/// model (from the scene) dashed beside each.
-fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Chart> {
-    let xs: Vec<f64> = varies[0]
+/// Eta against the first key, one curve per value of the other groups, with the
+/// quasi-particle model (from the scene) dashed beside each. When the first group co-varies
+/// several keys, its first key is the x axis and the others move with it along each curve.
+fn chart(scene: &SceneArgs, varies: &[VaryGroup], results: &[RunResult]) -> Option<Chart> {
+    let xv = varies[0].first();
+    // the pairs of the first group come first in every result's values
+    let along = varies[0].members.len();
+    let xs: Vec<f64> = xv
         .values
         .iter()
         .map(|v| v.parse().ok())
@@ -410,7 +430,7 @@ fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Ch
         });
     let mut groups: Vec<(Combo, Vec<&RunResult>)> = Vec::new();
     for r in results {
-        let rest: Combo = r.values[1..].to_vec();
+        let rest: Combo = r.values[along..].to_vec();
         match groups.iter_mut().find(|g| g.0 == rest) {
             Some(g) => g.1.push(r),
             None => groups.push((rest, vec![r])),
@@ -435,23 +455,33 @@ fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Ch
             model: false,
         });
     }
-    // the model curve, densely between the swept ends, for each group
-    let key = &varies[0].key;
-    for (rest, _) in &groups {
-        let points: Vec<(f64, f64, Option<f64>)> = (0..=80)
-            .filter_map(|i| {
-                let f = i as f64 / 80.0;
-                let x = if varies[0].log && lo > 0.0 {
-                    (lo.ln() + f * (hi.ln() - lo.ln())).exp()
-                } else {
-                    lo + f * (hi - lo)
-                };
-                let mut o = sweep::overrides(rest);
-                o.push(format!("{key}={}", sweep::number_text(x)));
-                let s = scene.load_with(&o).ok()?;
-                Some((x, prediction(&s)?, None))
-            })
-            .collect();
+    // the model curve, densely between the swept ends, for each group; keys that move with x
+    // are known only at the swept points, so there the model is drawn through those
+    let key = &xv.key;
+    for (rest, rs) in &groups {
+        let points: Vec<(f64, f64, Option<f64>)> = if along > 1 {
+            let mut p: Vec<(f64, f64, Option<f64>)> = rs
+                .iter()
+                .filter_map(|r| Some((r.values[0].1.parse().ok()?, r.eta_quasi_particle?, None)))
+                .collect();
+            p.sort_by(|a, b| a.0.total_cmp(&b.0));
+            p
+        } else {
+            (0..=80)
+                .filter_map(|i| {
+                    let f = i as f64 / 80.0;
+                    let x = if xv.log && lo > 0.0 {
+                        (lo.ln() + f * (hi.ln() - lo.ln())).exp()
+                    } else {
+                        lo + f * (hi - lo)
+                    };
+                    let mut o = sweep::overrides(rest);
+                    o.push(format!("{key}={}", sweep::number_text(x)));
+                    let s = scene.load_with(&o).ok()?;
+                    Some((x, prediction(&s)?, None))
+                })
+                .collect()
+        };
         if points.is_empty() {
             continue;
         }
@@ -474,11 +504,19 @@ fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Ch
             model: true,
         });
     }
+    let with: Vec<&str> = varies[0].members[1..]
+        .iter()
+        .map(|v| v.key.as_str())
+        .collect();
     Some(Chart {
-        title: format!("eta against {key}"),
+        title: if with.is_empty() {
+            format!("eta against {key}")
+        } else {
+            format!("eta against {key} (with {})", with.join(", "))
+        },
         x_label: key.clone(),
         y_label: "eta (steady mean)".into(),
-        log_x: varies[0].log,
+        log_x: xv.log,
         log_y: false,
         curves,
         marks: Vec::new(),
@@ -486,8 +524,11 @@ fn chart(scene: &SceneArgs, varies: &[Vary], results: &[RunResult]) -> Option<Ch
     })
 }
 
-fn print_table(varies: &[Vary], results: &[RunResult]) {
-    let mut head: Vec<String> = varies.iter().map(|v| v.key.clone()).collect();
+fn print_table(varies: &[VaryGroup], results: &[RunResult]) {
+    let mut head: Vec<String> = sweep::all_keys(varies)
+        .iter()
+        .map(|v| v.key.clone())
+        .collect();
     head.extend(
         [
             "eta_mean", "eta_std", "regime", "eta_qp", "periods", "wall_s", "status",
