@@ -117,7 +117,9 @@ pub fn collide(
     let dt = constants.dt;
     let max_steps = (100.0 * pair.hertz_time(velocity) / dt).ceil() as u64 + 1000;
     let (mut start, mut end) = (None::<f64>, None::<f64>);
-    let (mut prev_xi, mut forces) = (overlap(&sim), [0.0_f64; 2]);
+    let mut prev_xi = overlap(&sim);
+    // the last two in-contact steps as (overlap, force)
+    let mut last = [(0.0_f64, 0.0_f64); 2];
     let mut max_overlap: f64 = 0.0;
     let mut steps = 0;
     for _ in 0..max_steps {
@@ -133,18 +135,11 @@ pub fn collide(
             if force > 0.0 {
                 steps += 1;
             } else {
-                // the unclipped force, extrapolated from the last two steps, crosses zero here
-                let extrapolated = 2.0 * forces[1] - forces[0];
-                let frac = if forces[1] > extrapolated {
-                    forces[1] / (forces[1] - extrapolated)
-                } else {
-                    1.0
-                };
-                end = Some(t - dt + dt * frac.clamp(0.0, 1.0));
+                end = Some(t - dt + dt * end_fraction(last, xi));
                 break;
             }
         }
-        forces = [forces[1], force];
+        last = [last[1], (xi, force)];
         prev_xi = xi;
     }
     let (Some(start), Some(end)) = (start, end) else {
@@ -175,3 +170,16 @@ pub fn collide(
         dt,
     })
 }
+
+/// Where, as a fraction of the last step, the contact force crossed zero. F / sqrt(overlap) is
+/// smooth through the end for Hertz laws (elastic: proportional to the overlap; viscoelastic:
+/// k xi + c xi'), so its linear extrapolation finds the end to second order, unlike F itself.
+fn end_fraction(last: [(f64, f64); 2], xi_now: f64) -> f64 {
+    let g = |(xi, f): (f64, f64)| if xi > 0.0 { f / xi.sqrt() } else { 0.0 };
+    let (g0, g1) = (g(last[0]), g(last[1]));
+    let by_force = if g0 > g1 && g1 > 0.0 { g1 / (g0 - g1) } else { 1.0 };
+    let xi1 = last[1].0;
+    let by_overlap = if xi_now < 0.0 && xi1 > 0.0 { xi1 / (xi1 - xi_now) } else { 1.0 };
+    by_force.min(by_overlap).clamp(0.0, 1.0)
+}
+
