@@ -171,12 +171,12 @@ fn scene_prints_the_resolved_seed() {
         text.contains("count = 507") && text.contains("restitution = 0.9"),
         "{text}"
     );
+    // the fixture spells out the defaults: it resolves to the same scene and time step
     let same = ok(&["scene", &fixture("seed.toml")]);
-    let dt: f64 = same
+    assert_eq!(same, text);
+    let step = text
         .lines()
-        .find_map(|l| l.strip_prefix("dt = "))
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert_eq!(dt, 1e-7);
+        .find_map(|l| l.strip_prefix("# runs at dt = "))
+        .unwrap_or_else(|| panic!("no time step line in {text}"));
+    assert!(step.contains("tau_H/10.0 (the default"), "{step}");
 }

@@ -1,4 +1,6 @@
-//! `gdamp scene`: the resolved scene, every default spelled out.
+//! `gdamp scene`: the resolved scene, every default spelled out, and the time step it runs at.
+
+use gdamp_sim::Simulation;
 
 use crate::scene_args::{CliResult, SceneArgs};
 
@@ -9,6 +11,20 @@ pub struct Args {
 }
 
 pub fn main(args: Args) -> CliResult {
-    print!("{}", args.scene.load()?.to_toml());
+    let scene = args.scene.load()?;
+    print!("{}", scene.to_toml());
+    let c = Simulation::constants_of(&scene);
+    let how = match (scene.time.dt, scene.time.dt_fraction) {
+        (Some(_), _) => "time.dt",
+        (None, Some(_)) => "time.dt_fraction",
+        (None, None) => "the default: gdamp_sim::timestep",
+    };
+    // a comment, so the output stays a scene that runs as printed
+    println!(
+        "\n# runs at dt = {:.4e} s = tau_H/{:.1} ({how}), {:.0} steps per period",
+        c.dt,
+        1.0 / c.dt_over_hertz_time,
+        c.steps_per_period
+    );
     Ok(())
 }

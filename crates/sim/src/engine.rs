@@ -974,7 +974,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         }
     }
 
-    /// A time step that resolves the fastest contact now in the box by ~50 steps.
+    /// The default fraction of the Hertz time at twice the fastest speed now in the box, at most half the step.
     fn suggest_dt(&self) -> f64 {
         let box_v = self.drive.velocity_vector(self.time());
         let fastest = self
@@ -983,7 +983,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             .map(|v| (v - box_v).norm())
             .filter(|v| v.is_finite())
             .fold(self.constants.contacts.reference_velocity, f64::max);
-        let resolved = self.constants.contacts.shortest_hertz_time(2.0 * fastest) / 50.0;
+        let resolved = crate::scene::DEFAULT_DT_FRACTION
+            * self.constants.contacts.shortest_hertz_time(2.0 * fastest);
         resolved.min(0.5 * self.constants.dt)
     }
 
@@ -1016,7 +1017,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         // a NaN error fails too
         let within = error.abs() <= self.scene.limits.energy_tolerance * scale;
         if !within {
-            return Err(SimError::EnergyGrowth {
+            return Err(SimError::EnergyBalance {
                 time: t,
                 step: self.step,
                 error,
@@ -1414,7 +1415,8 @@ impl Simulation {
 
     pub fn constants_of(scene: &Scene) -> Constants {
         let contacts = Contacts::of(scene);
-        let dt = time_step(scene, &contacts);
+        let dt = time_step(scene, &contacts)
+            .unwrap_or_else(|| crate::timestep::default_time_step(scene, &contacts));
         let hertz_time = contacts.particle.hertz_time(contacts.reference_velocity);
         Constants {
             contacts,

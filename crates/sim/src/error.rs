@@ -47,7 +47,8 @@ pub enum SimError {
         radius: f64,
         suggested_dt: f64,
     },
-    EnergyGrowth {
+    /// The books do not balance: energy appeared (an unstable step) or vanished undissipated.
+    EnergyBalance {
         time: f64,
         step: u64,
         error: f64,
@@ -74,7 +75,7 @@ impl SimError {
     pub fn suggested_dt(&self) -> Option<f64> {
         match self {
             SimError::Overlap { suggested_dt, .. }
-            | SimError::EnergyGrowth { suggested_dt, .. }
+            | SimError::EnergyBalance { suggested_dt, .. }
             | SimError::NotFinite { suggested_dt, .. }
             | SimError::Escaped { suggested_dt, .. } => Some(*suggested_dt),
             SimError::Observer(_) => None,
@@ -85,7 +86,8 @@ impl SimError {
     pub fn kind(&self) -> &'static str {
         match self {
             SimError::Overlap { .. } => "overlap",
-            SimError::EnergyGrowth { .. } => "energy",
+            SimError::EnergyBalance { error, .. } if *error < 0.0 => "energy-loss",
+            SimError::EnergyBalance { .. } => "energy",
             SimError::NotFinite { .. } => "nan",
             SimError::Escaped { .. } => "escaped",
             SimError::Observer(_) => "observer",
@@ -102,11 +104,19 @@ impl fmt::Display for SimError {
                  the time step is too large for the contact stiffness; try time.dt = {suggested_dt:.3e}",
                 100.0 * overlap / radius
             ),
-            SimError::EnergyGrowth { time, step, error, scale, suggested_dt } => write!(
+            SimError::EnergyBalance { time, step, error, scale, suggested_dt } if *error < 0.0 => write!(
                 f,
-                "energy appeared from nothing at t = {time:.6} s (step {step}): the balance is off by {error:.3e} J \
-                 ({:.2e} of the run's energy scale {scale:.3e} J, limit limits.energy_tolerance); \
-                 the time step is too large; try time.dt = {suggested_dt:.3e}",
+                "energy vanished that no contact dissipated at t = {time:.6} s (step {step}): the balance is off by \
+                 {error:.3e} J ({:.2e} of the run's energy scale {scale:.3e} J, limit limits.energy_tolerance), so \
+                 dissipation and efficiency would be wrong by about as much; the time step is too coarse for these \
+                 contacts; try time.dt = {suggested_dt:.3e}",
+                error / scale
+            ),
+            SimError::EnergyBalance { time, step, error, scale, suggested_dt } => write!(
+                f,
+                "energy appeared from nothing at t = {time:.6} s (step {step}): the balance is off by +{error:.3e} J \
+                 ({:.2e} of the run's energy scale {scale:.3e} J, limit limits.energy_tolerance): the integration \
+                 is unstable, the time step is too large; try time.dt = {suggested_dt:.3e}",
                 error / scale
             ),
             SimError::NotFinite { time, step, particle, suggested_dt } => write!(

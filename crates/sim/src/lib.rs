@@ -15,6 +15,7 @@ pub mod observer;
 pub mod restitution;
 pub mod scene;
 pub mod snapshot;
+pub mod timestep;
 
 pub use engine::Simulation;
 pub use error::{SceneError, SimError};

@@ -101,12 +101,13 @@ pub fn damping_ratio(e: f64) -> f64 {
     l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
 }
 
-/// The scene's time step: `time.dt`, or `dt_fraction` of the shortest Hertz time at the reference speed.
-pub fn time_step(scene: &Scene, contacts: &Contacts) -> f64 {
+/// The scene's time step if it gives one: `time.dt`, or `dt_fraction` of the shortest Hertz time
+/// at the reference speed. None: the default, which `crate::timestep` chooses.
+pub fn time_step(scene: &Scene, contacts: &Contacts) -> Option<f64> {
     match (scene.time.dt, scene.time.dt_fraction) {
-        (Some(dt), _) => dt,
-        (None, Some(f)) => f * contacts.shortest_hertz_time(contacts.reference_velocity),
-        (None, None) => crate::scene::DEFAULT_DT,
+        (Some(dt), _) => Some(dt),
+        (None, Some(f)) => Some(f * contacts.shortest_hertz_time(contacts.reference_velocity)),
+        (None, None) => None,
     }
 }
 

@@ -236,14 +236,18 @@ impl Default for Limits {
     fn default() -> Self {
         Limits {
             max_overlap: 0.05,
-            energy_tolerance: 1e-3,
+            // 5x what the default step loses (4e-3, docs/converge); an unstable step passes it in 0.01 s
+            energy_tolerance: 2e-2,
             check_every: 1000,
         }
     }
 }
 
-/// The default time step, s, when neither `dt` nor `dt_fraction` is given (thesis: 1e-7).
-pub const DEFAULT_DT: f64 = 1e-7;
+/// The time step, as a fraction of the Hertz time, when neither `dt` nor `dt_fraction` is given:
+/// the coarsest step of `gdamp converge` on the seed scene whose eta is within 1% of the
+/// converged value at 95% confidence (docs/converge/converge.csv, column `recommended`; a test
+/// holds the two together). The thesis used 1e-7 s, about a tenth of this step.
+pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
 /// Keys a scene may hold that the default scene leaves out.
 const OPTIONAL_KEYS: &[&str] = &["contact.reference_velocity", "time.dt", "time.dt_fraction"];
@@ -423,7 +427,7 @@ impl Scene {
                 if f > 0.5 {
                     return bad(
                         "time.dt_fraction",
-                        format!("{f} of a contact time cannot resolve a contact; use <= 0.05"),
+                        format!("{f} of a contact time cannot resolve a contact; use <= {DEFAULT_DT_FRACTION}"),
                     );
                 }
             }

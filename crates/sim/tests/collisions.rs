@@ -68,21 +68,34 @@ fn scene_restitution_holds_at_reference_speed_for_both_contact_kinds() {
 
 #[test]
 fn elastic_contact_lasts_the_hertz_time() {
-    let s = scene(&["material.restitution=1", "material.friction=0"]);
+    // at the default step (the contact's end is interpolated), restitution to 1e-4 at the thesis's
+    for (dt, tolerance) in [(None, 0.005), (Some("time.dt=1e-7"), 1e-4)] {
+        let mut keys = vec!["material.restitution=1", "material.friction=0"];
+        keys.extend(dt);
+        elastic_contacts(&scene(&keys), tolerance);
+    }
+    // and the Hertz time constant itself
+    assert!((exact_collision(0.0).duration - HERTZ_TIME).abs() < 1e-4);
+}
+
+fn elastic_contacts(s: &Scene, restitution_tolerance: f64) {
     for target in [Target::Particle, Target::Wall] {
         for v in [0.1, 0.82, 3.0] {
-            let r = collide(&s, target, v).unwrap();
+            let r = collide(s, target, v).unwrap();
             assert!(
                 (r.contact_time / r.hertz_time - 1.0).abs() < 0.01,
                 "{target:?} v={v}: {} vs {}",
                 r.contact_time,
                 r.hertz_time
             );
-            assert!((r.restitution - 1.0).abs() < 1e-4, "{}", r.restitution);
+            assert!(
+                (r.restitution - 1.0).abs() < restitution_tolerance,
+                "dt = {:.3e}: {}",
+                r.dt,
+                r.restitution
+            );
         }
     }
-    // and the Hertz time constant itself
-    assert!((exact_collision(0.0).duration - HERTZ_TIME).abs() < 1e-4);
 }
 
 #[test]

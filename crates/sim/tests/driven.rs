@@ -67,7 +67,9 @@ fn period_summaries_are_the_wall_work_between_period_boundaries() {
 
 #[test]
 fn elastic_grains_in_a_box_at_rest_keep_their_kinetic_energy() {
+    // 1e-6 over hundreds of collisions needs the thesis's step; the default keeps each to 0.5%
     let s = scene(&[
+        "time.dt=1e-7",
         "material.restitution=1",
         "material.friction=0",
         "drive.amplitude=0",

@@ -24,10 +24,24 @@ fn too_large_a_time_step_overlaps_and_names_a_better_one() {
 
 #[test]
 fn energy_from_nothing_is_caught_when_overlaps_are_allowed() {
-    let s = scene(&["time.dt=1e-6", "limits.max_overlap=1.0"]);
+    // tau_H/2.2 is past Verlet's stability edge for these contacts (docs/converge)
+    let s = scene(&["time.dt_fraction=0.45", "limits.max_overlap=1.0"]);
+    let dt = Simulation::constants_of(&s).dt;
     let err = run_until_error(&s, 200_000);
     assert_eq!(err.kind(), "energy", "{err}");
-    assert!(err.suggested_dt().unwrap() <= 5e-7);
+    assert!(err.to_string().contains("appeared from nothing"), "{err}");
+    assert!(err.suggested_dt().unwrap() <= 0.5 * dt);
+}
+
+#[test]
+fn energy_lost_by_a_coarse_step_is_caught() {
+    // tau_H/5 is stable but loses ~1.7% of the energy scale undissipated within a period
+    let s = scene(&["time.dt_fraction=0.2", "limits.energy_tolerance=5e-3"]);
+    let dt = Simulation::constants_of(&s).dt;
+    let err = run_until_error(&s, 200_000);
+    assert_eq!(err.kind(), "energy-loss", "{err}");
+    assert!(err.to_string().contains("vanished"), "{err}");
+    assert!(err.suggested_dt().unwrap() <= 0.5 * dt);
 }
 
 #[test]
@@ -71,7 +85,9 @@ fn particle_outside_the_container_is_reported() {
 }
 
 #[test]
-fn seed_time_step_runs_clean() {
-    let mut sim = Simulation::new(&scene(&[])).unwrap();
-    sim.steps(100_000).unwrap();
+fn default_time_step_runs_the_seed_clean() {
+    let s = scene(&[]);
+    let two_periods = (2.0 * Simulation::constants_of(&s).steps_per_period) as u64;
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.steps(two_periods).unwrap();
 }

@@ -1,0 +1,83 @@
+//! The default time step: the converge chart's fraction of the Hertz time, refined until this
+//! scene's own collisions keep their restitution.
+
+use crate::collide::{collide, Target};
+use crate::material::Contacts;
+use crate::restitution::exact_collision;
+use crate::scene::{ContactModel, Scene, DEFAULT_DT_FRACTION};
+
+/// Restitution error allowed at the default step, relative to the exact value (PHYSICS.md 3).
+pub const RESTITUTION_TOLERANCE: f64 = 0.005;
+/// Impacts checked: at the reference speed and at this multiple of it (lumps meet walls faster).
+pub const FASTEST_IMPACT: f64 = 4.0;
+const MAX_HALVINGS: u32 = 8;
+
+/// `DEFAULT_DT_FRACTION` of the Hertz time, halved while a particle or wall collision at the
+/// reference speed or `FASTEST_IMPACT` times it misses the exact restitution by more than
+/// `RESTITUTION_TOLERANCE`: strongly damped (large v*) and elastic contacts need finer steps
+/// than the seed's, and a single collision costs microseconds to check.
+pub fn default_time_step(scene: &Scene, contacts: &Contacts) -> f64 {
+    let mut dt = DEFAULT_DT_FRACTION * contacts.shortest_hertz_time(contacts.reference_velocity);
+    // LIGGGHTS's law has a nominal, not an exact, restitution to check against
+    if scene.contact.model != ContactModel::Viscoelastic {
+        return dt;
+    }
+    for _ in 0..MAX_HALVINGS {
+        if keeps_restitution(scene, contacts.reference_velocity, dt) {
+            break;
+        }
+        dt /= 2.0;
+    }
+    dt
+}
+
+fn keeps_restitution(scene: &Scene, reference_velocity: f64, dt: f64) -> bool {
+    let mut s = scene.clone();
+    s.time.dt = Some(dt);
+    s.time.dt_fraction = None;
+    [Target::Particle, Target::Wall].into_iter().all(|target| {
+        [reference_velocity, FASTEST_IMPACT * reference_velocity]
+            .into_iter()
+            .all(|v| match collide(&s, target, v) {
+                Ok(r) => {
+                    let exact = exact_collision(r.v_star).restitution;
+                    (r.restitution - exact).abs() <= RESTITUTION_TOLERANCE * exact
+                }
+                Err(_) => false,
+            })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn step_of(extra: &[&str]) -> (f64, f64) {
+        let s = Scene::seed_with(&extra.iter().map(|x| x.to_string()).collect::<Vec<_>>()).unwrap();
+        let c = Contacts::of(&s);
+        (
+            default_time_step(&s, &c),
+            c.shortest_hertz_time(c.reference_velocity),
+        )
+    }
+
+    #[test]
+    fn the_seed_gets_the_charts_fraction_and_damped_or_elastic_contacts_finer() {
+        let (dt, tau) = step_of(&[]);
+        assert!(
+            (dt / tau - DEFAULT_DT_FRACTION).abs() < 1e-12,
+            "{}",
+            dt / tau
+        );
+        for e in ["0.2", "1"] {
+            let (dt, tau) = step_of(&[&format!("material.restitution={e}")]);
+            assert!(
+                dt / tau < DEFAULT_DT_FRACTION / 1.5,
+                "e = {e}: {}",
+                dt / tau
+            );
+        }
+        let (dt, tau) = step_of(&["contact.model=hertz", "material.restitution=0.2"]);
+        assert!((dt / tau - DEFAULT_DT_FRACTION).abs() < 1e-12);
+    }
+}
