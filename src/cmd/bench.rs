@@ -206,15 +206,9 @@ impl RecordCost {
     }
 }
 
-/// CPU time of the calling thread, s (Linux: /proc/thread-self/schedstat, in ns).
-fn thread_cpu_time() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns as f64 * 1e-9)
-}
-
 /// Wall and (if readable) thread CPU seconds of `f`.
 fn timed<R>(f: impl FnOnce() -> R) -> (R, f64, Option<f64>) {
+    use super::thread_cpu_time;
     let (c0, t0) = (thread_cpu_time(), Instant::now());
     let r = f();
     let wall = t0.elapsed().as_secs_f64();
@@ -236,7 +230,7 @@ fn record_cost(scene: &Scene, state: &State, periods: u32, repeat: u32) -> CliRe
         recorded: Vec::new(),
         plain_wall: Vec::new(),
         recorded_wall: Vec::new(),
-        cpu_time: thread_cpu_time().is_some(),
+        cpu_time: super::thread_cpu_time().is_some(),
         in_recorder: Vec::new(),
         log_bytes: 0,
         payload_bytes: 0,

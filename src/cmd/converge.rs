@@ -1,21 +1,27 @@
 //! `gdamp converge`: the scene at a ladder of time steps with both contact models; cost (wall
-//! time per simulated period) against error (eta against the finest run of the same model;
-//! restitution against the model's value from one collision), and where each method breaks down.
+//! time per simulated period) against error (eta against the converged value of the same model;
+//! restitution of single collisions; the energy books), and where each method breaks down.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+use gdamp_analyze::fit::fit_line;
 use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, Marks, ResultColumn};
 use gdamp_sim::collide::{collide, Target};
 use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
+use gdamp_sim::restitution::exact_collision;
 use gdamp_sim::scene::ContactModel;
+use gdamp_sim::timestep::{FASTEST_IMPACT, RESTITUTION_TOLERANCE};
 use gdamp_sim::{Scene, Simulation};
 
 use crate::scene_args::{CliResult, SceneArgs};
 
-/// The default ladder of dt / tau_H: tau_H/10 to tau_H/200.
-pub const LADDER: [f64; 9] = [
+/// The default ladder of dt / tau_H: tau_H/3 (past the stability edge) to tau_H/200.
+pub const LADDER: [f64; 12] = [
+    1.0 / 3.0,
+    1.0 / 5.0,
+    1.0 / 7.0,
     1.0 / 10.0,
     1.0 / 14.0,
     1.0 / 20.0,
@@ -27,7 +33,7 @@ pub const LADDER: [f64; 9] = [
     1.0 / 200.0,
 ];
 
-/// Relative error beyond which a point counts as no longer accurate.
+/// Relative eta error a point must be within, at 95% confidence, to count as accurate.
 pub const ACCURACY: f64 = 0.01;
 
 #[derive(clap::Args)]
@@ -40,7 +46,7 @@ pub struct Args {
     /// Drive periods per run (default: the scene's time.periods).
     #[arg(long)]
     periods: Option<u32>,
-    /// Time steps as fractions of the Hertz contact time (default: 1/10 .. 1/200, 9 steps).
+    /// Time steps as fractions of the Hertz contact time (default: 1/3 .. 1/200, 12 steps).
     #[arg(long, value_delimiter = ',', value_name = "F1,F2,...")]
     fractions: Vec<f64>,
     /// Runs at once (default: the available cores).
@@ -70,18 +76,38 @@ struct Point {
     wall: f64,
     /// Wall time per simulated period, s (from the steps done, so also for a run that failed).
     cost: f64,
+    /// The same in the run's thread CPU time, which other load does not inflate: the chart's x.
+    cpu_cost: f64,
     eta_mean: Option<f64>,
     eta_stderr: Option<f64>,
+    /// |eta - converged| / converged, the converged value from the fit over all steps.
     eta_error: Option<f64>,
-    /// The error that the period-to-period spread alone gives: the standard errors of this run
-    /// and the finest combined, relative to the finest eta.
+    /// The error that the period-to-period spread alone gives (this run's and the converged
+    /// value's standard errors combined), relative to the converged value.
     eta_noise: Option<f64>,
+    /// The time-step error the fit eta = eta_0 + b (dt/tau_H)^2 gives here, and its 95% bound.
+    eta_step_error: Option<f64>,
+    eta_step_error_bound: Option<f64>,
+    /// Energy the books lost (-) or gained (+), relative to the wall work, when the run ended.
+    energy_error: Option<f64>,
     restitution_particle: Option<f64>,
     restitution_wall: Option<f64>,
+    /// Single collisions (particle, wall) x (reference speed, FASTEST_IMPACT x it).
+    restitutions: Vec<f64>,
+    restitutions_exact: Vec<f64>,
+    /// Worst relative restitution error of those collisions: against the exact solution for
+    /// the viscoelastic law, against the finest step for LIGGGHTS's (its e is only nominal).
     restitution_error: Option<f64>,
-    /// ok, inaccurate, blows-up, loses-particles.
+    /// ok, inaccurate, blows-up, loses-energy, loses-particles.
     status: String,
     error: Option<String>,
+    recommended: bool,
+}
+
+impl Point {
+    fn finished(&self) -> bool {
+        self.error.is_none()
+    }
 }
 
 fn scene_at(base: &Scene, model: ContactModel, fraction: f64) -> Scene {
@@ -102,21 +128,28 @@ fn run_point(scene: &Scene, periods: u32) -> Point {
         status: "ok".into(),
         ..Point::default()
     };
-    // restitution through the engine at the scene's reference speed, both contact kinds
+    // the same collisions the default time step is chosen by (gdamp_sim::timestep)
     let v = c.contacts.reference_velocity;
-    let mut worst: Option<f64> = None;
     for target in [Target::Particle, Target::Wall] {
-        if let Ok(r) = collide(scene, target, v) {
-            let err = (r.restitution - r.restitution_model).abs() / r.restitution_model;
-            worst = Some(worst.map_or(err, |w: f64| w.max(err)));
-            match target {
-                Target::Particle => p.restitution_particle = Some(r.restitution),
-                Target::Wall => p.restitution_wall = Some(r.restitution),
+        for speed in [v, FASTEST_IMPACT * v] {
+            let r = collide(scene, target, speed).ok();
+            p.restitutions
+                .push(r.as_ref().map_or(f64::NAN, |r| r.restitution));
+            p.restitutions_exact.push(
+                r.as_ref()
+                    .map_or(f64::NAN, |r| exact_collision(r.v_star).restitution),
+            );
+            match (target, &r) {
+                (Target::Particle, Some(r)) if speed == v => {
+                    p.restitution_particle = Some(r.restitution)
+                }
+                (Target::Wall, Some(r)) if speed == v => p.restitution_wall = Some(r.restitution),
+                _ => {}
             }
         }
     }
-    p.restitution_error = worst;
     let started = std::time::Instant::now();
+    let cpu_started = super::thread_cpu_time();
     let mut obs = Periods::default();
     let outcome = Simulation::new(scene)
         .map_err(|e| e.to_string())
@@ -124,20 +157,30 @@ fn run_point(scene: &Scene, periods: u32) -> Point {
             let sampling = Sampling::default();
             let r = sim.run_periods(periods as u64, &sampling, &mut obs);
             p.steps = sim.step_index();
+            let e = sim.energy();
+            p.energy_error = Some(e.balance_error() / e.wall_work.abs().max(f64::MIN_POSITIVE));
             r.map_err(|e| {
-                p.status = if e.kind() == "escaped" {
-                    "loses-particles".into()
-                } else {
-                    "blows-up".into()
-                };
+                p.status = match e.kind() {
+                    "escaped" => "loses-particles",
+                    "energy-loss" => "loses-energy",
+                    _ => "blows-up",
+                }
+                .into();
                 e.to_string()
             })
         });
     p.wall = started.elapsed().as_secs_f64();
-    p.cost = if p.steps > 0 {
-        p.wall * c.steps_per_period / p.steps as f64
+    // a large scene's worker threads are not this thread's CPU time: wall time there
+    let serial = scene.particles.count < gdamp_sim::engine::PARALLEL_PARTICLES;
+    let cpu = cpu_started
+        .zip(super::thread_cpu_time())
+        .filter(|_| serial)
+        .map_or(p.wall, |(a, b)| b - a);
+    let per_period = c.steps_per_period / p.steps as f64;
+    (p.cost, p.cpu_cost) = if p.steps > 0 {
+        (p.wall * per_period, cpu * per_period)
     } else {
-        f64::NAN
+        (f64::NAN, f64::NAN)
     };
     p.periods = obs.0.len() as u32;
     if let Err(e) = outcome {
@@ -154,36 +197,78 @@ fn run_point(scene: &Scene, periods: u32) -> Point {
     p
 }
 
-/// Errors against the finest run of each model; the status of points beyond 1%.
+/// Errors against the converged value of each model; the status of points not within 1%.
+///
+/// Verlet's error in eta is second order, so the finished runs are fitted with
+/// eta = eta_0 + b (dt/tau_H)^2 (weights from their standard errors): eta_0 is the converged value,
+/// better determined than the finest run alone, and b f^2 is the time-step error at fraction f,
+/// free of the period-to-period noise that a difference of two runs carries.
 fn grade(points: &mut [Point]) {
     let mut models: Vec<String> = points.iter().map(|p| p.model.clone()).collect();
     models.sort();
     models.dedup();
     for m in models {
-        let finest = points
+        let finished: Vec<&Point> = points
             .iter()
-            .filter(|p| p.model == m && p.eta_mean.is_some() && p.status == "ok")
+            .filter(|p| p.model == m && p.finished() && p.eta_mean.is_some())
+            .collect();
+        let x: Vec<f64> = finished.iter().map(|p| p.fraction.powi(2)).collect();
+        let y: Vec<f64> = finished.iter().filter_map(|p| p.eta_mean).collect();
+        // a run too short for a standard error still counts, with a large one
+        let sigma: Vec<f64> = finished
+            .iter()
+            .map(|p| p.eta_stderr.filter(|s| *s > 0.0).unwrap_or(0.05))
+            .collect();
+        let fit = fit_line(&x, &y, &sigma).filter(|f| f.intercept.abs() > 0.0);
+        let finest_restitutions = finished
+            .iter()
             .min_by(|a, b| a.fraction.total_cmp(&b.fraction))
-            .map(|p| (p.eta_mean, p.eta_stderr.unwrap_or(0.0)));
+            .map(|p| p.restitutions.clone());
         for p in points.iter_mut().filter(|p| p.model == m) {
-            (p.eta_error, p.eta_noise) = match (p.eta_mean, finest) {
-                (Some(e), Some((Some(f), sf))) if p.error.is_none() => (
-                    Some((e - f).abs() / f.abs()),
-                    Some(p.eta_stderr.unwrap_or(0.0).hypot(sf) / f.abs()),
-                ),
-                _ => (None, None),
+            let reference = if m == "hertz" {
+                finest_restitutions.clone().unwrap_or_default()
+            } else {
+                p.restitutions_exact.clone()
             };
-            // a difference within twice the statistical noise is not a time-step error
-            let beyond_noise = p
-                .eta_error
-                .is_some_and(|e| e > 2.0 * p.eta_noise.unwrap_or(0.0));
-            let bad = (beyond_noise && p.eta_error.is_some_and(|e| e > ACCURACY))
-                || p.restitution_error.is_some_and(|e| e > ACCURACY);
+            p.restitution_error = p
+                .restitutions
+                .iter()
+                .zip(&reference)
+                .map(|(r, e)| (r - e).abs() / e.abs())
+                .filter(|e| !e.is_nan())
+                .reduce(f64::max);
+            if let Some(f) = fit {
+                let eta0 = f.intercept.abs();
+                let f2 = p.fraction.powi(2);
+                p.eta_step_error = Some(f.slope.abs() * f2 / eta0);
+                p.eta_step_error_bound = Some((f.slope.abs() + 2.0 * f.slope_se) * f2 / eta0);
+                if let (Some(e), true) = (p.eta_mean, p.finished()) {
+                    p.eta_error = Some((e - f.intercept).abs() / eta0);
+                    p.eta_noise = Some(p.eta_stderr.unwrap_or(0.0).hypot(f.intercept_se) / eta0);
+                }
+            }
+            let bad = p.eta_step_error_bound.is_none_or(|e| e > ACCURACY)
+                || p.restitution_error
+                    .is_none_or(|e| e > RESTITUTION_TOLERANCE);
             if p.status == "ok" && bad {
                 p.status = "inaccurate".into();
             }
         }
+        let coarsest = recommended_fraction(points, &m);
+        for p in points.iter_mut().filter(|p| p.model == m) {
+            p.recommended = Some(p.fraction) == coarsest;
+        }
     }
+}
+
+/// The largest time step such that it and every finer one are accurate.
+fn recommended_fraction(points: &[Point], model: &str) -> Option<f64> {
+    let mut ps: Vec<&Point> = points.iter().filter(|p| p.model == model).collect();
+    ps.sort_by(|a, b| a.fraction.total_cmp(&b.fraction));
+    ps.iter()
+        .take_while(|p| p.status == "ok")
+        .last()
+        .map(|p| p.fraction)
 }
 
 pub fn main(args: Args) -> CliResult {
@@ -235,11 +320,16 @@ pub fn main(args: Args) -> CliResult {
                 let Some(&i) = order.get(k) else { break };
                 let p = run_point(&scenes[i], periods);
                 eprintln!(
-                    "{} dt = tau_H/{:.0}: {} ({:.2} s per period)",
+                    "{} dt = tau_H/{:.0}: {} ({:.2} s per period, {:.2} of CPU)",
                     p.model,
                     1.0 / p.fraction,
-                    p.status,
-                    p.cost
+                    if p.finished() {
+                        "finished"
+                    } else {
+                        p.status.as_str()
+                    },
+                    p.cost,
+                    p.cpu_cost
                 );
                 done.lock().expect("no worker panics")[i] = Some(p);
             });
@@ -255,49 +345,59 @@ pub fn main(args: Args) -> CliResult {
     let mut written = write_results(&dir, "converge", &columns(&points))?;
     written.extend(write_chart(&dir, "converge", &chart(&base.name, &points))?);
     println!(
-        "{:>12} {:>8} {:>11} {:>10} {:>9} {:>10} {:>10} {:>10} {:>10}  status",
-        "model", "tau_H/dt", "dt [s]", "s/period", "eta", "eta err", "noise", "e_pp", "e err"
+        "{:>12} {:>8} {:>11} {:>10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9}  status",
+        "model",
+        "tau_H/dt",
+        "dt [s]",
+        "cpu s/per",
+        "eta",
+        "eta err",
+        "noise",
+        "dt err",
+        "books",
+        "e err"
     );
+    let pct = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{:.2}%", 100.0 * v));
     for p in &points {
-        let o = |x: Option<f64>, d: usize| x.map_or("-".to_string(), |v| format!("{v:.d$}"));
-        let pct = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{:.3}%", 100.0 * v));
         println!(
-            "{:>12} {:>8.0} {:>11.3e} {:>10.3} {:>9} {:>10} {:>10} {:>10} {:>10}  {}",
+            "{:>12} {:>8.0} {:>11.3e} {:>10.3} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9}  {}{}",
             p.model,
             1.0 / p.fraction,
             p.dt,
-            p.cost,
-            o(p.eta_mean, 4),
+            p.cpu_cost,
+            p.eta_mean.map_or("-".to_string(), |v| format!("{v:.4}")),
             pct(p.eta_error),
             pct(p.eta_noise),
-            o(p.restitution_particle, 4),
+            pct(p.eta_step_error_bound),
+            pct(p.energy_error),
             pct(p.restitution_error),
-            p.status
+            p.status,
+            if p.recommended { " <- recommended" } else { "" }
         );
     }
+    println!(
+        "(eta err: against the converged value of the fit eta = eta_0 + b (dt/tau_H)^2; dt err: the fit's \
+         time-step error, 95% bound; books: energy lost (-) by the integrator, of the wall work; e err: \
+         worst single-collision restitution error, particle and wall, at 1x and {FASTEST_IMPACT}x the reference speed)"
+    );
     for m in ["viscoelastic", "hertz"] {
-        match recommended(&points, m) {
+        match points.iter().find(|p| p.model == m && p.recommended) {
             Some(p) => println!(
-                "{m}: cheapest time step within {:.0}% of the finest (or its noise): dt = tau_H/{:.0} = {:.3e} s, {:.3} s per period",
+                "{m}: cheapest time step with eta within {:.0}% (95% confidence) and restitution within {:.1}%: \
+                 dt = tau_H/{:.0} = {:.3e} s, {:.3} CPU s per period",
                 100.0 * ACCURACY,
+                100.0 * RESTITUTION_TOLERANCE,
                 1.0 / p.fraction,
                 p.dt,
-                p.cost
+                p.cpu_cost
             ),
-            None => println!("{m}: no time step is within {:.0}%", 100.0 * ACCURACY),
+            None => println!("{m}: no time step is accurate to {:.0}%", 100.0 * ACCURACY),
         }
     }
     for w in written {
         eprintln!("wrote {}", w.display());
     }
     Ok(())
-}
-
-/// The largest time step such that it and every finer one are accurate.
-fn recommended<'a>(points: &'a [Point], model: &str) -> Option<&'a Point> {
-    let mut ps: Vec<&Point> = points.iter().filter(|p| p.model == model).collect();
-    ps.sort_by(|a, b| a.fraction.total_cmp(&b.fraction));
-    ps.iter().take_while(|p| p.status == "ok").last().copied()
 }
 
 fn columns(points: &[Point]) -> Vec<ResultColumn> {
@@ -324,14 +424,24 @@ fn columns(points: &[Point]) -> Vec<ResultColumn> {
         f("cost_s_per_period", |p| {
             Some(p.cost).filter(|c| c.is_finite())
         }),
+        f("cpu_s_per_period", |p| {
+            Some(p.cpu_cost).filter(|c| c.is_finite())
+        }),
         f("eta_mean", |p| p.eta_mean),
         f("eta_stderr", |p| p.eta_stderr),
         f("eta_error", |p| p.eta_error),
         f("eta_noise", |p| p.eta_noise),
+        f("eta_step_error", |p| p.eta_step_error),
+        f("eta_step_error_bound", |p| p.eta_step_error_bound),
+        f("energy_error", |p| p.energy_error),
         f("restitution_particle", |p| p.restitution_particle),
         f("restitution_wall", |p| p.restitution_wall),
         f("restitution_error", |p| p.restitution_error),
         s("status", |p| Some(p.status.clone())),
+        s("recommended", |p| {
+            Some(if p.recommended { "yes" } else { "no" }.into())
+        }),
+        // last: a message with commas, quoted
         s("error", |p| p.error.clone()),
     ]
 }
@@ -341,40 +451,83 @@ fn chart(name: &str, points: &[Point]) -> Chart {
     let mut marks = Vec::new();
     for m in ["viscoelastic", "hertz"] {
         let mut ps: Vec<&Point> = points.iter().filter(|p| p.model == m).collect();
-        ps.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        ps.sort_by(|a, b| a.cpu_cost.total_cmp(&b.cpu_cost));
         let pos = |x: Option<f64>| x.filter(|v| *v > 0.0 && v.is_finite());
         curves.push(Curve {
-            label: format!("{m}: eta error vs finest"),
+            label: format!("{m}: eta error vs converged"),
             points: ps
                 .iter()
-                .filter_map(|p| Some((p.cost, pos(p.eta_error)?, None)))
+                .filter_map(|p| Some((p.cpu_cost, pos(p.eta_error)?, p.eta_noise)))
                 .collect(),
             model: false,
+        });
+        curves.push(Curve {
+            label: format!("{m}: eta time-step error, 95% bound (fit)"),
+            points: ps
+                .iter()
+                .filter(|p| p.finished())
+                .filter_map(|p| Some((p.cpu_cost, pos(p.eta_step_error_bound)?, None)))
+                .collect(),
+            model: true,
         });
         curves.push(Curve {
             label: format!("{m}: restitution error"),
             points: ps
                 .iter()
-                .filter_map(|p| Some((p.cost, pos(p.restitution_error)?, None)))
+                .filter_map(|p| Some((p.cpu_cost, pos(p.restitution_error)?, None)))
                 .collect(),
             model: true,
         });
         // where the method breaks down: the coarsest step still fine, beyond it the first failure
         let broken: Vec<(f64, f64)> = ps
             .iter()
-            .filter(|p| p.status != "ok" && p.cost.is_finite())
-            .map(|p| (p.cost, pos(p.eta_error).unwrap_or(1.0)))
+            .filter(|p| p.status != "ok" && p.cpu_cost.is_finite())
+            .map(|p| {
+                let shown = if p.finished() {
+                    p.eta_step_error_bound
+                } else {
+                    None
+                };
+                (p.cpu_cost, pos(shown).unwrap_or(1.0))
+            })
             .collect();
         if !broken.is_empty() {
             marks.push(Marks {
-                label: format!("{m}: broken (> 1% or failed; failed at 100%)"),
+                label: format!("{m}: broken (inaccurate, or failed: drawn at 100%)"),
                 points: broken,
+                ring: false,
+            });
+        }
+        if let Some(p) = ps.iter().find(|p| p.recommended) {
+            marks.push(Marks {
+                label: format!("{m}: recommended, tau_H/{:.0}", 1.0 / p.fraction),
+                points: vec![(p.cpu_cost, p.eta_step_error_bound.unwrap_or(ACCURACY))],
+                ring: true,
             });
         }
     }
+    let costs = points
+        .iter()
+        .map(|p| p.cpu_cost)
+        .filter(|c| c.is_finite() && *c > 0.0);
+    let (lo, hi) = costs.fold((f64::INFINITY, 0.0_f64), |(a, b), c| (a.min(c), b.max(c)));
+    if lo < hi {
+        curves.push(Curve {
+            label: format!("{:.0}%: the accuracy asked of eta", 100.0 * ACCURACY),
+            points: vec![(lo, ACCURACY, None), (hi, ACCURACY, None)],
+            model: true,
+        });
+    }
     Chart {
-        title: format!("{name}: cost against error, dt = tau_H/10 .. tau_H/200"),
-        x_label: "wall time per simulated period [s]".into(),
+        title: format!(
+            "{name}: cost against error, dt = tau_H/{:.0} .. tau_H/{:.0}",
+            1.0 / points.iter().map(|p| p.fraction).fold(0.0, f64::max),
+            1.0 / points
+                .iter()
+                .map(|p| p.fraction)
+                .fold(f64::INFINITY, f64::min)
+        ),
+        x_label: "CPU time per simulated period, one core [s]".into(),
         y_label: "relative error".into(),
         log_x: true,
         log_y: true,
@@ -388,38 +541,77 @@ fn chart(name: &str, points: &[Point]) -> Chart {
 mod tests {
     use super::*;
 
-    fn pt(model: &str, fraction: f64, eta: f64, status: &str) -> Point {
+    /// eta = 0.9 + 0.5 f^2 exactly, restitution exact.
+    fn pt(model: &str, fraction: f64, status: &str) -> Point {
         Point {
             model: model.into(),
             fraction,
-            eta_mean: Some(eta),
+            eta_mean: Some(0.9 + 0.5 * fraction * fraction),
+            eta_stderr: Some(1e-4),
+            restitutions: vec![0.9, 0.88],
+            restitutions_exact: vec![0.9, 0.88],
             status: status.into(),
-            restitution_error: Some(0.001),
             ..Point::default()
         }
     }
 
     #[test]
-    fn errors_are_against_the_finest_and_the_recommendation_is_the_coarsest_accurate() {
-        let mut ps = vec![
-            pt("hertz", 0.1, 0.5, "blows-up"),
-            pt("hertz", 0.05, 0.45, "ok"),
-            pt("hertz", 0.02, 0.402, "ok"),
-            pt("hertz", 0.01, 0.4, "ok"),
-        ];
-        ps[0].eta_mean = None;
+    fn errors_come_from_the_dt_squared_fit_and_the_recommendation_is_the_coarsest_accurate() {
+        let mut ps: Vec<Point> = [0.3, 0.2, 0.1, 0.05, 0.02]
+            .iter()
+            .map(|&f| pt("viscoelastic", f, "ok"))
+            .collect();
+        ps[0].status = "blows-up".into();
+        ps[0].error = Some("energy appeared".into());
+        ps[0].eta_mean = Some(3.0);
         grade(&mut ps);
-        assert_eq!(ps[1].status, "inaccurate");
-        assert!((ps[2].eta_error.unwrap() - 0.005).abs() < 1e-12);
-        assert_eq!(ps[3].eta_error, Some(0.0));
-        assert_eq!(recommended(&ps, "hertz").unwrap().fraction, 0.02);
-        // a difference within the statistical noise is not a time-step error
-        let mut noisy = vec![pt("hertz", 0.05, 0.42, "ok"), pt("hertz", 0.01, 0.4, "ok")];
-        noisy[0].eta_stderr = Some(0.01);
-        noisy[1].eta_stderr = Some(0.01);
-        grade(&mut noisy);
-        assert_eq!(noisy[0].status, "ok");
-        assert!((noisy[0].eta_noise.unwrap() - 0.01f64.hypot(0.01) / 0.4).abs() < 1e-12);
-        assert!(recommended(&ps, "viscoelastic").is_none());
+        // the failed run is not fitted: the converged value is 0.9
+        let step = |p: &Point| p.eta_step_error.unwrap();
+        assert!(
+            (step(&ps[1]) - 0.5 * 0.04 / 0.9).abs() < 1e-9,
+            "{}",
+            step(&ps[1])
+        );
+        assert!((ps[4].eta_error.unwrap() - 0.5 * 0.0004 / 0.9).abs() < 1e-9);
+        assert_eq!(ps[0].status, "blows-up");
+        assert_eq!(ps[1].status, "inaccurate"); // 2.2%
+        assert_eq!(ps[2].status, "ok"); // 0.56%
+        assert_eq!(recommended_fraction(&ps, "viscoelastic"), Some(0.1));
+        assert!(ps[2].recommended && ps.iter().filter(|p| p.recommended).count() == 1);
+
+        // a restitution off by 1% at one collision makes the step inaccurate however good eta is
+        let mut ps: Vec<Point> = [0.1, 0.05, 0.02]
+            .iter()
+            .map(|&f| pt("viscoelastic", f, "ok"))
+            .collect();
+        ps[0].restitutions[1] = 0.88 * 1.01;
+        grade(&mut ps);
+        assert_eq!(ps[0].status, "inaccurate");
+        assert_eq!(recommended_fraction(&ps, "viscoelastic"), Some(0.05));
+
+        // LIGGGHTS's law: restitution against its finest step, not its nominal value
+        let mut ps: Vec<Point> = [0.1, 0.02].iter().map(|&f| pt("hertz", f, "ok")).collect();
+        for p in &mut ps {
+            p.restitutions_exact = vec![0.8, 0.8];
+        }
+        grade(&mut ps);
+        assert_eq!(ps[0].restitution_error, Some(0.0));
+        assert_eq!(ps[0].status, "ok");
+    }
+
+    #[test]
+    fn noise_leaves_a_step_unproven_not_accurate() {
+        let mut ps = vec![pt("hertz", 0.05, "ok"), pt("hertz", 0.01, "ok")];
+        ps[0].eta_mean = Some(0.92);
+        for p in &mut ps {
+            p.eta_stderr = Some(0.01);
+        }
+        grade(&mut ps);
+        // 2% apart with 1% errors: the fit's 95% bound at 0.05 is far above 1%
+        assert!(ps[0].eta_step_error_bound.unwrap() > ACCURACY);
+        assert_eq!(ps[0].status, "inaccurate");
+        assert!(ps[0].eta_noise.unwrap() > 0.01);
+        assert_eq!(recommended_fraction(&ps, "hertz"), Some(0.01));
+        assert!(recommended_fraction(&ps, "viscoelastic").is_none());
     }
 }

@@ -1,5 +1,5 @@
-//! Least-squares harmonic fits (faer's QR): u(t) = c0 + sum_n C_n sin(n w t + phi_n), the
-//! phase measured against the drive x(t) = A sin(w t).
+//! Least-squares fits (faer's QR): harmonics u(t) = c0 + sum_n C_n sin(n w t + phi_n), the
+//! phase measured against the drive x(t) = A sin(w t); and weighted straight lines.
 
 use faer::prelude::*;
 use serde::Serialize;
@@ -84,6 +84,54 @@ pub fn fit_harmonics(t: &[f64], u: &[f64], omega: f64, orders: usize) -> Option<
     })
 }
 
+/// y = intercept + slope x, with standard errors.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LineFit {
+    pub intercept: f64,
+    pub slope: f64,
+    pub intercept_se: f64,
+    pub slope_se: f64,
+}
+
+/// Weighted least squares of y on x, each point weighted by 1 / sigma^2. The standard errors
+/// come from the sigmas, scaled up by the reduced chi-square when the points scatter more than
+/// their sigmas say. None with fewer than two distinct x, a sigma <= 0, or non-finite data.
+pub fn fit_line(x: &[f64], y: &[f64], sigma: &[f64]) -> Option<LineFit> {
+    let n = x.len().min(y.len()).min(sigma.len());
+    let finite = x.iter().chain(y).chain(sigma).all(|v| v.is_finite());
+    if n < 2 || !finite || sigma[..n].iter().any(|s| *s <= 0.0) {
+        return None;
+    }
+    let a = Mat::<f64>::from_fn(n, 2, |i, j| if j == 0 { 1.0 } else { x[i] } / sigma[i]);
+    let b = Mat::<f64>::from_fn(n, 1, |i, _| y[i] / sigma[i]);
+    let c = a.qr().solve_lstsq(&b);
+    let (intercept, slope) = (c[(0, 0)], c[(1, 0)]);
+    // (A^T A)^-1 of the weighted design is the covariance for correct sigmas
+    let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let w = sigma[i].powi(-2);
+        (s0, s1, s2) = (s0 + w, s1 + w * x[i], s2 + w * x[i] * x[i]);
+    }
+    let det = s0 * s2 - s1 * s1;
+    if !(det > 0.0) || !intercept.is_finite() || !slope.is_finite() {
+        return None;
+    }
+    let chi2: f64 = (0..n)
+        .map(|i| ((y[i] - intercept - slope * x[i]) / sigma[i]).powi(2))
+        .sum();
+    let scale = if n > 2 {
+        (chi2 / (n - 2) as f64).max(1.0)
+    } else {
+        1.0
+    };
+    Some(LineFit {
+        intercept,
+        slope,
+        intercept_se: (scale * s2 / det).sqrt(),
+        slope_se: (scale * s0 / det).sqrt(),
+    })
+}
+
 /// An angle in degrees into (-180, 180].
 pub fn wrap_deg(d: f64) -> f64 {
     let w = d.rem_euclid(360.0);
@@ -123,6 +171,24 @@ mod tests {
         assert!((f.harmonics[1].phase_deg - 30.0).abs() < 1e-6);
         assert!(f.harmonics[2].amplitude < 1e-12);
         assert!((f.r2 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn weighted_line_recovers_its_coefficients_and_errors() {
+        let x = [0.0, 1.0, 2.0, 3.0];
+        let y: Vec<f64> = x.iter().map(|x| 0.9 + 0.1 * x).collect();
+        let f = fit_line(&x, &y, &[0.01; 4]).unwrap();
+        assert!((f.intercept - 0.9).abs() < 1e-12 && (f.slope - 0.1).abs() < 1e-12);
+        // exact data: the errors are the sigmas' (unweighted line, sigma 0.01, x = 0..3)
+        assert!((f.intercept_se - 0.01 * (14.0f64 / 20.0).sqrt()).abs() < 1e-12);
+        assert!((f.slope_se - 0.01 * (4.0f64 / 20.0).sqrt()).abs() < 1e-12);
+        // a point with a huge sigma barely moves the line
+        let mut y2 = y.clone();
+        y2[3] += 1.0;
+        let g = fit_line(&x, &y2, &[0.01, 0.01, 0.01, 1e3]).unwrap();
+        assert!((g.intercept - 0.9).abs() < 1e-6, "{g:?}");
+        assert!(fit_line(&[1.0, 1.0], &[0.0, 1.0], &[1.0, 1.0]).is_none());
+        assert!(fit_line(&x, &y, &[0.0; 4]).is_none());
     }
 
     #[test]

@@ -77,11 +77,13 @@ pub struct Curve {
     pub model: bool,
 }
 
-/// Points drawn as large hollow markers on top of the curves (e.g. where a method breaks down).
+/// Points drawn as large markers on top of the curves: crosses (e.g. where a method breaks
+/// down) or, with `ring`, hollow circles (e.g. the point chosen).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Marks {
     pub label: String,
     pub points: Vec<(f64, f64)>,
+    pub ring: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -214,13 +216,20 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Chart) -> DrawResu
                 chart.draw_series(bars).map_err(e2s)?;
             }
             for m in &c.marks {
+                let shown = m
+                    .points
+                    .iter()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite());
+                if m.ring {
+                    chart
+                        .draw_series(shown.map(|&p| Circle::new(p, 10, BLACK.stroke_width(2))))
+                        .map_err(e2s)?
+                        .label(m.label.clone())
+                        .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.stroke_width(2)));
+                    continue;
+                }
                 chart
-                    .draw_series(
-                        m.points
-                            .iter()
-                            .filter(|p| p.0.is_finite() && p.1.is_finite())
-                            .map(|&p| Cross::new(p, 8, BLACK.stroke_width(2))),
-                    )
+                    .draw_series(shown.map(|&p| Cross::new(p, 8, BLACK.stroke_width(2))))
                     .map_err(e2s)?
                     .label(m.label.clone())
                     .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
@@ -300,6 +309,7 @@ mod tests {
                 marks: vec![Marks {
                     label: "m".into(),
                     points: vec![(2.0, 3.0)],
+                    ring: log,
                 }],
                 legend_top: log,
             };
