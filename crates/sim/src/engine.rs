@@ -590,6 +590,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                 step: self.step,
                 overlap: self.max_overlap,
                 radius: self.radius,
+                // a step that already resolves the fastest contact did not cause the overlap
+                resolved: self.constants.dt <= self.resolving_dt(),
                 suggested_dt: self.suggest_dt(),
             });
         }
@@ -974,8 +976,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         }
     }
 
-    /// The default fraction of the Hertz time at twice the fastest speed now in the box, at most half the step.
-    fn suggest_dt(&self) -> f64 {
+    /// The default fraction of the Hertz time at twice the fastest speed now in the box.
+    fn resolving_dt(&self) -> f64 {
         let box_v = self.drive.velocity_vector(self.time());
         let fastest = self
             .velocities
@@ -983,9 +985,13 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             .map(|v| (v - box_v).norm())
             .filter(|v| v.is_finite())
             .fold(self.constants.contacts.reference_velocity, f64::max);
-        let resolved = crate::scene::DEFAULT_DT_FRACTION
-            * self.constants.contacts.shortest_hertz_time(2.0 * fastest);
-        resolved.min(0.5 * self.constants.dt)
+        crate::scene::DEFAULT_DT_FRACTION
+            * self.constants.contacts.shortest_hertz_time(2.0 * fastest)
+    }
+
+    /// A time step to try after a failure: the resolving one, at most half the step.
+    fn suggest_dt(&self) -> f64 {
+        self.resolving_dt().min(0.5 * self.constants.dt)
     }
 
     /// NaN, escapes and the energy balance, every `limits.check_every` steps.

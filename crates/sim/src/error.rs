@@ -45,6 +45,8 @@ pub enum SimError {
         step: u64,
         overlap: f64,
         radius: f64,
+        /// The step resolved the contact: the overlap is the material's, not the integrator's.
+        resolved: bool,
         suggested_dt: f64,
     },
     /// The books do not balance: energy appeared (an unstable step) or vanished undissipated.
@@ -98,7 +100,15 @@ impl SimError {
 impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SimError::Overlap { time, step, overlap, radius, suggested_dt } => write!(
+            SimError::Overlap { time, step, overlap, radius, resolved: true, .. } => write!(
+                f,
+                "overlap of {:.3}% of the radius at t = {time:.6} s (step {step}) exceeds limits.max_overlap, \
+                 with the contact resolved in time: the grains are too soft (or hit too fast) for the small \
+                 overlaps the Hertz law assumes; use a stiffer material or a gentler drive, or raise \
+                 limits.max_overlap to accept it (a smaller time step will not help)",
+                100.0 * overlap / radius
+            ),
+            SimError::Overlap { time, step, overlap, radius, suggested_dt, .. } => write!(
                 f,
                 "overlap of {:.3}% of the radius at t = {time:.6} s (step {step}) exceeds limits.max_overlap: \
                  the time step is too large for the contact stiffness; try time.dt = {suggested_dt:.3e}",

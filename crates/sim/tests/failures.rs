@@ -23,6 +23,31 @@ fn too_large_a_time_step_overlaps_and_names_a_better_one() {
 }
 
 #[test]
+fn grains_too_soft_for_hertz_are_not_blamed_on_the_time_step() {
+    // 10^4 times softer than steel: 0.8 m/s impacts overlap by ~20% of the radius at any step
+    let s = scene(&["material.youngs_modulus=2e7"]);
+    let err = run_until_error(&s, 200_000);
+    assert!(
+        matches!(err, SimError::Overlap { resolved: true, .. }),
+        "{err}"
+    );
+    assert!(err.to_string().contains("too soft"), "{err}");
+    assert!(!err.to_string().contains("try time.dt"), "{err}");
+    // the same overlap from too coarse a step is the step's
+    let err = run_until_error(&scene(&["time.dt=2e-5"]), 200_000);
+    assert!(
+        matches!(
+            err,
+            SimError::Overlap {
+                resolved: false,
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
 fn energy_from_nothing_is_caught_when_overlaps_are_allowed() {
     // tau_H/2.2 is past Verlet's stability edge for these contacts (docs/converge)
     let s = scene(&["time.dt_fraction=0.45", "limits.max_overlap=1.0"]);
