@@ -81,18 +81,18 @@ impl PairList {
             let cy = (c / dims[0]) % dims[1];
             let cx = c % dims[0];
             mine.clear();
+            // the three cells x-1..x+1 of a row are adjacent in the counting sort: one slice
+            let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(dims[0] - 1));
             for z in cz.saturating_sub(1)..=(cz + 1).min(dims[2] - 1) {
                 for y in cy.saturating_sub(1)..=(cy + 1).min(dims[1] - 1) {
-                    for x in cx.saturating_sub(1)..=(cx + 1).min(dims[0] - 1) {
-                        let cc = (z * dims[1] + y) * dims[0] + x;
-                        let items = &self.cell_items
-                            [self.cell_start[cc] as usize..self.cell_start[cc + 1] as usize];
-                        for &j in items {
-                            if j as usize > i
-                                && (positions[j as usize] - positions[i]).norm_squared() < cut2
-                            {
-                                mine.push(j);
-                            }
+                    let row = (z * dims[1] + y) * dims[0];
+                    let items = &self.cell_items[self.cell_start[row + x0] as usize
+                        ..self.cell_start[row + x1 + 1] as usize];
+                    for &j in items {
+                        if j as usize > i
+                            && (positions[j as usize] - positions[i]).norm_squared() < cut2
+                        {
+                            mine.push(j);
                         }
                     }
                 }
