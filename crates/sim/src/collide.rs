@@ -177,9 +177,16 @@ pub fn collide(
 fn end_fraction(last: [(f64, f64); 2], xi_now: f64) -> f64 {
     let g = |(xi, f): (f64, f64)| if xi > 0.0 { f / xi.sqrt() } else { 0.0 };
     let (g0, g1) = (g(last[0]), g(last[1]));
-    let by_force = if g0 > g1 && g1 > 0.0 { g1 / (g0 - g1) } else { 1.0 };
+    let by_force = if g0 > g1 && g1 > 0.0 {
+        g1 / (g0 - g1)
+    } else {
+        1.0
+    };
     let xi1 = last[1].0;
-    let by_overlap = if xi_now < 0.0 && xi1 > 0.0 { xi1 / (xi1 - xi_now) } else { 1.0 };
+    let by_overlap = if xi_now < 0.0 && xi1 > 0.0 {
+        xi1 / (xi1 - xi_now)
+    } else {
+        1.0
+    };
     by_force.min(by_overlap).clamp(0.0, 1.0)
 }
-

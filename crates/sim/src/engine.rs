@@ -591,7 +591,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                 overlap: self.max_overlap,
                 radius: self.radius,
                 // a step that already resolves the fastest contact did not cause the overlap
-                resolved: self.constants.dt <= self.resolving_dt(),
+                resolved: self.resolves_contacts(),
                 suggested_dt: self.suggest_dt(),
             });
         }
@@ -976,22 +976,33 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         }
     }
 
-    /// The default fraction of the Hertz time at twice the fastest speed now in the box.
-    fn resolving_dt(&self) -> f64 {
+    /// The fastest speed relative to the box now, at least the reference speed.
+    fn fastest_speed(&self) -> f64 {
         let box_v = self.drive.velocity_vector(self.time());
-        let fastest = self
-            .velocities
+        self.velocities
             .iter()
             .map(|v| (v - box_v).norm())
             .filter(|v| v.is_finite())
-            .fold(self.constants.contacts.reference_velocity, f64::max);
-        crate::scene::DEFAULT_DT_FRACTION
-            * self.constants.contacts.shortest_hertz_time(2.0 * fastest)
+            .fold(self.constants.contacts.reference_velocity, f64::max)
     }
 
-    /// A time step to try after a failure: the resolving one, at most half the step.
+    /// Whether the step resolves a contact at the fastest speed now as finely as the default.
+    fn resolves_contacts(&self) -> bool {
+        let tau = self
+            .constants
+            .contacts
+            .shortest_hertz_time(self.fastest_speed());
+        self.constants.dt <= crate::scene::DEFAULT_DT_FRACTION * tau * (1.0 + 1e-9)
+    }
+
+    /// A time step to try after a failure: the default fraction of the Hertz time at twice the
+    /// fastest speed now, at most half the step.
     fn suggest_dt(&self) -> f64 {
-        self.resolving_dt().min(0.5 * self.constants.dt)
+        let tau = self
+            .constants
+            .contacts
+            .shortest_hertz_time(2.0 * self.fastest_speed());
+        (crate::scene::DEFAULT_DT_FRACTION * tau).min(0.5 * self.constants.dt)
     }
 
     /// NaN, escapes and the energy balance, every `limits.check_every` steps.

@@ -35,6 +35,8 @@ fn keeps_restitution(scene: &Scene, reference_velocity: f64, dt: f64) -> bool {
     let mut s = scene.clone();
     s.time.dt = Some(dt);
     s.time.dt_fraction = None;
+    // soft grains overlap deeply at 4x the speed at any step: that is the material, not the step
+    s.limits.max_overlap = s.limits.max_overlap.max(0.5);
     [Target::Particle, Target::Wall].into_iter().all(|target| {
         [reference_velocity, FASTEST_IMPACT * reference_velocity]
             .into_iter()
@@ -79,5 +81,12 @@ mod tests {
         }
         let (dt, tau) = step_of(&["contact.model=hertz", "material.restitution=0.2"]);
         assert!((dt / tau - DEFAULT_DT_FRACTION).abs() < 1e-12);
+        // soft grains: deep overlaps at 4x the reference speed are no reason to refine
+        let (dt, tau) = step_of(&["material.youngs_modulus=2e8", "material.poisson_ratio=0.1"]);
+        assert!(
+            (dt / tau - DEFAULT_DT_FRACTION).abs() < 1e-12,
+            "{}",
+            dt / tau
+        );
     }
 }
