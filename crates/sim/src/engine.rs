@@ -94,6 +94,20 @@ const PAIR_CHUNK: usize = 4096;
 /// f64 values per parallel work item of the streaming passes.
 const PARTICLE_CHUNK: usize = 3 * 8192;
 
+/// The state the force laws read, borrowed field by field (not through a method on the
+/// engine) so that the pair histories stay mutable beside it.
+macro_rules! kinematics {
+    ($engine:expr) => {
+        Kinematics {
+            positions: &$engine.positions,
+            velocities: &$engine.velocities,
+            spins: &$engine.angular_velocities,
+            forces: &$engine.forces,
+            torques: &$engine.torques,
+        }
+    };
+}
+
 /// Borrowed particle state one force evaluation reads.
 struct Kinematics<'a> {
     positions: &'a [Vec3],
@@ -673,13 +687,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             max_overlap: self.max_overlap,
             ..Tally::default()
         };
-        let state = Kinematics {
-            positions: &self.positions,
-            velocities: &self.velocities,
-            spins: &self.angular_velocities,
-            forces: &self.forces,
-            torques: &self.torques,
-        };
+        let state = kinematics!(self);
         if self.positions.len() >= PARALLEL_PARTICLES {
             self.pair_forces_parallel(&kernel, &mut tally);
         } else {
@@ -703,13 +711,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let wall_velocity = self.drive.velocity_vector(t);
         self.face_force = [Vec3::zeros(); FACES];
         let mut wall_contacts = 0u32;
-        let state = Kinematics {
-            positions: &self.positions,
-            velocities: &self.velocities,
-            spins: &self.angular_velocities,
-            forces: &self.forces,
-            torques: &self.torques,
-        };
+        let state = kinematics!(self);
         for &i in &self.near_wall {
             let i = i as usize;
             let rel = state.positions[i] - centre;
@@ -779,13 +781,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let pairs = &self.list.pairs;
         self.pair_slots
             .resize(pairs.len(), (Vec3::zeros(), Vec3::zeros()));
-        let state = Kinematics {
-            positions: &self.positions,
-            velocities: &self.velocities,
-            spins: &self.angular_velocities,
-            forces: &self.forces,
-            torques: &self.torques,
-        };
+        let state = kinematics!(self);
         let chunks: Vec<(Tally, Vec<Dissipative>)> = pairs
             .par_chunks(PAIR_CHUNK)
             .zip(self.list.history.par_chunks_mut(PAIR_CHUNK))
