@@ -191,6 +191,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         j: u32,
         s: &Kinematics,
         history: &mut History,
+        live: &mut bool,
         tally: &mut Tally,
     ) -> Option<ContactForce> {
         let (iu, ju) = (i as usize, j as usize);
@@ -198,10 +199,13 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         let d = s.positions[iu] - s.positions[ju];
         let dist2 = d.norm_squared();
         if dist2 >= 4.0 * r * r {
-            if T::ENABLED && *history != History::default() {
-                // the spring's energy is lost when the contact opens
-                tally.tangential += history.energy;
-                *history = History::default();
+            if T::ENABLED && *live {
+                if *history != History::default() {
+                    // the spring's energy is lost when the contact opens
+                    tally.tangential += history.energy;
+                    *history = History::default();
+                }
+                *live = false;
             }
             return None;
         }
@@ -227,6 +231,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             contact,
         };
         if T::ENABLED {
+            *live = true;
             // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n
             let v_c = v_rel
                 - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * c.contact.arm;
@@ -692,7 +697,8 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             self.pair_forces_parallel(&kernel, &mut tally);
         } else {
             for (k, &[i, j]) in self.list.pairs.iter().enumerate() {
-                if let Some(c) = kernel.pair(i, j, &state, &mut self.list.history[k], &mut tally) {
+                let (history, live) = (&mut self.list.history[k], &mut self.list.live[k]);
+                if let Some(c) = kernel.pair(i, j, &state, history, live, &mut tally) {
                     let (iu, ju) = (i as usize, j as usize);
                     self.next_forces[iu] += c.force;
                     self.next_forces[ju] -= c.force;
@@ -785,18 +791,20 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         let chunks: Vec<(Tally, Vec<Dissipative>)> = pairs
             .par_chunks(PAIR_CHUNK)
             .zip(self.list.history.par_chunks_mut(PAIR_CHUNK))
+            .zip(self.list.live.par_chunks_mut(PAIR_CHUNK))
             .zip(self.pair_slots.par_chunks_mut(PAIR_CHUNK))
-            .map(|((pairs, history), slots)| {
+            .map(|(((pairs, history), live), slots)| {
                 let mut part = Tally::default();
                 let mut active = Vec::new();
                 for (m, &[i, j]) in pairs.iter().enumerate() {
-                    slots[m] = match kernel.pair(i, j, &state, &mut history[m], &mut part) {
-                        Some(c) => {
-                            active.push(c.contact);
-                            (c.force, c.torque)
-                        }
-                        None => (Vec3::zeros(), Vec3::zeros()),
-                    };
+                    slots[m] =
+                        match kernel.pair(i, j, &state, &mut history[m], &mut live[m], &mut part) {
+                            Some(c) => {
+                                active.push(c.contact);
+                                (c.force, c.torque)
+                            }
+                            None => (Vec3::zeros(), Vec3::zeros()),
+                        };
                 }
                 (part, active)
             })
@@ -1098,6 +1106,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.list.reference = unpack(&s.reference);
         self.list.pairs = s.pairs.clone();
         self.list.history = unpack_history(&s.pair_history);
+        self.list.mark_live();
         self.list.builds = s.list_builds;
         self.displacement_bound = s.displacement_bound;
         self.box_reference = Vec3::from(s.box_reference);

@@ -10,6 +10,9 @@ pub struct PairList {
     pub pairs: Vec<[u32; 2]>,
     /// Tangential history of each pair (zero while not touching).
     pub history: Vec<History>,
+    /// Per pair: false when its history is the default, so a pair that is apart need not
+    /// load it (most listed pairs are apart; see `PairList::mark_live`).
+    pub live: Vec<bool>,
     /// Positions at the last build, in the box frame at that time.
     pub reference: Vec<Vec3>,
     /// Contact distance plus skin.
@@ -30,6 +33,7 @@ impl PairList {
         PairList {
             pairs: Vec::new(),
             history: Vec::new(),
+            live: Vec::new(),
             reference: Vec::new(),
             cutoff: contact_distance + skin,
             skin,
@@ -113,6 +117,7 @@ impl PairList {
         }
         self.pairs = pairs;
         self.history = history;
+        self.mark_live();
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.builds += 1;
@@ -120,6 +125,13 @@ impl PairList {
 }
 
 impl PairList {
+    /// Sets `live` from the histories (after they were replaced wholesale).
+    pub fn mark_live(&mut self) {
+        self.live.clear();
+        self.live
+            .extend(self.history.iter().map(|h| *h != History::default()));
+    }
+
     /// Fills `incident_start` / `incident` from the current pairs for `n` particles.
     pub fn build_incidence(&mut self, n: usize) {
         self.incident_start.clear();
