@@ -15,15 +15,32 @@ const MAX_HALVINGS: u32 = 8;
 /// `DEFAULT_DT_FRACTION` of the Hertz time, halved while a particle or wall collision at the
 /// reference speed or `FASTEST_IMPACT` times it misses the exact restitution by more than
 /// `RESTITUTION_TOLERANCE`: strongly damped (large v*) and elastic contacts need finer steps
-/// than the seed's, and a single collision costs microseconds to check.
+/// than the seed's. A collision through the engine costs microseconds; the four exact solutions
+/// (~30 ms together) are the same for every step tried, so they are solved once.
 pub fn default_time_step(scene: &Scene, contacts: &Contacts) -> f64 {
     let mut dt = DEFAULT_DT_FRACTION * contacts.shortest_hertz_time(contacts.reference_velocity);
     // LIGGGHTS's law has a nominal, not an exact, restitution to check against
     if scene.contact.model != ContactModel::Viscoelastic {
         return dt;
     }
+    let v = contacts.reference_velocity;
+    let cases: Vec<(Target, f64, f64)> = [
+        (Target::Particle, &contacts.particle),
+        (Target::Wall, &contacts.wall),
+    ]
+    .into_iter()
+    .flat_map(|(target, pair)| {
+        [v, FASTEST_IMPACT * v].map(|speed| {
+            (
+                target,
+                speed,
+                exact_collision(pair.v_star(speed)).restitution,
+            )
+        })
+    })
+    .collect();
     for _ in 0..MAX_HALVINGS {
-        if keeps_restitution(scene, contacts.reference_velocity, dt) {
+        if keeps_restitution(scene, &cases, dt) {
             break;
         }
         dt /= 2.0;
@@ -31,23 +48,19 @@ pub fn default_time_step(scene: &Scene, contacts: &Contacts) -> f64 {
     dt
 }
 
-fn keeps_restitution(scene: &Scene, reference_velocity: f64, dt: f64) -> bool {
+/// Whether every (target, speed, exact restitution) case collides within the tolerance at `dt`.
+fn keeps_restitution(scene: &Scene, cases: &[(Target, f64, f64)], dt: f64) -> bool {
     let mut s = scene.clone();
     s.time.dt = Some(dt);
     s.time.dt_fraction = None;
     // soft grains overlap deeply at 4x the speed at any step: that is the material, not the step
     s.limits.max_overlap = s.limits.max_overlap.max(0.5);
-    [Target::Particle, Target::Wall].into_iter().all(|target| {
-        [reference_velocity, FASTEST_IMPACT * reference_velocity]
-            .into_iter()
-            .all(|v| match collide(&s, target, v) {
-                Ok(r) => {
-                    let exact = exact_collision(r.v_star).restitution;
-                    (r.restitution - exact).abs() <= RESTITUTION_TOLERANCE * exact
-                }
-                Err(_) => false,
-            })
-    })
+    cases
+        .iter()
+        .all(|&(target, v, exact)| match collide(&s, target, v) {
+            Ok(r) => (r.restitution - exact).abs() <= RESTITUTION_TOLERANCE * exact,
+            Err(_) => false,
+        })
 }
 
 #[cfg(test)]
