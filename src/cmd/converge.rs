@@ -10,9 +10,8 @@ use gdamp_analyze::fit::fit_line;
 use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, Marks, ResultColumn};
 use gdamp_sim::collide::{collide, Target};
 use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
-use gdamp_sim::restitution::exact_collision;
 use gdamp_sim::scene::ContactModel;
-use gdamp_sim::timestep::{FASTEST_IMPACT, RESTITUTION_TOLERANCE};
+use gdamp_sim::timestep::{collision_checks, FASTEST_IMPACT, RESTITUTION_TOLERANCE};
 use gdamp_sim::{Scene, Simulation};
 
 use crate::scene_args::{CliResult, SceneArgs};
@@ -128,24 +127,19 @@ fn run_point(scene: &Scene, periods: u32) -> Point {
         status: "ok".into(),
         ..Point::default()
     };
-    // the same collisions the default time step is chosen by (gdamp_sim::timestep)
+    // the same collisions the default time step is chosen by
     let v = c.contacts.reference_velocity;
-    for target in [Target::Particle, Target::Wall] {
-        for speed in [v, FASTEST_IMPACT * v] {
-            let r = collide(scene, target, speed).ok();
-            p.restitutions
-                .push(r.as_ref().map_or(f64::NAN, |r| r.restitution));
-            p.restitutions_exact.push(
-                r.as_ref()
-                    .map_or(f64::NAN, |r| exact_collision(r.v_star).restitution),
-            );
-            match (target, &r) {
-                (Target::Particle, Some(r)) if speed == v => {
-                    p.restitution_particle = Some(r.restitution)
-                }
-                (Target::Wall, Some(r)) if speed == v => p.restitution_wall = Some(r.restitution),
-                _ => {}
+    for check in collision_checks(&c.contacts) {
+        let r = collide(scene, check.target, check.speed).ok();
+        p.restitutions
+            .push(r.as_ref().map_or(f64::NAN, |r| r.restitution));
+        p.restitutions_exact.push(check.exact);
+        match (check.target, &r) {
+            (Target::Particle, Some(r)) if check.speed == v => {
+                p.restitution_particle = Some(r.restitution)
             }
+            (Target::Wall, Some(r)) if check.speed == v => p.restitution_wall = Some(r.restitution),
+            _ => {}
         }
     }
     let started = std::time::Instant::now();

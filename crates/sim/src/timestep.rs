@@ -23,22 +23,7 @@ pub fn default_time_step(scene: &Scene, contacts: &Contacts) -> f64 {
     if scene.contact.model != ContactModel::Viscoelastic {
         return dt;
     }
-    let v = contacts.reference_velocity;
-    let cases: Vec<(Target, f64, f64)> = [
-        (Target::Particle, &contacts.particle),
-        (Target::Wall, &contacts.wall),
-    ]
-    .into_iter()
-    .flat_map(|(target, pair)| {
-        [v, FASTEST_IMPACT * v].map(|speed| {
-            (
-                target,
-                speed,
-                exact_collision(pair.v_star(speed)).restitution,
-            )
-        })
-    })
-    .collect();
+    let cases = collision_checks(contacts);
     for _ in 0..MAX_HALVINGS {
         if keeps_restitution(scene, &cases, dt) {
             break;
@@ -48,19 +33,44 @@ pub fn default_time_step(scene: &Scene, contacts: &Contacts) -> f64 {
     dt
 }
 
-/// Whether every (target, speed, exact restitution) case collides within the tolerance at `dt`.
-fn keeps_restitution(scene: &Scene, cases: &[(Target, f64, f64)], dt: f64) -> bool {
+/// One collision the default step must reproduce, and its exact restitution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CollisionCheck {
+    pub target: Target,
+    pub speed: f64,
+    pub exact: f64,
+}
+
+/// Particle and wall collisions at the reference speed and `FASTEST_IMPACT` times it, with the
+/// exact restitution of each (it depends on v* only, not on the step).
+pub fn collision_checks(contacts: &Contacts) -> Vec<CollisionCheck> {
+    let v = contacts.reference_velocity;
+    [
+        (Target::Particle, &contacts.particle),
+        (Target::Wall, &contacts.wall),
+    ]
+    .into_iter()
+    .flat_map(|(target, pair)| {
+        [v, FASTEST_IMPACT * v].map(|speed| CollisionCheck {
+            target,
+            speed,
+            exact: exact_collision(pair.v_star(speed)).restitution,
+        })
+    })
+    .collect()
+}
+
+/// Whether every check collides within the tolerance at `dt`.
+fn keeps_restitution(scene: &Scene, cases: &[CollisionCheck], dt: f64) -> bool {
     let mut s = scene.clone();
     s.time.dt = Some(dt);
     s.time.dt_fraction = None;
     // soft grains overlap deeply at 4x the speed at any step: that is the material, not the step
     s.limits.max_overlap = s.limits.max_overlap.max(0.5);
-    cases
-        .iter()
-        .all(|&(target, v, exact)| match collide(&s, target, v) {
-            Ok(r) => (r.restitution - exact).abs() <= RESTITUTION_TOLERANCE * exact,
-            Err(_) => false,
-        })
+    cases.iter().all(|c| match collide(&s, c.target, c.speed) {
+        Ok(r) => (r.restitution - c.exact).abs() <= RESTITUTION_TOLERANCE * c.exact,
+        Err(_) => false,
+    })
 }
 
 #[cfg(test)]
