@@ -224,10 +224,18 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
             .map(|r| r.to_vec())
             .ok_or_else(|| format!("snapshot lacks '{name}'"))
     };
-    let rows4 = |name: &str| {
-        m.rows::<4>(name)
-            .map(|r| r.to_vec())
-            .ok_or_else(|| format!("snapshot lacks '{name}'"))
+    // five values a contact since the friction law places its stick-slip switches in a step
+    let history = |name: &str| {
+        m.rows::<5>(name).map(|r| r.to_vec()).ok_or_else(|| {
+            if m.rows::<4>(name).is_some() {
+                format!(
+                    "snapshot '{name}' holds four values per contact: the log was written by a \
+                     gdamp whose friction law differs, so it cannot be resumed; rerun the scene"
+                )
+            } else {
+                format!("snapshot lacks '{name}'")
+            }
+        })
     };
     let scalar = |name: &str| {
         m.scalars
@@ -281,8 +289,8 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         torques: rows3("torque")?,
         reference: rows3("reference_position")?,
         pairs,
-        pair_history: rows4("pair_history")?,
-        wall_history: rows4("wall_history")?,
+        pair_history: history("pair_history")?,
+        wall_history: history("wall_history")?,
         accumulators: acc,
         list_builds: counter("list_builds")?,
         displacement_bound: scalar("displacement_bound")?,

@@ -1,5 +1,5 @@
-//! One head-on collision of two scene particles, or of a particle and a wall, through the real
-//! engine: users check their material and time step against the theory with it.
+//! One collision of two scene particles, or of a particle and a wall, head-on or oblique,
+//! through the real engine: users check their material and time step against the theory with it.
 
 use serde::Serialize;
 
@@ -14,6 +14,37 @@ use crate::Vec3;
 pub enum Target {
     Particle,
     Wall,
+}
+
+/// One collision to run: what hits what, how fast, and where within a step the contact begins.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Impact {
+    pub target: Target,
+    /// Relative normal velocity at impact, m/s.
+    pub velocity: f64,
+    /// Relative tangential velocity at impact, m/s (along +y; 0: head-on).
+    pub tangential_velocity: f64,
+    /// Where within a step the surfaces meet, as a fraction of a step in [0, 1): a discrete
+    /// method's answer depends on it, a converged one does not.
+    pub phase: f64,
+}
+
+impl Impact {
+    pub fn head_on(target: Target, velocity: f64) -> Impact {
+        Impact {
+            target,
+            velocity,
+            tangential_velocity: 0.0,
+            phase: 0.0,
+        }
+    }
+
+    pub fn oblique(target: Target, velocity: f64, tangential_velocity: f64) -> Impact {
+        Impact {
+            tangential_velocity,
+            ..Impact::head_on(target, velocity)
+        }
+    }
 }
 
 /// Measured against predicted.
@@ -38,6 +69,20 @@ pub struct CollisionReport {
     pub dissipative_constant: f64,
     pub reference_velocity: f64,
     pub dt: f64,
+    /// Relative tangential velocity at impact, m/s (along t = +y).
+    pub tangential_velocity: f64,
+    /// After the contact, along t: the particle's centre (wall), or the centres' relative
+    /// velocity, first particle against the second (pair), m/s.
+    pub tangential_velocity_after: f64,
+    /// The first particle's spin after the contact about n x t (n from the other body into it),
+    /// rad/s: positive is rolling forward.
+    pub angular_velocity_after: f64,
+    /// Minus the contact point's relative tangential velocity after over before (0 without a
+    /// tangential velocity): 1 is a perfectly elastic reversal, -1 no friction.
+    pub tangential_restitution: f64,
+    /// The Coulomb cap held at every step of the contact after its first (gross sliding).
+    pub sliding: bool,
+    pub phase: f64,
 }
 
 #[derive(Debug)]
@@ -59,15 +104,29 @@ impl std::fmt::Display for CollideError {
 
 impl std::error::Error for CollideError {}
 
-/// Collides at impact speed `velocity` with the scene's material, contact model and time step.
-pub fn collide(
-    scene: &Scene,
-    target: Target,
-    velocity: f64,
-) -> Result<CollisionReport, CollideError> {
+/// Collides with the scene's material, contact model and time step. Geometry: normal n along x,
+/// tangent t along +y. A wall impact sends the particle at (-V, VT, 0) onto a wall at rest; a
+/// pair impact sends the first particle at (V, VT, 0)/2 and the second at minus that.
+pub fn collide(scene: &Scene, impact: &Impact) -> Result<CollisionReport, CollideError> {
+    let Impact {
+        target,
+        velocity,
+        tangential_velocity: vt,
+        phase,
+    } = *impact;
     if !(velocity.is_finite() && velocity > 0.0) {
         return Err(CollideError::NoEnd(format!(
             "--velocity {velocity}: the impact speed must be a positive number in m/s"
+        )));
+    }
+    if !vt.is_finite() {
+        return Err(CollideError::NoEnd(format!(
+            "--tangential-velocity {vt}: the tangential speed must be a number in m/s"
+        )));
+    }
+    if !(0.0..1.0).contains(&phase) {
+        return Err(CollideError::NoEnd(format!(
+            "entry phase {phase}: give a fraction of a step in [0, 1)"
         )));
     }
     let constants = Simulation::constants_of(scene);
@@ -79,10 +138,20 @@ pub fn collide(
     s.time.dt = Some(constants.dt);
     s.time.dt_fraction = None;
     s.time.gravity = [0.0; 3];
-    s.container.size = [40.0 * r; 3];
     s.limits.check_every = u64::MAX;
-    let gap = 3.0 * velocity * constants.dt;
-    let wall_x = -20.0 * r;
+    let dt = constants.dt;
+    let pair = match target {
+        Target::Particle => constants.contacts.particle,
+        Target::Wall => constants.contacts.wall,
+    };
+    let max_steps = (100.0 * pair.hertz_time(velocity) / dt).ceil() as u64 + 1000;
+    // room for the sideways travel over the approach and the contact
+    let travel = vt.abs() * (4.0 * dt + 2.0 * pair.hertz_time(velocity));
+    let size = 40.0 * r + 4.0 * travel;
+    s.container.size = [size; 3];
+    // the surfaces meet `phase` of a step before the third step ends (phase 0: at its end)
+    let gap = (3.0 - phase) * velocity * dt;
+    let wall_x = -size / 2.0;
     let state = match target {
         Target::Particle => State {
             positions: vec![
@@ -90,38 +159,29 @@ pub fn collide(
                 Vec3::new(r + gap / 2.0, 0.0, 0.0),
             ],
             velocities: vec![
-                Vec3::new(velocity / 2.0, 0.0, 0.0),
-                Vec3::new(-velocity / 2.0, 0.0, 0.0),
+                Vec3::new(velocity / 2.0, vt / 2.0, 0.0),
+                Vec3::new(-velocity / 2.0, -vt / 2.0, 0.0),
             ],
             angular_velocities: vec![],
         },
         Target::Wall => State {
             positions: vec![Vec3::new(wall_x + r + gap, 0.0, 0.0)],
-            velocities: vec![Vec3::new(-velocity, 0.0, 0.0)],
+            velocities: vec![Vec3::new(-velocity, vt, 0.0)],
             angular_velocities: vec![],
         },
     };
     let mut sim = Simulation::with_state(&s, state).map_err(CollideError::Scene)?;
-    let pair = match target {
-        Target::Particle => constants.contacts.particle,
-        Target::Wall => constants.contacts.wall,
-    };
     let overlap = |sim: &Simulation| match target {
         Target::Particle => 2.0 * r - (sim.positions()[1] - sim.positions()[0]).norm(),
         Target::Wall => r - (sim.positions()[0][0] - wall_x),
     };
-    let separation_speed = |sim: &Simulation| match target {
-        Target::Particle => sim.velocities()[1][0] - sim.velocities()[0][0],
-        Target::Wall => sim.velocities()[0][0],
-    };
-    let dt = constants.dt;
-    let max_steps = (100.0 * pair.hertz_time(velocity) / dt).ceil() as u64 + 1000;
     let (mut start, mut end) = (None::<f64>, None::<f64>);
     let mut prev_xi = overlap(&sim);
     // the last two in-contact steps as (overlap, force)
     let mut last = [(0.0_f64, 0.0_f64); 2];
     let mut max_overlap: f64 = 0.0;
     let mut steps = 0;
+    let mut sliding = true;
     for _ in 0..max_steps {
         sim.step().map_err(CollideError::Sim)?;
         let xi = overlap(&sim);
@@ -134,6 +194,8 @@ pub fn collide(
         if start.is_some() {
             if force > 0.0 {
                 steps += 1;
+                // the first step began within the step, on an overlap too small to slide on
+                sliding &= steps == 1 || sim.sliding_contacts() > 0;
             } else {
                 end = Some(t - dt + dt * end_fraction(last, xi));
                 break;
@@ -149,6 +211,29 @@ pub fn collide(
             scene.material.restitution
         )));
     };
+    // a particle that slid into a side wall would report that contact too
+    if sim.positions().iter().any(|p| p[1].abs().max(p[2].abs()) > size / 2.0 - r) {
+        return Err(CollideError::NoEnd(format!(
+            "the particle travelled {:.3e} m sideways and reached the side of the test box: \
+             the tangential speed {vt} m/s is too large for this contact",
+            sim.positions()[0][1].abs()
+        )));
+    }
+    let (v, w) = (sim.velocities(), sim.angular_velocities());
+    let spin_z = |k: usize| w.get(k).map_or(0.0, |w| w[2]);
+    // along t = +y; the spin about n x t: +z for the wall (n = +x), -z for the first particle
+    let (separation, tangential_after, spin, contact_point) = match target {
+        Target::Particle => {
+            let vt_after = v[0][1] - v[1][1];
+            (
+                v[1][0] - v[0][0],
+                vt_after,
+                -spin_z(0),
+                vt_after + r * (spin_z(0) + spin_z(1)),
+            )
+        }
+        Target::Wall => (v[0][0], v[0][1], spin_z(0), v[0][1] - r * spin_z(0)),
+    };
     let v_star = pair.v_star(velocity);
     let restitution_model = match scene.contact.model {
         ContactModel::Viscoelastic => pade_3_6(v_star),
@@ -158,7 +243,7 @@ pub fn collide(
         model: scene.contact.model.name(),
         target,
         velocity,
-        restitution: separation_speed(&sim) / velocity,
+        restitution: separation / velocity,
         restitution_model,
         v_star,
         contact_time: end - start,
@@ -168,6 +253,12 @@ pub fn collide(
         dissipative_constant: pair.dissipative_constant,
         reference_velocity: constants.contacts.reference_velocity,
         dt,
+        tangential_velocity: vt,
+        tangential_velocity_after: tangential_after,
+        angular_velocity_after: spin,
+        tangential_restitution: if vt != 0.0 { -contact_point / vt } else { 0.0 },
+        sliding: vt != 0.0 && scene.material.friction > 0.0 && sliding,
+        phase,
     })
 }
 

@@ -2,7 +2,8 @@
 //! `Engine<N, T>` is monomorphised per contact-law pair; `Simulation` picks one from the scene.
 
 use crate::contact::{
-    Frictionless, Hertz, History, NormalLaw, TangentialHistory, TangentialLaw, Viscoelastic,
+    Frictionless, Hertz, History, NormalForce, NormalLaw, Slip, TangentialHistory, TangentialLaw,
+    Viscoelastic,
 };
 use crate::drive::{face_normal, Drive, FACES};
 use crate::energy::{Accumulators, EnergySample};
@@ -123,6 +124,8 @@ struct Kinematics<'a> {
 #[derive(Clone, Copy, Debug, Default)]
 struct Tally {
     contacts: u32,
+    /// Contacts whose Coulomb cap held this step.
+    sliding_contacts: u32,
     max_overlap: f64,
     /// Energy booked as dissipated by tangential damping and by sliding (spring energy lost on
     /// release, minus energy the springs took in).
@@ -133,6 +136,7 @@ struct Tally {
 impl Tally {
     fn absorb(&mut self, o: &Tally) {
         self.contacts += o.contacts;
+        self.sliding_contacts += o.sliding_contacts;
         self.max_overlap = self.max_overlap.max(o.max_overlap);
         self.tangential += o.tangential;
         self.sliding += o.sliding;
@@ -165,6 +169,7 @@ struct Kernel<N: NormalLaw, T: TangentialLaw> {
     tangential_wall: T,
     radius: f64,
     half: Vec3,
+    /// Length of the step just taken, s (0 at the first evaluation: no step before it).
     dt: f64,
     kick: f64,
     spin: f64,
@@ -232,15 +237,20 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         };
         if T::ENABLED {
             *live = true;
-            // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n
+            // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n, now (predicted) and
+            // over the step just taken (the half-step values moved the bodies)
+            let arm = c.contact.arm;
             let v_c = v_rel
-                - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * c.contact.arm;
+                - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * arm;
+            let moved = (s.velocities[iu] - s.velocities[ju]
+                - (s.spins[iu] + s.spins[ju]).cross(&n) * arm)
+                * self.dt;
             Self::add_tangential(
                 &self.tangential_pair,
                 xi,
-                normal.total,
+                &normal,
                 &v_c,
-                self.dt,
+                &moved,
                 history,
                 &mut c,
                 tally,
@@ -249,31 +259,48 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         Some(c)
     }
 
-    /// Adds the tangential force of a contact with contact-point velocity `v_c`, and its torque.
+    /// Adds the tangential force of a contact whose contact point moves at `v_c` now and moved
+    /// by `moved` over the step just taken, and its torque.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn add_tangential(
         law: &T,
         xi: f64,
-        normal: f64,
+        normal: &NormalForce,
         v_c: &Vec3,
-        dt: f64,
+        moved: &Vec3,
         history: &mut History,
         c: &mut ContactForce,
         tally: &mut Tally,
     ) {
         let n = c.contact.n;
-        let v_t = v_c - n * v_c.dot(&n);
-        let out = law.force(xi, normal, &n, &v_t, dt, history);
+        let approach = -moved.dot(&n);
+        // a contact that began within this step slipped only since its surfaces met, a fraction
+        // xi / (its approach over the step) of the step: without this the spring starts with an
+        // error of order v_t dt that depends on where in a step the contact began
+        let first = *history == History::default();
+        let began = if first && approach > xi {
+            xi / approach
+        } else {
+            1.0
+        };
+        let slip = Slip {
+            step: (moved + n * approach) * began,
+            velocity: v_c - n * v_c.dot(&n),
+            first,
+        };
+        let out = law.force(xi, normal, &n, &slip, history);
         tally.stored(&out);
+        tally.sliding_contacts += out.sliding as u32;
         c.contact.tangential = out.force;
         c.contact.sliding = out.sliding;
         c.force += out.force;
         c.torque = n.cross(&out.force) * (-c.contact.arm);
     }
 
-    /// The contact of particle i with `face` (rel: its position relative to the box centre), or
-    /// None (a live history released) when apart.
+    /// The contact of particle i with `face` (rel: its position relative to the box centre; the
+    /// wall moves at `wall_velocity` now and moved by `wall_step` over the last step), or None (a
+    /// live history released) when apart.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn wall(
@@ -282,6 +309,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         face: usize,
         rel: &Vec3,
         wall_velocity: &Vec3,
+        wall_step: &Vec3,
         s: &Kinematics,
         history: Option<&mut History>,
         live: bool,
@@ -322,12 +350,13 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         };
         if let (true, Some(h)) = (T::ENABLED, history) {
             let v_c = v_rel - self.predict_spin(s, i).cross(&n) * gap;
+            let moved = s.velocities[i] * self.dt - wall_step - s.spins[i].cross(&n) * (gap * self.dt);
             Self::add_tangential(
                 &self.tangential_wall,
                 xi,
-                normal.total,
+                &normal,
                 &v_c,
-                self.dt,
+                &moved,
                 h,
                 &mut c,
                 tally,
@@ -384,6 +413,8 @@ struct Engine<N: NormalLaw, T: TangentialLaw> {
     face_force: [Vec3; FACES],
     contacts: u32,
     wall_contacts: u32,
+    /// Contacts whose Coulomb cap held at the last evaluation.
+    sliding_contacts: u32,
     max_overlap: f64,
     overlap_limit: f64,
 }
@@ -442,6 +473,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             face_force: [Vec3::zeros(); FACES],
             contacts: 0,
             wall_contacts: 0,
+            sliding_contacts: 0,
             max_overlap: 0.0,
             overlap_limit: scene.limits.max_overlap * radius,
             scene,
@@ -715,6 +747,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         // walls: each particle near one against the faces it can reach
         let centre = self.drive.centre(t);
         let wall_velocity = self.drive.velocity_vector(t);
+        let wall_step = centre - self.drive.centre(t - kernel.dt);
         self.face_force = [Vec3::zeros(); FACES];
         let mut wall_contacts = 0u32;
         let state = kinematics!(self);
@@ -745,6 +778,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
                     face,
                     &rel,
                     &wall_velocity,
+                    &wall_step,
                     &state,
                     history,
                     live,
@@ -768,6 +802,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
         self.acc.dissipated_tangential += tally.tangential;
         self.acc.dissipated_sliding += tally.sliding;
         self.contacts = tally.contacts;
+        self.sliding_contacts = tally.sliding_contacts;
         self.wall_contacts = wall_contacts;
         self.max_overlap = tally.max_overlap;
         std::mem::swap(&mut self.forces, &mut self.next_forces);
@@ -882,7 +917,7 @@ impl<N: NormalLaw, T: TangentialLaw> Engine<N, T> {
             tangential_wall: self.tangential_wall,
             radius: self.radius,
             half: self.drive.half,
-            dt,
+            dt: if self.step == 0 { 0.0 } else { dt },
             kick: 0.5 * dt / self.mass,
             spin: 0.5 * dt / self.inertia,
         }
@@ -1275,6 +1310,7 @@ trait Stepper: Send {
     fn pairs(&self) -> &[[u32; 2]];
     fn list_builds(&self) -> u64;
     fn periods_done(&self) -> u64;
+    fn sliding_contacts(&self) -> u32;
 }
 
 impl<N: NormalLaw, T: TangentialLaw> Stepper for Engine<N, T> {
@@ -1328,6 +1364,9 @@ impl<N: NormalLaw, T: TangentialLaw> Stepper for Engine<N, T> {
     fn periods_done(&self) -> u64 {
         Engine::periods_done(self)
     }
+    fn sliding_contacts(&self) -> u32 {
+        self.sliding_contacts
+    }
 }
 
 /// A running damper simulation with the contact laws its scene asks for.
@@ -1364,9 +1403,10 @@ impl Simulation {
                 });
             }
         }
-        let constants = Simulation::constants_of(scene);
+        // the state's particles are the run's: E_max (so eta) counts them, not the scene's count
         let mut scene = scene.clone();
         scene.particles.count = n;
+        let constants = Simulation::constants_of(&scene);
         let frictional = scene.material.friction > 0.0;
         let s = scene.clone();
         let engine: Box<dyn Stepper> = match (scene.contact.model, frictional) {
@@ -1547,6 +1587,10 @@ impl Simulation {
     }
     pub fn list_builds(&self) -> u64 {
         self.engine.list_builds()
+    }
+    /// Contacts (pair and wall) whose Coulomb cap held at the last step.
+    pub fn sliding_contacts(&self) -> u32 {
+        self.engine.sliding_contacts()
     }
 }
 

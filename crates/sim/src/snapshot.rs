@@ -22,10 +22,10 @@ pub struct Snapshot {
     /// Neighbour-list reference positions and pairs, so the next rebuild happens when it would have.
     pub reference: Vec<[f64; 3]>,
     pub pairs: Vec<[u32; 2]>,
-    /// Tangential history per pair: spring xyz and stored energy.
-    pub pair_history: Vec<[f64; 4]>,
+    /// Tangential history per pair: spring xyz, stored energy, excess over the Coulomb cap.
+    pub pair_history: Vec<[f64; 5]>,
     /// Tangential history per particle and face (6 per particle; empty without friction).
-    pub wall_history: Vec<[f64; 4]>,
+    pub wall_history: Vec<[f64; 5]>,
     pub accumulators: Accumulators,
     pub list_builds: u64,
     /// Bound on displacement since the last list build (decides the next rebuild).
@@ -47,17 +47,18 @@ pub(crate) fn unpack(v: &[[f64; 3]]) -> Vec<Vec3> {
     v.iter().map(|x| Vec3::new(x[0], x[1], x[2])).collect()
 }
 
-pub(crate) fn pack_history(h: &[History]) -> Vec<[f64; 4]> {
+pub(crate) fn pack_history(h: &[History]) -> Vec<[f64; 5]> {
     h.iter()
-        .map(|h| [h.spring[0], h.spring[1], h.spring[2], h.energy])
+        .map(|h| [h.spring[0], h.spring[1], h.spring[2], h.energy, h.excess])
         .collect()
 }
 
-pub(crate) fn unpack_history(h: &[[f64; 4]]) -> Vec<History> {
+pub(crate) fn unpack_history(h: &[[f64; 5]]) -> Vec<History> {
     h.iter()
         .map(|x| History {
             spring: Vec3::new(x[0], x[1], x[2]),
             energy: x[3],
+            excess: x[4],
         })
         .collect()
 }

@@ -1,6 +1,6 @@
 //! No tangential force: with friction 0 the engine skips rotation and contact histories.
 
-use super::{History, TangentialLaw, TangentialOutcome};
+use super::{History, NormalForce, Slip, TangentialLaw, TangentialOutcome};
 use crate::material::PairConstants;
 use crate::Vec3;
 
@@ -18,10 +18,9 @@ impl TangentialLaw for Frictionless {
     fn force(
         &self,
         _: f64,
-        _: f64,
+        _: &NormalForce,
         _: &Vec3,
-        _: &Vec3,
-        _: f64,
+        _: &Slip,
         _: &mut History,
     ) -> TangentialOutcome {
         TangentialOutcome::default()

@@ -1,5 +1,6 @@
 //! LIGGGHTS `model hertz`: k_n = (4/3) E* sqrt(R* xi), gamma_n = -2 sqrt(5/6) b sqrt(S_n m*),
 //! S_n = 2 E* sqrt(R* xi); the damping scales so restitution is the same at every impact speed.
+//! Tangential damping as LIGGGHTS's: gamma_t = -2 sqrt(5/6) b sqrt(S_t m*), S_t = 8 G* sqrt(R* xi).
 
 use super::{NormalForce, NormalLaw};
 use crate::material::PairConstants;
@@ -10,6 +11,8 @@ pub struct Hertz {
     stiffness: f64,
     /// gamma_n = damping xi^(1/4).
     damping: f64,
+    /// gamma_t = tangential_damping xi^(1/4).
+    tangential_damping: f64,
 }
 
 impl NormalLaw for Hertz {
@@ -17,22 +20,26 @@ impl NormalLaw for Hertz {
 
     fn new(pair: &PairConstants) -> Self {
         let sn_over_root_xi = 2.0 * pair.youngs * pair.radius.sqrt();
+        let st_over_root_xi = 8.0 * pair.shear * pair.radius.sqrt();
+        let tsuji = |s_over_root_xi: f64| {
+            -2.0 * (5.0_f64 / 6.0).sqrt() * pair.damping_ratio * (s_over_root_xi * pair.mass).sqrt()
+        };
         Hertz {
             stiffness: 4.0 / 3.0 * pair.youngs * pair.radius.sqrt(),
-            damping: -2.0
-                * (5.0_f64 / 6.0).sqrt()
-                * pair.damping_ratio
-                * (sn_over_root_xi * pair.mass).sqrt(),
+            damping: tsuji(sn_over_root_xi),
+            tangential_damping: tsuji(st_over_root_xi),
         }
     }
 
     #[inline(always)]
     fn force(&self, xi: f64, xi_dot: f64) -> NormalForce {
         let root = xi.sqrt();
+        let quarter = root.sqrt();
         let elastic = self.stiffness * root * xi;
         NormalForce {
-            total: (elastic + self.damping * root.sqrt() * xi_dot).max(0.0),
+            total: (elastic + self.damping * quarter * xi_dot).max(0.0),
             elastic,
+            tangential_damping: self.tangential_damping * quarter,
         }
     }
 

@@ -1,4 +1,6 @@
 //! Viscoelastic Hertz (Brilliantov et al. 1996): F = rho_h xi^(3/2) + (3/2) A rho_h sqrt(xi) xi'.
+//! Tangential damping as the thesis takes it (its 2.4 and appendix A: gammat = gamman): the same
+//! coefficient, gamma_t = (3/2) A rho_h sqrt(xi).
 
 use super::{NormalForce, NormalLaw};
 use crate::material::PairConstants;
@@ -24,9 +26,11 @@ impl NormalLaw for Viscoelastic {
     fn force(&self, xi: f64, xi_dot: f64) -> NormalForce {
         let root = xi.sqrt();
         let elastic = self.rho_h * xi * root;
+        let damping = self.damping * root;
         NormalForce {
-            total: (elastic + self.damping * root * xi_dot).max(0.0),
+            total: (elastic + damping * xi_dot).max(0.0),
             elastic,
+            tangential_damping: damping,
         }
     }
 
