@@ -88,7 +88,11 @@ fn the_default_time_step_is_the_one_the_seed_chart_recommends() {
         .map(|r| r[col("dt_fraction")].parse().unwrap())
         .collect();
     assert_eq!(chosen.len(), 1, "{csv}");
-    let default = gdamp_sim::scene::DEFAULT_DT_FRACTION;
+    // the step the seed runs at, as a fraction of the Hertz time the ladder is of
+    let seed = gdamp_sim::Scene::default();
+    let c = gdamp_sim::Simulation::constants_of(&seed);
+    let tau = gdamp_sim::timestep::hertz_time(&seed, &c.contacts);
+    let default = c.dt / tau;
     assert!(
         (chosen[0] / default - 1.0).abs() < 1e-9,
         "chart {} vs default {default}",

@@ -8,29 +8,21 @@ use std::sync::Mutex;
 
 use gdamp_analyze::fit::fit_line;
 use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, Marks, ResultColumn};
-use gdamp_sim::collide::{collide, Target};
+use gdamp_sim::collide::{Impact, Target};
 use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
 use gdamp_sim::scene::ContactModel;
-use gdamp_sim::timestep::{collision_checks, FASTEST_IMPACT, RESTITUTION_TOLERANCE};
+use gdamp_sim::material::Contacts;
+use gdamp_sim::timestep::{
+    collision_checks, collision_errors, impact_speed, rebound, CollisionCheck, ENTRY_PHASES,
+    FASTEST_IMPACT, RESTITUTION_TOLERANCE, TANGENTIAL_TOLERANCE,
+};
 use gdamp_sim::{Scene, Simulation};
 
 use crate::scene_args::{CliResult, SceneArgs};
 
-/// The default ladder of dt / tau_H: tau_H/3 (past the stability edge) to tau_H/200.
-pub const LADDER: [f64; 12] = [
-    1.0 / 3.0,
-    1.0 / 5.0,
-    1.0 / 7.0,
-    1.0 / 10.0,
-    1.0 / 14.0,
-    1.0 / 20.0,
-    1.0 / 30.0,
-    1.0 / 50.0,
-    1.0 / 70.0,
-    1.0 / 100.0,
-    1.0 / 140.0,
-    1.0 / 200.0,
-];
+/// The default ladder of dt / tau_H: tau_H/3 (past the stability edge) to tau_H/200, the first
+/// twelve steps of the ladder the default step is chosen from.
+pub const LADDER: &[f64] = &gdamp_sim::timestep::LADDER.split_at(12).0;
 
 /// Relative eta error a point must be within, at 95% confidence, to count as accurate.
 pub const ACCURACY: f64 = 0.01;
@@ -89,14 +81,15 @@ struct Point {
     eta_step_error_bound: Option<f64>,
     /// Energy the books lost (-) or gained (+), relative to the wall work, when the run ended.
     energy_error: Option<f64>,
+    /// Head-on collisions at the impact speed, the contact beginning at a step.
     restitution_particle: Option<f64>,
     restitution_wall: Option<f64>,
-    /// Single collisions (particle, wall) x (reference speed, FASTEST_IMPACT x it).
-    restitutions: Vec<f64>,
-    restitutions_exact: Vec<f64>,
-    /// Worst relative restitution error of those collisions: against the exact solution for
-    /// the viscoelastic law, against the finest step for LIGGGHTS's (its e is only nominal).
+    /// The single collisions the default step is chosen by (`timestep::collision_checks`):
+    /// worst relative restitution error, against the exact solution (viscoelastic, head-on)
+    /// or the engine at a thousandth of a contact time; and worst tangential error, of the
+    /// tangential velocity and rim speed after oblique impacts, in units of the tangential speed.
     restitution_error: Option<f64>,
+    tangential_error: Option<f64>,
     /// ok, inaccurate, blows-up, loses-energy, loses-particles.
     status: String,
     error: Option<String>,
@@ -117,7 +110,7 @@ fn scene_at(base: &Scene, model: ContactModel, fraction: f64) -> Scene {
     s
 }
 
-fn run_point(scene: &Scene, periods: u32) -> Point {
+fn run_point(scene: &Scene, checks: &[CollisionCheck], periods: u32) -> Point {
     let c = Simulation::constants_of(scene);
     let mut p = Point {
         model: scene.contact.model.name().into(),
@@ -128,19 +121,13 @@ fn run_point(scene: &Scene, periods: u32) -> Point {
         ..Point::default()
     };
     // the same collisions the default time step is chosen by
-    let v = c.contacts.reference_velocity;
-    for check in collision_checks(&c.contacts) {
-        let r = collide(scene, check.target, check.speed).ok();
-        p.restitutions
-            .push(r.as_ref().map_or(f64::NAN, |r| r.restitution));
-        p.restitutions_exact.push(check.exact);
-        match (check.target, &r) {
-            (Target::Particle, Some(r)) if check.speed == v => {
-                p.restitution_particle = Some(r.restitution)
-            }
-            (Target::Wall, Some(r)) if check.speed == v => p.restitution_wall = Some(r.restitution),
-            _ => {}
-        }
+    let v = impact_speed(scene, &c.contacts);
+    let head_on = |target| rebound(scene, &Impact::head_on(target, v), c.dt).map(|r| r.restitution);
+    p.restitution_particle = head_on(Target::Particle);
+    p.restitution_wall = head_on(Target::Wall);
+    if let Some(e) = collision_errors(scene, checks, c.dt) {
+        p.restitution_error = Some(e.restitution);
+        p.tangential_error = Some(e.tangential);
     }
     let started = std::time::Instant::now();
     let cpu_started = super::thread_cpu_time();
@@ -214,23 +201,7 @@ fn grade(points: &mut [Point]) {
             .map(|p| p.eta_stderr.filter(|s| *s > 0.0).unwrap_or(0.05))
             .collect();
         let fit = fit_line(&x, &y, &sigma).filter(|f| f.intercept.abs() > 0.0);
-        let finest_restitutions = finished
-            .iter()
-            .min_by(|a, b| a.fraction.total_cmp(&b.fraction))
-            .map(|p| p.restitutions.clone());
         for p in points.iter_mut().filter(|p| p.model == m) {
-            let reference = if m == "hertz" {
-                finest_restitutions.clone().unwrap_or_default()
-            } else {
-                p.restitutions_exact.clone()
-            };
-            p.restitution_error = p
-                .restitutions
-                .iter()
-                .zip(&reference)
-                .map(|(r, e)| (r - e).abs() / e.abs())
-                .filter(|e| !e.is_nan())
-                .reduce(f64::max);
             if let Some(f) = fit {
                 let eta0 = f.intercept.abs();
                 let f2 = p.fraction.powi(2);
@@ -243,7 +214,8 @@ fn grade(points: &mut [Point]) {
             }
             let bad = p.eta_step_error_bound.is_none_or(|e| e > ACCURACY)
                 || p.restitution_error
-                    .is_none_or(|e| e > RESTITUTION_TOLERANCE);
+                    .is_none_or(|e| e > RESTITUTION_TOLERANCE)
+                || p.tangential_error.is_none_or(|e| e > TANGENTIAL_TOLERANCE);
             if p.status == "ok" && bad {
                 p.status = "inaccurate".into();
             }
@@ -282,9 +254,13 @@ pub fn main(args: Args) -> CliResult {
         }
     }
     let mut scenes = Vec::new();
+    // the converged rebounds the collision errors are measured against, once per model
+    let mut checks = Vec::new();
     for model in [ContactModel::Viscoelastic, ContactModel::Hertz] {
+        let s = scene_at(&base, model, fractions[0]);
+        checks.push(collision_checks(&s, &Contacts::of(&s)));
         for &f in &fractions {
-            scenes.push(scene_at(&base, model, f));
+            scenes.push((scene_at(&base, model, f), checks.len() - 1));
         }
     }
     let dir = args
@@ -302,7 +278,7 @@ pub fn main(args: Args) -> CliResult {
     // the finest runs are the longest: start them first
     let mut order: Vec<usize> = (0..scenes.len()).collect();
     order.sort_by(|&a, &b| {
-        let f = |i: usize| scenes[i].time.dt_fraction.unwrap_or(0.0);
+        let f = |i: usize| scenes[i].0.time.dt_fraction.unwrap_or(0.0);
         f(a).total_cmp(&f(b))
     });
     let next = AtomicUsize::new(0);
@@ -312,7 +288,8 @@ pub fn main(args: Args) -> CliResult {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&i) = order.get(k) else { break };
-                let p = run_point(&scenes[i], periods);
+                let (scene, model) = &scenes[i];
+                let p = run_point(scene, &checks[*model], periods);
                 eprintln!(
                     "{} dt = tau_H/{:.0}: {} ({:.2} s per period, {:.2} of CPU)",
                     p.model,
@@ -339,7 +316,7 @@ pub fn main(args: Args) -> CliResult {
     let mut written = write_results(&dir, "converge", &columns(&points))?;
     written.extend(write_chart(&dir, "converge", &chart(&base.name, &points))?);
     println!(
-        "{:>12} {:>8} {:>11} {:>10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9}  status",
+        "{:>12} {:>8} {:>11} {:>10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}  status",
         "model",
         "tau_H/dt",
         "dt [s]",
@@ -349,12 +326,13 @@ pub fn main(args: Args) -> CliResult {
         "noise",
         "dt err",
         "books",
-        "e err"
+        "e err",
+        "t err"
     );
     let pct = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{:.2}%", 100.0 * v));
     for p in &points {
         println!(
-            "{:>12} {:>8.0} {:>11.3e} {:>10.3} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9}  {}{}",
+            "{:>12} {:>8.0} {:>11.3e} {:>10.3} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}  {}{}",
             p.model,
             1.0 / p.fraction,
             p.dt,
@@ -365,6 +343,7 @@ pub fn main(args: Args) -> CliResult {
             pct(p.eta_step_error_bound),
             pct(p.energy_error),
             pct(p.restitution_error),
+            pct(p.tangential_error),
             p.status,
             if p.recommended { " <- recommended" } else { "" }
         );
@@ -372,15 +351,18 @@ pub fn main(args: Args) -> CliResult {
     println!(
         "(eta err: against the converged value of the fit eta = eta_0 + b (dt/tau_H)^2; dt err: the fit's \
          time-step error, 95% bound; books: energy lost (-) by the integrator, of the wall work; e err: \
-         worst single-collision restitution error, particle and wall, at 1x and {FASTEST_IMPACT}x the reference speed)"
+         worst single-collision restitution error, particle and wall, head-on at 1x and {FASTEST_IMPACT}x the \
+         impact speed and oblique, over {ENTRY_PHASES} entry phases; t err: worst tangential velocity or \
+         rim speed error after oblique impacts, sticking and sliding, in units of the tangential speed)"
     );
     for m in ["viscoelastic", "hertz"] {
         match points.iter().find(|p| p.model == m && p.recommended) {
             Some(p) => println!(
-                "{m}: cheapest time step with eta within {:.0}% (95% confidence) and restitution within {:.1}%: \
-                 dt = tau_H/{:.0} = {:.3e} s, {:.3} CPU s per period",
+                "{m}: cheapest time step with eta within {:.0}% (95% confidence), restitution within {:.1}% \
+                 and tangential rebound within {:.0}%: dt = tau_H/{:.0} = {:.3e} s, {:.3} CPU s per period",
                 100.0 * ACCURACY,
                 100.0 * RESTITUTION_TOLERANCE,
+                100.0 * TANGENTIAL_TOLERANCE,
                 1.0 / p.fraction,
                 p.dt,
                 p.cpu_cost
@@ -431,6 +413,7 @@ fn columns(points: &[Point]) -> Vec<ResultColumn> {
         f("restitution_particle", |p| p.restitution_particle),
         f("restitution_wall", |p| p.restitution_wall),
         f("restitution_error", |p| p.restitution_error),
+        f("tangential_error", |p| p.tangential_error),
         s("status", |p| Some(p.status.clone())),
         s("recommended", |p| {
             Some(if p.recommended { "yes" } else { "no" }.into())
@@ -464,14 +447,19 @@ fn chart(name: &str, points: &[Point]) -> Chart {
                 .collect(),
             model: true,
         });
-        curves.push(Curve {
-            label: format!("{m}: restitution error"),
-            points: ps
-                .iter()
-                .filter_map(|p| Some((p.cpu_cost, pos(p.restitution_error)?, None)))
-                .collect(),
-            model: true,
-        });
+        for (what, error) in [
+            ("restitution error", (|p: &Point| p.restitution_error) as fn(&Point) -> Option<f64>),
+            ("tangential error", |p: &Point| p.tangential_error),
+        ] {
+            curves.push(Curve {
+                label: format!("{m}: {what}"),
+                points: ps
+                    .iter()
+                    .filter_map(|p| Some((p.cpu_cost, pos(error(p))?, None)))
+                    .collect(),
+                model: true,
+            });
+        }
         // where the method breaks down: the coarsest step still fine, beyond it the first failure
         let broken: Vec<(f64, f64)> = ps
             .iter()
@@ -535,15 +523,15 @@ fn chart(name: &str, points: &[Point]) -> Chart {
 mod tests {
     use super::*;
 
-    /// eta = 0.9 + 0.5 f^2 exactly, restitution exact.
+    /// eta = 0.9 + 0.5 f^2 exactly, collisions exact.
     fn pt(model: &str, fraction: f64, status: &str) -> Point {
         Point {
             model: model.into(),
             fraction,
             eta_mean: Some(0.9 + 0.5 * fraction * fraction),
             eta_stderr: Some(1e-4),
-            restitutions: vec![0.9, 0.88],
-            restitutions_exact: vec![0.9, 0.88],
+            restitution_error: Some(0.0),
+            tangential_error: Some(0.0),
             status: status.into(),
             ..Point::default()
         }
@@ -573,24 +561,22 @@ mod tests {
         assert_eq!(recommended_fraction(&ps, "viscoelastic"), Some(0.1));
         assert!(ps[2].recommended && ps.iter().filter(|p| p.recommended).count() == 1);
 
-        // a restitution off by 1% at one collision makes the step inaccurate however good eta is
-        let mut ps: Vec<Point> = [0.1, 0.05, 0.02]
-            .iter()
-            .map(|&f| pt("viscoelastic", f, "ok"))
-            .collect();
-        ps[0].restitutions[1] = 0.88 * 1.01;
-        grade(&mut ps);
-        assert_eq!(ps[0].status, "inaccurate");
-        assert_eq!(recommended_fraction(&ps, "viscoelastic"), Some(0.05));
-
-        // LIGGGHTS's law: restitution against its finest step, not its nominal value
-        let mut ps: Vec<Point> = [0.1, 0.02].iter().map(|&f| pt("hertz", f, "ok")).collect();
-        for p in &mut ps {
-            p.restitutions_exact = vec![0.8, 0.8];
+        // a restitution off by 1%, or a tangential rebound off by 2%, makes the step
+        // inaccurate however good eta is
+        for bad in [
+            |p: &mut Point| p.restitution_error = Some(0.01),
+            |p: &mut Point| p.tangential_error = Some(0.02),
+            |p: &mut Point| p.tangential_error = None,
+        ] {
+            let mut ps: Vec<Point> = [0.1, 0.05, 0.02]
+                .iter()
+                .map(|&f| pt("viscoelastic", f, "ok"))
+                .collect();
+            bad(&mut ps[0]);
+            grade(&mut ps);
+            assert_eq!(ps[0].status, "inaccurate");
+            assert_eq!(recommended_fraction(&ps, "viscoelastic"), Some(0.05));
         }
-        grade(&mut ps);
-        assert_eq!(ps[0].restitution_error, Some(0.0));
-        assert_eq!(ps[0].status, "ok");
     }
 
     #[test]

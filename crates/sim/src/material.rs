@@ -101,12 +101,23 @@ pub fn damping_ratio(e: f64) -> f64 {
     l / (l * l + std::f64::consts::PI * std::f64::consts::PI).sqrt()
 }
 
-/// The scene's time step if it gives one: `time.dt`, or `dt_fraction` of the shortest Hertz time
-/// at the reference speed. None: the default, which `crate::timestep` chooses.
+/// The speed time steps are keyed to: the faster of the reference speed and the box's top wall
+/// speed 2 A w (the fastest impact a driven box gives a grain at rest).
+pub fn impact_speed(scene: &Scene, contacts: &Contacts) -> f64 {
+    contacts.reference_velocity.max(scene.top_wall_speed())
+}
+
+/// The Hertz time that time-step fractions are of: the shortest contact's, at the impact speed.
+pub fn step_hertz_time(scene: &Scene, contacts: &Contacts) -> f64 {
+    contacts.shortest_hertz_time(impact_speed(scene, contacts))
+}
+
+/// The scene's time step if it gives one: `time.dt`, or `dt_fraction` of `step_hertz_time`.
+/// None: the default, which `crate::timestep` chooses.
 pub fn time_step(scene: &Scene, contacts: &Contacts) -> Option<f64> {
     match (scene.time.dt, scene.time.dt_fraction) {
         (Some(dt), _) => Some(dt),
-        (None, Some(f)) => Some(f * contacts.shortest_hertz_time(contacts.reference_velocity)),
+        (None, Some(f)) => Some(f * step_hertz_time(scene, contacts)),
         (None, None) => None,
     }
 }

@@ -243,10 +243,10 @@ impl Default for Limits {
     }
 }
 
-/// The time step, as a fraction of the Hertz time, when neither `dt` nor `dt_fraction` is given:
-/// the coarsest step of `gdamp converge` on the seed scene whose eta is within 1% of the
-/// converged value at 95% confidence (docs/converge/converge.csv, column `recommended`; a test
-/// holds the two together). The thesis used 1e-7 s, about a tenth of this step.
+/// The coarsest time step, as a fraction of the Hertz time, the default is chosen from (when
+/// neither `dt` nor `dt_fraction` is given; `crate::timestep` refines it per scene until the
+/// scene's collisions keep their rebound): `gdamp converge` finds eta within 1% here, and a
+/// step this coarse is the most a contact is resolved with before overlaps are the step's fault.
 pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
 /// Keys a scene may hold that the default scene leaves out.

@@ -1,75 +1,200 @@
-//! The default time step: the converge chart's fraction of the Hertz time, refined until this
-//! scene's own collisions keep their restitution.
+//! The default time step: the coarsest step of the converge ladder, from `DEFAULT_DT_FRACTION`
+//! of the Hertz time down, at which this scene's own collisions (head-on and, with friction,
+//! oblique, sticking and sliding, begun anywhere within a step) keep their rebound.
 
-use crate::collide::{collide, Target};
+use crate::collide::{collide, Impact, Target};
+pub use crate::material::{impact_speed, step_hertz_time as hertz_time};
 use crate::material::Contacts;
 use crate::restitution::exact_collision;
 use crate::scene::{ContactModel, Scene, DEFAULT_DT_FRACTION};
 
 /// Restitution error allowed at the default step, relative to the exact value (PHYSICS.md 3).
 pub const RESTITUTION_TOLERANCE: f64 = 0.005;
-/// Impacts checked: at the reference speed and at this multiple of it (lumps meet walls faster).
+/// Tangential error allowed at the default step: of the centre's tangential velocity and of the
+/// rim speed R w after an oblique impact, against the converged values, in units of the
+/// impact's tangential speed (the spin itself is a small residual of a tangential oscillation
+/// about five times its size, so 1% of it would ask ~4x finer steps for ~1e-5 of the energy).
+pub const TANGENTIAL_TOLERANCE: f64 = 0.01;
+/// Impacts checked: at the impact speed and at this multiple of it (lumps meet walls faster).
 pub const FASTEST_IMPACT: f64 = 4.0;
-const MAX_HALVINGS: u32 = 8;
+/// Entry phases per collision: where within a step the surfaces meet.
+pub const ENTRY_PHASES: u32 = 4;
+/// A sticking oblique impact: tangential over normal speed (PHYSICS.md's sliding starts at
+/// 3.5 mu (1 + e) for a sphere on a wall).
+pub const STICKING_SLOPE: f64 = 1.0 / 16.0;
+/// A sliding oblique impact: this multiple of the speed ratio where gross sliding begins.
+pub const SLIDING_MARGIN: f64 = 2.0;
+/// The converged answer an oblique (or LIGGGHTS) impact is held to: this fraction of its
+/// contact time as the step (entry-phase spread below 2e-5 there).
+pub const REFERENCE_FRACTION: f64 = 1e-3;
 
-/// `DEFAULT_DT_FRACTION` of the Hertz time, halved while a particle or wall collision at the
-/// reference speed or `FASTEST_IMPACT` times it misses the exact restitution by more than
-/// `RESTITUTION_TOLERANCE`: strongly damped (large v*) and elastic contacts need finer steps
-/// than the seed's. A collision through the engine costs microseconds; the four exact solutions
-/// (~30 ms together) are the same for every step tried, so they are solved once.
+/// Time steps as fractions of the Hertz time: `gdamp converge`'s ladder (its default is the
+/// first twelve) and the steps the default is chosen from (from `DEFAULT_DT_FRACTION` down).
+pub const LADDER: [f64; 17] = [
+    1.0 / 3.0,
+    1.0 / 5.0,
+    1.0 / 7.0,
+    1.0 / 10.0,
+    1.0 / 14.0,
+    1.0 / 20.0,
+    1.0 / 30.0,
+    1.0 / 50.0,
+    1.0 / 70.0,
+    1.0 / 100.0,
+    1.0 / 140.0,
+    1.0 / 200.0,
+    1.0 / 300.0,
+    1.0 / 500.0,
+    1.0 / 700.0,
+    1.0 / 1000.0,
+    1.0 / 1400.0,
+];
+
+/// The coarsest ladder step, from `DEFAULT_DT_FRACTION` of the Hertz time down, at which every
+/// collision check is within tolerance: strongly damped (large v*), elastic and frictional
+/// contacts need finer steps than a head-on seed collision. The converged answers are computed
+/// once and reused for every step tried.
 pub fn default_time_step(scene: &Scene, contacts: &Contacts) -> f64 {
-    let mut dt = DEFAULT_DT_FRACTION * contacts.shortest_hertz_time(contacts.reference_velocity);
-    // LIGGGHTS's law has a nominal, not an exact, restitution to check against
-    if scene.contact.model != ContactModel::Viscoelastic {
-        return dt;
-    }
-    let cases = collision_checks(contacts);
-    for _ in 0..MAX_HALVINGS {
-        if keeps_restitution(scene, &cases, dt) {
-            break;
+    let tau = hertz_time(scene, contacts);
+    let checks = collision_checks(scene, contacts);
+    let ladder: Vec<f64> = LADDER
+        .iter()
+        .copied()
+        .filter(|f| *f <= DEFAULT_DT_FRACTION * (1.0 + 1e-9))
+        .collect();
+    for &f in &ladder {
+        if collision_errors(scene, &checks, f * tau).is_some_and(|e| e.within()) {
+            return f * tau;
         }
-        dt /= 2.0;
     }
-    dt
+    ladder[ladder.len() - 1] * tau
 }
 
-/// One collision the default step must reproduce, and its exact restitution.
+/// What a collision leaves behind, per unit of impact speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rebound {
+    pub restitution: f64,
+    /// Centre's (wall) or centres' relative (pair) tangential velocity after, over before.
+    pub tangential: f64,
+    /// R w after over the tangential velocity before (the first particle's spin about n x t).
+    pub spin: f64,
+}
+
+/// One collision the default step must reproduce, and its converged rebound.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CollisionCheck {
-    pub target: Target,
-    pub speed: f64,
-    pub exact: f64,
+    pub impact: Impact,
+    pub converged: Rebound,
 }
 
-/// Particle and wall collisions at the reference speed and `FASTEST_IMPACT` times it, with the
-/// exact restitution of each (it depends on v* only, not on the step).
-pub fn collision_checks(contacts: &Contacts) -> Vec<CollisionCheck> {
-    let v = contacts.reference_velocity;
-    [
+/// Worst errors of a set of checks at one step, over their entry phases.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CollisionErrors {
+    /// Relative restitution error.
+    pub restitution: f64,
+    /// Tangential velocity and rim speed error, in units of the tangential impact speed.
+    pub tangential: f64,
+}
+
+impl CollisionErrors {
+    pub fn within(&self) -> bool {
+        self.restitution <= RESTITUTION_TOLERANCE && self.tangential <= TANGENTIAL_TOLERANCE
+    }
+}
+
+/// Particle and wall collisions: head-on at the impact speed and `FASTEST_IMPACT` times it,
+/// and with friction oblique ones at the impact speed, sticking and sliding. Head-on
+/// viscoelastic collisions are held to the exact solution; the others (whose answer has no
+/// closed form, or for LIGGGHTS's law only a nominal one) to the engine at `REFERENCE_FRACTION`.
+pub fn collision_checks(scene: &Scene, contacts: &Contacts) -> Vec<CollisionCheck> {
+    let v = impact_speed(scene, contacts);
+    let mu = scene.material.friction;
+    let sliding_slope = SLIDING_MARGIN * 3.5 * mu * (1.0 + scene.material.restitution);
+    let mut checks = Vec::new();
+    for (target, pair) in [
         (Target::Particle, &contacts.particle),
         (Target::Wall, &contacts.wall),
-    ]
-    .into_iter()
-    .flat_map(|(target, pair)| {
-        [v, FASTEST_IMPACT * v].map(|speed| CollisionCheck {
-            target,
-            speed,
-            exact: exact_collision(pair.v_star(speed)).restitution,
-        })
-    })
-    .collect()
+    ] {
+        let mut impacts = vec![
+            Impact::head_on(target, v),
+            Impact::head_on(target, FASTEST_IMPACT * v),
+        ];
+        if mu > 0.0 {
+            impacts.push(Impact::oblique(target, v, STICKING_SLOPE * v));
+            impacts.push(Impact::oblique(target, v, sliding_slope * v));
+        }
+        for impact in impacts {
+            let exact = (scene.contact.model == ContactModel::Viscoelastic
+                && impact.tangential_velocity == 0.0)
+                .then(|| Rebound {
+                    restitution: exact_collision(pair.v_star(impact.velocity)).restitution,
+                    tangential: 1.0,
+                    spin: 0.0,
+                });
+            let converged = exact.or_else(|| {
+                let dt = REFERENCE_FRACTION * contacts.shortest_hertz_time(impact.velocity);
+                rebound(scene, &impact, dt)
+            });
+            // a reference that cannot be computed leaves that check out
+            if let Some(converged) = converged {
+                checks.push(CollisionCheck { impact, converged });
+            }
+        }
+    }
+    checks
 }
 
-/// Whether every check collides within the tolerance at `dt`.
-fn keeps_restitution(scene: &Scene, cases: &[CollisionCheck], dt: f64) -> bool {
+/// The worst errors of `checks` at step `dt` over `ENTRY_PHASES` entry phases; None when a
+/// collision fails at this step.
+pub fn collision_errors(
+    scene: &Scene,
+    checks: &[CollisionCheck],
+    dt: f64,
+) -> Option<CollisionErrors> {
+    let mut worst = CollisionErrors::default();
+    for c in checks {
+        for k in 0..ENTRY_PHASES {
+            let impact = Impact {
+                phase: k as f64 / ENTRY_PHASES as f64,
+                ..c.impact
+            };
+            let r = rebound(scene, &impact, dt)?;
+            let e = c.converged;
+            worst.restitution = worst
+                .restitution
+                .max((r.restitution - e.restitution).abs() / e.restitution);
+            if impact.tangential_velocity != 0.0 {
+                let t = (r.tangential - e.tangential)
+                    .abs()
+                    .max((r.spin - e.spin).abs());
+                worst.tangential = worst.tangential.max(t);
+            }
+        }
+    }
+    Some(worst)
+}
+
+/// The rebound of one collision at step `dt`.
+pub fn rebound(scene: &Scene, impact: &Impact, dt: f64) -> Option<Rebound> {
     let mut s = scene.clone();
     s.time.dt = Some(dt);
     s.time.dt_fraction = None;
     // soft grains overlap deeply at 4x the speed at any step: that is the material, not the step
     s.limits.max_overlap = s.limits.max_overlap.max(0.5);
-    cases.iter().all(|c| match collide(&s, c.target, c.speed) {
-        Ok(r) => (r.restitution - c.exact).abs() <= RESTITUTION_TOLERANCE * c.exact,
-        Err(_) => false,
+    let r = collide(&s, impact).ok()?;
+    let vt = impact.tangential_velocity;
+    Some(Rebound {
+        restitution: r.restitution,
+        tangential: if vt != 0.0 {
+            r.tangential_velocity_after / vt
+        } else {
+            1.0
+        },
+        spin: if vt != 0.0 {
+            scene.particles.radius * r.angular_velocity_after / vt
+        } else {
+            0.0
+        },
     })
 }
 
@@ -80,36 +205,44 @@ mod tests {
     fn step_of(extra: &[&str]) -> (f64, f64) {
         let s = Scene::seed_with(&extra.iter().map(|x| x.to_string()).collect::<Vec<_>>()).unwrap();
         let c = Contacts::of(&s);
-        (
-            default_time_step(&s, &c),
-            c.shortest_hertz_time(c.reference_velocity),
-        )
+        (default_time_step(&s, &c), hertz_time(&s, &c))
     }
 
     #[test]
-    fn the_seed_gets_the_charts_fraction_and_damped_or_elastic_contacts_finer() {
+    fn the_seed_gets_a_ladder_step_and_damped_or_elastic_contacts_finer() {
         let (dt, tau) = step_of(&[]);
+        let seed = dt / tau;
         assert!(
-            (dt / tau - DEFAULT_DT_FRACTION).abs() < 1e-12,
-            "{}",
-            dt / tau
+            LADDER.iter().any(|f| (seed / f - 1.0).abs() < 1e-12) && seed <= DEFAULT_DT_FRACTION,
+            "{seed}"
         );
         for e in ["0.2", "1"] {
             let (dt, tau) = step_of(&[&format!("material.restitution={e}")]);
-            assert!(
-                dt / tau < DEFAULT_DT_FRACTION / 1.5,
-                "e = {e}: {}",
-                dt / tau
-            );
+            assert!(dt / tau < seed / 1.4, "e = {e}: {} vs {seed}", dt / tau);
         }
-        let (dt, tau) = step_of(&["contact.model=hertz", "material.restitution=0.2"]);
-        assert!((dt / tau - DEFAULT_DT_FRACTION).abs() < 1e-12);
         // soft grains: deep overlaps at 4x the reference speed are no reason to refine
         let (dt, tau) = step_of(&["material.youngs_modulus=2e8", "material.poisson_ratio=0.1"]);
-        assert!(
-            (dt / tau - DEFAULT_DT_FRACTION).abs() < 1e-12,
-            "{}",
-            dt / tau
-        );
+        assert!((dt / tau / seed - 1.0).abs() < 0.5, "{} vs {seed}", dt / tau);
+    }
+
+    #[test]
+    fn the_step_is_keyed_to_the_faster_of_reference_and_wall_speed() {
+        // a reference speed below 2 A w must not coarsen the step
+        let (slow, _) = step_of(&["contact.reference_velocity=0.1"]);
+        let (seed, _) = step_of(&[]);
+        assert!(slow <= seed * (1.0 + 1e-12), "{slow} vs {seed}");
+    }
+
+    #[test]
+    fn friction_adds_oblique_checks_and_they_hold_at_the_default() {
+        let s = Scene::default();
+        let c = Contacts::of(&s);
+        let checks = collision_checks(&s, &c);
+        assert_eq!(checks.len(), 8, "{checks:?}");
+        let dt = default_time_step(&s, &c);
+        let errors = collision_errors(&s, &checks, dt).unwrap();
+        assert!(errors.within(), "{errors:?}");
+        let frictionless = Scene::seed_with(&["material.friction=0".into()]).unwrap();
+        assert_eq!(collision_checks(&frictionless, &c).len(), 4);
     }
 }
