@@ -90,14 +90,26 @@ pub fn main(args: Args) -> CliResult {
         let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         format!("{lo:.6} .. {hi:.6}  (spread {:.3}%)", spread(lo, hi))
     };
-    println!("  over {phases} entry phases within a step (dt = {:.3e} s):", reports[0].dt);
+    println!(
+        "  over {phases} entry phases within a step (dt = {:.3e} s):",
+        reports[0].dt
+    );
     println!("  restitution        {}", range(&|r| r.restitution));
     if impact.tangential_velocity != 0.0 {
         let vt = impact.tangential_velocity;
         let radius = scene.particles.radius;
-        println!("  v_t'/v_t           {}", range(&|r| r.tangential_velocity_after / vt));
-        println!("  R w/v_t            {}", range(&|r| radius * r.angular_velocity_after / vt));
-        println!("  tangential e       {}", range(&|r| r.tangential_restitution));
+        println!(
+            "  v_t'/v_t           {}",
+            range(&|r| r.tangential_velocity_after / vt)
+        );
+        println!(
+            "  R w/v_t            {}",
+            range(&|r| radius * r.angular_velocity_after / vt)
+        );
+        println!(
+            "  tangential e       {}",
+            range(&|r| r.tangential_restitution)
+        );
         let sliding = reports.iter().filter(|r| r.sliding).count();
         println!("  gross sliding      {sliding} of {phases}");
     }

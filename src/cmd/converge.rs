@@ -9,9 +9,9 @@ use std::sync::Mutex;
 use gdamp_analyze::fit::fit_line;
 use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, Marks, ResultColumn};
 use gdamp_sim::collide::{Impact, Target};
+use gdamp_sim::material::Contacts;
 use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
 use gdamp_sim::scene::ContactModel;
-use gdamp_sim::material::Contacts;
 use gdamp_sim::timestep::{
     collision_checks, collision_errors, impact_speed, rebound, CollisionCheck, ENTRY_PHASES,
     FASTEST_IMPACT, RESTITUTION_TOLERANCE, TANGENTIAL_TOLERANCE,
@@ -448,7 +448,10 @@ fn chart(name: &str, points: &[Point]) -> Chart {
             model: true,
         });
         for (what, error) in [
-            ("restitution error", (|p: &Point| p.restitution_error) as fn(&Point) -> Option<f64>),
+            (
+                "restitution error",
+                (|p: &Point| p.restitution_error) as fn(&Point) -> Option<f64>,
+            ),
             ("tangential error", |p: &Point| p.tangential_error),
         ] {
             curves.push(Curve {

@@ -212,7 +212,11 @@ pub fn collide(scene: &Scene, impact: &Impact) -> Result<CollisionReport, Collid
         )));
     };
     // a particle that slid into a side wall would report that contact too
-    if sim.positions().iter().any(|p| p[1].abs().max(p[2].abs()) > size / 2.0 - r) {
+    if sim
+        .positions()
+        .iter()
+        .any(|p| p[1].abs().max(p[2].abs()) > size / 2.0 - r)
+    {
         return Err(CollideError::NoEnd(format!(
             "the particle travelled {:.3e} m sideways and reached the side of the test box: \
              the tangential speed {vt} m/s is too large for this contact",

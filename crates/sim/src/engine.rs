@@ -240,11 +240,10 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n, now (predicted) and
             // over the step just taken (the half-step values moved the bodies)
             let arm = c.contact.arm;
-            let v_c = v_rel
-                - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * arm;
-            let moved = (s.velocities[iu] - s.velocities[ju]
-                - (s.spins[iu] + s.spins[ju]).cross(&n) * arm)
-                * self.dt;
+            let v_c = v_rel - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * arm;
+            let moved =
+                (s.velocities[iu] - s.velocities[ju] - (s.spins[iu] + s.spins[ju]).cross(&n) * arm)
+                    * self.dt;
             Self::add_tangential(
                 &self.tangential_pair,
                 xi,
@@ -350,7 +349,8 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         };
         if let (true, Some(h)) = (T::ENABLED, history) {
             let v_c = v_rel - self.predict_spin(s, i).cross(&n) * gap;
-            let moved = s.velocities[i] * self.dt - wall_step - s.spins[i].cross(&n) * (gap * self.dt);
+            let moved =
+                s.velocities[i] * self.dt - wall_step - s.spins[i].cross(&n) * (gap * self.dt);
             Self::add_tangential(
                 &self.tangential_wall,
                 xi,

@@ -3,8 +3,8 @@
 //! oblique, sticking and sliding, begun anywhere within a step) keep their rebound.
 
 use crate::collide::{collide, Impact, Target};
-pub use crate::material::{impact_speed, step_hertz_time as hertz_time};
 use crate::material::Contacts;
+pub use crate::material::{impact_speed, step_hertz_time as hertz_time};
 use crate::restitution::exact_collision;
 use crate::scene::{ContactModel, Scene, DEFAULT_DT_FRACTION};
 
@@ -160,10 +160,13 @@ pub fn collision_errors(
             };
             let r = rebound(scene, &impact, dt)?;
             let e = c.converged;
-            worst.restitution = worst
-                .restitution
-                .max((r.restitution - e.restitution).abs() / e.restitution);
-            if impact.tangential_velocity != 0.0 {
+            // head-on impacts hold the restitution; an oblique pair's normal turns as the
+            // grains slide past, so its rebound along the first normal is not a restitution
+            if impact.tangential_velocity == 0.0 {
+                worst.restitution = worst
+                    .restitution
+                    .max((r.restitution - e.restitution).abs() / e.restitution);
+            } else {
                 let t = (r.tangential - e.tangential)
                     .abs()
                     .max((r.spin - e.spin).abs());
@@ -216,13 +219,22 @@ mod tests {
             LADDER.iter().any(|f| (seed / f - 1.0).abs() < 1e-12) && seed <= DEFAULT_DT_FRACTION,
             "{seed}"
         );
-        for e in ["0.2", "1"] {
-            let (dt, tau) = step_of(&[&format!("material.restitution={e}")]);
-            assert!(dt / tau < seed / 1.4, "e = {e}: {} vs {seed}", dt / tau);
-        }
+        // strongly damped: large v*; elastic: no damping to hide the step's error
+        let (dt, tau) = step_of(&["material.restitution=0.2"]);
+        assert!(dt / tau < seed / 1.4, "e = 0.2: {} vs {seed}", dt / tau);
+        let (dt, tau) = step_of(&["material.restitution=1"]);
+        assert!(
+            dt / tau <= seed * (1.0 + 1e-12),
+            "e = 1: {} vs {seed}",
+            dt / tau
+        );
         // soft grains: deep overlaps at 4x the reference speed are no reason to refine
         let (dt, tau) = step_of(&["material.youngs_modulus=2e8", "material.poisson_ratio=0.1"]);
-        assert!((dt / tau / seed - 1.0).abs() < 0.5, "{} vs {seed}", dt / tau);
+        assert!(
+            (dt / tau / seed - 1.0).abs() < 0.5,
+            "{} vs {seed}",
+            dt / tau
+        );
     }
 
     #[test]

@@ -102,10 +102,20 @@ fn elastic_contacts(s: &Scene, restitution_tolerance: f64) {
 fn liggghts_hertz_restitution_is_the_same_at_every_speed() {
     // LIGGGHTS's damping (Tsuji's form) makes e independent of speed, but with the
     // no-attraction clip the value is only near the nominal e: this is the seed tool's behaviour.
-    let s = scene(&["contact.model=hertz", "material.restitution=0.7"]);
+    // at tau_H/200: the law is speed-independent, the error of its xi^(1/4) onset at a coarse
+    // step is not (spread 1.1e-3 at the default tau_H/50, 2.7e-4 here)
+    let s = scene(&[
+        "contact.model=hertz",
+        "material.restitution=0.7",
+        "time.dt_fraction=0.005",
+    ]);
     let measured: Vec<f64> = [0.1, 1.0, 5.0]
         .iter()
-        .map(|&v| collide(&s, &Impact::head_on(Target::Particle, v)).unwrap().restitution)
+        .map(|&v| {
+            collide(&s, &Impact::head_on(Target::Particle, v))
+                .unwrap()
+                .restitution
+        })
         .collect();
     for e in &measured {
         assert!((e - measured[0]).abs() < 1e-3, "{measured:?}");

@@ -44,17 +44,34 @@ fn oblique_impacts_converge_over_entry_phases_and_time_steps() {
         let model_key = format!("contact.model={model}");
         for target in [Target::Wall, Target::Particle] {
             // converged: a thousandth of a contact time
-            let fine = rebounds(&scene(&[&model_key, "time.dt_fraction=0.001"]), target, STICK, 2);
+            let fine = rebounds(
+                &scene(&[&model_key, "time.dt_fraction=0.001"]),
+                target,
+                STICK,
+                2,
+            );
             let (vt0, spin0) = fine[0];
             // at a hundredth the answer no longer depends on where in a step the contact began
-            let at_100 = rebounds(&scene(&[&model_key, "time.dt_fraction=0.01"]), target, STICK, 8);
+            let at_100 = rebounds(
+                &scene(&[&model_key, "time.dt_fraction=0.01"]),
+                target,
+                STICK,
+                8,
+            );
             // LIGGGHTS's law: a normal force that starts as xi^(1/4) x its rate
-            let limit = if model == "viscoelastic" { 0.002 } else { 0.005 };
+            let limit = if model == "viscoelastic" {
+                0.002
+            } else {
+                0.005
+            };
             for (what, s) in [
                 ("v_t'/v_t", spread(at_100.iter().map(|r| r.0))),
                 ("R w/v_t", spread(at_100.iter().map(|r| r.1))),
             ] {
-                assert!(s < limit, "{model} {target:?} tau_H/100: {what} spreads {s:.5}");
+                assert!(
+                    s < limit,
+                    "{model} {target:?} tau_H/100: {what} spreads {s:.5}"
+                );
             }
             // at the default step: the tangential rebound within 1% of the tangential speed,
             // and v_t'/v_t within 1% of itself
@@ -64,7 +81,10 @@ fn oblique_impacts_converge_over_entry_phases_and_time_steps() {
                     (vt - vt0).abs() < TANGENTIAL_TOLERANCE && (spin - spin0).abs() < TANGENTIAL_TOLERANCE,
                     "{model} {target:?} default: ({vt:.5}, {spin:.5}) vs converged ({vt0:.5}, {spin0:.5})"
                 );
-                assert!((vt / vt0 - 1.0).abs() < 0.01, "{model} {target:?}: {vt} vs {vt0}");
+                assert!(
+                    (vt / vt0 - 1.0).abs() < 0.01,
+                    "{model} {target:?}: {vt} vs {vt0}"
+                );
             }
         }
     }
@@ -76,22 +96,45 @@ fn a_sphere_sliding_on_a_wall_loses_exactly_mu_times_its_normal_impulse() {
     // LIGGGHTS's law lets its damping exceed the cap while a contact sticks, which it does for
     // an instant as it begins: 0.2% beyond Coulomb at mu = 0.3 when converged, and a first
     // step weighted by where it began adds more at coarse steps: hold it at a thousandth.
-    for (model, step) in [("viscoelastic", None), ("hertz", Some("time.dt_fraction=0.001"))] {
+    for (model, step) in [
+        ("viscoelastic", None),
+        ("hertz", Some("time.dt_fraction=0.001")),
+    ] {
         for mu in ["0.1", "0.3"] {
-            let mut keys = vec![format!("contact.model={model}"), format!("material.friction={mu}")];
+            let mut keys = vec![
+                format!("contact.model={model}"),
+                format!("material.friction={mu}"),
+            ];
             keys.extend(step.map(String::from));
             let s = Scene::seed_with(&keys).unwrap();
             let mu: f64 = mu.parse().unwrap();
             let vt = 2.0 * 3.5 * mu * 2.0 * V;
             for phase in [0.0, 0.3, 0.7] {
-                let c = collide(&s, &Impact { phase, ..Impact::oblique(Target::Wall, V, vt) }).unwrap();
+                let c = collide(
+                    &s,
+                    &Impact {
+                        phase,
+                        ..Impact::oblique(Target::Wall, V, vt)
+                    },
+                )
+                .unwrap();
                 // (LIGGGHTS's law sticks for the first few thousandths of a contact time)
-                assert!(c.sliding || step.is_some(), "{model} mu {mu}: did not slide throughout");
+                assert!(
+                    c.sliding || step.is_some(),
+                    "{model} mu {mu}: did not slide throughout"
+                );
                 let exact = mu * (1.0 + c.restitution) * V;
                 let dv = vt - c.tangential_velocity_after;
                 let r_dw = s.particles.radius * c.angular_velocity_after;
-                assert!((dv / exact - 1.0).abs() < 0.003, "{model} mu {mu}: {dv} vs {exact}");
-                assert!((r_dw / (2.5 * exact) - 1.0).abs() < 0.003, "{model} mu {mu}: {r_dw} vs {}", 2.5 * exact);
+                assert!(
+                    (dv / exact - 1.0).abs() < 0.003,
+                    "{model} mu {mu}: {dv} vs {exact}"
+                );
+                assert!(
+                    (r_dw / (2.5 * exact) - 1.0).abs() < 0.003,
+                    "{model} mu {mu}: {r_dw} vs {}",
+                    2.5 * exact
+                );
             }
         }
     }
@@ -114,7 +157,10 @@ fn two_spheres_sliding_past_each_other_exchange_mu_times_their_normal_impulse() 
         let mut sim = Simulation::with_state(
             &s,
             State {
-                positions: vec![Vec3::new(-r - gap / 2.0, 0.0, 0.0), Vec3::new(r + gap / 2.0, 0.0, 0.0)],
+                positions: vec![
+                    Vec3::new(-r - gap / 2.0, 0.0, 0.0),
+                    Vec3::new(r + gap / 2.0, 0.0, 0.0),
+                ],
                 velocities: vec![Vec3::new(V / 2.0, 0.5, 0.0), Vec3::new(-V / 2.0, -0.5, 0.0)],
                 angular_velocities: vec![],
             },
@@ -135,14 +181,21 @@ fn two_spheres_sliding_past_each_other_exchange_mu_times_their_normal_impulse() 
             }
         }
         let mu = s.material.friction;
-        assert!((tangential / (mu * normal) - 1.0).abs() < 0.003, "{model}: {tangential} vs {}", mu * normal);
+        assert!(
+            (tangential / (mu * normal) - 1.0).abs() < 0.003,
+            "{model}: {tangential} vs {}",
+            mu * normal
+        );
     }
 }
 
 /// LIGGGHTS 3.8.0's oblique impacts (`bench/liggghts/oblique.py`): (target, case, dt/tau_H) ->
 /// phase means of (restitution, v_t'/v_t, R w/v_t).
 fn liggghts(target: &str, case: &str, fraction: f64) -> (f64, f64, f64) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../bench/liggghts/results/oblique.csv");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../bench/liggghts/results/oblique.csv"
+    );
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -156,7 +209,12 @@ fn liggghts(target: &str, case: &str, fraction: f64) -> (f64, f64, f64) {
         })
         .collect();
     assert_eq!(rows.len(), 8, "{target} {case} {fraction}");
-    let mean = |name: &str| rows.iter().map(|r| r[col(name)].parse::<f64>().unwrap()).sum::<f64>() / 8.0;
+    let mean = |name: &str| {
+        rows.iter()
+            .map(|r| r[col(name)].parse::<f64>().unwrap())
+            .sum::<f64>()
+            / 8.0
+    };
     (mean("restitution"), mean("vt_ratio"), mean("spin_ratio"))
 }
 
@@ -176,13 +234,20 @@ fn hertz_agrees_with_liggghts_on_oblique_impacts() {
                 c.tangential_velocity_after / vt,
                 s.particles.radius * c.angular_velocity_after / vt,
             );
-            let theirs = (extrapolate(e1, e2), extrapolate(t1, t2), extrapolate(w1, w2));
+            let theirs = (
+                extrapolate(e1, e2),
+                extrapolate(t1, t2),
+                extrapolate(w1, w2),
+            );
             for (what, a, b) in [
                 ("restitution", ours.0, theirs.0),
                 ("v_t'/v_t", ours.1, theirs.1),
                 ("R w/v_t", ours.2, theirs.2),
             ] {
-                assert!((a / b - 1.0).abs() < 0.005, "{name} {case} {what}: gdamp {a:.5}, LIGGGHTS {b:.5}");
+                assert!(
+                    (a / b - 1.0).abs() < 0.005,
+                    "{name} {case} {what}: gdamp {a:.5}, LIGGGHTS {b:.5}"
+                );
             }
         }
     }
@@ -199,5 +264,9 @@ fn eta_counts_the_particles_of_the_state_not_the_scenes_count() {
     let sim = Simulation::with_state(&s, state).unwrap();
     let m = 2.0 * s.particle_mass();
     let e_max = 4.0 * m * (s.drive.amplitude * s.omega()).powi(2);
-    assert!((sim.constants().e_max / e_max - 1.0).abs() < 1e-12, "{} vs {e_max}", sim.constants().e_max);
+    assert!(
+        (sim.constants().e_max / e_max - 1.0).abs() < 1e-12,
+        "{} vs {e_max}",
+        sim.constants().e_max
+    );
 }
