@@ -2,6 +2,7 @@
 
 use gdamp_sim::collide::{collide, CollisionReport, Impact, Target};
 use gdamp_sim::scene::ContactModel;
+use gdamp_sim::Scene;
 
 use crate::scene_args::{CliResult, SceneArgs};
 
@@ -61,7 +62,7 @@ pub fn main(args: Args) -> CliResult {
         if args.json {
             println!("{}", serde_json::to_string_pretty(&r)?);
         } else {
-            print_report(&r, scene.material.restitution);
+            print_report(&r, &scene);
         }
         return Ok(());
     };
@@ -96,15 +97,14 @@ pub fn main(args: Args) -> CliResult {
     );
     println!("  restitution        {}", range(&|r| r.restitution));
     if impact.tangential_velocity != 0.0 {
-        let vt = impact.tangential_velocity;
         let radius = scene.particles.radius;
         println!(
             "  v_t'/v_t           {}",
-            range(&|r| r.tangential_velocity_after / vt)
+            range(&|r| r.rebound(radius).tangential)
         );
         println!(
             "  R w/v_t            {}",
-            range(&|r| radius * r.angular_velocity_after / vt)
+            range(&|r| r.rebound(radius).spin)
         );
         println!(
             "  tangential e       {}",
@@ -144,17 +144,17 @@ fn print_header(r: &CollisionReport) {
     );
 }
 
-fn print_report(r: &CollisionReport, restitution: f64) {
+fn print_report(r: &CollisionReport, scene: &Scene) {
+    let restitution = scene.material.restitution;
     print_header(r);
     println!(
         "  restitution        {:.6}  (model {:.6}, v* = {:.4})",
         r.restitution, r.restitution_model, r.v_star
     );
     if r.tangential_velocity != 0.0 {
-        let vt = r.tangential_velocity;
         println!(
             "  tangential         v_t'/v_t {:.6}, spin {:.4} rad/s, contact point e_t {:.6}{}",
-            r.tangential_velocity_after / vt,
+            r.rebound(scene.particles.radius).tangential,
             r.angular_velocity_after,
             r.tangential_restitution,
             if r.sliding { " (slid throughout)" } else { "" }

@@ -85,6 +85,38 @@ pub struct CollisionReport {
     pub phase: f64,
 }
 
+/// What a collision leaves behind, per unit of impact speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rebound {
+    pub restitution: f64,
+    /// Centre's (wall) or centres' relative (pair) tangential velocity after, over before
+    /// (1 head-on).
+    pub tangential: f64,
+    /// R w after over the tangential velocity before (the first particle's spin about n x t;
+    /// 0 head-on).
+    pub spin: f64,
+}
+
+impl CollisionReport {
+    /// The rebound per unit of impact speed; `radius` turns the spin into a rim speed.
+    pub fn rebound(&self, radius: f64) -> Rebound {
+        let vt = self.tangential_velocity;
+        let (tangential, spin) = if vt != 0.0 {
+            (
+                self.tangential_velocity_after / vt,
+                radius * self.angular_velocity_after / vt,
+            )
+        } else {
+            (1.0, 0.0)
+        };
+        Rebound {
+            restitution: self.restitution,
+            tangential,
+            spin,
+        }
+    }
+}
+
 #[derive(Debug)]
 pub enum CollideError {
     Scene(SceneError),

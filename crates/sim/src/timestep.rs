@@ -2,6 +2,7 @@
 //! of the Hertz time down, at which this scene's own collisions (head-on and, with friction,
 //! oblique, sticking and sliding, begun anywhere within a step) keep their rebound.
 
+pub use crate::collide::Rebound;
 use crate::collide::{collide, Impact, Target};
 use crate::material::Contacts;
 pub use crate::material::{impact_speed, step_hertz_time as hertz_time};
@@ -68,16 +69,6 @@ pub fn default_time_step(scene: &Scene, contacts: &Contacts) -> f64 {
         }
     }
     ladder[ladder.len() - 1] * tau
-}
-
-/// What a collision leaves behind, per unit of impact speed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rebound {
-    pub restitution: f64,
-    /// Centre's (wall) or centres' relative (pair) tangential velocity after, over before.
-    pub tangential: f64,
-    /// R w after over the tangential velocity before (the first particle's spin about n x t).
-    pub spin: f64,
 }
 
 /// One collision the default step must reproduce, and its converged rebound.
@@ -184,21 +175,7 @@ pub fn rebound(scene: &Scene, impact: &Impact, dt: f64) -> Option<Rebound> {
     s.time.dt_fraction = None;
     // soft grains overlap deeply at 4x the speed at any step: that is the material, not the step
     s.limits.max_overlap = s.limits.max_overlap.max(0.5);
-    let r = collide(&s, impact).ok()?;
-    let vt = impact.tangential_velocity;
-    Some(Rebound {
-        restitution: r.restitution,
-        tangential: if vt != 0.0 {
-            r.tangential_velocity_after / vt
-        } else {
-            1.0
-        },
-        spin: if vt != 0.0 {
-            scene.particles.radius * r.angular_velocity_after / vt
-        } else {
-            0.0
-        },
-    })
+    Some(collide(&s, impact).ok()?.rebound(scene.particles.radius))
 }
 
 #[cfg(test)]

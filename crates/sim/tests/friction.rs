@@ -1,7 +1,7 @@
 //! Oblique impacts: the tangential law converges in the time step and over where in a step a
 //! contact begins, slides exactly where Coulomb says, and agrees with LIGGGHTS 3.8.
 
-use gdamp_sim::collide::{collide, CollisionReport, Impact, Target};
+use gdamp_sim::collide::{collide, Impact, Target};
 use gdamp_sim::engine::State;
 use gdamp_sim::timestep::TANGENTIAL_TOLERANCE;
 use gdamp_sim::{Scene, Simulation, Vec3};
@@ -23,11 +23,8 @@ fn rebounds(s: &Scene, target: Target, vt: f64, phases: u32) -> Vec<(f64, f64)> 
                 phase: k as f64 / phases as f64,
                 ..Impact::oblique(target, V, vt)
             };
-            let c = collide(s, &impact).unwrap();
-            (
-                c.tangential_velocity_after / vt,
-                r * c.angular_velocity_after / vt,
-            )
+            let b = collide(s, &impact).unwrap().rebound(r);
+            (b.tangential, b.spin)
         })
         .collect()
 }
@@ -228,12 +225,10 @@ fn hertz_agrees_with_liggghts_on_oblique_impacts() {
             let (e1, t1, w1) = liggghts(name, case, 1e-3);
             let (e2, t2, w2) = liggghts(name, case, 1e-2);
             let extrapolate = |a: f64, b: f64| a + (a - b) / 9.0;
-            let c: CollisionReport = collide(&s, &Impact::oblique(target, V, vt)).unwrap();
-            let ours = (
-                c.restitution,
-                c.tangential_velocity_after / vt,
-                s.particles.radius * c.angular_velocity_after / vt,
-            );
+            let b = collide(&s, &Impact::oblique(target, V, vt))
+                .unwrap()
+                .rebound(s.particles.radius);
+            let ours = (b.restitution, b.tangential, b.spin);
             let theirs = (
                 extrapolate(e1, e2),
                 extrapolate(t1, t2),
