@@ -7,6 +7,7 @@ use gdamp_record::{messages as msg, LogWriter};
 use gdamp_sim::energy::{Accumulators, EnergySample};
 use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, Sampling, WallSample};
 use gdamp_sim::snapshot::Snapshot;
+use gdamp_sim::walls::Outline;
 use gdamp_sim::{Simulation, Vec3};
 
 /// Writes everything the engine reports to a log; flushes at every period end (after the
@@ -64,7 +65,7 @@ impl Observer for Recorder {
             position: s.position,
             velocity: s.velocity,
             force: xyz(&s.force).to_vec(),
-            face_force: s.face_force.iter().flat_map(xyz).collect(),
+            wall_force: s.wall_force.iter().flat_map(xyz).collect(),
             work: s.work,
             impulse: xyz(&s.impulse).to_vec(),
             contacts: s.contacts,
@@ -87,10 +88,12 @@ impl Observer for Recorder {
             velocities: pack(f.velocities),
             angular_velocities: pack(f.angular_velocities),
             radii: Vec::new(),
-            box_centre: xyz(&f.box_centre).to_vec(),
+            box_centre: xyz(&f.container_centre).to_vec(),
         };
+        // viewers draw the container from its outline
+        let Outline::Cuboid { size } = f.outline;
         self.writer
-            .write_frame(&frame, xyz(&f.box_size), xyz(&f.box_centre))?;
+            .write_frame(&frame, xyz(size), xyz(&f.container_centre))?;
         Ok(())
     }
 
@@ -198,7 +201,13 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.put_rows("reference_position", &s.reference);
     m.put_rows("pair_history", &s.pair_history);
     m.put_rows("wall_history", &s.wall_history);
-    m.put_rows("face_force", &s.face_force);
+    let wall_contacts: Vec<[u64; 2]> = s
+        .wall_contact_ids
+        .iter()
+        .map(|c| [c[0] as u64, c[1] as u64])
+        .collect();
+    m.put_uint_rows("wall_contact_ids", &wall_contacts);
+    m.put_rows("per_wall_force", &s.wall_force);
     m.put_rows("impulse", &[s.accumulators.impulse]);
     m.put_rows("wall_force", &[s.accumulators.wall_force]);
     m.put_rows("box_reference", &[s.box_reference]);
@@ -270,6 +279,18 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
     acc.wall_force = *rows3("wall_force")?
         .first()
         .ok_or("snapshot 'wall_force' is empty")?;
+    // logs written before walls had ids kept six histories per particle, one per box face
+    let before_wall_ids = || {
+        "snapshot has no wall contact ids: the log was written by a gdamp whose walls had no ids, \
+         so it cannot be resumed; rerun the scene"
+            .to_string()
+    };
+    let wall_contact_ids = m
+        .uint_rows::<2>("wall_contact_ids")
+        .ok_or_else(before_wall_ids)?
+        .iter()
+        .map(|c| [c[0] as u32, c[1] as u32])
+        .collect();
     let pairs = m
         .uint_rows::<2>("pairs")
         .ok_or("snapshot lacks 'pairs'")?
@@ -290,6 +311,7 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         reference: rows3("reference_position")?,
         pairs,
         pair_history: history("pair_history")?,
+        wall_contact_ids,
         wall_history: history("wall_history")?,
         accumulators: acc,
         list_builds: counter("list_builds")?,
@@ -297,7 +319,7 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         box_reference: *rows3("box_reference")?
             .first()
             .ok_or("snapshot 'box_reference' is empty")?,
-        face_force: rows3("face_force")?,
+        wall_force: rows3("per_wall_force").map_err(|_| before_wall_ids())?,
         contacts: counter("contacts")? as u32,
         wall_contacts: counter("wall_contacts")? as u32,
         max_overlap: scalar("max_overlap")?,
@@ -347,6 +369,10 @@ pub fn metadata(sim: &Simulation, resumed_from: Option<&str>) -> BTreeMap<String
     m.insert("particle_mass".into(), format!("{:e}", c.particle_mass));
     m.insert("total_mass".into(), format!("{:e}", s.total_mass()));
     m.insert("e_max".into(), format!("{:e}", c.e_max));
+    m.insert(
+        "walls".into(),
+        serde_json::to_string(&sim.walls()).expect("wall descriptions serialise"),
+    );
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())

@@ -57,8 +57,9 @@ pub fn main(args: Args) -> CliResult {
         TargetArg::Wall => Target::Wall,
     };
     let impact = Impact::oblique(target, args.velocity, args.tangential_velocity);
+    let dt = gdamp_sim::setup::time_step_of(&scene);
     let Some(phases) = args.phases else {
-        let r = collide(&scene, &impact)?;
+        let r = collide(&scene, &impact, dt)?;
         if args.json {
             println!("{}", serde_json::to_string_pretty(&r)?);
         } else {
@@ -77,6 +78,7 @@ pub fn main(args: Args) -> CliResult {
                     phase: k as f64 / phases as f64,
                     ..impact
                 },
+                dt,
             )
         })
         .collect::<Result<Vec<_>, _>>()?;

@@ -251,11 +251,15 @@ def main(argv):
         return [(t, m) for _, t, m in by_topic.get(topic, [])]
 
     last = info["last"]
+    # walls by id, as the metadata lists them (logs from before wall ids: the box's six faces)
+    walls_text = metadata.get("gdamp", {}).get("walls")
+    walls = len(json.loads(walls_text)) if walls_text is not None else 6
+    c.true("metadata walls: at least one", walls > 0)
     # /wall: vector sizes, time = log time, last values.
     wall = msgs("/wall")
     for t, w in wall:
-        if len(w.force) != 3 or len(w.face_force) != 18 or len(w.impulse) != 3:
-            c.true("/wall vector sizes", False, f"at {t} ns: force {len(w.force)}, face_force {len(w.face_force)}, impulse {len(w.impulse)}")
+        if len(w.force) != 3 or len(w.wall_force) != 3 * walls or len(w.impulse) != 3:
+            c.true("/wall vector sizes", False, f"at {t} ns: force {len(w.force)}, wall_force {len(w.wall_force)} for {walls} walls, impulse {len(w.impulse)}")
             break
         if round(w.time * 1e9) != t:
             c.true("/wall time = log time", False, f"time {w.time} s at log time {t} ns")

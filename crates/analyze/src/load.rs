@@ -134,6 +134,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     let params = RunParams::from_metadata(meta)
         .map_err(|e| Error::Scene(format!("{}: {e}", path.display())))?;
     let axis = params.scene.axis;
+    let walls = &params.walls;
 
     let mut wall = WallColumns::default();
     read_all(log.wall(..), &mut warnings, |w: WallSample| {
@@ -143,14 +144,22 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
         if wall.step.last().is_some_and(|&s| s >= w.step) {
             return; // keep steps strictly increasing (a repeated sample adds nothing)
         }
-        let face = |f: usize| w.face_force.get(3 * f + axis).copied().unwrap_or(0.0);
+        // the walls that push the granulate along +axis and along -axis
+        let side = |sign: f64| -> f64 {
+            walls
+                .iter()
+                .enumerate()
+                .filter(|(_, wall)| wall.normal[axis] * sign > 0.5)
+                .map(|(id, _)| w.wall_force.get(3 * id + axis).copied().unwrap_or(0.0))
+                .sum()
+        };
         wall.step.push(w.step);
         wall.time.push(w.time);
         wall.position.push(w.position);
         wall.velocity.push(w.velocity);
         wall.force.push([w.force[0], w.force[1], w.force[2]]);
-        wall.face_minus.push(face(2 * axis));
-        wall.face_plus.push(face(2 * axis + 1));
+        wall.face_minus.push(side(1.0));
+        wall.face_plus.push(side(-1.0));
         wall.work.push(w.work);
         wall.impulse.push(w.impulse[axis]);
         wall.contacts.push(w.contacts);

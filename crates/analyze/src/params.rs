@@ -180,6 +180,32 @@ pub struct RunParams {
     pub steps_per_period: f64,
     /// E_max as the engine wrote it in the metadata, J.
     pub e_max_logged: Option<f64>,
+    /// The container's walls, by wall id, as the log names them.
+    pub walls: Vec<LoggedWall>,
+}
+
+/// One wall of the run's container.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoggedWall {
+    pub name: String,
+    /// Unit normal into the container.
+    pub normal: [f64; 3],
+}
+
+/// The walls of logs written before walls had ids: the box's six faces, in this order.
+fn box_faces() -> Vec<LoggedWall> {
+    ["-x", "+x", "-y", "+y", "-z", "+z"]
+        .iter()
+        .enumerate()
+        .map(|(face, name)| {
+            let mut normal = [0.0; 3];
+            normal[face / 2] = if face % 2 == 0 { 1.0 } else { -1.0 };
+            LoggedWall {
+                name: name.to_string(),
+                normal,
+            }
+        })
+        .collect()
 }
 
 impl RunParams {
@@ -210,6 +236,12 @@ impl RunParams {
             dt: num("dt")?,
             steps_per_period: num("steps_per_period")?,
             e_max_logged: meta.get("e_max").and_then(|v| v.trim().parse().ok()),
+            walls: match meta.get("walls") {
+                Some(text) => serde_json::from_str(text).map_err(|e| {
+                    Error::Scene(format!("metadata 'walls' is not a list of walls: {e}"))
+                })?,
+                None => box_faces(),
+            },
         })
     }
 

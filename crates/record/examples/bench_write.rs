@@ -64,7 +64,7 @@ fn main() {
             position: rng.next(),
             velocity: rng.next(),
             force: vec![rng.next(), rng.next(), rng.next()],
-            face_force: (0..18).map(|_| rng.next()).collect(),
+            wall_force: (0..18).map(|_| rng.next()).collect(),
             work: k as f64 * 1e-6,
             impulse: vec![rng.next(), 0.0, 0.0],
             contacts: 12,

@@ -46,9 +46,10 @@ pub struct WallSample {
     /// Total force of the walls on the granulate, N (3 components).
     #[prost(double, repeated, tag = "5")]
     pub force: Vec<f64>,
-    /// Per face, 6 x 3 values, faces -x, +x, -y, +y, -z, +z.
+    /// Force of each wall, 3 values per wall in wall-id order (the log's `walls` metadata
+    /// names them). Logs written before walls had ids hold six: -x, +x, -y, +y, -z, +z.
     #[prost(double, repeated, tag = "6")]
-    pub face_force: Vec<f64>,
+    pub wall_force: Vec<f64>,
     /// Exact cumulative work of the walls on the granulate since t = 0, J.
     #[prost(double, tag = "7")]
     pub work: f64,

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::engine::{Simulation, State};
+use crate::engine::{Constants, Simulation, State};
 use crate::error::{SceneError, SimError};
 use crate::restitution::pade_3_6;
 use crate::scene::{ContactModel, Scene};
@@ -136,10 +136,11 @@ impl std::fmt::Display for CollideError {
 
 impl std::error::Error for CollideError {}
 
-/// Collides with the scene's material, contact model and time step. Geometry: normal n along x,
-/// tangent t along +y. A wall impact sends the particle at (-V, VT, 0) onto a wall at rest; a
-/// pair impact sends the first particle at (V, VT, 0)/2 and the second at minus that.
-pub fn collide(scene: &Scene, impact: &Impact) -> Result<CollisionReport, CollideError> {
+/// Collides with the scene's material and contact model at step `dt` (the scene's own is
+/// `gdamp_sim::setup::time_step_of`). Geometry: normal n along x, tangent t along +y. A wall
+/// impact sends the particle at (-V, VT, 0) onto a wall at rest; a pair impact sends the first
+/// particle at (V, VT, 0)/2 and the second at minus that.
+pub fn collide(scene: &Scene, impact: &Impact, dt: f64) -> Result<CollisionReport, CollideError> {
     let Impact {
         target,
         velocity,
@@ -161,17 +162,21 @@ pub fn collide(scene: &Scene, impact: &Impact) -> Result<CollisionReport, Collid
             "entry phase {phase}: give a fraction of a step in [0, 1)"
         )));
     }
-    let constants = Simulation::constants_of(scene);
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(CollideError::NoEnd(format!(
+            "time step {dt}: give a positive number of seconds"
+        )));
+    }
+    let constants = Constants::of(scene, dt);
     let r = scene.particles.radius;
     // a box at rest, large enough that only the intended contact happens; same A and dt as the scene
     let mut s = scene.clone();
     s.drive.amplitude = 0.0;
     s.contact.reference_velocity = Some(constants.contacts.reference_velocity);
-    s.time.dt = Some(constants.dt);
+    s.time.dt = Some(dt);
     s.time.dt_fraction = None;
     s.time.gravity = [0.0; 3];
     s.limits.check_every = u64::MAX;
-    let dt = constants.dt;
     let pair = match target {
         Target::Particle => constants.contacts.particle,
         Target::Wall => constants.contacts.wall,
@@ -202,7 +207,7 @@ pub fn collide(scene: &Scene, impact: &Impact) -> Result<CollisionReport, Collid
             angular_velocities: vec![],
         },
     };
-    let mut sim = Simulation::with_state(&s, state).map_err(CollideError::Scene)?;
+    let mut sim = Simulation::start(&s, dt, state).map_err(CollideError::Scene)?;
     let overlap = |sim: &Simulation| match target {
         Target::Particle => 2.0 * r - (sim.positions()[1] - sim.positions()[0]).norm(),
         Target::Wall => r - (sim.positions()[0][0] - wall_x),

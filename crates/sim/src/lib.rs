@@ -14,8 +14,10 @@ pub mod neighbor;
 pub mod observer;
 pub mod restitution;
 pub mod scene;
+pub mod setup;
 pub mod snapshot;
 pub mod timestep;
+pub mod walls;
 
 pub use engine::Simulation;
 pub use error::{SceneError, SimError};

@@ -2,6 +2,7 @@
 
 use crate::energy::EnergySample;
 use crate::snapshot::Snapshot;
+use crate::walls::Outline;
 use crate::Vec3;
 
 pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
@@ -17,7 +18,7 @@ pub struct Sampling {
 }
 
 /// The walls' side of the contact at one step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct WallSample {
     pub time: f64,
     pub step: u64,
@@ -26,8 +27,8 @@ pub struct WallSample {
     pub velocity: f64,
     /// Force of all walls on the granulate, N.
     pub force: Vec3,
-    /// Per face (-x, +x, -y, +y, -z, +z).
-    pub face_force: [Vec3; 6],
+    /// Force of each wall on the granulate, by wall id, N.
+    pub wall_force: Vec<Vec3>,
     /// Exact cumulative work and impulse of the walls on the granulate since t = 0.
     pub work: f64,
     pub impulse: Vec3,
@@ -43,9 +44,9 @@ pub struct Frame<'a> {
     pub positions: &'a [Vec3],
     pub velocities: &'a [Vec3],
     pub angular_velocities: &'a [Vec3],
-    /// World position of the box centre and the box's inner size.
-    pub box_centre: Vec3,
-    pub box_size: Vec3,
+    /// World position of the container's origin, and what its walls look like.
+    pub container_centre: Vec3,
+    pub outline: &'a Outline,
 }
 
 /// One drive period, boundaries in whole steps.

@@ -24,7 +24,9 @@ pub struct Snapshot {
     pub pairs: Vec<[u32; 2]>,
     /// Tangential history per pair: spring xyz, stored energy, excess over the Coulomb cap.
     pub pair_history: Vec<[f64; 5]>,
-    /// Tangential history per particle and face (6 per particle; empty without friction).
+    /// Live particle-wall contacts as (particle, wall id), sorted, and the tangential history
+    /// of each (empty without friction).
+    pub wall_contact_ids: Vec<[u32; 2]>,
     pub wall_history: Vec<[f64; 5]>,
     pub accumulators: Accumulators,
     pub list_builds: u64,
@@ -32,8 +34,9 @@ pub struct Snapshot {
     pub displacement_bound: f64,
     /// Box centre at the last list build.
     pub box_reference: [f64; 3],
-    /// Wall-side results of the snapshot's step (per face force, contact counts, largest overlap since the last energy sample).
-    pub face_force: Vec<[f64; 3]>,
+    /// Wall-side results of the snapshot's step (force per wall id, contact counts, largest
+    /// overlap since the last energy sample).
+    pub wall_force: Vec<[f64; 3]>,
     pub contacts: u32,
     pub wall_contacts: u32,
     pub max_overlap: f64,

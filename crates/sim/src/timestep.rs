@@ -171,11 +171,13 @@ pub fn collision_errors(
 /// The rebound of one collision at step `dt`.
 pub fn rebound(scene: &Scene, impact: &Impact, dt: f64) -> Option<Rebound> {
     let mut s = scene.clone();
-    s.time.dt = Some(dt);
-    s.time.dt_fraction = None;
     // soft grains overlap deeply at 4x the speed at any step: that is the material, not the step
     s.limits.max_overlap = s.limits.max_overlap.max(0.5);
-    Some(collide(&s, impact).ok()?.rebound(scene.particles.radius))
+    Some(
+        collide(&s, impact, dt)
+            .ok()?
+            .rebound(scene.particles.radius),
+    )
 }
 
 #[cfg(test)]

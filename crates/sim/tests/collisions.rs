@@ -2,6 +2,7 @@
 
 use gdamp_sim::collide::{collide, Impact, Target};
 use gdamp_sim::restitution::{exact_collision, HERTZ_TIME};
+use gdamp_sim::setup::time_step_of;
 use gdamp_sim::Scene;
 
 fn scene(extra: &[&str]) -> Scene {
@@ -26,7 +27,7 @@ fn restitution_matches_exact_solution_particle_and_wall() {
     for target in [Target::Particle, Target::Wall] {
         for &(e, v) in CASES {
             let s = scene(&[&format!("material.restitution={e}")]);
-            let r = collide(&s, &Impact::head_on(target, v)).unwrap();
+            let r = collide(&s, &Impact::head_on(target, v), time_step_of(&s)).unwrap();
             let exact = exact_collision(r.v_star).restitution;
             covered = (covered.0.min(r.v_star), covered.1.max(r.v_star));
             let err = (r.restitution - exact).abs() / exact;
@@ -57,7 +58,7 @@ fn scene_restitution_holds_at_reference_speed_for_both_contact_kinds() {
     let s = scene(&[]);
     let v_ref = s.reference_velocity();
     for target in [Target::Particle, Target::Wall] {
-        let r = collide(&s, &Impact::head_on(target, v_ref)).unwrap();
+        let r = collide(&s, &Impact::head_on(target, v_ref), time_step_of(&s)).unwrap();
         assert!(
             (r.restitution - 0.9).abs() < 0.9 * 0.005,
             "{target:?}: {}",
@@ -81,7 +82,7 @@ fn elastic_contact_lasts_the_hertz_time() {
 fn elastic_contacts(s: &Scene, restitution_tolerance: f64) {
     for target in [Target::Particle, Target::Wall] {
         for v in [0.1, 0.82, 3.0] {
-            let r = collide(s, &Impact::head_on(target, v)).unwrap();
+            let r = collide(s, &Impact::head_on(target, v), time_step_of(s)).unwrap();
             assert!(
                 (r.contact_time / r.hertz_time - 1.0).abs() < 0.01,
                 "{target:?} v={v}: {} vs {}",
@@ -112,7 +113,7 @@ fn liggghts_hertz_restitution_is_the_same_at_every_speed() {
     let measured: Vec<f64> = [0.1, 1.0, 5.0]
         .iter()
         .map(|&v| {
-            collide(&s, &Impact::head_on(Target::Particle, v))
+            collide(&s, &Impact::head_on(Target::Particle, v), time_step_of(&s))
                 .unwrap()
                 .restitution
         })

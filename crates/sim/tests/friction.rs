@@ -3,6 +3,7 @@
 
 use gdamp_sim::collide::{collide, Impact, Target};
 use gdamp_sim::engine::State;
+use gdamp_sim::setup::time_step_of;
 use gdamp_sim::timestep::TANGENTIAL_TOLERANCE;
 use gdamp_sim::{Scene, Simulation, Vec3};
 
@@ -23,7 +24,7 @@ fn rebounds(s: &Scene, target: Target, vt: f64, phases: u32) -> Vec<(f64, f64)> 
                 phase: k as f64 / phases as f64,
                 ..Impact::oblique(target, V, vt)
             };
-            let b = collide(s, &impact).unwrap().rebound(r);
+            let b = collide(s, &impact, time_step_of(s)).unwrap().rebound(r);
             (b.tangential, b.spin)
         })
         .collect()
@@ -113,6 +114,7 @@ fn a_sphere_sliding_on_a_wall_loses_exactly_mu_times_its_normal_impulse() {
                         phase,
                         ..Impact::oblique(Target::Wall, V, vt)
                     },
+                    time_step_of(&s),
                 )
                 .unwrap();
                 // (LIGGGHTS's law sticks for the first few thousandths of a contact time)
@@ -143,7 +145,12 @@ fn two_spheres_sliding_past_each_other_exchange_mu_times_their_normal_impulse() 
     // formula holds in the contact frame, not along the initial axes: sum the impulses there.
     for model in ["viscoelastic", "hertz"] {
         let mut s = scene(&[&format!("contact.model={model}")]);
-        let report = collide(&s, &Impact::oblique(Target::Particle, V, 1.0)).unwrap();
+        let report = collide(
+            &s,
+            &Impact::oblique(Target::Particle, V, 1.0),
+            time_step_of(&s),
+        )
+        .unwrap();
         assert!(report.sliding, "{model}");
         let (r, dt) = (s.particles.radius, Simulation::constants_of(&s).dt);
         s.drive.amplitude = 0.0;
@@ -225,7 +232,7 @@ fn hertz_agrees_with_liggghts_on_oblique_impacts() {
             let (e1, t1, w1) = liggghts(name, case, 1e-3);
             let (e2, t2, w2) = liggghts(name, case, 1e-2);
             let extrapolate = |a: f64, b: f64| a + (a - b) / 9.0;
-            let b = collide(&s, &Impact::oblique(target, V, vt))
+            let b = collide(&s, &Impact::oblique(target, V, vt), time_step_of(&s))
                 .unwrap()
                 .rebound(s.particles.radius);
             let ours = (b.restitution, b.tangential, b.spin);

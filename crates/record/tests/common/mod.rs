@@ -144,18 +144,18 @@ pub fn write_demo(path: &Path, demo: Demo, options: WriterOptions) -> (Written, 
         let centre = [BOX[0] / 2.0 + x, BOX[1] / 2.0, BOX[2] / 2.0];
         if step.is_multiple_of(wall_every) {
             let f = [-0.3 * x.signum(), 0.01 * rng.next(), -0.01 * rng.next()];
-            let mut face_force = vec![0.0; 18];
-            face_force[0] = f[0].max(0.0);
-            face_force[3] = f[0].min(0.0);
-            face_force[7] = f[1];
-            face_force[14] = f[2];
+            let mut wall_force = vec![0.0; 18];
+            wall_force[0] = f[0].max(0.0);
+            wall_force[3] = f[0].min(0.0);
+            wall_force[7] = f[1];
+            wall_force[14] = f[2];
             let sample = WallSample {
                 time: t,
                 step,
                 position: x,
                 velocity: v,
                 force: f.to_vec(),
-                face_force,
+                wall_force,
                 work: work_at(t),
                 impulse: vec![1e-3 * t, 1e-5 * t, 0.0],
                 contacts: (rng.next() * 30.0) as u32,

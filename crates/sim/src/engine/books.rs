@@ -1,0 +1,156 @@
+//! Bookkeeping: the exact work of the dissipative forces and of the walls, and the energy the
+//! granulate holds, so that the balance closes and eta is measured, not inferred.
+
+use super::contact::{Dissipative, WALL};
+use super::Engine;
+use crate::contact::{NormalLaw, TangentialLaw};
+use crate::energy::{Accumulators, EnergySample};
+use crate::walls::Walls;
+use crate::Vec3;
+
+/// What the books hold besides the particles.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Books {
+    pub acc: Accumulators,
+    /// This evaluation's contacts and the dissipative forces they put on body i.
+    pub active: Vec<Dissipative>,
+    /// This evaluation's force of each wall on the granulate, by wall id.
+    pub wall_force: Vec<Vec3>,
+    pub contacts: u32,
+    pub wall_contacts: u32,
+    /// Contacts whose Coulomb cap held at the last evaluation.
+    pub sliding_contacts: u32,
+    /// Largest overlap since the last energy sample.
+    pub max_overlap: f64,
+}
+
+impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
+    /// Books the step just taken: the walls' work and impulse over their exact displacement,
+    /// and the dissipative forces' work.
+    pub(super) fn book_step(&mut self, wall_force: &Vec3) {
+        let dt = self.constants.dt;
+        self.books.acc.advance_wall(dt, wall_force, &self.motion.step);
+        self.book_dissipation(false);
+    }
+
+    /// Books the work of this step's dissipative forces over the half steps either side of it.
+    /// At `first` there is no half step before.
+    pub(super) fn book_dissipation(&mut self, first: bool) {
+        let dt = self.constants.dt;
+        let p = &self.particles;
+        let (kick, spin) = (0.5 * dt / p.mass, 0.5 * dt / p.inertia);
+        let (wall_before, wall_after) = (self.motion.step, self.motion.next_step);
+        let (v, f, w, tq) = (&p.velocities, &p.forces, &p.spins, &p.torques);
+        // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2
+        // away; the stored velocities are the half step before (v_n = v + F dt/2m)
+        let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
+            let i = c.i as usize;
+            let vi = v[i] + f[i] * ((sign + 1.0) * kick);
+            if c.j == WALL {
+                if T::ENABLED {
+                    vi - (w[i] + tq[i] * ((sign + 1.0) * spin)).cross(&c.n) * c.arm
+                } else {
+                    vi
+                }
+            } else {
+                let j = c.j as usize;
+                let vj = v[j] + f[j] * ((sign + 1.0) * kick);
+                if T::ENABLED {
+                    let spins = w[i] + w[j] + (tq[i] + tq[j]) * ((sign + 1.0) * spin);
+                    vi - vj - spins.cross(&c.n) * c.arm
+                } else {
+                    vi - vj
+                }
+            }
+        };
+        let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
+        for c in &self.books.active {
+            let mut dr_before = contact_velocity(c, -1.0) * dt;
+            let mut dr_after = contact_velocity(c, 1.0) * dt;
+            if c.j == WALL {
+                dr_before -= wall_before;
+                dr_after -= wall_after;
+            }
+            let class = if c.sliding { 2 } else { 1 };
+            before[0] -= 0.5 * c.normal * c.n.dot(&dr_before);
+            after[0] -= 0.5 * c.normal * c.n.dot(&dr_after);
+            if T::ENABLED {
+                before[class] -= 0.5 * c.tangential.dot(&dr_before);
+                after[class] -= 0.5 * c.tangential.dot(&dr_after);
+            }
+        }
+        let acc = &mut self.books.acc;
+        if !first {
+            acc.dissipated_normal += acc.pending_normal + before[0];
+            acc.dissipated_tangential += acc.pending_tangential + before[1];
+            acc.dissipated_sliding += acc.pending_sliding + before[2];
+        }
+        acc.pending_normal = after[0];
+        acc.pending_tangential = after[1];
+        acc.pending_sliding = after[2];
+    }
+
+    pub(super) fn energy(&self) -> EnergySample {
+        let p = &self.particles;
+        let r = p.radius;
+        let dt = self.constants.dt;
+        let kt: f64 = p
+            .full_velocities(dt)
+            .iter()
+            .map(|v| v.norm_squared())
+            .sum::<f64>()
+            * 0.5
+            * p.mass;
+        let kr: f64 = p
+            .full_spins(dt)
+            .iter()
+            .map(|w| w.norm_squared())
+            .sum::<f64>()
+            * 0.5
+            * p.inertia;
+        let correction = -dt * dt / 8.0
+            * (p.forces.iter().map(|f| f.norm_squared()).sum::<f64>() / p.mass
+                + p.torques.iter().map(|t| t.norm_squared()).sum::<f64>() / p.inertia);
+        let mut elastic_normal = 0.0;
+        for &[i, j] in &self.lists.pairs.pairs {
+            let xi = 2.0 * r - (p.positions[i as usize] - p.positions[j as usize]).norm();
+            if xi > 0.0 {
+                elastic_normal += self.normal_pair.energy(xi);
+            }
+        }
+        let t = self.time();
+        let centre = self.motion.centre;
+        for x in &p.positions {
+            self.walls.within(&(x - centre), r, |touch| {
+                elastic_normal += self.normal_wall.energy(r - touch.gap);
+            });
+        }
+        let elastic_tangential: f64 = self
+            .lists
+            .pairs
+            .history
+            .iter()
+            .chain(self.wall_contacts.history.iter())
+            .map(|h| h.energy)
+            .sum();
+        let potential_gravity = -p.mass * p.positions.iter().map(|x| p.gravity.dot(x)).sum::<f64>();
+        EnergySample {
+            time: t,
+            step: self.step,
+            kinetic_translational: kt,
+            kinetic_rotational: kr,
+            kinetic_verlet_correction: correction,
+            elastic_normal,
+            elastic_tangential,
+            potential_gravity,
+            dissipated_normal: self.books.acc.dissipated_normal,
+            dissipated_tangential: self.books.acc.dissipated_tangential,
+            dissipated_sliding: self.books.acc.dissipated_sliding,
+            wall_work: self.books.acc.wall_work,
+            initial_energy: self.books.acc.initial_energy,
+            contacts: self.books.contacts,
+            wall_contacts: self.books.wall_contacts,
+            max_overlap: self.books.max_overlap,
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! The pair stage: every listed pair's contact force, serially or, for large scenes, in
+//! fixed-size chunks on the thread pool.
+
+use super::contact::{Dissipative, Kernel, Tally};
+use super::state::{Accumulation, Kinematics};
+use crate::contact::{NormalLaw, TangentialLaw};
+use crate::neighbor::PairList;
+use crate::Vec3;
+
+/// Pairs per parallel work item: fixed, so partial sums are always formed the same way.
+const PAIR_CHUNK: usize = 4096;
+
+/// Adds every listed pair's contact force to `acc` and its record to `active`.
+pub(crate) fn pair_forces<N: NormalLaw, T: TangentialLaw>(
+    kernel: &Kernel<N, T>,
+    list: &mut PairList,
+    s: &Kinematics,
+    acc: &mut Accumulation,
+    active: &mut Vec<Dissipative>,
+    tally: &mut Tally,
+) {
+    for (k, &[i, j]) in list.pairs.iter().enumerate() {
+        let (history, live) = (&mut list.history[k], &mut list.live[k]);
+        if let Some(c) = kernel.pair(i, j, s, history, live, tally) {
+            let (iu, ju) = (i as usize, j as usize);
+            acc.forces[iu] += c.force;
+            acc.forces[ju] -= c.force;
+            if T::ENABLED {
+                acc.torques[iu] += c.torque;
+                acc.torques[ju] += c.torque;
+            }
+            acc.mark(iu);
+            acc.mark(ju);
+            active.push(c.contact);
+        }
+    }
+}
+
+/// The pair stage for large scenes: fixed-size chunks of pairs in parallel, each writing its
+/// own force slots (`slots`) and tally, then every particle gathers its pairs in pair order.
+/// The chunking does not depend on the thread count, so neither do the results. With
+/// `sparse`, only touched particles are written (their accumulators start at zero); otherwise
+/// every accumulator is set to `weight` plus its pair forces.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
+    kernel: &Kernel<N, T>,
+    list: &mut PairList,
+    slots: &mut Vec<(Vec3, Vec3)>,
+    s: &Kinematics,
+    acc: &mut Accumulation,
+    active: &mut Vec<Dissipative>,
+    tally: &mut Tally,
+    sparse: bool,
+    weight: Vec3,
+) {
+    use rayon::prelude::*;
+    let pairs = &list.pairs;
+    slots.resize(pairs.len(), (Vec3::zeros(), Vec3::zeros()));
+    let chunks: Vec<(Tally, Vec<Dissipative>)> = pairs
+        .par_chunks(PAIR_CHUNK)
+        .zip(list.history.par_chunks_mut(PAIR_CHUNK))
+        .zip(list.live.par_chunks_mut(PAIR_CHUNK))
+        .zip(slots.par_chunks_mut(PAIR_CHUNK))
+        .map(|(((pairs, history), live), slots)| {
+            let mut part = Tally::default();
+            let mut active = Vec::new();
+            for (m, &[i, j]) in pairs.iter().enumerate() {
+                slots[m] = match kernel.pair(i, j, s, &mut history[m], &mut live[m], &mut part) {
+                    Some(c) => {
+                        active.push(c.contact);
+                        (c.force, c.torque)
+                    }
+                    None => (Vec3::zeros(), Vec3::zeros()),
+                };
+            }
+            (part, active)
+        })
+        .collect();
+    for (part, chunk_active) in chunks {
+        tally.absorb(&part);
+        active.extend(chunk_active);
+    }
+    let (start, incident, slots) = (&list.incident_start, &list.incident, &*slots);
+    // the sum of particle i's pair forces and torques, in pair order
+    let gather = |i: usize| {
+        let (mut f, mut t) = (Vec3::zeros(), Vec3::zeros());
+        for &e in &incident[start[i] as usize..start[i + 1] as usize] {
+            let (force, torque) = slots[(e >> 1) as usize];
+            if e & 1 == 0 {
+                f += force;
+            } else {
+                f -= force;
+            }
+            if T::ENABLED {
+                t += torque;
+            }
+        }
+        (f, t)
+    };
+    if sparse {
+        for c in active.iter() {
+            acc.mark(c.i as usize);
+            acc.mark(c.j as usize);
+        }
+        let sums: Vec<(Vec3, Vec3)> = acc
+            .touched
+            .par_iter()
+            .map(|&i| gather(i as usize))
+            .collect();
+        for (k, (f, t)) in sums.into_iter().enumerate() {
+            let i = acc.touched[k] as usize;
+            acc.forces[i] += f;
+            acc.torques[i] += t;
+        }
+    } else {
+        acc.forces
+            .par_iter_mut()
+            .zip(acc.torques.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (f, t))| {
+                let (pf, pt) = gather(i);
+                *f = weight + pf;
+                *t = pt;
+            });
+    }
+}
