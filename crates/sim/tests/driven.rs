@@ -317,3 +317,51 @@ fn kicking_only_touched_grains_matches_kicking_all() {
     }
     assert_eq!(sparse.accumulators.wall_work, dense.accumulators.wall_work);
 }
+
+#[test]
+fn at_the_default_step_no_contact_is_missed_at_any_step() {
+    // the lists are rebuilt on displacements relative to the container and the wall stage
+    // visits only particles within r + skin/2 of a wall: check every step of a formed run
+    let s = Scene::default();
+    let mut sim = Simulation::new(&s).unwrap();
+    let steps_per_period = sim.constants().steps_per_period;
+    sim.steps(steps_per_period as u64).unwrap();
+    let (r, half) = (s.particles.radius, 0.5 * s.container.size[0]);
+    let (mut wall_seen, mut pair_seen) = (0, 0);
+    for k in 0..(0.25 * steps_per_period) as u64 {
+        sim.step().unwrap();
+        let box_x = s.drive.amplitude * (s.omega() * sim.time()).sin();
+        let brute = sim
+            .positions()
+            .iter()
+            .map(|p| {
+                let rel = [p[0] - box_x, p[1], p[2]];
+                rel.iter()
+                    .map(|x| (x + half < r) as u32 + (half - x < r) as u32)
+                    .sum::<u32>()
+            })
+            .sum::<u32>();
+        assert_eq!(
+            sim.energy().wall_contacts,
+            brute,
+            "at step {}",
+            sim.step_index()
+        );
+        wall_seen += brute;
+        if k % 16 == 0 {
+            let listed = sim.neighbour_pairs();
+            for p in brute_force_pairs(sim.positions(), 2.0 * r) {
+                assert!(
+                    listed.binary_search(&p).is_ok(),
+                    "{p:?} unlisted at step {}",
+                    sim.step_index()
+                );
+                pair_seen += 1;
+            }
+        }
+    }
+    assert!(
+        wall_seen > 100 && pair_seen > 100,
+        "{wall_seen} wall and {pair_seen} pair contacts checked"
+    );
+}

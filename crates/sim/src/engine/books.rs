@@ -29,7 +29,9 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     /// and the dissipative forces' work.
     pub(super) fn book_step(&mut self, wall_force: &Vec3) {
         let dt = self.constants.dt;
-        self.books.acc.advance_wall(dt, wall_force, &self.motion.step);
+        self.books
+            .acc
+            .advance_wall(dt, wall_force, &self.motion.step);
         self.book_dissipation(false);
     }
 

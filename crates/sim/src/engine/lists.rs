@@ -9,8 +9,8 @@ use crate::Vec3;
 
 pub(crate) struct Lists {
     pub pairs: PairList,
-    /// Particles within a radius plus a skin of a wall when the lists were built: the wall
-    /// stage's work list, ascending.
+    /// Particles within a radius plus half a skin of a wall when the lists were built: the
+    /// wall stage's work list, ascending.
     pub near_wall: Vec<u32>,
     /// Container origin when the lists were built.
     pub box_reference: Vec3,
@@ -28,40 +28,39 @@ impl Lists {
         }
     }
 
-    /// Rebuilds the lists once some particle, or the container, may have moved half the skin
-    /// since they were built: a speed bound (|v| <= sqrt(3) max |v_k|, `top_component` over the
-    /// step `dt` just taken) says when to measure, the measurement decides. Particles then never
-    /// move more than a skin relative to the container. Returns whether it measured.
+    /// Rebuilds the lists once some particle may have moved half the skin relative to the
+    /// container since they were built: pairs then changed distance by at most a skin, and
+    /// particle-wall gaps by at most half of one. A speed bound says when to measure
+    /// (|v - v_box| <= sqrt(3) (max |v_k| + max |v_box,k|), `top_component` and `box_velocity`
+    /// over the step `dt` just taken), the measurement decides. Returns whether it measured.
     pub fn update<W: Walls>(
         &mut self,
         p: &Particles,
         walls: &W,
         centre: Vec3,
+        box_velocity: Vec3,
         top_component: f64,
         dt: f64,
     ) -> bool {
-        self.displacement_bound += 3f64.sqrt() * top_component * dt;
+        self.displacement_bound += 3f64.sqrt() * (top_component + box_velocity.amax()) * dt;
         let half_skin = 0.5 * self.pairs.skin;
-        if (centre - self.box_reference).norm() > half_skin {
-            self.rebuild(p, walls, centre);
-            true
-        } else if self.displacement_bound > half_skin {
-            let moved = p
-                .positions
-                .iter()
-                .zip(&self.pairs.reference)
-                .map(|(x, r)| (x - r).norm_squared())
-                .fold(0.0, f64::max)
-                .sqrt();
-            if moved > half_skin || self.pairs.reference.len() != p.len() {
-                self.rebuild(p, walls, centre);
-            } else {
-                self.displacement_bound = moved;
-            }
-            true
-        } else {
-            false
+        if self.displacement_bound <= half_skin {
+            return false;
         }
+        let shift = centre - self.box_reference;
+        let moved = p
+            .positions
+            .iter()
+            .zip(&self.pairs.reference)
+            .map(|(x, r)| (x - r - shift).norm_squared())
+            .fold(0.0, f64::max)
+            .sqrt();
+        if moved > half_skin || self.pairs.reference.len() != p.len() {
+            self.rebuild(p, walls, centre);
+        } else {
+            self.displacement_bound = moved;
+        }
+        true
     }
 
     /// Rebuilds both lists with the container's origin at `centre`.
@@ -76,9 +75,10 @@ impl Lists {
         self.find_near_wall(p.radius, walls);
     }
 
-    /// The particles within a radius plus a skin of a wall at the last build.
+    /// The particles within a radius plus half a skin of a wall at the last build: no other
+    /// can reach a wall before the next (see `update`).
     pub fn find_near_wall<W: Walls>(&mut self, radius: f64, walls: &W) {
-        let reach = radius + self.pairs.skin;
+        let reach = radius + 0.5 * self.pairs.skin;
         let centre = self.box_reference;
         self.near_wall.clear();
         for (i, x) in self.pairs.reference.iter().enumerate() {

@@ -134,6 +134,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             &self.particles,
             &self.walls,
             self.motion.centre,
+            self.motion.velocity,
             top_component,
             dt,
         ) {
