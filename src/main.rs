@@ -42,7 +42,27 @@ enum Command {
     Converge(cmd::converge::Args),
 }
 
+/// A reader that stops early (`gdamp scene | head`) closes stdout; `println!` then fails. That
+/// is the reader's choice, not an error: end quietly, as `ripgrep` does, instead of a panic
+/// message. Other panics keep the default report.
+fn end_quietly_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
+}
+
 fn main() {
+    end_quietly_on_closed_stdout();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => cmd::run::main(a),
