@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::io::Write as _;
 
-use gdamp_record::{messages as msg, LogWriter};
+use gdamp_record::{messages as msg, BoxShape, LogWriter};
 use gdamp_sim::energy::{Accumulators, EnergySample};
 use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, Sampling, WallSample};
 use gdamp_sim::snapshot::Snapshot;
@@ -69,6 +69,9 @@ impl Observer for Recorder {
             work: s.work,
             impulse: xyz(&s.impulse).to_vec(),
             contacts: s.contacts,
+            wall_work: s.wall_work.clone(),
+            wall_impulse: s.wall_impulse.iter().flat_map(xyz).collect(),
+            wall_contacts: s.wall_contacts.clone(),
         })?;
         Ok(())
     }
@@ -91,9 +94,16 @@ impl Observer for Recorder {
             box_centre: xyz(&f.container_centre).to_vec(),
         };
         // viewers draw the container from its outline
-        let Outline::Cuboid { size } = f.outline;
+        let Outline::Cuboids(cuboids) = f.outline;
+        let boxes: Vec<BoxShape> = cuboids
+            .iter()
+            .map(|c| BoxShape {
+                centre: xyz(&c.centre),
+                size: xyz(&c.size),
+            })
+            .collect();
         self.writer
-            .write_frame(&frame, xyz(size), xyz(&f.container_centre))?;
+            .write_frame(&frame, &boxes, xyz(&f.container_centre))?;
         Ok(())
     }
 
@@ -208,6 +218,13 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
         .collect();
     m.put_uint_rows("wall_contact_ids", &wall_contacts);
     m.put_rows("per_wall_force", &s.wall_force);
+    let work_impulse: Vec<[f64; 4]> = s
+        .wall_work
+        .iter()
+        .zip(&s.wall_impulse)
+        .map(|(w, j)| [*w, j[0], j[1], j[2]])
+        .collect();
+    m.put_rows("per_wall_work_impulse", &work_impulse);
     m.put_rows("impulse", &[s.accumulators.impulse]);
     m.put_rows("wall_force", &[s.accumulators.wall_force]);
     m.put_rows("box_reference", &[s.box_reference]);
@@ -285,6 +302,9 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
          so it cannot be resumed; rerun the scene"
             .to_string()
     };
+    let work_impulse = m
+        .rows::<4>("per_wall_work_impulse")
+        .ok_or_else(before_wall_ids)?;
     let wall_contact_ids = m
         .uint_rows::<2>("wall_contact_ids")
         .ok_or_else(before_wall_ids)?
@@ -320,6 +340,8 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
             .first()
             .ok_or("snapshot 'box_reference' is empty")?,
         wall_force: rows3("per_wall_force").map_err(|_| before_wall_ids())?,
+        wall_work: work_impulse.iter().map(|r| r[0]).collect(),
+        wall_impulse: work_impulse.iter().map(|r| [r[1], r[2], r[3]]).collect(),
         contacts: counter("contacts")? as u32,
         wall_contacts: counter("wall_contacts")? as u32,
         max_overlap: scalar("max_overlap")?,
@@ -372,6 +394,10 @@ pub fn metadata(sim: &Simulation, resumed_from: Option<&str>) -> BTreeMap<String
     m.insert(
         "walls".into(),
         serde_json::to_string(&sim.walls()).expect("wall descriptions serialise"),
+    );
+    m.insert(
+        "cavities".into(),
+        serde_json::to_string(sim.cavities()).expect("cavity layouts serialise"),
     );
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

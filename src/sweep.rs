@@ -55,14 +55,14 @@ impl VaryGroup {
 /// Parses one `--vary`: `KEY=VALUES`, or several `KEY=VALUES` joined by `&` to vary those keys
 /// together (each with the same number of values). Errors name the keys and their counts.
 pub fn parse_group(spec: &str) -> Result<VaryGroup, String> {
-    if !spec.contains('&') {
+    if split_top_level(spec, '&').len() == 1 {
         return Ok(VaryGroup {
             members: vec![parse_vary(spec)?],
         });
     }
     let bad = |why: String| format!("bad --vary '{spec}': {why}");
     let mut members: Vec<Vary> = Vec::new();
-    for part in spec.split('&') {
+    for part in split_top_level(spec, '&') {
         let part = part.trim();
         if part.is_empty() {
             return Err(bad(
@@ -180,7 +180,10 @@ fn parse_key_values(spec: &str) -> Result<Vary, String> {
             log,
         });
     }
-    let values: Vec<String> = rhs.split(',').map(|v| v.trim().to_string()).collect();
+    let values: Vec<String> = split_top_level(rhs, ',')
+        .into_iter()
+        .map(|v| v.trim().to_string())
+        .collect();
     if values.iter().any(|v| v.is_empty()) {
         return Err(bad("an empty value in the list (V1,V2,...)".into()));
     }
@@ -189,6 +192,28 @@ fn parse_key_values(spec: &str) -> Result<Vary, String> {
         values,
         log: false,
     })
+}
+
+/// `text` cut at each `sep` outside brackets, braces and quotes, so a value may be a TOML
+/// array or table: `container.size=[0.06,0.05,0.05],[0.12,0.05,0.05]` is two values.
+fn split_top_level(text: &str, sep: char) -> Vec<&str> {
+    let (mut parts, mut depth, mut quote, mut start) = (Vec::new(), 0i32, None, 0);
+    for (i, c) in text.char_indices() {
+        match (quote, c) {
+            (Some(q), _) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, _) if c == sep && depth == 0 => {
+                parts.push(&text[start..i]);
+                start = i + c.len_utf8();
+            }
+            _ => {}
+        }
+    }
+    parts.push(&text[start..]);
+    parts
 }
 
 /// Checks a set of `--vary`: at least one, no key twice (in one group or across groups).
@@ -485,6 +510,21 @@ mod tests {
         assert_eq!(run_name(&c[5]), "drive.amplitude=2_material.friction=0.3");
         let names: std::collections::BTreeSet<_> = c.iter().map(run_name).collect();
         assert_eq!(names.len(), 6);
+    }
+
+    #[test]
+    fn a_value_may_be_a_toml_array_or_table() {
+        let v = parse_vary("container.size=[0.06,0.05,0.05], [0.12,0.05,0.05]").unwrap();
+        assert_eq!(v.values, ["[0.06,0.05,0.05]", "[0.12,0.05,0.05]"]);
+        let g = parse_group(
+            "container.cavities=[{size=[0.06,0.05,0.05]},{size=[0.12,0.05,0.05]}],[{size=[0.06,0.05,0.05]}] & particles.count=600,200",
+        )
+        .unwrap();
+        assert_eq!(g.count(), 2);
+        assert_eq!(g.members[0].values[1], "[{size=[0.06,0.05,0.05]}]");
+        assert_eq!(g.members[1].values, ["600", "200"]);
+        let v = parse_vary("name=\"a,b\",c").unwrap();
+        assert_eq!(v.values, ["\"a,b\"", "c"]);
     }
 
     #[test]

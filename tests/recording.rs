@@ -472,3 +472,60 @@ fn bench_record_reports_the_overhead_and_log_size_per_period() {
         "{text}"
     );
 }
+
+#[test]
+fn a_two_cavity_run_is_analysed_per_cavity_and_read_by_the_official_reader() {
+    let dir = std::env::temp_dir().join(format!("gdamp-cavities-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("two.mcap");
+    let scene = fixture("two-cavities.toml");
+    ok(&["run", &scene, "--periods", "3", "-o", s(&log), "--force"]);
+    official_reader_agrees(&log);
+    let a: serde_json::Value = serde_json::from_str(&ok(&["analyze", "--json", s(&log)])).unwrap();
+    let cavities = a["cavities"].as_array().unwrap();
+    assert_eq!(cavities.len(), 2);
+    assert_eq!(cavities[0]["particles"], 200);
+    assert_eq!(cavities[1]["particles"], 400);
+    let mass = |c: &serde_json::Value| c["mass"].as_f64().unwrap();
+    let total = a["run"]["total_mass"].as_f64().unwrap();
+    assert!((mass(&cavities[0]) + mass(&cavities[1]) - total).abs() < 1e-12 * total);
+    // E_diss is the sum of the cavities' wall work; E_max comes from the total mass
+    let work: f64 = cavities.iter().map(|c| c["work"].as_f64().unwrap()).sum();
+    let eta = a["eta_mean"].as_f64().unwrap();
+    let e_max = a["run"]["e_max"].as_f64().unwrap();
+    assert!(
+        (work / e_max - eta).abs() < 1e-6 * eta.abs(),
+        "{work} / {e_max} vs {eta}"
+    );
+    let weighted: f64 = cavities
+        .iter()
+        .map(|c| mass(c) * c["eta_mean"].as_f64().unwrap())
+        .sum::<f64>()
+        / total;
+    assert!(
+        (weighted - eta).abs() < 1e-6 * eta.abs(),
+        "{weighted} vs {eta}"
+    );
+    for c in cavities {
+        assert!(c["gap_length"].as_f64().unwrap() > 0.0 && c["a0"].as_f64().unwrap() > 0.0);
+        assert!(c["regime"].is_string());
+    }
+    // the model per cavity and combined, without simulating
+    let p: serde_json::Value = serde_json::from_str(&ok(&[
+        "predict",
+        "--json",
+        &scene,
+        "--set",
+        "drive.amplitude=0.04",
+    ]))
+    .unwrap();
+    let parts = p["cavities"].as_array().unwrap();
+    assert_eq!(parts.len(), 2);
+    let combined: f64 = parts
+        .iter()
+        .map(|c| c["mass"].as_f64().unwrap() * c["prediction"]["eta_model"].as_f64().unwrap())
+        .sum::<f64>()
+        / total;
+    assert!((p["eta_model"].as_f64().unwrap() - combined).abs() < 1e-12);
+    std::fs::remove_dir_all(&dir).ok();
+}

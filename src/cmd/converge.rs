@@ -22,7 +22,7 @@ use crate::scene_args::{CliResult, SceneArgs};
 
 /// The default ladder of dt / tau_H: tau_H/3 (past the stability edge) to tau_H/200, the first
 /// twelve steps of the ladder the default step is chosen from.
-pub const LADDER: &[f64] = &gdamp_sim::timestep::LADDER.split_at(12).0;
+pub const LADDER: &[f64] = gdamp_sim::timestep::LADDER.split_at(12).0;
 
 /// Relative eta error a point must be within, at 95% confidence, to count as accurate.
 pub const ACCURACY: f64 = 0.01;

@@ -1,7 +1,11 @@
 //! `gdamp predict`: the quasi-particle model's eta for a scene, without simulating. The layer
-//! thickness is estimated from the grains' volume at a random-packing solid fraction.
+//! thickness is estimated from the grains' volume at a random-packing solid fraction. A
+//! multicomponent damper gets the model per cavity and combined.
 
-use gdamp_analyze::quasi::{predict, DEFAULT_PACKING};
+use std::fmt::Write as _;
+
+use gdamp_analyze::params::LoggedCavity;
+use gdamp_analyze::quasi::{predict, predict_cavities, DEFAULT_PACKING};
 use gdamp_analyze::SceneParams;
 
 use crate::scene_args::{CliResult, SceneArgs};
@@ -22,14 +26,54 @@ pub fn main(args: Args) -> CliResult {
     let scene = args.scene.load()?;
     // the same path as a log's scene: the fully resolved TOML text
     let params = SceneParams::from_toml(&scene.to_toml())?;
-    let p = predict(&params, args.packing)?;
+    if scene.container.cavities.is_empty() {
+        let p = predict(&params, args.packing)?;
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&p)?);
+        } else {
+            print!(
+                "{}",
+                gdamp_analyze::report::render_prediction(&scene.name, &p)
+            );
+        }
+        return Ok(());
+    }
+    // the cavities as the engine lays them out, as a log's metadata would carry them
+    let layout: Vec<LoggedCavity> =
+        serde_json::from_value(serde_json::to_value(scene.cavity_layout())?)?;
+    let p = predict_cavities(&params, &layout, args.packing)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&p)?);
-    } else {
-        print!(
-            "{}",
-            gdamp_analyze::report::render_prediction(&scene.name, &p)
-        );
+        return Ok(());
     }
+    let mut s = String::new();
+    for c in &p.cavities {
+        let _ = writeln!(
+            s,
+            "cavity {}: {:.0} x {:.0} x {:.0} mm, {} grains ({:.4} kg)",
+            c.index,
+            c.box_size[0] * 1e3,
+            c.box_size[1] * 1e3,
+            c.box_size[2] * 1e3,
+            c.particles,
+            c.mass
+        );
+        for line in gdamp_analyze::report::render_prediction(&scene.name, &c.prediction).lines() {
+            let _ = writeln!(s, "  {line}");
+        }
+    }
+    match (p.eta_model, &p.reason) {
+        (Some(e), _) => {
+            let _ = writeln!(
+                s,
+                "damper: eta {e:.4} (the cavities' etas weighted by mass)"
+            );
+        }
+        (None, Some(r)) => {
+            let _ = writeln!(s, "damper: eta not applicable: {r}");
+        }
+        (None, None) => {}
+    }
+    print!("{s}");
     Ok(())
 }

@@ -118,9 +118,10 @@ def stamp_ns(ts):
     return ts.seconds * 1_000_000_000 + ts.nanos
 
 
-def check_foxglove(c, frames, scenes, tfs, scene):
+def check_foxglove(c, frames, scenes, tfs, scene, cavities=None):
     """What Foxglove's 3D panel needs to show a moving damper: per frame a SceneUpdate with the box
-    (a cube of the container's size, locked to frame `box`) and the granulate (one sphere per
+    (a cube per cavity, of its size at its centre, as the metadata's `cavities` lists them, or one
+    of the container's size, locked to frame `box`) and the granulate (one sphere per
     particle at its position, of its diameter, in frame `world`), and a `world` -> `box`
     FrameTransform that moves the box with the drive."""
     frame_at = {t: p for t, p in frames}
@@ -148,23 +149,30 @@ def check_foxglove(c, frames, scenes, tfs, scene):
         if (box.frame_id, box.frame_locked, grains.frame_id) != ("box", True, "world"):
             problems.append(f"at {t} ns: box in '{box.frame_id}' (locked {box.frame_locked}), granulate in '{grains.frame_id}'")
             break
-        if len(box.cubes) != 1 or box.spheres or grains.cubes or grains.lines:
-            problems.append(f"at {t} ns: box has {len(box.cubes)} cubes and {len(box.spheres)} spheres")
-            break
-        cube = box.cubes[0]
-        cube_size = [cube.size.x, cube.size.y, cube.size.z]
-        p = cube.pose.position
-        if (p.x, p.y, p.z) != (0, 0, 0) or not identity(cube.pose.orientation) or not 0 < cube.color.a < 1:
-            problems.append(f"at {t} ns: cube pose {p} or colour {cube.color} (the box centred in its frame, translucent)")
-            break
-        if size is not None and cube_size != size:
-            problems.append(f"at {t} ns: box cube {cube_size}, container size {size}")
+        expected = [(list(k["centre"]), list(k["size"])) for k in cavities] if cavities else [([0.0, 0.0, 0.0], size)]
+        if len(box.cubes) != len(expected) or box.spheres or grains.cubes or grains.lines:
+            problems.append(f"at {t} ns: box has {len(box.cubes)} cubes for {len(expected)} cavities and {len(box.spheres)} spheres")
             break
         points = [(q.x, q.y, q.z) for line in box.lines for q in line.points]
-        half = [x / 2 for x in cube_size]
-        corners = all(abs(abs(v) - h) < 1e-12 * max(half) for q in points for v, h in zip(q, half))
-        if len(points) != 24 or len(set(points)) != 8 or not corners:
-            problems.append(f"at {t} ns: box edges: {len(points)} points, {len(set(points))} corners")
+        if len(points) != 24 * len(expected):
+            problems.append(f"at {t} ns: box edges: {len(points)} points for {len(expected)} boxes")
+            break
+        for k, (cube, (centre, want)) in enumerate(zip(box.cubes, expected)):
+            cube_size = [cube.size.x, cube.size.y, cube.size.z]
+            p = [cube.pose.position.x, cube.pose.position.y, cube.pose.position.z]
+            if p != centre or not identity(cube.pose.orientation) or not 0 < cube.color.a < 1:
+                problems.append(f"at {t} ns: cube {k} pose {p} (cavity centre {centre}) or colour {cube.color} (translucent)")
+                break
+            if want is not None and cube_size != want:
+                problems.append(f"at {t} ns: box cube {k} {cube_size}, cavity size {want}")
+                break
+            half = [x / 2 for x in cube_size]
+            mine = points[24 * k:24 * k + 24]
+            corners = all(abs(abs(v - c0) - h) < 1e-12 * max(half) for q in mine for v, c0, h in zip(q, centre, half))
+            if len(set(mine)) != 8 or not corners:
+                problems.append(f"at {t} ns: box {k} edges: {len(set(mine))} corners")
+                break
+        if problems:
             break
         if len(grains.spheres) != frame.count:
             problems.append(f"at {t} ns: {len(grains.spheres)} spheres for {frame.count} particles")
@@ -298,7 +306,9 @@ def main(argv):
         # float32 in the log; the JSON prints its shortest decimal form.
         as_f32 = lambda x: struct.unpack("f", struct.pack("f", x))[0]
         c.eq("particle radius (float32)", as_f32(last["frame"]["radius"]), as_f32(p.radius))
-    check_foxglove(c, frames, msgs("/foxglove/scene"), msgs("/tf"), scene_of(metadata))
+    cavities_text = metadata.get("gdamp", {}).get("cavities")
+    cavities = json.loads(cavities_text) if cavities_text is not None else None
+    check_foxglove(c, frames, msgs("/foxglove/scene"), msgs("/tf"), scene_of(metadata), cavities)
 
     # /period and /snapshot.
     periods = msgs("/period")

@@ -131,6 +131,68 @@ pub struct Analysis {
     pub classification: Classification,
     pub quasi_particle: QuasiParticle,
     pub engine_check: EngineCheck,
+    /// Each cavity on its own (one, the whole, for a plain box). The damper's eta above is
+    /// theirs combined: E_diss the sum of their wall work, E_max from the total mass.
+    pub cavities: Vec<CavityReport>,
+}
+
+/// One cavity of a multicomponent damper, analysed as a damper of its own.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CavityReport {
+    pub index: usize,
+    pub box_size: [f64; 3],
+    pub particles: usize,
+    /// Its grains' mass, kg, and its E_max = 4 m A^2 w^2, J.
+    pub mass: f64,
+    pub e_max: f64,
+    /// Its eta over its own steady periods.
+    pub eta_mean: Option<f64>,
+    pub eta_std: Option<f64>,
+    /// Mean wall work per steady period, J.
+    pub work: Option<f64>,
+    pub regime: String,
+    pub gap_length: f64,
+    pub a0: f64,
+    pub eta_model: Option<f64>,
+}
+
+impl CavityReport {
+    fn of(index: usize, a: &Analysis) -> CavityReport {
+        let steady: Vec<f64> = match a.steady_from {
+            Some(from) => a
+                .periods
+                .iter()
+                .filter(|p| p.index >= from)
+                .map(|p| p.work)
+                .collect(),
+            None => Vec::new(),
+        };
+        CavityReport {
+            index,
+            box_size: a.run.box_size,
+            particles: a.run.particles,
+            mass: a.run.total_mass,
+            e_max: a.run.e_max,
+            eta_mean: a.eta_mean,
+            eta_std: a.eta_std,
+            work: mean(steady.iter().copied()),
+            regime: a.regime.clone(),
+            gap_length: a.quasi_particle.gap_length,
+            a0: a.quasi_particle.a0,
+            eta_model: a.quasi_particle.eta_model,
+        }
+    }
+}
+
+/// The quasi-particle model of cavities that each follow it: their etas weighted by mass
+/// (dissipation adds, E_max is proportional to mass); None unless every cavity has one.
+pub fn combined_model(cavities: &[(f64, Option<f64>)]) -> Option<f64> {
+    let total: f64 = cavities.iter().map(|c| c.0).sum();
+    cavities
+        .iter()
+        .map(|&(mass, eta)| eta.map(|e| mass * e))
+        .sum::<Option<f64>>()
+        .map(|s| s / total)
 }
 
 /// The q-quantile (0..1) of `x` (sorted copy, nearest rank).
@@ -149,8 +211,70 @@ fn mean(x: impl Iterator<Item = f64>) -> Option<f64> {
     (n > 0).then(|| s / n as f64)
 }
 
-/// Analyses a recording.
+/// Analyses a recording: the whole damper, and each cavity on its own.
 pub fn analyse(rec: &Recording) -> Analysis {
+    let mut whole = analyse_one(rec);
+    if rec.cavities.is_empty() {
+        whole.cavities = vec![CavityReport::of(0, &whole)];
+        return whole;
+    }
+    let parts: Vec<Analysis> = rec.cavities.iter().map(analyse_one).collect();
+    whole.cavities = parts
+        .iter()
+        .enumerate()
+        .map(|(k, a)| CavityReport::of(k, a))
+        .collect();
+    // the whole container's gap and regime mean nothing: each cavity has its own
+    let regimes: Vec<&str> = parts.iter().map(|a| a.regime.as_str()).collect();
+    if regimes.iter().any(|r| *r != regimes[0]) {
+        whole.regime = "mixed".into();
+        whole.regime_confidence = f64::NAN;
+    } else {
+        whole.regime = regimes[0].into();
+        whole.regime_confidence = parts
+            .iter()
+            .map(|a| a.regime_confidence)
+            .fold(f64::INFINITY, f64::min);
+    }
+    let q = &mut whole.quasi_particle;
+    let model = combined_model(
+        &parts
+            .iter()
+            .map(|a| (a.run.total_mass, a.quasi_particle.eta_model))
+            .collect::<Vec<_>>(),
+    );
+    q.gap_source = "cavities: each its own gap (cavities[])".into();
+    q.gap_length = f64::NAN;
+    q.a0 = f64::NAN;
+    q.amplitude_over_a0 = f64::NAN;
+    q.layer_thickness = f64::NAN;
+    q.layer_solid_fraction = f64::NAN;
+    q.collision_phase = None;
+    q.com_range = None;
+    q.gap_packing_estimate = f64::NAN;
+    q.applicable = model.is_some();
+    q.eta_model = model;
+    q.reason = parts.iter().enumerate().find_map(|(k, a)| {
+        a.quasi_particle
+            .reason
+            .as_ref()
+            .map(|r| format!("cavity {k}: {r}"))
+    });
+    q.eta_difference = match (model, whole.eta_mean) {
+        (Some(m), Some(e)) => Some(e - m),
+        _ => None,
+    };
+    q.notes =
+        vec!["the damper's model eta is its cavities' model etas weighted by their mass".into()];
+    for (k, a) in parts.iter().enumerate() {
+        whole
+            .warnings
+            .extend(a.warnings.iter().map(|w| format!("cavity {k}: {w}")));
+    }
+    whole
+}
+
+fn analyse_one(rec: &Recording) -> Analysis {
     let p = &rec.params;
     let s = &p.scene;
     let mut warnings = rec.warnings.clone();
@@ -344,5 +468,6 @@ pub fn analyse(rec: &Recording) -> Analysis {
         quasi_particle,
         engine_check,
         periods,
+        cavities: Vec::new(),
     }
 }

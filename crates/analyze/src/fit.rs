@@ -113,7 +113,11 @@ pub fn fit_line(x: &[f64], y: &[f64], sigma: &[f64]) -> Option<LineFit> {
         (s0, s1, s2) = (s0 + w, s1 + w * x[i], s2 + w * x[i] * x[i]);
     }
     let det = s0 * s2 - s1 * s1;
-    if !(det > 0.0) || !intercept.is_finite() || !slope.is_finite() {
+    // a NaN determinant fails too
+    if det.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        || !intercept.is_finite()
+        || !slope.is_finite()
+    {
         return None;
     }
     let chi2: f64 = (0..n)

@@ -98,6 +98,9 @@ pub struct Recording {
     pub complete: bool,
     /// Problems that did not stop the analysis (a truncated log, a damaged channel).
     pub warnings: Vec<String>,
+    /// With several cavities, each as a recording of its own: its walls' samples, its grains'
+    /// frames, its geometry and mass (no /energy or engine periods); empty for one box.
+    pub cavities: Vec<Recording>,
 }
 
 /// Reads every message of one channel; a damaged channel keeps what came before the damage.
@@ -135,8 +138,12 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
         .map_err(|e| Error::Scene(format!("{}: {e}", path.display())))?;
     let axis = params.scene.axis;
     let walls = &params.walls;
+    let cavities = &params.cavities;
+    let split = cavities.len() > 1;
 
     let mut wall = WallColumns::default();
+    let mut cavity_wall = vec![WallColumns::default(); if split { cavities.len() } else { 0 }];
+    let mut unsplit = 0usize;
     read_all(log.wall(..), &mut warnings, |w: WallSample| {
         if w.force.len() != 3 || w.impulse.len() != 3 {
             return;
@@ -144,49 +151,96 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
         if wall.step.last().is_some_and(|&s| s >= w.step) {
             return; // keep steps strictly increasing (a repeated sample adds nothing)
         }
-        // the walls that push the granulate along +axis and along -axis
-        let side = |sign: f64| -> f64 {
+        // the walls (of one cavity, or all) that push the granulate along +axis and along -axis
+        let side = |sign: f64, region: Option<u32>| -> f64 {
             walls
                 .iter()
                 .enumerate()
                 .filter(|(_, wall)| wall.normal[axis] * sign > 0.5)
+                .filter(|(_, wall)| region.is_none_or(|r| wall.region == r))
                 .map(|(id, _)| w.wall_force.get(3 * id + axis).copied().unwrap_or(0.0))
                 .sum()
         };
-        wall.step.push(w.step);
-        wall.time.push(w.time);
-        wall.position.push(w.position);
-        wall.velocity.push(w.velocity);
-        wall.force.push([w.force[0], w.force[1], w.force[2]]);
-        wall.face_minus.push(side(1.0));
-        wall.face_plus.push(side(-1.0));
-        wall.work.push(w.work);
-        wall.impulse.push(w.impulse[axis]);
-        wall.contacts.push(w.contacts);
+        let push = |c: &mut WallColumns,
+                    force: [f64; 3],
+                    work: f64,
+                    impulse: f64,
+                    contacts: u32,
+                    region| {
+            c.step.push(w.step);
+            c.time.push(w.time);
+            c.position.push(w.position);
+            c.velocity.push(w.velocity);
+            c.force.push(force);
+            c.face_minus.push(side(1.0, region));
+            c.face_plus.push(side(-1.0, region));
+            c.work.push(work);
+            c.impulse.push(impulse);
+            c.contacts.push(contacts);
+        };
+        push(
+            &mut wall,
+            [w.force[0], w.force[1], w.force[2]],
+            w.work,
+            w.impulse[axis],
+            w.contacts,
+            None,
+        );
+        let n = walls.len();
+        if split {
+            if w.wall_work.len() != n
+                || w.wall_impulse.len() != 3 * n
+                || w.wall_contacts.len() != n
+                || w.wall_force.len() != 3 * n
+            {
+                unsplit += 1;
+                return;
+            }
+            for (k, columns) in cavity_wall.iter_mut().enumerate() {
+                let mine = || (0..n).filter(|&id| walls[id].region as usize == k);
+                let force = [0, 1, 2].map(|d| mine().map(|id| w.wall_force[3 * id + d]).sum());
+                let work = mine().map(|id| w.wall_work[id]).sum();
+                let impulse = mine().map(|id| w.wall_impulse[3 * id + axis]).sum();
+                let contacts = mine().map(|id| w.wall_contacts[id]).sum();
+                push(columns, force, work, impulse, contacts, Some(k as u32));
+            }
+        }
     });
+    if unsplit > 0 {
+        warnings.push(format!(
+            "/wall: {unsplit} samples lack per-wall work, impulse or contacts, so the cavities cannot be told apart there"
+        ));
+    }
 
     let mut frames = FrameColumns::default();
+    let mut cavity_frames = vec![FrameColumns::default(); cavity_wall.len()];
     let mut scratch = Vec::new();
     let mut bad_frames = 0usize;
-    read_all(
-        log.frames(..),
-        &mut warnings,
-        |f: ParticleFrame| match reduce_frame(&f, axis, &mut scratch) {
-            Some((com, slab)) => {
-                if frames.step.last().is_some_and(|&s| s >= f.step) {
-                    return;
-                }
-                frames.step.push(f.step);
-                frames.time.push(f.time);
-                frames.com.push(com);
-                frames
-                    .box_centre
-                    .push(f.box_centre.get(axis).copied().unwrap_or(0.0));
-                frames.slab_thickness.push(slab);
+    read_all(log.frames(..), &mut warnings, |f: ParticleFrame| {
+        if frames.step.last().is_some_and(|&s| s >= f.step) {
+            return;
+        }
+        let Some((com, slab)) = reduce_frame(&f, axis, 0..f.positions().len(), &mut scratch) else {
+            bad_frames += 1;
+            return;
+        };
+        let centre = f.box_centre.get(axis).copied().unwrap_or(0.0);
+        let push = |c: &mut FrameColumns, com, box_centre, slab| {
+            c.step.push(f.step);
+            c.time.push(f.time);
+            c.com.push(com);
+            c.box_centre.push(box_centre);
+            c.slab_thickness.push(slab);
+        };
+        push(&mut frames, com, centre, slab);
+        for (columns, c) in cavity_frames.iter_mut().zip(cavities) {
+            if let Some((com, slab)) =
+                reduce_frame(&f, axis, c.first..c.first + c.count, &mut scratch)
+            {
+                push(columns, com, centre + c.centre[axis], slab);
             }
-            None => bad_frames += 1,
-        },
-    );
+        }
+    });
     if bad_frames > 0 {
         warnings.push(format!(
             "/particles: {bad_frames} frames without particles or box centre were skipped"
@@ -215,31 +269,57 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             path.display()
         )));
     }
+    let complete = log.is_complete();
+    let path = path.display().to_string();
+    let cavities = cavity_wall
+        .into_iter()
+        .zip(cavity_frames)
+        .zip(&params.cavities)
+        .map(|((wall, frames), c)| Recording {
+            path: path.clone(),
+            params: params.cavity(c.index),
+            wall,
+            frames,
+            energy: EnergyColumns::default(),
+            periods: Vec::new(),
+            complete,
+            warnings: Vec::new(),
+            cavities: Vec::new(),
+        })
+        .collect();
     Ok(Recording {
-        path: path.display().to_string(),
+        path,
         params,
         wall,
         frames,
         energy,
         periods,
-        complete: log.is_complete(),
+        complete,
         warnings,
+        cavities,
     })
 }
 
-/// Centre of mass and densest-slab thickness of one frame (None if it has no grains or no box
-/// centre). Grains are weighted by r^3 (equal density).
-fn reduce_frame(f: &ParticleFrame, axis: usize, scratch: &mut Vec<f64>) -> Option<([f64; 3], f64)> {
-    let pos = f.positions();
-    if pos.is_empty() || f.box_centre.len() != 3 {
+/// Centre of mass and densest-slab thickness of grains `grains` of one frame (None if it has
+/// none of them or no box centre). Grains are weighted by r^3 (equal density).
+fn reduce_frame(
+    f: &ParticleFrame,
+    axis: usize,
+    grains: std::ops::Range<usize>,
+    scratch: &mut Vec<f64>,
+) -> Option<([f64; 3], f64)> {
+    let all = f.positions();
+    if grains.end > all.len() || grains.is_empty() || f.box_centre.len() != 3 {
         return None;
     }
+    let first = grains.start;
+    let pos = &all[grains];
     let mut sum = [0.0f64; 3];
     let mut mass = 0.0f64;
     scratch.clear();
     let mut rmax = 0.0f64;
     for (k, p) in pos.iter().enumerate() {
-        let r = f.radius_of(k) as f64;
+        let r = f.radius_of(first + k) as f64;
         let m = r * r * r;
         for d in 0..3 {
             sum[d] += m * p[d] as f64;

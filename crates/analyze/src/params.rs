@@ -182,6 +182,20 @@ pub struct RunParams {
     pub e_max_logged: Option<f64>,
     /// The container's walls, by wall id, as the log names them.
     pub walls: Vec<LoggedWall>,
+    /// The cavities and the grains in each, as the engine laid them out (one for a plain box).
+    pub cavities: Vec<LoggedCavity>,
+}
+
+/// One cavity of the run's container.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoggedCavity {
+    pub index: usize,
+    /// Centre in the container frame and inner size, m.
+    pub centre: [f64; 3],
+    pub size: [f64; 3],
+    /// Its grains are `first .. first + count`.
+    pub first: usize,
+    pub count: usize,
 }
 
 /// One wall of the run's container.
@@ -190,6 +204,9 @@ pub struct LoggedWall {
     pub name: String,
     /// Unit normal into the container.
     pub normal: [f64; 3],
+    /// The cavity it bounds.
+    #[serde(default)]
+    pub region: u32,
 }
 
 /// The walls of logs written before walls had ids: the box's six faces, in this order.
@@ -203,6 +220,7 @@ fn box_faces() -> Vec<LoggedWall> {
             LoggedWall {
                 name: name.to_string(),
                 normal,
+                region: 0,
             }
         })
         .collect()
@@ -231,11 +249,43 @@ impl RunParams {
                     ))
                 })
         };
+        let cavities: Vec<LoggedCavity> = match meta.get("cavities") {
+            Some(text) => serde_json::from_str(text).map_err(|e| {
+                Error::Scene(format!(
+                    "metadata 'cavities' is not a list of cavities: {e}"
+                ))
+            })?,
+            None => vec![LoggedCavity {
+                index: 0,
+                centre: [0.0; 3],
+                size: scene.box_size,
+                first: 0,
+                count: scene.count,
+            }],
+        };
+
+        let mut next = 0;
+        for c in &cavities {
+            if c.first != next {
+                return Err(Error::Scene(format!(
+                    "metadata 'cavities': cavity {} starts at grain {} where {next} was expected",
+                    c.index, c.first
+                )));
+            }
+            next += c.count;
+        }
+        if next != scene.count {
+            return Err(Error::Scene(format!(
+                "metadata 'cavities' hold {next} grains but the scene has {}",
+                scene.count
+            )));
+        }
         Ok(RunParams {
             scene,
             dt: num("dt")?,
             steps_per_period: num("steps_per_period")?,
             e_max_logged: meta.get("e_max").and_then(|v| v.trim().parse().ok()),
+            cavities,
             walls: match meta.get("walls") {
                 Some(text) => serde_json::from_str(text).map_err(|e| {
                     Error::Scene(format!("metadata 'walls' is not a list of walls: {e}"))
@@ -243,6 +293,33 @@ impl RunParams {
                 None => box_faces(),
             },
         })
+    }
+
+    /// Cavity `k` as a run of its own: its box, its grains, its walls.
+    pub fn cavity(&self, k: usize) -> RunParams {
+        let c = &self.cavities[k];
+        let mut scene = self.scene.clone();
+        scene.name = format!("{} cavity {k}", scene.name);
+        scene.box_size = c.size;
+        scene.count = c.count;
+        RunParams {
+            scene,
+            dt: self.dt,
+            steps_per_period: self.steps_per_period,
+            e_max_logged: None,
+            walls: self
+                .walls
+                .iter()
+                .filter(|w| w.region as usize == k)
+                .cloned()
+                .collect(),
+            cavities: vec![LoggedCavity {
+                index: 0,
+                centre: [0.0; 3],
+                first: 0,
+                ..c.clone()
+            }],
+        }
     }
 
     /// First step of period k: round(k * steps_per_period), as the engine counts.

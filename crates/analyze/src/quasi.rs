@@ -218,6 +218,66 @@ pub fn predict(scene: &SceneParams, packing: f64) -> Result<Prediction> {
     })
 }
 
+/// The model for each cavity of a multicomponent damper, and for the damper.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CavitiesPrediction {
+    pub cavities: Vec<CavityPrediction>,
+    /// The cavities' etas weighted by mass (dissipation adds; E_max is proportional to mass);
+    /// null unless the model applies to every cavity.
+    pub eta_model: Option<f64>,
+    pub reason: Option<String>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CavityPrediction {
+    pub index: usize,
+    pub box_size: [f64; 3],
+    pub particles: usize,
+    pub mass: f64,
+    pub prediction: Prediction,
+}
+
+/// Predicts each cavity (`cavities`: their sizes and grain counts, as the engine lays them
+/// out) as a damper of its own, and the damper.
+pub fn predict_cavities(
+    scene: &SceneParams,
+    cavities: &[crate::params::LoggedCavity],
+    packing: f64,
+) -> Result<CavitiesPrediction> {
+    let mut parts = Vec::with_capacity(cavities.len());
+    for c in cavities {
+        let mut own = scene.clone();
+        own.box_size = c.size;
+        own.count = c.count;
+        let prediction =
+            predict(&own, packing).map_err(|e| Error::Model(format!("cavity {}: {e}", c.index)))?;
+        parts.push(CavityPrediction {
+            index: c.index,
+            box_size: c.size,
+            particles: c.count,
+            mass: own.total_mass(),
+            prediction,
+        });
+    }
+    let eta_model = crate::analysis::combined_model(
+        &parts
+            .iter()
+            .map(|p| (p.mass, p.prediction.eta_model))
+            .collect::<Vec<_>>(),
+    );
+    let reason = parts.iter().find_map(|p| {
+        p.prediction
+            .reason
+            .as_ref()
+            .map(|r| format!("cavity {}: {r}", p.index))
+    });
+    Ok(CavitiesPrediction {
+        cavities: parts,
+        eta_model,
+        reason,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

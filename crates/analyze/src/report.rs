@@ -140,17 +140,46 @@ pub fn render_text(a: &Analysis) -> String {
         "        com swing / L_g {:.3}, phase lock R2 {:.3}, impulse phase lock {:.3} (top-2 impacts {:.3}, {:.1} impacts per period), wall contact {:.3} of samples, eta cv {:.3}",
         f.com_swing, f.phase_lock, f.impulse_phase_lock, f.impulse_top2, f.impacts_per_period, f.wall_contact_fraction, f.eta_cv
     );
+    if a.cavities.len() > 1 {
+        let _ = writeln!(
+            s,
+            "cavities: (the damper's eta is theirs combined: E_diss the sum of their wall work, E_max from the total mass)"
+        );
+        for c in &a.cavities {
+            let _ = writeln!(
+                s,
+                "  {:>2}: {:.0} x {:.0} x {:.0} mm, {} grains ({:.4} kg): eta {} +- {}, {} J per period; {}; L_g = {:.2} mm, A_0 = {:.2} mm, eta_model {}",
+                c.index,
+                c.box_size[0] * 1e3,
+                c.box_size[1] * 1e3,
+                c.box_size[2] * 1e3,
+                c.particles,
+                c.mass,
+                opt(c.eta_mean, |v| format!("{v:.4}")),
+                opt(c.eta_std, |v| format!("{v:.4}")),
+                opt(c.work, |v| format!("{v:.4e}")),
+                c.regime,
+                c.gap_length * 1e3,
+                c.a0 * 1e3,
+                opt(c.eta_model, |v| format!("{v:.4}")),
+            );
+        }
+    }
     let q = &a.quasi_particle;
-    let _ = writeln!(
-        s,
-        "quasi-particle: layer {:.3} mm (solid fraction {:.3}), L_g = {:.3} mm ({}), A_0 = L_g/pi = {:.3} mm, A/A_0 = {:.3}",
-        q.layer_thickness * 1e3,
-        q.layer_solid_fraction,
-        q.gap_length * 1e3,
-        q.gap_source,
-        q.a0 * 1e3,
-        q.amplitude_over_a0
-    );
+    if a.cavities.len() > 1 {
+        let _ = writeln!(s, "quasi-particle: {}", q.gap_source);
+    } else {
+        let _ = writeln!(
+            s,
+            "quasi-particle: layer {:.3} mm (solid fraction {:.3}), L_g = {:.3} mm ({}), A_0 = L_g/pi = {:.3} mm, A/A_0 = {:.3}",
+            q.layer_thickness * 1e3,
+            q.layer_solid_fraction,
+            q.gap_length * 1e3,
+            q.gap_source,
+            q.a0 * 1e3,
+            q.amplitude_over_a0
+        );
+    }
     match (q.eta_model, &q.reason) {
         (Some(m), _) => {
             let _ = writeln!(

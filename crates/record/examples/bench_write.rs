@@ -68,6 +68,9 @@ fn main() {
             work: k as f64 * 1e-6,
             impulse: vec![rng.next(), 0.0, 0.0],
             contacts: 12,
+            wall_work: (0..6).map(|_| rng.next()).collect(),
+            wall_impulse: (0..18).map(|_| rng.next()).collect(),
+            wall_contacts: vec![2; 6],
         })
         .collect();
     println!("{N} particles, {FRAMES} frames, {WALLS} wall samples");
@@ -102,7 +105,15 @@ fn main() {
         let mut log = LogWriter::create(&path, opts.clone()).unwrap();
         let t = Instant::now();
         for f in &frames {
-            log.write_frame(f, BOX, [0.025; 3]).unwrap();
+            log.write_frame(
+                f,
+                &[gdamp_record::BoxShape {
+                    centre: [0.0; 3],
+                    size: BOX,
+                }],
+                [0.025; 3],
+            )
+            .unwrap();
         }
         log.flush().unwrap();
         let frame_secs = t.elapsed().as_secs_f64();

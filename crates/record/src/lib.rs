@@ -37,4 +37,4 @@ pub use messages::{
     UintArray, WallSample, METADATA_NAME,
 };
 pub use reader::{LogReader, Messages, Recovery};
-pub use writer::{Compression, LogStats, LogWriter, WriterOptions, PROFILE};
+pub use writer::{BoxShape, Compression, LogStats, LogWriter, WriterOptions, PROFILE};

@@ -59,6 +59,16 @@ pub struct WallSample {
     /// Particle-wall contacts at this step.
     #[prost(uint32, tag = "9")]
     pub contacts: u32,
+    /// Each wall's exact cumulative work since t = 0, J, by wall id (empty in logs from before
+    /// per-wall books).
+    #[prost(double, repeated, tag = "10")]
+    pub wall_work: Vec<f64>,
+    /// Each wall's cumulative impulse since t = 0, N s, 3 per wall by wall id.
+    #[prost(double, repeated, tag = "11")]
+    pub wall_impulse: Vec<f64>,
+    /// Each wall's contacts at this step, by wall id.
+    #[prost(uint32, repeated, tag = "12")]
+    pub wall_contacts: Vec<u32>,
 }
 
 /// Topic /particles: positions, velocities and spins in single precision, for viewing and

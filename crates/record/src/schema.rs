@@ -54,6 +54,9 @@ const MESSAGES: &[(&str, &[Field])] = &[
             ("work", 7, Scalar(F64, false)),
             ("impulse", 8, Scalar(F64, true)),
             ("contacts", 9, Scalar(U32, false)),
+            ("wall_work", 10, Scalar(F64, true)),
+            ("wall_impulse", 11, Scalar(F64, true)),
+            ("wall_contacts", 12, Scalar(U32, true)),
         ],
     ),
     (
@@ -486,6 +489,9 @@ mod tests {
             work: 7.0,
             impulse: vec![8.0; 3],
             contacts: 9,
+            wall_work: vec![10.0; 6],
+            wall_impulse: vec![11.0; 18],
+            wall_contacts: vec![12; 6],
         };
         check_against_descriptor("WallSample", &w.encode_to_vec());
         let p = ParticleFrame {

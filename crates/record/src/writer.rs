@@ -391,13 +391,14 @@ impl LogWriter {
 
     /// Writes a /particles frame, the box transform on /tf and (see
     /// [`WriterOptions::scene_every`]) the Foxglove scene: particles as spheres of their true
-    /// diameter in frame `world`, the box as a translucent cube with edges in frame `box`.
-    /// `box_size` is the inner size of the box, `box_centre` the world position of its centre at
-    /// the frame's time; the frame's `box_centre` is filled from it when empty.
+    /// diameter in frame `world`, the container's boxes (one per cavity) as translucent cubes
+    /// with edges in frame `box`. `boxes` are their centres and inner sizes in that frame,
+    /// `box_centre` the world position of the frame's origin at the frame's time; the frame's
+    /// `box_centre` is filled from it when empty.
     pub fn write_frame(
         &mut self,
         frame: &ParticleFrame,
-        box_size: [f64; 3],
+        boxes: &[BoxShape],
         box_centre: [f64; 3],
     ) -> Result<()> {
         let time = frame.time;
@@ -430,7 +431,7 @@ impl LogWriter {
 
         let n = self.options.scene_every as u64;
         if n > 0 && self.frames.is_multiple_of(n) {
-            self.scene.update(frame, stamp, box_size);
+            self.scene.update(frame, stamp, boxes);
             self.buf.clear();
             self.scene.update.encode_raw(&mut self.buf);
             self.put(Slot::Scene, time)?;
@@ -565,14 +566,14 @@ const EDGE: Color = Color {
 #[derive(Default)]
 struct SceneCache {
     update: SceneUpdate,
-    box_size: [f64; 3],
+    boxes: Vec<BoxShape>,
 }
 
 impl SceneCache {
-    fn update(&mut self, frame: &ParticleFrame, stamp: Option<Timestamp>, box_size: [f64; 3]) {
-        if self.update.entities.len() != 2 || self.box_size != box_size {
-            self.box_size = box_size;
-            self.update.entities = vec![box_entity(box_size), granulate_entity()];
+    fn update(&mut self, frame: &ParticleFrame, stamp: Option<Timestamp>, boxes: &[BoxShape]) {
+        if self.update.entities.len() != 2 || self.boxes != boxes {
+            self.boxes = boxes.to_vec();
+            self.update.entities = vec![box_entity(boxes), granulate_entity()];
         }
         for e in &mut self.update.entities {
             e.timestamp = stamp;
@@ -600,35 +601,46 @@ impl SceneCache {
     }
 }
 
-fn box_entity(size: [f64; 3]) -> SceneEntity {
-    let h = size.map(|s| s / 2.0);
-    let corner = |i: usize| Point3 {
-        x: if i & 1 == 0 { -h[0] } else { h[0] },
-        y: if i & 2 == 0 { -h[1] } else { h[1] },
-        z: if i & 4 == 0 { -h[2] } else { h[2] },
-    };
-    // The 12 edges: corner pairs differing in one bit.
-    let mut points = Vec::with_capacity(24);
-    for i in 0..8usize {
-        for bit in [1, 2, 4] {
-            if i & bit == 0 {
-                points.push(corner(i));
-                points.push(corner(i | bit));
+/// A box the viewer draws: its centre in frame `box` and its inner size, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxShape {
+    pub centre: [f64; 3],
+    pub size: [f64; 3],
+}
+
+fn box_entity(boxes: &[BoxShape]) -> SceneEntity {
+    let mut cubes = Vec::with_capacity(boxes.len());
+    let mut points = Vec::with_capacity(24 * boxes.len());
+    for b in boxes {
+        let (c, h) = (b.centre, b.size.map(|s| s / 2.0));
+        let corner = |i: usize| Point3 {
+            x: c[0] + if i & 1 == 0 { -h[0] } else { h[0] },
+            y: c[1] + if i & 2 == 0 { -h[1] } else { h[1] },
+            z: c[2] + if i & 4 == 0 { -h[2] } else { h[2] },
+        };
+        // The 12 edges: corner pairs differing in one bit.
+        for i in 0..8usize {
+            for bit in [1, 2, 4] {
+                if i & bit == 0 {
+                    points.push(corner(i));
+                    points.push(corner(i | bit));
+                }
             }
         }
+        cubes.push(CubePrimitive {
+            pose: Some(Pose {
+                position: Some(vec3(c)),
+                orientation: Some(identity()),
+            }),
+            size: Some(vec3(b.size)),
+            color: Some(GLASS),
+        });
     }
     SceneEntity {
         frame_id: "box".into(),
         id: "box".into(),
         frame_locked: true,
-        cubes: vec![CubePrimitive {
-            pose: Some(Pose {
-                position: Some(vec3([0.0; 3])),
-                orientation: Some(identity()),
-            }),
-            size: Some(vec3(size)),
-            color: Some(GLASS),
-        }],
+        cubes,
         lines: vec![LinePrimitive {
             r#type: line_primitive::Type::LineList as i32,
             pose: Some(Pose {

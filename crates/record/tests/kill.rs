@@ -42,7 +42,15 @@ fn write_forever(path: &str) -> ! {
                     angular_velocities: vec![0.0; 300],
                     ..Default::default()
                 };
-                log.write_frame(&frame, [0.05; 3], [0.025; 3]).unwrap();
+                log.write_frame(
+                    &frame,
+                    &[gdamp_record::BoxShape {
+                        centre: [0.0; 3],
+                        size: [0.05; 3],
+                    }],
+                    [0.025; 3],
+                )
+                .unwrap();
             }
             k += 1;
         }

@@ -186,6 +186,7 @@ pub fn collide(scene: &Scene, impact: &Impact, dt: f64) -> Result<CollisionRepor
     let travel = vt.abs() * (4.0 * dt + 2.0 * pair.hertz_time(velocity));
     let size = 40.0 * r + 4.0 * travel;
     s.container.size = [size; 3];
+    s.container.cavities.clear();
     // the surfaces meet `phase` of a step before the third step ends (phase 0: at its end)
     let gap = (3.0 - phase) * velocity * dt;
     let wall_x = -size / 2.0;

@@ -30,11 +30,31 @@ impl Rng {
 /// Random sequential insertion stalls near this solid fraction (the RSA jamming limit is 0.384).
 pub const MAX_INSERTION_FRACTION: f64 = 0.36;
 
-/// Places `particles.count` spheres uniformly in the box (centred on the origin), none touching.
+/// Places `particles.count` spheres uniformly in the container, none touching: in each
+/// cavity its share, cavity by cavity (the order the engine expects), from one random stream.
 pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
-    let n = scene.particles.count;
+    let mut rng = Rng::new(scene.seed);
+    let layout = scene.cavity_layout();
+    let mut all = Vec::with_capacity(scene.particles.count);
+    for cavity in &layout {
+        let placed = in_box(scene, cavity.size, cavity.count, &mut rng).map_err(|e| match e {
+            SceneError::Insertion(why) if layout.len() > 1 => {
+                SceneError::Insertion(format!("cavity {}: {why}", cavity.index))
+            }
+            e => e,
+        })?;
+        if layout.len() == 1 {
+            all = placed;
+        } else {
+            all.extend(placed.iter().map(|p| p + Vec3::from(cavity.centre)));
+        }
+    }
+    Ok(all)
+}
+
+/// `n` spheres in a box of `size` centred on the origin.
+fn in_box(scene: &Scene, size: [f64; 3], n: usize, rng: &mut Rng) -> Result<Vec<Vec3>, SceneError> {
     let r = scene.particles.radius;
-    let size = scene.container.size;
     let box_volume: f64 = size.iter().product();
     let fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / box_volume;
     if fraction > MAX_INSERTION_FRACTION {
@@ -64,7 +84,6 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
         }
         c
     };
-    let mut rng = Rng::new(scene.seed);
     let mut placed: Vec<Vec3> = Vec::with_capacity(n);
     let attempts_per_particle = 10_000;
     while placed.len() < n {

@@ -29,6 +29,10 @@ pub struct WallSample {
     pub force: Vec3,
     /// Force of each wall on the granulate, by wall id, N.
     pub wall_force: Vec<Vec3>,
+    /// Each wall's exact cumulative work (J) and impulse (N s) since t = 0, and its contacts.
+    pub wall_work: Vec<f64>,
+    pub wall_impulse: Vec<Vec3>,
+    pub wall_contacts: Vec<u32>,
     /// Exact cumulative work and impulse of the walls on the granulate since t = 0.
     pub work: f64,
     pub impulse: Vec3,

@@ -25,8 +25,49 @@ pub struct Scene {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Container {
-    /// Inner size of the rectangular box, m.
+    /// Inner size of the rectangular box, m. With `cavities`, their overall extent (set from
+    /// them when the scene is read).
     pub size: [f64; 3],
+    /// Boxes side by side along the drive axis, in order, moving as one rigid container
+    /// (thesis 4.1); empty: one box of `size`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cavities: Vec<Cavity>,
+    /// Thickness of the walls between neighbouring cavities, m (0: one shared wall).
+    pub wall_thickness: f64,
+    /// How `particles.count` is shared among the cavities.
+    pub split: Split,
+}
+
+/// One cavity of a multicomponent damper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cavity {
+    /// Inner size, m.
+    pub size: [f64; 3],
+    /// Grains in it (with `split = "count"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// In proportion to each cavity's length along the drive axis (thesis: M2/M1 = L2/L1).
+    Length,
+    /// As each cavity's `count` says; `particles.count` is their sum.
+    Count,
+}
+
+/// Where one cavity lies in the container frame and which grains are in it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CavityLayout {
+    pub index: usize,
+    /// Its centre in the container frame, m.
+    pub centre: [f64; 3],
+    pub size: [f64; 3],
+    /// Its grains are `first .. first + count`.
+    pub first: usize,
+    pub count: usize,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -165,6 +206,9 @@ impl Default for Container {
     fn default() -> Self {
         Container {
             size: [0.05, 0.05, 0.05],
+            cavities: Vec::new(),
+            wall_thickness: 0.0,
+            split: Split::Length,
         }
     }
 }
@@ -250,7 +294,12 @@ impl Default for Limits {
 pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
 /// Keys a scene may hold that the default scene leaves out.
-const OPTIONAL_KEYS: &[&str] = &["contact.reference_velocity", "time.dt", "time.dt_fraction"];
+const OPTIONAL_KEYS: &[&str] = &[
+    "container.cavities",
+    "contact.reference_velocity",
+    "time.dt",
+    "time.dt_fraction",
+];
 
 impl Scene {
     /// Parses TOML text, applies `--set` overrides, validates.
@@ -270,8 +319,159 @@ impl Scene {
                 .unwrap_or_default();
             SceneError::Value(format!("{key}: {}", e.message()))
         })?;
+        let mut scene = scene;
+        scene.resolve_cavities()?;
         scene.validate()?;
         Ok(scene)
+    }
+
+    /// With cavities: the container's size becomes their overall extent, and with
+    /// `split = "count"` the particle count their sum.
+    fn resolve_cavities(&mut self) -> Result<(), SceneError> {
+        let c = &self.container;
+        if c.cavities.is_empty() {
+            return Ok(());
+        }
+        let bad = |key: &str, why: String| SceneError::Invalid {
+            key: key.to_string(),
+            why,
+        };
+        if !(c.wall_thickness.is_finite() && c.wall_thickness >= 0.0) {
+            return Err(bad(
+                "container.wall_thickness",
+                format!("{} is not a thickness >= 0 in m", c.wall_thickness),
+            ));
+        }
+        for (k, cavity) in c.cavities.iter().enumerate() {
+            let key = format!("container.cavities[{k}]");
+            for (i, s) in cavity.size.iter().enumerate() {
+                if !(s.is_finite() && *s > 2.0 * self.particles.radius) {
+                    return Err(bad(
+                        &format!("{key}.size"),
+                        format!(
+                            "component {i} is {s} m; it must be a length beyond a particle diameter ({} m)",
+                            2.0 * self.particles.radius
+                        ),
+                    ));
+                }
+            }
+            match (self.container.split, cavity.count) {
+                (Split::Length, Some(_)) => {
+                    return Err(bad(
+                        &format!("{key}.count"),
+                        "counts per cavity need split = \"count\" (split = \"length\" shares particles.count by length)".into(),
+                    ))
+                }
+                (Split::Count, None) => {
+                    return Err(bad(
+                        &format!("{key}.count"),
+                        "split = \"count\" needs a count in every cavity".into(),
+                    ))
+                }
+                (Split::Count, Some(0)) => {
+                    return Err(bad(
+                        &format!("{key}.count"),
+                        "a cavity needs at least one grain; remove the cavity instead".into(),
+                    ))
+                }
+                _ => {}
+            }
+        }
+        if self.container.split == Split::Count {
+            self.particles.count = c.cavities.iter().filter_map(|c| c.count).sum();
+        } else if self.particles.count < c.cavities.len() {
+            return Err(bad(
+                "particles.count",
+                format!(
+                    "{} grains cannot fill {} cavities",
+                    self.particles.count,
+                    c.cavities.len()
+                ),
+            ));
+        }
+        let axis = self.drive.axis.index();
+        let mut size = [0.0_f64; 3];
+        for cavity in &self.container.cavities {
+            for (k, (s, c)) in size.iter_mut().zip(cavity.size).enumerate() {
+                *s = if k == axis { *s + c } else { s.max(c) };
+            }
+        }
+        size[axis] += self.container.wall_thickness * (self.container.cavities.len() - 1) as f64;
+        self.container.size = size;
+        if let Some(empty) = self.cavity_layout().iter().find(|c| c.count == 0) {
+            return Err(bad(
+                "particles.count",
+                format!(
+                    "{} grains shared by length leave cavity {} without one; add grains or give counts (split = \"count\")",
+                    self.particles.count, empty.index
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The cavities in the container frame and their grains: one, the whole box, without
+    /// `container.cavities`; else side by side along the drive axis, centred on the origin, the
+    /// grains shared by length (largest remainders, ties to the first) or by count.
+    pub fn cavity_layout(&self) -> Vec<CavityLayout> {
+        let c = &self.container;
+        if c.cavities.is_empty() {
+            return vec![CavityLayout {
+                index: 0,
+                centre: [0.0; 3],
+                size: c.size,
+                first: 0,
+                count: self.particles.count,
+            }];
+        }
+        let axis = self.drive.axis.index();
+        let n = self.particles.count;
+        let counts: Vec<usize> = match c.split {
+            Split::Count => c.cavities.iter().map(|c| c.count.unwrap_or(0)).collect(),
+            Split::Length => {
+                let total: f64 = c.cavities.iter().map(|c| c.size[axis]).sum();
+                let exact: Vec<f64> = c
+                    .cavities
+                    .iter()
+                    .map(|c| n as f64 * c.size[axis] / total)
+                    .collect();
+                let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
+                let mut order: Vec<usize> = (0..counts.len()).collect();
+                order.sort_by(|&a, &b| {
+                    (exact[b] - exact[b].floor())
+                        .total_cmp(&(exact[a] - exact[a].floor()))
+                        .then(a.cmp(&b))
+                });
+                let short = n - counts.iter().sum::<usize>();
+                for &k in order.iter().take(short) {
+                    counts[k] += 1;
+                }
+                counts
+            }
+        };
+        let length: f64 = c.cavities.iter().map(|c| c.size[axis]).sum::<f64>()
+            + c.wall_thickness * (c.cavities.len() - 1) as f64;
+        let mut start = -0.5 * length;
+        let mut first = 0;
+        c.cavities
+            .iter()
+            .zip(counts)
+            .enumerate()
+            .map(|(index, (cavity, count))| {
+                let mut centre = [0.0; 3];
+                centre[axis] = start + 0.5 * cavity.size[axis];
+                start += cavity.size[axis] + c.wall_thickness;
+                let layout = CavityLayout {
+                    index,
+                    centre,
+                    size: cavity.size,
+                    first,
+                    count,
+                };
+                first += count;
+                layout
+            })
+            .collect()
     }
 
     pub fn from_toml(text: &str) -> Result<Scene, SceneError> {

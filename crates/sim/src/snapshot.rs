@@ -37,6 +37,9 @@ pub struct Snapshot {
     /// Wall-side results of the snapshot's step (force per wall id, contact counts, largest
     /// overlap since the last energy sample).
     pub wall_force: Vec<[f64; 3]>,
+    /// Each wall's cumulative work and impulse since t = 0.
+    pub wall_work: Vec<f64>,
+    pub wall_impulse: Vec<[f64; 3]>,
     pub contacts: u32,
     pub wall_contacts: u32,
     pub max_overlap: f64,

@@ -159,6 +159,14 @@ pub fn write_demo(path: &Path, demo: Demo, options: WriterOptions) -> (Written, 
                 work: work_at(t),
                 impulse: vec![1e-3 * t, 1e-5 * t, 0.0],
                 contacts: (rng.next() * 30.0) as u32,
+                // the work and impulse of the two faces across the drive axis
+                wall_work: vec![0.5 * work_at(t), 0.5 * work_at(t), 0.0, 0.0, 0.0, 0.0],
+                wall_impulse: [[0.5e-3 * t, 0.0, 0.0], [0.5e-3 * t, 1e-5 * t, 0.0]]
+                    .into_iter()
+                    .flatten()
+                    .chain([0.0; 12])
+                    .collect(),
+                wall_contacts: vec![1, 1, 0, 0, 0, 0],
             };
             log.write_wall(&sample).expect("wall");
             w.wall.push(sample);
@@ -210,7 +218,15 @@ pub fn write_demo(path: &Path, demo: Demo, options: WriterOptions) -> (Written, 
                 radii: vec![],
                 box_centre: vec![],
             };
-            log.write_frame(&frame, BOX, centre).expect("frame");
+            log.write_frame(
+                &frame,
+                &[gdamp_record::BoxShape {
+                    centre: [0.0; 3],
+                    size: BOX,
+                }],
+                centre,
+            )
+            .expect("frame");
             let mut stored = frame;
             stored.box_centre = centre.to_vec();
             w.frames.push(stored);

@@ -14,14 +14,33 @@ pub(crate) struct Books {
     pub acc: Accumulators,
     /// This evaluation's contacts and the dissipative forces they put on body i.
     pub active: Vec<Dissipative>,
-    /// This evaluation's force of each wall on the granulate, by wall id.
+    /// This evaluation's force of each wall on the granulate, by wall id, and the last one's.
     pub wall_force: Vec<Vec3>,
+    pub wall_force_before: Vec<Vec3>,
+    /// Each wall's exact work and impulse on the granulate since t = 0 (their sums are the
+    /// totals in `acc` up to rounding), and its contacts this evaluation.
+    pub wall_work: Vec<f64>,
+    pub wall_impulse: Vec<Vec3>,
+    pub per_wall_contacts: Vec<u32>,
     pub contacts: u32,
     pub wall_contacts: u32,
     /// Contacts whose Coulomb cap held at the last evaluation.
     pub sliding_contacts: u32,
     /// Largest overlap since the last energy sample.
     pub max_overlap: f64,
+}
+
+impl Books {
+    pub fn for_walls(walls: usize) -> Books {
+        Books {
+            wall_force: vec![Vec3::zeros(); walls],
+            wall_force_before: vec![Vec3::zeros(); walls],
+            wall_work: vec![0.0; walls],
+            wall_impulse: vec![Vec3::zeros(); walls],
+            per_wall_contacts: vec![0; walls],
+            ..Books::default()
+        }
+    }
 }
 
 impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
@@ -32,6 +51,12 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         self.books
             .acc
             .advance_wall(dt, wall_force, &self.motion.step);
+        let b = &mut self.books;
+        for w in 0..b.wall_force.len() {
+            let mean = (b.wall_force_before[w] + b.wall_force[w]) * 0.5;
+            b.wall_work[w] += mean.dot(&self.motion.step);
+            b.wall_impulse[w] += mean * dt;
+        }
         self.book_dissipation(false);
     }
 
@@ -122,8 +147,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         }
         let t = self.time();
         let centre = self.motion.centre;
-        for x in &p.positions {
-            self.walls.within(&(x - centre), r, |touch| {
+        for (x, &region) in p.positions.iter().zip(&p.region) {
+            self.walls.within(region, &(x - centre), r, |touch| {
                 elastic_normal += self.normal_wall.energy(r - touch.gap);
             });
         }

@@ -68,7 +68,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                     suggested_dt: self.suggest_dt(),
                 });
             }
-            if !self.walls.contains(&(x - centre)) {
+            if !self.walls.contains(p.region[i], &(x - centre)) {
                 return Err(SimError::Escaped {
                     time: t,
                     step: self.step,

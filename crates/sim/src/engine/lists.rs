@@ -67,22 +67,44 @@ impl Lists {
     pub fn rebuild<W: Walls>(&mut self, p: &Particles, walls: &W, centre: Vec3) {
         let (lo, hi) = walls.bounds();
         self.pairs.rebuild(&p.positions, &(centre + lo), &(hi - lo));
+        if walls.regions() > 1 {
+            self.keep_pairs_within_regions(p);
+        }
         if p.len() >= PARALLEL_PARTICLES {
             self.pairs.build_incidence(p.len());
         }
         self.box_reference = centre;
         self.displacement_bound = 0.0;
-        self.find_near_wall(p.radius, walls);
+        self.find_near_wall(p, walls);
+    }
+
+    /// Grains of different regions never meet, however thin the wall between them: drop their
+    /// pairs (they never touched, so they hold no history).
+    fn keep_pairs_within_regions(&mut self, p: &Particles) {
+        let list = &mut self.pairs;
+        let mut kept = 0;
+        for k in 0..list.pairs.len() {
+            let [i, j] = list.pairs[k];
+            if p.region[i as usize] == p.region[j as usize] {
+                list.pairs[kept] = list.pairs[k];
+                list.history[kept] = list.history[k];
+                list.live[kept] = list.live[k];
+                kept += 1;
+            }
+        }
+        list.pairs.truncate(kept);
+        list.history.truncate(kept);
+        list.live.truncate(kept);
     }
 
     /// The particles within a radius plus half a skin of a wall at the last build: no other
     /// can reach a wall before the next (see `update`).
-    pub fn find_near_wall<W: Walls>(&mut self, radius: f64, walls: &W) {
-        let reach = radius + 0.5 * self.pairs.skin;
+    pub fn find_near_wall<W: Walls>(&mut self, p: &Particles, walls: &W) {
+        let reach = p.radius + 0.5 * self.pairs.skin;
         let centre = self.box_reference;
         self.near_wall.clear();
         for (i, x) in self.pairs.reference.iter().enumerate() {
-            if walls.near(&(x - centre), reach) {
+            if walls.near(p.region[i], &(x - centre), reach) {
                 self.near_wall.push(i as u32);
             }
         }

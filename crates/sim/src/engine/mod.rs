@@ -60,12 +60,19 @@ struct Engine<N: NormalLaw, T: TangentialLaw, W: Walls> {
 }
 
 impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
-    fn new(scene: Scene, constants: Constants, walls: W, state: State) -> Engine<N, T, W> {
+    fn new(
+        scene: Scene,
+        constants: Constants,
+        walls: W,
+        state: State,
+        region: Vec<u32>,
+    ) -> Engine<N, T, W> {
         let c = &constants.contacts;
         let radius = scene.particles.radius;
         let g = scene.time.gravity;
         let particles = Particles::new(
             state,
+            region,
             radius,
             scene.particle_mass(),
             Vec3::new(g[0], g[1], g[2]),
@@ -82,10 +89,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             wall_contacts: WallContacts::default(),
             pair_slots: Vec::new(),
             motion: WallMotion::default(),
-            books: Books {
-                wall_force: vec![Vec3::zeros(); walls.count()],
-                ..Books::default()
-            },
+            books: Books::for_walls(walls.count()),
             particles,
             walls,
             scene,
@@ -179,8 +183,13 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 &mut tally,
             );
         }
+        std::mem::swap(
+            &mut self.books.wall_force,
+            &mut self.books.wall_force_before,
+        );
         let mut outcome = WallOutcome {
             per_wall: &mut self.books.wall_force,
+            per_wall_contacts: &mut self.books.per_wall_contacts,
             contacts: 0,
         };
         wall_forces::wall_forces(

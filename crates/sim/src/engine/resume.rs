@@ -37,6 +37,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             displacement_bound: lists.displacement_bound,
             box_reference: lists.box_reference.into(),
             wall_force: pack(&self.books.wall_force),
+            wall_work: self.books.wall_work.clone(),
+            wall_impulse: pack(&self.books.wall_impulse),
             contacts: self.books.contacts,
             wall_contacts: self.books.wall_contacts,
             max_overlap: self.books.max_overlap,
@@ -53,7 +55,10 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         {
             return Err("its contact histories do not fit the scene's friction setting".into());
         }
-        if s.wall_force.len() != walls {
+        if s.wall_force.len() != walls
+            || s.wall_work.len() != walls
+            || s.wall_impulse.len() != walls
+        {
             return Err(format!(
                 "it holds forces of {} walls but the scene's container has {walls}",
                 s.wall_force.len()
@@ -96,7 +101,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         lists.pairs.builds = s.list_builds;
         lists.displacement_bound = s.displacement_bound;
         lists.box_reference = Vec3::from(s.box_reference);
-        lists.find_near_wall(self.particles.radius, &self.walls);
+        lists.find_near_wall(&self.particles, &self.walls);
         if n >= super::PARALLEL_PARTICLES {
             lists.pairs.build_incidence(n);
         }
@@ -109,6 +114,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         );
         self.books.acc = s.accumulators;
         self.books.wall_force = unpack(&s.wall_force);
+        self.books.wall_work.clone_from(&s.wall_work);
+        self.books.wall_impulse = unpack(&s.wall_impulse);
         self.books.contacts = s.contacts;
         self.books.wall_contacts = s.wall_contacts;
         self.books.max_overlap = s.max_overlap;

@@ -5,12 +5,13 @@ use super::{Constants, Engine, State};
 use crate::contact::{
     Frictionless, Hertz, NormalLaw, TangentialHistory, TangentialLaw, Viscoelastic,
 };
+use crate::drive::Drive;
 use crate::energy::EnergySample;
 use crate::error::{SceneError, SimError};
 use crate::observer::{Observer, Sampling, WallSample};
-use crate::scene::{ContactModel, Scene};
+use crate::scene::{CavityLayout, ContactModel, Scene};
 use crate::snapshot::Snapshot;
-use crate::walls::{BoxPlanes, WallInfo, Walls};
+use crate::walls::{Cavities, WallInfo, Walls};
 use crate::Vec3;
 
 /// What `Simulation` needs of an engine, whatever its contact laws.
@@ -104,13 +105,63 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Stepper for Engine<N, T, W> {
 pub struct Simulation {
     scene: Scene,
     constants: Constants,
+    cavities: Vec<CavityLayout>,
     engine: Box<dyn Stepper>,
+}
+
+/// Each particle's cavity: the one holding it (one cavity: all). A state for several cavities
+/// lists their grains cavity by cavity, as insertion does, so each cavity's are a range.
+fn regions_of(walls: &Cavities, positions: &[Vec3], origin: Vec3) -> Result<Vec<u32>, SceneError> {
+    if walls.regions() == 1 {
+        return Ok(vec![0; positions.len()]);
+    }
+    let mut region = Vec::with_capacity(positions.len());
+    for (i, x) in positions.iter().enumerate() {
+        let Some(r) = (0..walls.regions() as u32).find(|&r| walls.contains(r, &(x - origin)))
+        else {
+            return Err(SceneError::Invalid {
+                key: "state".into(),
+                why: format!("particle {i} at {x:?} m lies in no cavity"),
+            });
+        };
+        if region.last().is_some_and(|&last| last > r) {
+            return Err(SceneError::Invalid {
+                key: "state".into(),
+                why: format!(
+                    "particle {i} is in cavity {r} after one in cavity {}: list the grains cavity by cavity",
+                    region.last().unwrap_or(&0)
+                ),
+            });
+        }
+        region.push(r);
+    }
+    Ok(region)
+}
+
+/// The scene's cavities with the grains they hold.
+fn cavities_of(scene: &Scene, region: &[u32]) -> Vec<CavityLayout> {
+    let mut layout = scene.cavity_layout();
+    for c in &mut layout {
+        c.first = region.partition_point(|&r| (r as usize) < c.index);
+        c.count = region.partition_point(|&r| (r as usize) <= c.index) - c.first;
+    }
+    layout
 }
 
 impl Simulation {
     /// The scene run at step `dt`, with particles placed by the caller: the engine's own
     /// constructor. `Simulation::new` and `with_state` (in `setup`) choose the step first.
     pub fn start(scene: &Scene, dt: f64, state: State) -> Result<Simulation, SceneError> {
+        Simulation::start_with(scene, dt, state, Vec3::zeros())
+    }
+
+    /// As `start`, for a state whose container origin is at `origin` (a resumed run's).
+    fn start_with(
+        scene: &Scene,
+        dt: f64,
+        state: State,
+        origin: Vec3,
+    ) -> Result<Simulation, SceneError> {
         let n = state.positions.len();
         for (name, len) in [
             ("velocities", state.velocities.len()),
@@ -127,28 +178,31 @@ impl Simulation {
         let mut scene = scene.clone();
         scene.particles.count = n;
         let constants = Constants::of(&scene, dt);
-        let walls = BoxPlanes::new(scene.container.size);
+        let walls = Cavities::of(&scene);
+        let region = regions_of(&walls, &state.positions, origin)?;
+        let cavities = cavities_of(&scene, &region);
         let frictional = scene.material.friction > 0.0;
         let s = scene.clone();
         let engine: Box<dyn Stepper> = match (scene.contact.model, frictional) {
             (ContactModel::Viscoelastic, true) => {
                 Box::new(Engine::<Viscoelastic, TangentialHistory, _>::new(
-                    s, constants, walls, state,
+                    s, constants, walls, state, region,
                 ))
             }
             (ContactModel::Viscoelastic, false) => Box::new(
-                Engine::<Viscoelastic, Frictionless, _>::new(s, constants, walls, state),
+                Engine::<Viscoelastic, Frictionless, _>::new(s, constants, walls, state, region),
             ),
             (ContactModel::Hertz, true) => Box::new(Engine::<Hertz, TangentialHistory, _>::new(
-                s, constants, walls, state,
+                s, constants, walls, state, region,
             )),
             (ContactModel::Hertz, false) => Box::new(Engine::<Hertz, Frictionless, _>::new(
-                s, constants, walls, state,
+                s, constants, walls, state, region,
             )),
         };
         Ok(Simulation {
             scene,
             constants,
+            cavities,
             engine,
         })
     }
@@ -180,7 +234,12 @@ impl Simulation {
             positions: crate::snapshot::unpack(&snapshot.positions),
             ..State::default()
         };
-        let mut sim = Simulation::start(scene, dt, state)?;
+        let mut sim = Simulation::start_with(
+            scene,
+            dt,
+            state,
+            Drive::of(scene).centre(snapshot.step as f64 * dt),
+        )?;
         sim.engine.restore(snapshot).map_err(mismatch)?;
         Ok(sim)
     }
@@ -285,6 +344,10 @@ impl Simulation {
     /// Contacts (pair and wall) whose Coulomb cap held at the last step.
     pub fn sliding_contacts(&self) -> u32 {
         self.engine.sliding_contacts()
+    }
+    /// The cavities and the grains in each.
+    pub fn cavities(&self) -> &[CavityLayout] {
+        &self.cavities
     }
     /// The container's walls, by id.
     pub fn walls(&self) -> Vec<WallInfo> {

@@ -19,6 +19,8 @@ pub(crate) struct Particles {
     /// Gravity's force on one particle.
     pub weight: Vec3,
     pub positions: Vec<Vec3>,
+    /// The region (cavity) each particle is in, for good.
+    pub region: Vec<u32>,
     /// Velocities at the half step before the current one, v(n-1/2) (leapfrog form: the two
     /// half kicks of Verlet fused into one pass; full-step values are v(n-1/2) + F dt / 2m).
     pub velocities: Vec<Vec3>,
@@ -42,6 +44,7 @@ pub(crate) struct Particles {
 /// Borrowed particle state one force evaluation reads.
 pub(crate) struct Kinematics<'a> {
     pub positions: &'a [Vec3],
+    pub region: &'a [u32],
     /// Half-step velocities v(n-1/2) and spins.
     pub velocities: &'a [Vec3],
     pub spins: &'a [Vec3],
@@ -81,7 +84,7 @@ fn half_kicked(half_step: &[Vec3], rates: &[Vec3], factor: f64) -> Vec<Vec3> {
 }
 
 impl Particles {
-    pub fn new(state: State, radius: f64, mass: f64, gravity: Vec3) -> Particles {
+    pub fn new(state: State, region: Vec<u32>, radius: f64, mass: f64, gravity: Vec3) -> Particles {
         let n = state.positions.len();
         let or_rest = |v: Vec<Vec3>| {
             if v.is_empty() {
@@ -97,6 +100,7 @@ impl Particles {
             gravity,
             weight: gravity * mass,
             positions: state.positions,
+            region,
             velocities: or_rest(state.velocities),
             spins: or_rest(state.angular_velocities),
             forces: vec![Vec3::zeros(); n],
@@ -125,6 +129,7 @@ impl Particles {
         (
             Kinematics {
                 positions: &self.positions,
+                region: &self.region,
                 velocities: &self.velocities,
                 spins: &self.spins,
                 forces: &self.forces,

@@ -33,6 +33,8 @@ impl WallContacts {
 /// This evaluation's wall forces, per wall id and in all.
 pub(crate) struct WallOutcome<'a> {
     pub per_wall: &'a mut [Vec3],
+    /// Contacts per wall id, and in all.
+    pub per_wall_contacts: &'a mut [u32],
     pub contacts: u32,
 }
 
@@ -53,6 +55,7 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
     out: &mut WallOutcome,
 ) {
     out.per_wall.fill(Vec3::zeros());
+    out.per_wall_contacts.fill(0);
     out.contacts = 0;
     let WallContacts {
         ids,
@@ -76,7 +79,7 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
         let iu = i as usize;
         let rel = s.positions[iu] - motion.centre;
         touches.clear();
-        walls.within(&rel, kernel.radius, |t| touches.push(t));
+        walls.within(s.region[iu], &rel, kernel.radius, |t| touches.push(t));
         for t in touches.iter() {
             let mut h = History::default();
             if T::ENABLED {
@@ -98,6 +101,7 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
             acc.mark(iu);
             acc.forces[iu] += c.force;
             out.per_wall[t.wall as usize] += c.force;
+            out.per_wall_contacts[t.wall as usize] += 1;
             active.push(c.contact);
         }
         while old < ids.len() && ids[old].0 == i {

@@ -1,9 +1,13 @@
 //! The container's walls, behind one interface: where each wall is relative to a particle, in
 //! the container's own frame (the drive moves that frame rigidly). Everything that touches a
-//! wall (forces, work, contact histories, the log) keys it by its [`WallId`].
+//! wall (forces, work, contact histories, the log) keys it by its [`WallId`]. A container may
+//! hold several regions (cavities) that grains never leave; a grain meets only its region's
+//! walls, and grains of different regions never meet.
 
+mod cavities;
 mod planes;
 
+pub use cavities::Cavities;
 pub use planes::BoxPlanes;
 
 use crate::Vec3;
@@ -28,27 +32,41 @@ pub struct WallInfo {
     pub name: String,
     /// Unit normal into the container (of the wall's plane, or its mean over a curved wall).
     pub normal: [f64; 3],
+    /// The region (cavity) it bounds.
+    pub region: u32,
+}
+
+/// An axis-aligned box, for viewers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cuboid {
+    /// Centre in the container frame and inner size, m.
+    pub centre: Vec3,
+    pub size: Vec3,
 }
 
 /// What a container's walls look like, for viewers.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outline {
-    /// An axis-aligned box of this inner size, centred on the container's origin.
-    Cuboid { size: Vec3 },
+    /// Axis-aligned boxes.
+    Cuboids(Vec<Cuboid>),
 }
 
-/// A set of walls in the container frame.
+/// A set of walls in the container frame, split among regions.
 pub trait Walls: Clone + Send + Sync + 'static {
     /// Walls in the container; their ids are 0..count.
     fn count(&self) -> usize;
-    /// The wall's name and normal, for logs and reports.
+    /// Regions; their ids are 0..regions.
+    fn regions(&self) -> usize;
+    /// The wall's name, normal and region, for logs and reports.
     fn info(&self, wall: WallId) -> WallInfo;
-    /// Whether a centre at `x` is within `reach` of some wall (the wall stage's work list).
-    fn near(&self, x: &Vec3, reach: f64) -> bool;
-    /// Calls `visit` for each wall closer than `reach` to a centre at `x`, in ascending id.
-    fn within(&self, x: &Vec3, reach: f64, visit: impl FnMut(Touch));
-    /// Whether a centre at `x` lies inside the container.
-    fn contains(&self, x: &Vec3) -> bool;
+    /// Whether a centre at `x` in `region` is within `reach` of one of its walls (the wall
+    /// stage's work list).
+    fn near(&self, region: u32, x: &Vec3, reach: f64) -> bool;
+    /// Calls `visit` for each wall of `region` closer than `reach` to a centre at `x`, in
+    /// ascending id.
+    fn within(&self, region: u32, x: &Vec3, reach: f64, visit: impl FnMut(Touch));
+    /// Whether a centre at `x` lies inside `region`.
+    fn contains(&self, region: u32, x: &Vec3) -> bool;
     /// Corners of a box holding every wall: the neighbour grid's extent.
     fn bounds(&self) -> (Vec3, Vec3);
     fn outline(&self) -> Outline;
