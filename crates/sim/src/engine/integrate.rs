@@ -69,9 +69,9 @@ pub(crate) fn refresh_speed_bound(p: &mut Particles) {
 }
 
 /// Every particle kicked, drifted, its accumulators reset (to its weight, or on the parallel
-/// path not at all: its gather writes every force).
+/// pair path not at all: its gather writes every force).
 fn dense_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: bool) -> f64 {
-    let parallel = p.len() >= PARALLEL_PARTICLES;
+    let (parallel, gathered) = (p.len() >= PARALLEL_PARTICLES, p.parallel_pairs);
     let (x, v, f) = (
         flat_mut(&mut p.positions),
         flat_mut(&mut p.velocities),
@@ -87,13 +87,13 @@ fn dense_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: 
     } else {
         kernels::kick_drift(x, v, f, kick, dt)
     };
-    if !parallel {
+    if !gathered {
         p.next_forces.fill(p.weight);
     }
     p.speed_bound = top;
     if rotation {
         kernels::kick(flat_mut(&mut p.spins), flat(&p.torques), spin);
-        if !parallel {
+        if !gathered {
             flat_mut(&mut p.next_torques).fill(0.0);
         }
     }

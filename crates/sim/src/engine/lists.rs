@@ -2,7 +2,6 @@
 //! rebuild them.
 
 use super::state::Particles;
-use super::PARALLEL_PARTICLES;
 use crate::neighbor::PairList;
 use crate::walls::Walls;
 use crate::Vec3;
@@ -70,7 +69,7 @@ impl Lists {
         if walls.regions() > 1 {
             self.keep_pairs_within_regions(p);
         }
-        if p.len() >= PARALLEL_PARTICLES {
+        if p.parallel_pairs {
             self.pairs.build_incidence(p.len());
         }
         self.box_reference = centre;

@@ -70,13 +70,23 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let c = &constants.contacts;
         let radius = scene.particles.radius;
         let g = scene.time.gravity;
-        let particles = Particles::new(
+        let mut particles = Particles::new(
             state,
             region,
             radius,
             scene.particle_mass(),
             Vec3::new(g[0], g[1], g[2]),
         );
+        // grains of different regions never meet, so a region's size decides the pair path
+        let mut largest = 0;
+        let mut start = 0;
+        for i in 1..=particles.len() {
+            if i == particles.len() || particles.region[i] != particles.region[start] {
+                largest = largest.max(i - start);
+                start = i;
+            }
+        }
+        particles.parallel_pairs = largest >= PARALLEL_PARTICLES;
         let mut engine = Engine {
             drive: Drive::of(&scene),
             outline: walls.outline(),
@@ -159,7 +169,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             ..Tally::default()
         };
         let (sparse, weight) = (self.particles.sparse(), self.particles.weight);
-        let parallel = self.particles.len() >= PARALLEL_PARTICLES;
+        let parallel = self.particles.parallel_pairs;
         let (state, mut acc) = self.particles.split(self.step);
         if parallel {
             pair_forces::pair_forces_parallel(

@@ -39,6 +39,9 @@ pub(crate) struct Particles {
     /// At least the largest velocity component of any particle (kept without a pass over all
     /// of them each step: see `integrate::sparse_kick_drift`).
     pub speed_bound: f64,
+    /// Whether the pair stage takes the parallel path: some region holds at least
+    /// `PARALLEL_PARTICLES` grains (chosen by size only, never by the machine).
+    pub parallel_pairs: bool,
 }
 
 /// Borrowed particle state one force evaluation reads.
@@ -112,6 +115,7 @@ impl Particles {
             next_touched: Vec::new(),
             marks: vec![u64::MAX; n],
             speed_bound: f64::INFINITY,
+            parallel_pairs: false,
         }
     }
 
