@@ -20,6 +20,13 @@ fn flat_mut(v: &mut [Vec3]) -> &mut [f64] {
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 3 * v.len()) }
 }
 
+/// Whether the streaming passes go to the thread pool: for large scenes, and only when it has a
+/// second thread (element by element, they give the same bits either way; a pool of one only
+/// adds a hand-off per pass).
+fn chunked(n: usize) -> bool {
+    n >= PARALLEL_PARTICLES && rayon::current_num_threads() > 1
+}
+
 /// Kicks every particle by the whole step (two half kicks fused) and drifts it, and readies the
 /// accumulators of the coming evaluation. Returns the largest velocity component.
 pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) -> f64 {
@@ -50,9 +57,9 @@ fn sparse_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation:
         p.next_forces[i as usize] = Vec3::zeros();
         p.next_torques[i as usize] = Vec3::zeros();
     }
-    let n = p.len();
+    let parallel = chunked(p.len());
     let (x, v) = (flat_mut(&mut p.positions), flat(&p.velocities));
-    if n >= PARALLEL_PARTICLES {
+    if parallel {
         use rayon::prelude::*;
         x.par_chunks_mut(PARTICLE_CHUNK)
             .zip(v.par_chunks(PARTICLE_CHUNK))
@@ -71,7 +78,7 @@ pub(crate) fn refresh_speed_bound(p: &mut Particles) {
 /// Every particle kicked, drifted, its accumulators reset (to its weight, or on the parallel
 /// pair path not at all: its gather writes every force).
 fn dense_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: bool) -> f64 {
-    let (parallel, gathered) = (p.len() >= PARALLEL_PARTICLES, p.parallel_pairs);
+    let (parallel, gathered) = (chunked(p.len()), p.parallel_pairs);
     let (x, v, f) = (
         flat_mut(&mut p.positions),
         flat_mut(&mut p.velocities),
