@@ -479,8 +479,32 @@ fn a_two_cavity_run_is_analysed_per_cavity_and_read_by_the_official_reader() {
     std::fs::create_dir_all(&dir).unwrap();
     let log = dir.join("two.mcap");
     let scene = fixture("two-cavities.toml");
-    ok(&["run", &scene, "--periods", "3", "-o", s(&log), "--force"]);
+    let whole = ok(&["run", &scene, "--periods", "3", "-o", s(&log), "--force"]);
     official_reader_agrees(&log);
+    // killed after two periods and resumed, it goes on bit for bit
+    let first = dir.join("first.mcap");
+    ok(&["run", &scene, "--periods", "2", "-o", s(&first), "--force"]);
+    let rest = ok(&[
+        "run",
+        "--resume",
+        s(&first),
+        "--periods",
+        "1",
+        "-o",
+        s(&dir.join("rest.mcap")),
+        "--force",
+    ]);
+    let third = |text: &str| {
+        text.lines()
+            .find(|l| l.trim_start().starts_with("2 "))
+            .map(str::to_string)
+    };
+    assert!(third(&whole).is_some(), "{whole}");
+    assert_eq!(
+        third(&rest),
+        third(&whole),
+        "the resumed third period differs"
+    );
     let a: serde_json::Value = serde_json::from_str(&ok(&["analyze", "--json", s(&log)])).unwrap();
     let cavities = a["cavities"].as_array().unwrap();
     assert_eq!(cavities.len(), 2);
