@@ -2,8 +2,6 @@
 //! thickness is estimated from the grains' volume at a random-packing solid fraction. A
 //! multicomponent damper gets the model per cavity and combined.
 
-use std::fmt::Write as _;
-
 use gdamp_analyze::params::LoggedCavity;
 use gdamp_analyze::quasi::{predict, predict_cavities, DEFAULT_PACKING};
 use gdamp_analyze::SceneParams;
@@ -46,34 +44,9 @@ pub fn main(args: Args) -> CliResult {
         println!("{}", serde_json::to_string_pretty(&p)?);
         return Ok(());
     }
-    let mut s = String::new();
-    for c in &p.cavities {
-        let _ = writeln!(
-            s,
-            "cavity {}: {:.0} x {:.0} x {:.0} mm, {} grains ({:.4} kg)",
-            c.index,
-            c.box_size[0] * 1e3,
-            c.box_size[1] * 1e3,
-            c.box_size[2] * 1e3,
-            c.particles,
-            c.mass
-        );
-        for line in gdamp_analyze::report::render_prediction(&scene.name, &c.prediction).lines() {
-            let _ = writeln!(s, "  {line}");
-        }
-    }
-    match (p.eta_model, &p.reason) {
-        (Some(e), _) => {
-            let _ = writeln!(
-                s,
-                "damper: eta {e:.4} (the cavities' etas weighted by mass)"
-            );
-        }
-        (None, Some(r)) => {
-            let _ = writeln!(s, "damper: eta not applicable: {r}");
-        }
-        (None, None) => {}
-    }
-    print!("{s}");
+    print!(
+        "{}",
+        gdamp_analyze::report::render_cavities_prediction(&scene.name, &p)
+    );
     Ok(())
 }

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 
 use crate::analysis::Analysis;
-use crate::quasi::Prediction;
+use crate::quasi::{CavitiesPrediction, Prediction};
 
 fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
     v.map_or("-".into(), f)
@@ -148,13 +148,8 @@ pub fn render_text(a: &Analysis) -> String {
         for c in &a.cavities {
             let _ = writeln!(
                 s,
-                "  {:>2}: {:.0} x {:.0} x {:.0} mm, {} grains ({:.4} kg): eta {} +- {}, {} J per period; {}; L_g = {:.2} mm, A_0 = {:.2} mm, eta_model {}",
-                c.index,
-                c.box_size[0] * 1e3,
-                c.box_size[1] * 1e3,
-                c.box_size[2] * 1e3,
-                c.particles,
-                c.mass,
+                "  {}: eta {} +- {}, {} J per period; {}; L_g = {:.2} mm, A_0 = {:.2} mm, eta_model {}",
+                cavity_label(c.index, c.box_size, c.particles, c.mass),
                 opt(c.eta_mean, |v| format!("{v:.4}")),
                 opt(c.eta_std, |v| format!("{v:.4}")),
                 opt(c.work, |v| format!("{v:.4e}")),
@@ -216,6 +211,44 @@ pub fn render_text(a: &Analysis) -> String {
     );
     for w in &a.warnings {
         let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
+/// "cavity K: L x W x H mm, N grains (M kg)".
+fn cavity_label(index: usize, size: [f64; 3], particles: usize, mass: f64) -> String {
+    format!(
+        "cavity {index}: {:.0} x {:.0} x {:.0} mm, {particles} grains ({mass:.4} kg)",
+        size[0] * 1e3,
+        size[1] * 1e3,
+        size[2] * 1e3
+    )
+}
+
+/// `gdamp predict` of a multicomponent damper as text: each cavity, then the damper.
+pub fn render_cavities_prediction(name: &str, p: &CavitiesPrediction) -> String {
+    let mut s = String::new();
+    for c in &p.cavities {
+        let _ = writeln!(
+            s,
+            "{}",
+            cavity_label(c.index, c.box_size, c.particles, c.mass)
+        );
+        for line in render_prediction(name, &c.prediction).lines() {
+            let _ = writeln!(s, "  {line}");
+        }
+    }
+    match (p.eta_model, &p.reason) {
+        (Some(e), _) => {
+            let _ = writeln!(
+                s,
+                "damper: eta {e:.4} (the cavities' etas weighted by mass)"
+            );
+        }
+        (None, Some(r)) => {
+            let _ = writeln!(s, "damper: eta not applicable: {r}");
+        }
+        (None, None) => {}
     }
     s
 }

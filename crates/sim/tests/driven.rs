@@ -230,26 +230,30 @@ fn neighbour_list_finds_every_contact_over_a_long_run() {
     assert!(sim.list_builds() > 2);
 }
 
+/// Particle-face overlaps of the seed's cube (driven along x) now, counted from scratch.
+fn brute_wall_contacts(sim: &Simulation, s: &Scene) -> u32 {
+    let (r, half) = (s.particles.radius, 0.5 * s.container.size[0]);
+    let box_x = s.drive.amplitude * (s.omega() * sim.time()).sin();
+    sim.positions()
+        .iter()
+        .map(|p| {
+            let rel = [p[0] - box_x, p[1], p[2]];
+            rel.iter()
+                .map(|x| (x + half < r) as u32 + (half - x < r) as u32)
+                .sum::<u32>()
+        })
+        .sum()
+}
+
 #[test]
 fn wall_contacts_equal_brute_force_over_a_long_run() {
     // the wall loop only visits particles listed near a wall at the last rebuild
     let s = scene(&["time.dt=2e-7"]);
     let mut sim = Simulation::new(&s).unwrap();
-    let (r, half) = (s.particles.radius, 0.5 * s.container.size[0]);
     let mut seen = 0;
     for _ in 0..100 {
         sim.steps(5_000).unwrap();
-        let box_x = s.drive.amplitude * (s.omega() * sim.time()).sin();
-        let brute = sim
-            .positions()
-            .iter()
-            .map(|p| {
-                let rel = [p[0] - box_x, p[1], p[2]];
-                rel.iter()
-                    .map(|x| (x + half < r) as u32 + (half - x < r) as u32)
-                    .sum::<u32>()
-            })
-            .sum::<u32>();
+        let brute = brute_wall_contacts(&sim, &s);
         assert_eq!(
             sim.energy().wall_contacts,
             brute,
@@ -326,21 +330,11 @@ fn at_the_default_step_no_contact_is_missed_at_any_step() {
     let mut sim = Simulation::new(&s).unwrap();
     let steps_per_period = sim.constants().steps_per_period;
     sim.steps(steps_per_period as u64).unwrap();
-    let (r, half) = (s.particles.radius, 0.5 * s.container.size[0]);
+    let r = s.particles.radius;
     let (mut wall_seen, mut pair_seen) = (0, 0);
     for k in 0..(0.25 * steps_per_period) as u64 {
         sim.step().unwrap();
-        let box_x = s.drive.amplitude * (s.omega() * sim.time()).sin();
-        let brute = sim
-            .positions()
-            .iter()
-            .map(|p| {
-                let rel = [p[0] - box_x, p[1], p[2]];
-                rel.iter()
-                    .map(|x| (x + half < r) as u32 + (half - x < r) as u32)
-                    .sum::<u32>()
-            })
-            .sum::<u32>();
+        let brute = brute_wall_contacts(&sim, &s);
         assert_eq!(
             sim.energy().wall_contacts,
             brute,
