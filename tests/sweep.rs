@@ -462,3 +462,39 @@ fn co_varied_runs_carry_both_keys_in_names_results_and_tables() {
     assert!(svg.contains("with particles.radius"), "chart title");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_multicomponent_sweep_tables_the_combined_model() {
+    // the model column of a two-cavity damper is its cavities' model etas weighted by mass
+    let dir = temp("cavities-sweep");
+    let d = dir.display().to_string();
+    let s = fixture("two-cavities.toml");
+    let out = gdamp(&[
+        "sweep",
+        &s,
+        "--vary",
+        "drive.amplitude=0.04",
+        "--periods",
+        "1",
+        "-o",
+        &d,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let row = &rows(&dir)[0];
+    let p: serde_json::Value = serde_json::from_str(&ok(&[
+        "predict",
+        "--json",
+        &s,
+        "--set",
+        "drive.amplitude=0.04",
+    ]))
+    .unwrap();
+    let combined = p["eta_model"].as_f64().unwrap();
+    let tabled: f64 = row["eta_quasi_particle"].parse().unwrap();
+    assert!((tabled - combined).abs() < 1e-9, "{tabled} vs {combined}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -361,10 +361,12 @@ fn record(
     Ok(outcome?)
 }
 
-/// The quasi-particle model's eta for the scene alone (as `gdamp predict`), if it applies.
+/// The quasi-particle model's eta for the scene alone (as `gdamp predict`; a multicomponent
+/// damper's combines its cavities'), if it applies.
 fn prediction(scene: &Scene) -> Option<f64> {
-    let params = gdamp_analyze::SceneParams::from_toml(&scene.to_toml()).ok()?;
-    gdamp_analyze::quasi::predict(&params, 0.60).ok()?.eta_model
+    super::predict::model(scene, gdamp_analyze::quasi::DEFAULT_PACKING)
+        .ok()?
+        .eta()
 }
 
 fn columns(varies: &[VaryGroup], results: &[RunResult]) -> Vec<ResultColumn> {
