@@ -125,9 +125,16 @@ pub fn main(mut args: Args) -> CliResult {
         .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", base.name)));
     let runs = dir.join("runs");
 
+    // the model is the scene's, not the run's: a finished run's is taken afresh, so a table
+    // reflects the model as it is now
     let mut results: Vec<Option<RunResult>> = jobs
         .iter()
-        .map(|j| sweep::finished(&runs, &j.name, &j.fingerprint))
+        .map(|j| {
+            sweep::finished(&runs, &j.name, &j.fingerprint).map(|mut r| {
+                r.eta_quasi_particle = prediction(&j.scene);
+                r
+            })
+        })
         .collect();
     let todo: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
     let reused = jobs.len() - todo.len();
