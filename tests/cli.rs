@@ -256,3 +256,20 @@ fn scene_prints_the_resolved_seed() {
         .unwrap_or_else(|| panic!("no time step line in {text}"));
     assert!(step.contains("tau_H/20.0 (the default"), "{step}");
 }
+
+#[test]
+fn bench_forms_a_multicomponent_damper_for_part_of_a_period() {
+    // after 0.3 periods the container is off the origin; the timed runs start with it at the
+    // origin and every grain still in its own cavity
+    let out = ok(&[
+        "bench",
+        &fixture("two-cavities.toml"),
+        "--form-periods",
+        "0.3",
+        "--steps",
+        "20",
+        "--repeat",
+        "1",
+    ]);
+    assert!(out.contains("particles=600"), "{out}");
+}

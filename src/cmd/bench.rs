@@ -82,8 +82,11 @@ pub fn main(args: Args) -> CliResult {
     let t0 = Instant::now();
     sim.steps(form_steps)?;
     let form_wall = t0.elapsed().as_secs_f64();
+    // the timed runs start at t = 0 with the container at rest at the origin: carry the grains
+    // over where they are relative to the container, so each stays in its cavity
+    let origin = gdamp_sim::drive::Drive::of(&forming).centre(sim.time());
     let state = State {
-        positions: sim.positions().to_vec(),
+        positions: sim.positions().iter().map(|x| x - origin).collect(),
         velocities: sim.velocities().to_vec(),
         angular_velocities: sim.angular_velocities().to_vec(),
     };
