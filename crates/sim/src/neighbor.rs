@@ -167,3 +167,247 @@ pub fn brute_force_pairs(positions: &[Vec3], distance: f64) -> Vec<[u32; 2]> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::insert::Rng;
+
+    /// What `rebuild` lists, written the plain way (every pair in neighbouring cells closer than
+    /// the cutoff, histories carried by pair, `live` by `mark_live`): what the list must equal.
+    fn rebuild_reference(
+        old: &PairList,
+        positions: &[Vec3],
+        lo: &Vec3,
+        size: &Vec3,
+    ) -> (Vec<[u32; 2]>, Vec<History>, Vec<bool>) {
+        let n = positions.len();
+        let cell = old.cutoff;
+        let dims: [usize; 3] = std::array::from_fn(|k| ((size[k] / cell).floor() as usize).max(1));
+        let cell_of = |p: &Vec3| -> [usize; 3] {
+            std::array::from_fn(|k| {
+                let f = ((p[k] - lo[k]) / size[k] * dims[k] as f64).floor();
+                (f.max(0.0) as usize).min(dims[k] - 1)
+            })
+        };
+        let owner: Vec<[usize; 3]> = positions.iter().map(cell_of).collect();
+        let cut2 = old.cutoff * old.cutoff;
+        let mut pairs = Vec::new();
+        for i in 0..n {
+            let mut mine = Vec::new();
+            for j in i + 1..n {
+                if (0..3).all(|k| owner[i][k].abs_diff(owner[j][k]) <= 1)
+                    && (positions[j] - positions[i]).norm_squared() < cut2
+                {
+                    mine.push(j as u32);
+                }
+            }
+            pairs.extend(mine.iter().map(|&j| [i as u32, j]));
+        }
+        let history: Vec<History> = pairs
+            .iter()
+            .map(|p| match old.pairs.binary_search(p) {
+                Ok(k) => old.history[k],
+                Err(_) => History::default(),
+            })
+            .collect();
+        let live = history.iter().map(|h| *h != History::default()).collect();
+        (pairs, history, live)
+    }
+
+    fn bits(h: &History) -> [u64; 5] {
+        [
+            h.spring[0].to_bits(),
+            h.spring[1].to_bits(),
+            h.spring[2].to_bits(),
+            h.energy.to_bits(),
+            h.excess.to_bits(),
+        ]
+    }
+
+    /// Gives some listed pairs a history, as contacts would, including one that equals the
+    /// default only by value (-0.0) and a default one flagged live.
+    fn touch(list: &mut PairList, rng: &mut Rng) {
+        for k in 0..list.pairs.len() {
+            let u = rng.uniform();
+            if u < 0.3 {
+                list.history[k] = History {
+                    spring: Vec3::new(rng.uniform() - 0.5, 1e-9, 0.0),
+                    energy: rng.uniform(),
+                    excess: -rng.uniform(),
+                };
+                list.live[k] = true;
+            } else if u < 0.35 {
+                list.history[k] = History {
+                    spring: Vec3::new(-0.0, 0.0, -0.0),
+                    ..History::default()
+                };
+            } else if u < 0.4 {
+                list.live[k] = true;
+            }
+        }
+    }
+
+    /// Rebuilds `list` and checks it against the reference and, where asked, brute force.
+    fn check(list: &mut PairList, positions: &[Vec3], lo: &Vec3, size: &Vec3, brute: bool) {
+        let (pairs, history, live) = rebuild_reference(list, positions, lo, size);
+        let builds = list.builds;
+        list.rebuild(positions, lo, size);
+        assert_eq!(list.pairs, pairs);
+        assert_eq!(
+            list.history.iter().map(bits).collect::<Vec<_>>(),
+            history.iter().map(bits).collect::<Vec<_>>()
+        );
+        assert_eq!(list.live, live);
+        let vbits = |x: &[Vec3]| -> Vec<[u64; 3]> {
+            x.iter()
+                .map(|p| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()])
+                .collect()
+        };
+        assert!(
+            vbits(&list.reference) == vbits(positions),
+            "reference positions differ"
+        );
+        assert_eq!(list.builds, builds + 1);
+        if brute {
+            assert_eq!(list.pairs, brute_force_pairs(positions, list.cutoff));
+        }
+    }
+
+    /// Random particles (`n` of them) in a box of `size` at `lo`, `outside` of its size beyond
+    /// each face, then moved a little at a time over several rebuilds with histories set in
+    /// between.
+    fn random_runs(n: usize, size: Vec3, outside: f64, seed: u64) {
+        let r = 0.002;
+        let mut rng = Rng::new(seed);
+        let lo = Vec3::new(-0.01, 0.003, -0.5 * size[2]);
+        let mut x: Vec<Vec3> = (0..n)
+            .map(|_| {
+                Vec3::from_fn(|k, _| {
+                    lo[k] + size[k] * ((1.0 + 2.0 * outside) * rng.uniform() - outside)
+                })
+            })
+            .collect();
+        let mut list = PairList::new(2.0 * r, 0.1 * r);
+        for round in 0..6 {
+            check(&mut list, &x, &lo, &size, true);
+            touch(&mut list, &mut rng);
+            for p in &mut x {
+                *p += Vec3::from_fn(|_, _| (rng.uniform() - 0.5) * 0.2 * r);
+            }
+            if round == 3 {
+                // a new order of the particles: every pair's indices change
+                x.reverse();
+            }
+        }
+    }
+
+    #[test]
+    fn list_is_every_close_pair_at_every_density() {
+        let cube = |s: f64| Vec3::new(s, s, s);
+        // the seed's box: a gas, the seed's count, a dense pile, an overfull box
+        for (n, seed) in [(0, 1), (1, 2), (40, 3), (507, 4), (2000, 5), (6000, 6)] {
+            random_runs(n, cube(0.05), 0.0, seed);
+        }
+        // particles beyond the faces (clamped into the outer cells), some far beyond
+        random_runs(600, cube(0.05), 0.05, 7);
+        random_runs(300, cube(0.05), 1.5, 14);
+        // boxes of one, two and three cells along an axis, and a flat wide one
+        random_runs(300, Vec3::new(0.004, 0.05, 0.05), 0.0, 8);
+        random_runs(300, Vec3::new(0.05, 0.0085, 0.05), 0.0, 9);
+        random_runs(300, Vec3::new(0.05, 0.05, 0.0127), 0.0, 10);
+        random_runs(2000, Vec3::new(0.2, 0.15, 0.012), 0.0, 11);
+        // everything in one small corner of a large box
+        let mut rng = Rng::new(12);
+        let x: Vec<Vec3> = (0..800)
+            .map(|_| Vec3::from_fn(|_, _| 0.02 * rng.uniform()))
+            .collect();
+        let mut list = PairList::new(0.004, 0.0002);
+        check(&mut list, &x, &Vec3::zeros(), &cube(0.3), true);
+        // a NaN position (the engine stops on one, but the list must not care) and infinities
+        let mut x = x;
+        x[5] = Vec3::new(f64::NAN, 0.01, 0.01);
+        x[6] = Vec3::new(f64::INFINITY, 0.01, -f64::INFINITY);
+        check(&mut list, &x, &Vec3::zeros(), &cube(0.3), true);
+    }
+
+    #[test]
+    fn particles_on_cell_boundaries_are_listed_as_before() {
+        // a lattice on the cell faces (spacing one cell width, which is at least the cutoff)
+        // and points a hair either side of them
+        let (r, size) = (0.002, Vec3::new(0.05, 0.046, 0.0504));
+        let mut list = PairList::new(2.0 * r, 0.1 * r);
+        let dims: Vec<usize> = (0..3)
+            .map(|k| (size[k] / list.cutoff).floor() as usize)
+            .collect();
+        let lo = Vec3::new(-0.025, -0.023, 0.0);
+        let mut x = Vec::new();
+        for iz in 0..=dims[2] {
+            for iy in 0..=dims[1] {
+                for ix in 0..=dims[0] {
+                    let at = Vec3::new(ix as f64, iy as f64, iz as f64);
+                    let p = lo
+                        + at.component_mul(&size).component_div(&Vec3::new(
+                            dims[0] as f64,
+                            dims[1] as f64,
+                            dims[2] as f64,
+                        ));
+                    x.push(p);
+                    if (ix + iy + iz) % 3 == 0 {
+                        x.push(p + Vec3::repeat(1e-12));
+                        x.push(p - Vec3::new(1e-12, 0.0, 2e-12));
+                    }
+                }
+            }
+        }
+        let mut rng = Rng::new(13);
+        for _ in 0..3 {
+            check(&mut list, &x, &lo, &size, false);
+            touch(&mut list, &mut rng);
+        }
+        // and against brute force once the lattice is shaken off the exact cutoff distance
+        for p in &mut x {
+            *p += Vec3::from_fn(|_, _| (rng.uniform() - 0.5) * 1e-5);
+        }
+        check(&mut list, &x, &lo, &size, true);
+    }
+
+    #[test]
+    fn histories_follow_their_pairs() {
+        let r = 0.002;
+        let mut list = PairList::new(2.0 * r, 0.1 * r);
+        let size = Vec3::repeat(0.05);
+        let lo = Vec3::repeat(-0.025);
+        // three in a row touching, one far away
+        let mut x = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.01, 0.01, 0.01),
+            Vec3::new(2.0 * r, 0.0, 0.0),
+            Vec3::new(4.0 * r, 0.0, 0.0),
+        ];
+        list.rebuild(&x, &lo, &size);
+        assert_eq!(list.pairs, vec![[0, 2], [2, 3]]);
+        let h = History {
+            spring: Vec3::new(1e-6, 0.0, 0.0),
+            energy: 2e-9,
+            excess: -0.5,
+        };
+        list.history[1] = h;
+        // particle 1 moves next to 0: a new pair before the carried one
+        x[1] = Vec3::new(0.0, 2.0 * r, 0.0);
+        list.rebuild(&x, &lo, &size);
+        assert_eq!(list.pairs, vec![[0, 1], [0, 2], [2, 3]]);
+        assert_eq!(
+            list.history,
+            vec![History::default(), History::default(), h]
+        );
+        assert_eq!(list.live, vec![false, false, true]);
+        // 3 leaves: its history goes with its pair
+        x[3] = Vec3::new(0.02, -0.02, 0.0);
+        list.rebuild(&x, &lo, &size);
+        assert_eq!(list.pairs, vec![[0, 1], [0, 2]]);
+        assert_eq!(list.history, vec![History::default(); 2]);
+        assert_eq!(list.live, vec![false, false]);
+        assert_eq!(list.builds, 3);
+    }
+}
