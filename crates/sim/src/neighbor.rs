@@ -26,6 +26,31 @@ pub struct PairList {
     /// Per-cell scratch for the grid.
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
+    /// Buffers a rebuild reuses (none of them outlives it in meaning).
+    scratch: Scratch,
+}
+
+/// Candidates a scan of the pair search tests at once.
+const LANES: usize = 4;
+
+/// What `PairList::rebuild` works in, kept so that a rebuild allocates nothing once warm.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    /// Cell of each particle.
+    owner: Vec<usize>,
+    /// Next free slot per cell, then per particle.
+    fill: Vec<u32>,
+    /// Positions in cell order (`cell_items` order), by component, padded.
+    sx: Vec<f64>,
+    sy: Vec<f64>,
+    sz: Vec<f64>,
+    /// Pairs as found (either index first), in cell order; only a prefix is in use.
+    found: Vec<[u32; 2]>,
+    /// Where each particle's pairs start in the list, then the next free slot.
+    per_start: Vec<u32>,
+    /// The next list and its histories, swapped with the current ones.
+    pairs: Vec<[u32; 2]>,
+    history: Vec<History>,
 }
 
 impl PairList {
@@ -42,82 +67,175 @@ impl PairList {
             incident: Vec::new(),
             cell_start: Vec::new(),
             cell_items: Vec::new(),
+            scratch: Scratch::default(),
         }
     }
 
     /// Rebuilds the list from a cell grid over the box (`lo`..`lo + size`), keeping the
     /// history of every pair that stays listed.
+    ///
+    /// The list is every pair of particles in neighbouring cells closer than the cutoff, (i, j)
+    /// with i < j, sorted. Each pair of neighbouring cells is visited once (a half stencil: the
+    /// rest of the cell itself, then the 13 cells after it) over the positions copied into
+    /// cell order, by blocks of candidates (`Candidates::scan`); the pairs found are put in
+    /// order by a counting sort on i; every buffer is kept for the next rebuild.
     pub fn rebuild(&mut self, positions: &[Vec3], lo: &Vec3, size: &Vec3) {
         let n = positions.len();
         let cell = self.cutoff;
         let dims: [usize; 3] = std::array::from_fn(|k| ((size[k] / cell).floor() as usize).max(1));
+        // the cell is (floor(f).max(0) as usize).min(dims - 1) of the fraction f of the way
+        // across; a float-to-int `as` truncates (the floor, for f >= 0) and saturates (0 below
+        // zero and for NaN), so the cast alone gives the same cell without a call to floor
         let cell_index = |p: &Vec3| -> usize {
             let c: [usize; 3] = std::array::from_fn(|k| {
-                let f = ((p[k] - lo[k]) / size[k] * dims[k] as f64).floor();
-                (f.max(0.0) as usize).min(dims[k] - 1)
+                let f = (p[k] - lo[k]) / size[k] * dims[k] as f64;
+                (f as usize).min(dims[k] - 1)
             });
             (c[2] * dims[1] + c[1]) * dims[0] + c[0]
         };
-        // counting sort of particles into cells
+        // counting sort of particles into cells (within a cell, in index order)
         let cells = dims[0] * dims[1] * dims[2];
+        let s = &mut self.scratch;
         self.cell_start.clear();
         self.cell_start.resize(cells + 1, 0);
-        let owner: Vec<usize> = positions.iter().map(cell_index).collect();
-        for &c in &owner {
+        s.owner.clear();
+        s.owner.extend(positions.iter().map(cell_index));
+        for &c in &s.owner {
             self.cell_start[c + 1] += 1;
         }
-        for c in 0..cells {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
+        prefix_sum(&mut self.cell_start);
         self.cell_items.clear();
         self.cell_items.resize(n, 0);
-        let mut fill = self.cell_start.clone();
-        for (i, &c) in owner.iter().enumerate() {
-            self.cell_items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
+        s.fill.clear();
+        s.fill.extend_from_slice(&self.cell_start[..cells]);
+        for (i, &c) in s.owner.iter().enumerate() {
+            self.cell_items[s.fill[c] as usize] = i as u32;
+            s.fill[c] += 1;
         }
+        // positions in cell order, by component, and spare slots at the end so that the scans
+        // below can always read a whole block
+        for v in [&mut s.sx, &mut s.sy, &mut s.sz] {
+            v.clear();
+            v.resize(n + LANES, f64::NAN);
+        }
+        for (k, &i) in self.cell_items.iter().enumerate() {
+            let p = &positions[i as usize];
+            (s.sx[k], s.sy[k], s.sz[k]) = (p[0], p[1], p[2]);
+        }
+        self.cell_items.extend_from_slice(&[0; LANES]);
+        // pairs of neighbouring cells, each once; found pairs are in no order
         let cut2 = self.cutoff * self.cutoff;
-        let mut pairs: Vec<[u32; 2]> = Vec::with_capacity(self.pairs.len().max(n * 4));
-        let mut mine: Vec<u32> = Vec::new();
-        for i in 0..n {
-            let c = owner[i];
-            let cz = c / (dims[0] * dims[1]);
-            let cy = (c / dims[0]) % dims[1];
-            let cx = c % dims[0];
-            mine.clear();
-            // the three cells x-1..x+1 of a row are adjacent in the counting sort: one slice
-            let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(dims[0] - 1));
-            for z in cz.saturating_sub(1)..=(cz + 1).min(dims[2] - 1) {
-                for y in cy.saturating_sub(1)..=(cy + 1).min(dims[1] - 1) {
-                    let row = (z * dims[1] + y) * dims[0];
-                    let items = &self.cell_items[self.cell_start[row + x0] as usize
-                        ..self.cell_start[row + x1 + 1] as usize];
-                    for &j in items {
-                        if j as usize > i
-                            && (positions[j as usize] - positions[i]).norm_squared() < cut2
-                        {
-                            mine.push(j);
+        let (start, items) = (&self.cell_start, &self.cell_items);
+        let (sx, sy, sz) = (&s.sx, &s.sy, &s.sz);
+        let block = Candidates {
+            x: sx,
+            y: sy,
+            z: sz,
+            items,
+            cut2,
+        };
+        let found = &mut s.found;
+        let mut count = 0;
+        let mut ranges = [(0usize, 0usize); 4];
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                let row = (z * dims[1] + y) * dims[0];
+                for x in 0..dims[0] {
+                    let c = row + x;
+                    let (c0, c1) = (start[c] as usize, start[c + 1] as usize);
+                    if c0 == c1 {
+                        continue;
+                    }
+                    let (x0, x1) = (x.saturating_sub(1), (x + 1).min(dims[0] - 1));
+                    // the rest of this cell and the next in the row are one slice
+                    let own_end = start[row + x1 + 1] as usize;
+                    // rows x-1..x+1 at (y+1, z) and at (y-1..y+1, z+1)
+                    let mut nr = 0;
+                    let mut others = 0;
+                    let mut add = |r: usize| {
+                        let (a, b) = (start[r + x0] as usize, start[r + x1 + 1] as usize);
+                        if a < b {
+                            ranges[nr] = (a, b);
+                            nr += 1;
+                            others += b - a;
+                        }
+                    };
+                    if y + 1 < dims[1] {
+                        add(row + dims[0]);
+                    }
+                    if z + 1 < dims[2] {
+                        for yy in y.saturating_sub(1)..=(y + 1).min(dims[1] - 1) {
+                            add(((z + 1) * dims[1] + yy) * dims[0]);
+                        }
+                    }
+                    let room = count + (c1 - c0) * (own_end - c0 + others);
+                    if found.len() < room {
+                        found.resize(room, [0, 0]);
+                    }
+                    for ka in c0..c1 {
+                        let (p, a) = ([sx[ka], sy[ka], sz[ka]], items[ka]);
+                        let mut scan = |from, to| block.scan(&p, a, from, to, found, &mut count);
+                        scan(ka + 1, own_end);
+                        for &(r0, r1) in &ranges[..nr] {
+                            scan(r0, r1);
                         }
                     }
                 }
             }
-            mine.sort_unstable();
-            pairs.extend(mine.iter().map(|&j| [i as u32, j]));
         }
-        // carry histories over: both lists are sorted
-        let mut history = vec![History::default(); pairs.len()];
+
+        // counting sort on i; each i's partners are then in the order found, which a pass of
+        // insertion sort puts right (they are few)
+        s.per_start.clear();
+        s.per_start.resize(n + 1, 0);
+        for &[a, b] in &found[..count] {
+            s.per_start[a.min(b) as usize + 1] += 1;
+        }
+        prefix_sum(&mut s.per_start);
+        let pairs = &mut s.pairs;
+        pairs.clear();
+        pairs.resize(count, [0, 0]);
+        for &[a, b] in &found[..count] {
+            let (i, j) = (a.min(b), a.max(b));
+            let slot = &mut s.per_start[i as usize];
+            pairs[*slot as usize] = [i, j];
+            *slot += 1;
+        }
+        let key = |p: &[u32; 2]| (p[0] as u64) << 32 | p[1] as u64;
+        for k in 1..pairs.len() {
+            let v = pairs[k];
+            if key(&pairs[k - 1]) > key(&v) {
+                let mut m = k;
+                while m > 0 && key(&pairs[m - 1]) > key(&v) {
+                    pairs[m] = pairs[m - 1];
+                    m -= 1;
+                }
+                pairs[m] = v;
+            }
+        }
+
+        // carry histories over: both lists are sorted; `live` as `mark_live` would set it
+        let history = &mut s.history;
+        history.clear();
+        self.live.clear();
         let mut old = 0;
-        for (k, p) in pairs.iter().enumerate() {
-            while old < self.pairs.len() && self.pairs[old] < *p {
+        let old_pairs = &self.pairs;
+        for p in pairs.iter() {
+            let k = key(p);
+            while old < old_pairs.len() && key(&old_pairs[old]) < k {
                 old += 1;
             }
-            if old < self.pairs.len() && self.pairs[old] == *p {
-                history[k] = self.history[old];
+            if old < old_pairs.len() && key(&old_pairs[old]) == k {
+                let h = self.history[old];
+                history.push(h);
+                self.live.push(h != History::default());
+            } else {
+                history.push(History::default());
+                self.live.push(false);
             }
         }
-        self.pairs = pairs;
-        self.history = history;
-        self.mark_live();
+        std::mem::swap(&mut self.pairs, pairs);
+        std::mem::swap(&mut self.history, history);
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.builds += 1;
@@ -152,6 +270,64 @@ impl PairList {
             self.incident[fill[j as usize] as usize] = (k as u32) << 1 | 1;
             fill[j as usize] += 1;
         }
+    }
+}
+
+/// The particles in cell order, as the pair search reads them.
+struct Candidates<'a> {
+    /// Positions by component, `LANES` slots longer than the particles.
+    x: &'a [f64],
+    y: &'a [f64],
+    z: &'a [f64],
+    /// Particle index, as long.
+    items: &'a [u32],
+    cut2: f64,
+}
+
+impl Candidates<'_> {
+    /// Tests candidates `from..to` against particle `a` at `p` and appends the pairs closer
+    /// than the cutoff to `found` at `count`. A block of `LANES` candidates at a time, those past
+    /// `to` masked: the distances of a block vectorise, and a scan of up to `LANES` candidates
+    /// (most are) has no branch that depends on each.
+    #[inline(always)]
+    fn scan(
+        &self,
+        p: &[f64; 3],
+        a: u32,
+        from: usize,
+        to: usize,
+        found: &mut [[u32; 2]],
+        count: &mut usize,
+    ) {
+        let mut k = from;
+        while k < to {
+            let block = |v: &[f64]| -> [f64; LANES] { v[k..k + LANES].try_into().unwrap() };
+            let (x, y, z) = (block(self.x), block(self.y), block(self.z));
+            let mut mask = 0u32;
+            for l in 0..LANES {
+                // as `(q - p).norm_squared()` sums it
+                let (dx, dy, dz) = (x[l] - p[0], y[l] - p[1], z[l] - p[2]);
+                mask |= ((dx * dx + dy * dy + dz * dz < self.cut2) as u32) << l;
+            }
+            mask &= (1u32 << (to - k).min(LANES)) - 1;
+            while mask != 0 {
+                let l = mask.trailing_zeros() as usize;
+                found[*count] = [a, self.items[k + l]];
+                *count += 1;
+                mask &= mask - 1;
+            }
+            k += LANES;
+        }
+    }
+}
+
+/// Running sum in place (counts at `c + 1` become the start of `c`), kept in a register
+/// rather than read back from the element just written.
+fn prefix_sum(v: &mut [u32]) {
+    let mut sum = 0;
+    for x in v {
+        sum += *x;
+        *x = sum;
     }
 }
 
