@@ -146,6 +146,60 @@ fn bad_input_is_named_and_explained() {
 }
 
 #[test]
+fn bench_forms_for_a_simulated_time_with_overrides_of_its_own() {
+    // 1 ms at a forming step of 1e-6 s is 1000 steps; the timed runs keep the scene's 2e-7 s
+    let args = [
+        "bench",
+        &fixture("small-fast.toml"),
+        "--form-time",
+        "0.001",
+        "--form-set",
+        "time.dt=1e-6",
+        "--steps",
+        "100",
+        "--repeat",
+        "1",
+    ];
+    let r = json(&ok(&[&args[..], &["--json"]].concat()));
+    assert_eq!(r["form_steps"], 1000, "{r}");
+    assert_eq!(r["form_dt"], 1e-6, "{r}");
+    assert_eq!(r["dt"], 2e-7, "{r}");
+    let per_grain = r["contacts_per_grain"].as_f64().unwrap();
+    let contacts = r["contacts"].as_f64().unwrap();
+    assert_eq!(per_grain, 2.0 * contacts / 100.0, "{r}");
+    assert!(r["wall_contacts_per_grain"].as_f64().is_some(), "{r}");
+    let text = ok(&args);
+    assert!(
+        text.contains("contacts_per_grain=") && text.contains("form_steps=1000"),
+        "{text}"
+    );
+    // one line per thread count, timed from the same formed state
+    let lines = ok(&[&args[..], &["--threads", "1,2", "--json"]].concat());
+    let runs: Vec<serde_json::Value> = lines.lines().map(json).collect();
+    assert_eq!(runs.len(), 2, "{lines}");
+    assert_eq!(
+        (runs[0]["threads"].as_u64(), runs[1]["threads"].as_u64()),
+        (Some(1), Some(2))
+    );
+    for key in ["contacts", "contacts_at_end", "listed_pairs"] {
+        assert_eq!(runs[0][key], r[key], "{key}: {lines}");
+        assert_eq!(runs[1][key], r[key], "{key}: {lines}");
+    }
+    // a bad time, a bad forming override and both ways of forming at once are named
+    let err = fails_cleanly(&["bench", "--form-time=-1"]);
+    assert!(err.contains("--form-time"), "{err}");
+    let err = fails_cleanly(&["bench", "--form-set", "material.restitution=2"]);
+    assert!(
+        err.contains("--form-set") && err.contains("material.restitution"),
+        "{err}"
+    );
+    let err = fails(&["bench", "--form-time", "1", "--form-periods", "1"]);
+    assert!(err.contains("--form-periods"), "{err}");
+    let err = fails(&["bench", "--threads", "0"]);
+    assert!(err.contains("--threads"), "{err}");
+}
+
+#[test]
 fn too_large_a_time_step_stops_the_run_and_keeps_the_log() {
     let log = temp("unstable.mcap");
     let err = fails(&[

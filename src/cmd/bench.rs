@@ -24,6 +24,20 @@ pub struct Args {
     /// Drive periods to form the state first (at the scene's own time step).
     #[arg(long, default_value_t = 1.0)]
     form_periods: f64,
+    /// Simulated seconds to form the state first, instead of --form-periods (a scene that is
+    /// not driven has no natural period).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "form_periods")]
+    form_time: Option<f64>,
+    /// Override a scene value while forming only, e.g. --form-set material.restitution=0.3 to
+    /// settle a layer sooner; the timed runs use the scene without these (the formed positions
+    /// and velocities carry over, contact histories do not).
+    #[arg(long = "form-set", value_name = "KEY=VALUE")]
+    form_set: Vec<String>,
+    /// Time on each of these thread counts from the one formed state, e.g. --threads 1,2 (the
+    /// repetitions alternate between them; one line, or JSON object, per count). Without it,
+    /// the timed runs use rayon's global pool: RAYON_NUM_THREADS threads, else one per core.
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Vec<u32>,
     /// Repetitions of the timed run (the best is reported).
     #[arg(long, default_value_t = 3)]
     repeat: u32,
@@ -43,30 +57,90 @@ pub struct Args {
 pub fn main(args: Args) -> CliResult {
     let scene = args.scene.load()?;
     let dt = Simulation::constants_of(&scene).dt;
-    // form the state (collected granulate, contacts) at the scene's own step: a coarser one
-    // can be unstable for the scene (then the forming run stops with the engine's error)
-    let mut sim = Simulation::new(&scene)?;
-    let form_steps = (args.form_periods * sim.constants().steps_per_period) as u64;
+    let forming = if args.form_set.is_empty() {
+        scene.clone()
+    } else {
+        args.scene
+            .load_with(&args.form_set)
+            .map_err(|e| format!("the forming scene (--form-set): {e}"))?
+    };
+    // form the state (collected granulate, contacts) at the forming scene's own step: a
+    // coarser one can be unstable for the scene (then the forming run stops with the engine's
+    // error)
+    let mut sim = Simulation::new(&forming)?;
+    let form_steps = match args.form_time {
+        Some(t) if !(t.is_finite() && t >= 0.0) => {
+            return Err(format!("--form-time {t} is not a time >= 0 in s").into())
+        }
+        Some(t) => (t / sim.dt()).round() as u64,
+        None if !(args.form_periods.is_finite() && args.form_periods >= 0.0) => {
+            return Err(format!("--form-periods {} is not a number >= 0", args.form_periods).into())
+        }
+        None => (args.form_periods * sim.constants().steps_per_period) as u64,
+    };
+    let form_dt = sim.dt();
+    let t0 = Instant::now();
     sim.steps(form_steps)?;
+    let form_wall = t0.elapsed().as_secs_f64();
     let state = State {
         positions: sim.positions().to_vec(),
         velocities: sim.velocities().to_vec(),
         angular_velocities: sim.angular_velocities().to_vec(),
     };
-    let mut best = f64::INFINITY;
-    let mut contacts = 0;
-    let mut pairs = 0;
+    // a pool per thread count asked for (None: the global pool)
+    let pools: Vec<Option<rayon::ThreadPool>> = if args.threads.is_empty() {
+        vec![None]
+    } else {
+        args.threads
+            .iter()
+            .map(|&t| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t as usize)
+                    .build()
+                    .map(Some)
+                    .map_err(|e| format!("cannot start {t} threads: {e}"))
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let mut timings: Vec<Timing> = pools
+        .iter()
+        .map(|pool| Timing {
+            threads: pool
+                .as_ref()
+                .map_or_else(rayon::current_num_threads, |p| p.current_num_threads()),
+            best: f64::INFINITY,
+            contacts_at_end: 0,
+            pairs: 0,
+        })
+        .collect();
+    let mut formed = None;
     for _ in 0..args.repeat.max(1) {
-        let mut sim = Simulation::with_state(&scene, state.clone())?;
-        let t0 = std::time::Instant::now();
-        sim.steps(args.steps)?;
-        best = best.min(t0.elapsed().as_secs_f64());
-        contacts = sim.energy().contacts + sim.energy().wall_contacts;
-        pairs = sim.neighbour_pairs().len();
+        for (pool, timing) in pools.iter().zip(&mut timings) {
+            // on a pool's thread: its errors travel as text
+            let mut run = || -> Result<(), String> {
+                let mut sim =
+                    Simulation::with_state(&scene, state.clone()).map_err(|e| e.to_string())?;
+                // the formed state's contacts, as the timed scene sees them
+                let e = sim.energy();
+                formed.get_or_insert((e.contacts, e.wall_contacts));
+                let t0 = std::time::Instant::now();
+                sim.steps(args.steps).map_err(|e| e.to_string())?;
+                timing.best = timing.best.min(t0.elapsed().as_secs_f64());
+                timing.contacts_at_end = sim.energy().contacts + sim.energy().wall_contacts;
+                timing.pairs = sim.neighbour_pairs().len();
+                Ok(())
+            };
+            match pool {
+                Some(pool) => pool.install(run)?,
+                None => run()?,
+            }
+        }
     }
+    let (formed_contacts, formed_wall_contacts) = formed.unwrap_or_default();
     let n = scene.particles.count as f64;
-    let us_per_step = best * 1e6 / args.steps as f64;
-    let particle_steps = n * args.steps as f64 / best;
+    // each contact between two grains is one for each
+    let contacts_per_grain = 2.0 * formed_contacts as f64 / n;
+    let wall_contacts_per_grain = formed_wall_contacts as f64 / n;
     let record = if args.record {
         Some(record_cost(
             &scene,
@@ -77,23 +151,41 @@ pub fn main(args: Args) -> CliResult {
     } else {
         None
     };
-    if args.json {
-        let mut out = serde_json::json!({"particles": scene.particles.count, "steps": args.steps, "dt": dt,
-            "us_per_step": us_per_step, "particle_steps_per_s": particle_steps, "contacts_at_end": contacts, "listed_pairs": pairs});
-        if let Some(r) = &record {
-            out["record"] = r.json();
-        }
-        println!("{out}");
-    } else {
-        println!(
-            "gdamp_us_per_step={us_per_step:.3} particle_steps_per_s={particle_steps:.3e} particles={} steps={} dt={dt:e} contacts_at_end={contacts} listed_pairs={pairs}",
-            scene.particles.count, args.steps
-        );
-        if let Some(r) = &record {
-            println!("{}", r.text());
+    for t in &timings {
+        let us_per_step = t.best * 1e6 / args.steps as f64;
+        let particle_steps = n * args.steps as f64 / t.best;
+        let (contacts, pairs, threads) = (t.contacts_at_end, t.pairs, t.threads);
+        if args.json {
+            let mut out = serde_json::json!({"particles": scene.particles.count, "steps": args.steps, "dt": dt,
+                "us_per_step": us_per_step, "particle_steps_per_s": particle_steps, "contacts_at_end": contacts, "listed_pairs": pairs,
+                "threads": threads, "form_steps": form_steps, "form_dt": form_dt, "form_wall_s": form_wall,
+                "contacts": formed_contacts, "wall_contacts": formed_wall_contacts,
+                "contacts_per_grain": contacts_per_grain, "wall_contacts_per_grain": wall_contacts_per_grain});
+            if let Some(r) = &record {
+                out["record"] = r.json();
+            }
+            println!("{out}");
+        } else {
+            println!(
+                "gdamp_us_per_step={us_per_step:.3} particle_steps_per_s={particle_steps:.3e} particles={} steps={} dt={dt:e} contacts_at_end={contacts} listed_pairs={pairs} \
+                 threads={threads} contacts_per_grain={contacts_per_grain:.3} wall_contacts_per_grain={wall_contacts_per_grain:.3} form_steps={form_steps} form_dt={form_dt:e} form_wall_s={form_wall:.1}",
+                scene.particles.count, args.steps
+            );
         }
     }
+    if let (Some(r), false) = (&record, args.json) {
+        println!("{}", r.text());
+    }
     Ok(())
+}
+
+/// The timed runs on one pool of threads.
+struct Timing {
+    threads: usize,
+    /// Fastest run, s.
+    best: f64,
+    contacts_at_end: u32,
+    pairs: usize,
 }
 
 /// Plain and recorded runs of the same periods from the same state.
