@@ -125,9 +125,16 @@ pub fn main(mut args: Args) -> CliResult {
         .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", base.name)));
     let runs = dir.join("runs");
 
+    // the model is the scene's, not the run's: a finished run's is taken afresh, so a table
+    // reflects the model as it is now
     let mut results: Vec<Option<RunResult>> = jobs
         .iter()
-        .map(|j| sweep::finished(&runs, &j.name, &j.fingerprint))
+        .map(|j| {
+            sweep::finished(&runs, &j.name, &j.fingerprint).map(|mut r| {
+                r.eta_quasi_particle = prediction(&j.scene);
+                r
+            })
+        })
         .collect();
     let todo: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
     let reused = jobs.len() - todo.len();
@@ -361,10 +368,12 @@ fn record(
     Ok(outcome?)
 }
 
-/// The quasi-particle model's eta for the scene alone (as `gdamp predict`), if it applies.
+/// The quasi-particle model's eta for the scene alone (as `gdamp predict`; a multicomponent
+/// damper's combines its cavities'), if it applies.
 fn prediction(scene: &Scene) -> Option<f64> {
-    let params = gdamp_analyze::SceneParams::from_toml(&scene.to_toml()).ok()?;
-    gdamp_analyze::quasi::predict(&params, 0.60).ok()?.eta_model
+    super::predict::model(scene, gdamp_analyze::quasi::DEFAULT_PACKING)
+        .ok()?
+        .eta()
 }
 
 fn columns(varies: &[VaryGroup], results: &[RunResult]) -> Vec<ResultColumn> {

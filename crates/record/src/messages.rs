@@ -46,9 +46,10 @@ pub struct WallSample {
     /// Total force of the walls on the granulate, N (3 components).
     #[prost(double, repeated, tag = "5")]
     pub force: Vec<f64>,
-    /// Per face, 6 x 3 values, faces -x, +x, -y, +y, -z, +z.
+    /// Force of each wall, 3 values per wall in wall-id order (the log's `walls` metadata
+    /// names them). Logs written before walls had ids hold six: -x, +x, -y, +y, -z, +z.
     #[prost(double, repeated, tag = "6")]
-    pub face_force: Vec<f64>,
+    pub wall_force: Vec<f64>,
     /// Exact cumulative work of the walls on the granulate since t = 0, J.
     #[prost(double, tag = "7")]
     pub work: f64,
@@ -58,6 +59,16 @@ pub struct WallSample {
     /// Particle-wall contacts at this step.
     #[prost(uint32, tag = "9")]
     pub contacts: u32,
+    /// Each wall's exact cumulative work since t = 0, J, by wall id (empty in logs from before
+    /// per-wall books).
+    #[prost(double, repeated, tag = "10")]
+    pub wall_work: Vec<f64>,
+    /// Each wall's cumulative impulse since t = 0, N s, 3 per wall by wall id.
+    #[prost(double, repeated, tag = "11")]
+    pub wall_impulse: Vec<f64>,
+    /// Each wall's contacts at this step, by wall id.
+    #[prost(uint32, repeated, tag = "12")]
+    pub wall_contacts: Vec<u32>,
 }
 
 /// Topic /particles: positions, velocities and spins in single precision, for viewing and

@@ -50,10 +50,13 @@ const MESSAGES: &[(&str, &[Field])] = &[
             ("position", 3, Scalar(F64, false)),
             ("velocity", 4, Scalar(F64, false)),
             ("force", 5, Scalar(F64, true)),
-            ("face_force", 6, Scalar(F64, true)),
+            ("wall_force", 6, Scalar(F64, true)),
             ("work", 7, Scalar(F64, false)),
             ("impulse", 8, Scalar(F64, true)),
             ("contacts", 9, Scalar(U32, false)),
+            ("wall_work", 10, Scalar(F64, true)),
+            ("wall_impulse", 11, Scalar(F64, true)),
+            ("wall_contacts", 12, Scalar(U32, true)),
         ],
     ),
     (
@@ -482,10 +485,13 @@ mod tests {
             position: 3.0,
             velocity: 4.0,
             force: vec![5.0; 3],
-            face_force: vec![6.0; 18],
+            wall_force: vec![6.0; 18],
             work: 7.0,
             impulse: vec![8.0; 3],
             contacts: 9,
+            wall_work: vec![10.0; 6],
+            wall_impulse: vec![11.0; 18],
+            wall_contacts: vec![12; 6],
         };
         check_against_descriptor("WallSample", &w.encode_to_vec());
         let p = ParticleFrame {

@@ -1,0 +1,111 @@
+//! The neighbour stage: the pair list and the list of particles near a wall, and when to
+//! rebuild them.
+
+use super::state::Particles;
+use crate::neighbor::PairList;
+use crate::walls::Walls;
+use crate::Vec3;
+
+pub(crate) struct Lists {
+    pub pairs: PairList,
+    /// Particles within a radius plus half a skin of a wall when the lists were built: the
+    /// wall stage's work list, ascending.
+    pub near_wall: Vec<u32>,
+    /// Container origin when the lists were built.
+    pub box_reference: Vec3,
+    /// Upper bound of any particle's displacement since the list was built (sum of top speeds x dt).
+    pub displacement_bound: f64,
+}
+
+impl Lists {
+    pub fn new(contact_distance: f64, skin: f64) -> Lists {
+        Lists {
+            pairs: PairList::new(contact_distance, skin),
+            near_wall: Vec::new(),
+            box_reference: Vec3::zeros(),
+            displacement_bound: 0.0,
+        }
+    }
+
+    /// Rebuilds the lists once some particle may have moved half the skin relative to the
+    /// container since they were built: pairs then changed distance by at most a skin, and
+    /// particle-wall gaps by at most half of one. A speed bound says when to measure
+    /// (|v - v_box| <= sqrt(3) (max |v_k| + max |v_box,k|), `top_component` and `box_velocity`
+    /// over the step `dt` just taken), the measurement decides. Returns whether it measured.
+    pub fn update<W: Walls>(
+        &mut self,
+        p: &Particles,
+        walls: &W,
+        centre: Vec3,
+        box_velocity: Vec3,
+        top_component: f64,
+        dt: f64,
+    ) -> bool {
+        self.displacement_bound += 3f64.sqrt() * (top_component + box_velocity.amax()) * dt;
+        let half_skin = 0.5 * self.pairs.skin;
+        if self.displacement_bound <= half_skin {
+            return false;
+        }
+        let shift = centre - self.box_reference;
+        let moved = p
+            .positions
+            .iter()
+            .zip(&self.pairs.reference)
+            .map(|(x, r)| (x - r - shift).norm_squared())
+            .fold(0.0, f64::max)
+            .sqrt();
+        if moved > half_skin || self.pairs.reference.len() != p.len() {
+            self.rebuild(p, walls, centre);
+        } else {
+            self.displacement_bound = moved;
+        }
+        true
+    }
+
+    /// Rebuilds both lists with the container's origin at `centre`.
+    pub fn rebuild<W: Walls>(&mut self, p: &Particles, walls: &W, centre: Vec3) {
+        let (lo, hi) = walls.bounds();
+        self.pairs.rebuild(&p.positions, &(centre + lo), &(hi - lo));
+        if walls.regions() > 1 {
+            self.keep_pairs_within_regions(p);
+        }
+        if p.parallel_pairs {
+            self.pairs.build_incidence(p.len());
+        }
+        self.box_reference = centre;
+        self.displacement_bound = 0.0;
+        self.find_near_wall(p, walls);
+    }
+
+    /// Grains of different regions never meet, however thin the wall between them: drop their
+    /// pairs (they never touched, so they hold no history).
+    fn keep_pairs_within_regions(&mut self, p: &Particles) {
+        let list = &mut self.pairs;
+        let mut kept = 0;
+        for k in 0..list.pairs.len() {
+            let [i, j] = list.pairs[k];
+            if p.region[i as usize] == p.region[j as usize] {
+                list.pairs[kept] = list.pairs[k];
+                list.history[kept] = list.history[k];
+                list.live[kept] = list.live[k];
+                kept += 1;
+            }
+        }
+        list.pairs.truncate(kept);
+        list.history.truncate(kept);
+        list.live.truncate(kept);
+    }
+
+    /// The particles within a radius plus half a skin of a wall at the last build: no other
+    /// can reach a wall before the next (see `update`).
+    pub fn find_near_wall<W: Walls>(&mut self, p: &Particles, walls: &W) {
+        let reach = p.radius + 0.5 * self.pairs.skin;
+        let centre = self.box_reference;
+        self.near_wall.clear();
+        for (i, x) in self.pairs.reference.iter().enumerate() {
+            if walls.near(p.region[i], &(x - centre), reach) {
+                self.near_wall.push(i as u32);
+            }
+        }
+    }
+}

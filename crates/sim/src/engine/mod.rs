@@ -1,0 +1,242 @@
+//! The engine: a step is named stages (integrate, neighbour lists, forces of pairs then walls,
+//! books, checks), each in its own module. `Engine<N, T, W>` is monomorphised per contact-law
+//! pair and wall kind; `Simulation` picks one from the scene.
+
+mod books;
+mod checks;
+mod constants;
+mod contact;
+mod integrate;
+mod lists;
+mod pair_forces;
+mod resume;
+mod schedule;
+mod simulation;
+mod state;
+mod wall_forces;
+
+pub use constants::Constants;
+pub use simulation::Simulation;
+pub use state::State;
+
+use books::Books;
+use contact::WallMotion;
+use contact::{Kernel, Tally};
+use lists::Lists;
+use state::Particles;
+use wall_forces::{WallContacts, WallOutcome};
+
+use crate::contact::{NormalLaw, TangentialLaw};
+use crate::drive::Drive;
+use crate::energy::Accumulators;
+use crate::error::SimError;
+use crate::scene::Scene;
+use crate::walls::{Outline, Walls};
+use crate::Vec3;
+
+/// Scenes with at least this many particles take the parallel paths (chosen by size only,
+/// so a scene's results never depend on the machine's thread count).
+pub const PARALLEL_PARTICLES: usize = 8192;
+
+struct Engine<N: NormalLaw, T: TangentialLaw, W: Walls> {
+    scene: Scene,
+    constants: Constants,
+    drive: Drive,
+    walls: W,
+    outline: Outline,
+    normal_pair: N,
+    normal_wall: N,
+    tangential_pair: T,
+    tangential_wall: T,
+    step: u64,
+    particles: Particles,
+    lists: Lists,
+    wall_contacts: WallContacts,
+    /// The walls' motion at the current step.
+    motion: WallMotion,
+    /// Per-pair force and torque of the parallel pair stage.
+    pair_slots: Vec<(Vec3, Vec3)>,
+    books: Books,
+}
+
+impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
+    fn new(
+        scene: Scene,
+        constants: Constants,
+        walls: W,
+        state: State,
+        region: Vec<u32>,
+    ) -> Engine<N, T, W> {
+        let c = &constants.contacts;
+        let radius = scene.particles.radius;
+        let g = scene.time.gravity;
+        let mut particles = Particles::new(
+            state,
+            region,
+            radius,
+            scene.particle_mass(),
+            Vec3::new(g[0], g[1], g[2]),
+        );
+        // grains of different regions never meet, so a region's size decides the pair path
+        let mut largest = 0;
+        let mut start = 0;
+        for i in 1..=particles.len() {
+            if i == particles.len() || particles.region[i] != particles.region[start] {
+                largest = largest.max(i - start);
+                start = i;
+            }
+        }
+        particles.parallel_pairs = largest >= PARALLEL_PARTICLES;
+        let mut engine = Engine {
+            drive: Drive::of(&scene),
+            outline: walls.outline(),
+            normal_pair: N::new(&c.particle),
+            normal_wall: N::new(&c.wall),
+            tangential_pair: T::new(&c.particle),
+            tangential_wall: T::new(&c.wall),
+            step: 0,
+            lists: Lists::new(2.0 * radius, scene.contact.skin * radius),
+            wall_contacts: WallContacts::default(),
+            pair_slots: Vec::new(),
+            motion: WallMotion::default(),
+            books: Books::for_walls(walls.count()),
+            particles,
+            walls,
+            scene,
+            constants,
+        };
+        engine.motion = WallMotion::of(&engine.drive, 0.0, 0.0, engine.constants.dt);
+        engine
+            .lists
+            .rebuild(&engine.particles, &engine.walls, engine.motion.centre);
+        let weight = engine.particles.weight;
+        engine.particles.next_forces.fill(weight);
+        let wall_force = engine.compute_forces();
+        // from full-step to half-step velocities
+        let p = &mut engine.particles;
+        let (kick, spin) = (
+            0.5 * engine.constants.dt / p.mass,
+            0.5 * engine.constants.dt / p.inertia,
+        );
+        for i in 0..p.len() {
+            p.velocities[i] -= p.forces[i] * kick;
+            p.spins[i] -= p.torques[i] * spin;
+        }
+        engine.books.acc = Accumulators {
+            wall_force: wall_force.into(),
+            ..Accumulators::default()
+        };
+        engine.book_dissipation(true);
+        engine.books.acc.initial_energy = engine.energy().stored();
+        integrate::refresh_speed_bound(&mut engine.particles);
+        engine
+    }
+
+    fn time(&self) -> f64 {
+        self.step as f64 * self.constants.dt
+    }
+
+    /// One velocity-Verlet step, in leapfrog form.
+    fn step(&mut self) -> Result<(), SimError> {
+        let dt = self.constants.dt;
+        let top_component = integrate::kick_drift(&mut self.particles, dt, T::ENABLED);
+        self.step += 1;
+        self.motion = WallMotion::of(&self.drive, self.time(), dt, dt);
+        if self.lists.update(
+            &self.particles,
+            &self.walls,
+            self.motion.centre,
+            self.motion.velocity,
+            top_component,
+            dt,
+        ) {
+            integrate::refresh_speed_bound(&mut self.particles);
+        }
+        let wall_force = self.compute_forces();
+        self.book_step(&wall_force);
+        self.check_overlap()
+    }
+
+    /// Forces and torques at the current step, pairs then walls, from positions and predicted velocities,
+    /// accumulated onto the particles' next accumulators (which hold the weight) and then made
+    /// current; `books.active` gets this evaluation's contacts. Returns the total force of the
+    /// walls on the granulate.
+    fn compute_forces(&mut self) -> Vec3 {
+        self.books.active.clear();
+        let kernel = self.kernel();
+        let mut tally = Tally {
+            max_overlap: self.books.max_overlap,
+            ..Tally::default()
+        };
+        let (sparse, weight) = (self.particles.sparse(), self.particles.weight);
+        let parallel = self.particles.parallel_pairs;
+        let (state, mut acc) = self.particles.split(self.step);
+        if parallel {
+            pair_forces::pair_forces_parallel(
+                &kernel,
+                &mut self.lists.pairs,
+                &mut self.pair_slots,
+                &state,
+                &mut acc,
+                &mut self.books.active,
+                &mut tally,
+                sparse,
+                weight,
+            );
+        } else {
+            pair_forces::pair_forces(
+                &kernel,
+                &mut self.lists.pairs,
+                &state,
+                &mut acc,
+                &mut self.books.active,
+                &mut tally,
+            );
+        }
+        std::mem::swap(
+            &mut self.books.wall_force,
+            &mut self.books.wall_force_before,
+        );
+        let mut outcome = WallOutcome {
+            per_wall: &mut self.books.wall_force,
+            per_wall_contacts: &mut self.books.per_wall_contacts,
+            contacts: 0,
+        };
+        wall_forces::wall_forces(
+            &kernel,
+            &self.walls,
+            &self.lists.near_wall,
+            &self.motion,
+            &state,
+            &mut acc,
+            &mut self.wall_contacts,
+            &mut self.books.active,
+            &mut tally,
+            &mut outcome,
+        );
+        let wall_contacts = outcome.contacts;
+        let books = &mut self.books;
+        books.acc.dissipated_tangential += tally.tangential;
+        books.acc.dissipated_sliding += tally.sliding;
+        books.contacts = tally.contacts;
+        books.sliding_contacts = tally.sliding_contacts;
+        books.wall_contacts = wall_contacts;
+        books.max_overlap = tally.max_overlap;
+        self.particles.finish_evaluation();
+        self.books.wall_force.iter().sum()
+    }
+
+    fn kernel(&self) -> Kernel<N, T> {
+        let (dt, p) = (self.constants.dt, &self.particles);
+        Kernel {
+            normal_pair: self.normal_pair,
+            normal_wall: self.normal_wall,
+            tangential_pair: self.tangential_pair,
+            tangential_wall: self.tangential_wall,
+            radius: p.radius,
+            dt: if self.step == 0 { 0.0 } else { dt },
+            kick: 0.5 * dt / p.mass,
+            spin: 0.5 * dt / p.inertia,
+        }
+    }
+}

@@ -1,0 +1,73 @@
+//! The container's walls, behind one interface: where each wall is relative to a particle, in
+//! the container's own frame (the drive moves that frame rigidly). Everything that touches a
+//! wall (forces, work, contact histories, the log) keys it by its [`WallId`]. A container may
+//! hold several regions (cavities) that grains never leave; a grain meets only its region's
+//! walls, and grains of different regions never meet.
+
+mod cavities;
+mod planes;
+
+pub use cavities::Cavities;
+pub use planes::BoxPlanes;
+
+use crate::Vec3;
+
+/// A wall's index in its container, fixed for a run.
+pub type WallId = u32;
+
+/// One wall as a particle centre sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Touch {
+    pub wall: WallId,
+    /// Unit normal of the wall at the nearest point, pointing into the container.
+    pub normal: Vec3,
+    /// Distance from the centre to the wall's surface, m.
+    pub gap: f64,
+}
+
+/// A wall as logs and reports name it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WallInfo {
+    pub id: WallId,
+    pub name: String,
+    /// Unit normal into the container (of the wall's plane, or its mean over a curved wall).
+    pub normal: [f64; 3],
+    /// The region (cavity) it bounds.
+    pub region: u32,
+}
+
+/// An axis-aligned box, for viewers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cuboid {
+    /// Centre in the container frame and inner size, m.
+    pub centre: Vec3,
+    pub size: Vec3,
+}
+
+/// What a container's walls look like, for viewers.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outline {
+    /// Axis-aligned boxes.
+    Cuboids(Vec<Cuboid>),
+}
+
+/// A set of walls in the container frame, split among regions.
+pub trait Walls: Clone + Send + Sync + 'static {
+    /// Walls in the container; their ids are 0..count.
+    fn count(&self) -> usize;
+    /// Regions; their ids are 0..regions.
+    fn regions(&self) -> usize;
+    /// The wall's name, normal and region, for logs and reports.
+    fn info(&self, wall: WallId) -> WallInfo;
+    /// Whether a centre at `x` in `region` is within `reach` of one of its walls (the wall
+    /// stage's work list).
+    fn near(&self, region: u32, x: &Vec3, reach: f64) -> bool;
+    /// Calls `visit` for each wall of `region` closer than `reach` to a centre at `x`, in
+    /// ascending id.
+    fn within(&self, region: u32, x: &Vec3, reach: f64, visit: impl FnMut(Touch));
+    /// Whether a centre at `x` lies inside `region`.
+    fn contains(&self, region: u32, x: &Vec3) -> bool;
+    /// Corners of a box holding every wall: the neighbour grid's extent.
+    fn bounds(&self) -> (Vec3, Vec3);
+    fn outline(&self) -> Outline;
+}
