@@ -85,6 +85,14 @@ pub struct EnergyColumns {
     pub dissipated: Vec<f64>,
 }
 
+/// Walls whose per-wall values a column sums: all of a group, and those pushing along +axis
+/// (`minus`: the face at the negative end) and along -axis (`plus`).
+struct WallGroup {
+    all: Vec<usize>,
+    minus: Vec<usize>,
+    plus: Vec<usize>,
+}
+
 /// Everything read from one log.
 #[derive(Clone, Debug)]
 pub struct Recording {
@@ -141,8 +149,29 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     let cavities = &params.cavities;
     let split = cavities.len() > 1;
 
+    // which walls a sample's per-wall values are summed over: all of them, and each cavity's;
+    // of those, the ones that push the granulate along +axis and along -axis
+    let group = |region: Option<u32>| -> WallGroup {
+        let ids = |keep: &dyn Fn(&crate::params::LoggedWall) -> bool| -> Vec<usize> {
+            (0..walls.len())
+                .filter(|&id| region.is_none_or(|r| walls[id].region == r) && keep(&walls[id]))
+                .collect()
+        };
+        WallGroup {
+            all: ids(&|_| true),
+            minus: ids(&|w| w.normal[axis] > 0.5),
+            plus: ids(&|w| w.normal[axis] < -0.5),
+        }
+    };
+    let whole = group(None);
+    let parts: Vec<WallGroup> = if split {
+        (0..cavities.len() as u32).map(|k| group(Some(k))).collect()
+    } else {
+        Vec::new()
+    };
+
     let mut wall = WallColumns::default();
-    let mut cavity_wall = vec![WallColumns::default(); if split { cavities.len() } else { 0 }];
+    let mut cavity_wall = vec![WallColumns::default(); parts.len()];
     let mut unsplit = 0usize;
     read_all(log.wall(..), &mut warnings, |w: WallSample| {
         if w.force.len() != 3 || w.impulse.len() != 3 {
@@ -151,40 +180,35 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
         if wall.step.last().is_some_and(|&s| s >= w.step) {
             return; // keep steps strictly increasing (a repeated sample adds nothing)
         }
-        // the walls (of one cavity, or all) that push the granulate along +axis and along -axis
-        let side = |sign: f64, region: Option<u32>| -> f64 {
-            walls
-                .iter()
-                .enumerate()
-                .filter(|(_, wall)| wall.normal[axis] * sign > 0.5)
-                .filter(|(_, wall)| region.is_none_or(|r| wall.region == r))
-                .map(|(id, _)| w.wall_force.get(3 * id + axis).copied().unwrap_or(0.0))
+        let axis_force = |ids: &[usize]| -> f64 {
+            ids.iter()
+                .map(|&id| w.wall_force.get(3 * id + axis).copied().unwrap_or(0.0))
                 .sum()
         };
         let push = |c: &mut WallColumns,
+                    g: &WallGroup,
                     force: [f64; 3],
                     work: f64,
                     impulse: f64,
-                    contacts: u32,
-                    region| {
+                    contacts: u32| {
             c.step.push(w.step);
             c.time.push(w.time);
             c.position.push(w.position);
             c.velocity.push(w.velocity);
             c.force.push(force);
-            c.face_minus.push(side(1.0, region));
-            c.face_plus.push(side(-1.0, region));
+            c.face_minus.push(axis_force(&g.minus));
+            c.face_plus.push(axis_force(&g.plus));
             c.work.push(work);
             c.impulse.push(impulse);
             c.contacts.push(contacts);
         };
         push(
             &mut wall,
+            &whole,
             [w.force[0], w.force[1], w.force[2]],
             w.work,
             w.impulse[axis],
             w.contacts,
-            None,
         );
         let n = walls.len();
         if split {
@@ -196,13 +220,13 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
                 unsplit += 1;
                 return;
             }
-            for (k, columns) in cavity_wall.iter_mut().enumerate() {
-                let mine = || (0..n).filter(|&id| walls[id].region as usize == k);
-                let force = [0, 1, 2].map(|d| mine().map(|id| w.wall_force[3 * id + d]).sum());
-                let work = mine().map(|id| w.wall_work[id]).sum();
-                let impulse = mine().map(|id| w.wall_impulse[3 * id + axis]).sum();
-                let contacts = mine().map(|id| w.wall_contacts[id]).sum();
-                push(columns, force, work, impulse, contacts, Some(k as u32));
+            for (columns, g) in cavity_wall.iter_mut().zip(&parts) {
+                let ids = &g.all;
+                let force = [0, 1, 2].map(|d| ids.iter().map(|&id| w.wall_force[3 * id + d]).sum());
+                let work = ids.iter().map(|&id| w.wall_work[id]).sum();
+                let impulse = ids.iter().map(|&id| w.wall_impulse[3 * id + axis]).sum();
+                let contacts = ids.iter().map(|&id| w.wall_contacts[id]).sum();
+                push(columns, g, force, work, impulse, contacts);
             }
         }
     });
