@@ -26,7 +26,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
 
     /// The fastest speed relative to the container now, at least the reference speed.
     fn fastest_speed(&self) -> f64 {
-        let box_v = self.drive.velocity_vector(self.time());
+        let box_v = self.motion.velocity;
         self.particles
             .velocities
             .iter()
@@ -57,7 +57,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     /// NaN, escapes and the energy balance, every `limits.check_every` steps.
     pub(super) fn check_health(&self) -> Result<(), SimError> {
         let t = self.time();
-        let centre = self.drive.centre(t);
+        let centre = self.motion.centre;
         let p = &self.particles;
         for (i, (x, v)) in p.positions.iter().zip(&p.velocities).enumerate() {
             if !(x.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite())) {

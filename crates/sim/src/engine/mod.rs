@@ -78,17 +78,12 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             Vec3::new(g[0], g[1], g[2]),
         );
         // grains of different regions never meet, so a region's size decides the pair path
-        let mut largest = 0;
-        let mut start = 0;
-        for i in 1..=particles.len() {
-            if i == particles.len() || particles.region[i] != particles.region[start] {
-                largest = largest.max(i - start);
-                start = i;
-            }
-        }
-        particles.parallel_pairs = largest >= PARALLEL_PARTICLES;
+        let largest = particles.region.chunk_by(|a, b| a == b).map(<[u32]>::len).max();
+        particles.parallel_pairs = largest.unwrap_or(0) >= PARALLEL_PARTICLES;
+        let drive = Drive::of(&scene);
+        let motion = WallMotion::of(&drive, 0.0, 0.0, constants.dt);
         let mut engine = Engine {
-            drive: Drive::of(&scene),
+            drive,
             outline: walls.outline(),
             normal_pair: N::new(&c.particle),
             normal_wall: N::new(&c.wall),
@@ -98,14 +93,13 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             lists: Lists::new(2.0 * radius, scene.contact.skin * radius),
             wall_contacts: WallContacts::default(),
             pair_slots: Vec::new(),
-            motion: WallMotion::default(),
+            motion,
             books: Books::for_walls(walls.count()),
             particles,
             walls,
             scene,
             constants,
         };
-        engine.motion = WallMotion::of(&engine.drive, 0.0, 0.0, engine.constants.dt);
         engine
             .lists
             .rebuild(&engine.particles, &engine.walls, engine.motion.centre);
@@ -200,7 +194,6 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let mut outcome = WallOutcome {
             per_wall: &mut self.books.wall_force,
             per_wall_contacts: &mut self.books.per_wall_contacts,
-            contacts: 0,
         };
         wall_forces::wall_forces(
             &kernel,
@@ -214,8 +207,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             &mut tally,
             &mut outcome,
         );
-        let wall_contacts = outcome.contacts;
         let books = &mut self.books;
+        let wall_contacts = books.per_wall_contacts.iter().sum();
         books.acc.dissipated_tangential += tally.tangential;
         books.acc.dissipated_sliding += tally.sliding;
         books.contacts = tally.contacts;

@@ -114,7 +114,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 positions: &p.positions,
                 velocities: &velocities,
                 angular_velocities: &spins,
-                container_centre: self.drive.centre(t),
+                container_centre: self.motion.centre,
                 outline: &self.outline,
             })?;
         }

@@ -30,12 +30,11 @@ impl WallContacts {
     }
 }
 
-/// This evaluation's wall forces, per wall id and in all.
+/// This evaluation's wall forces and contacts, per wall id.
 pub(crate) struct WallOutcome<'a> {
     pub per_wall: &'a mut [Vec3],
-    /// Contacts per wall id, and in all.
+    /// Contacts per wall id.
     pub per_wall_contacts: &'a mut [u32],
-    pub contacts: u32,
 }
 
 /// Adds the force of every wall contact of the particles in `near` (ascending) to `acc`, its
@@ -56,7 +55,6 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
 ) {
     out.per_wall.fill(Vec3::zeros());
     out.per_wall_contacts.fill(0);
-    out.contacts = 0;
     let WallContacts {
         ids,
         history,
@@ -97,7 +95,6 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
                 next_history.push(h);
                 acc.torques[iu] += c.torque;
             }
-            out.contacts += 1;
             acc.mark(iu);
             acc.forces[iu] += c.force;
             out.per_wall[t.wall as usize] += c.force;
