@@ -392,11 +392,11 @@ impl Scene {
         let axis = self.drive.axis.index();
         let mut size = [0.0_f64; 3];
         for cavity in &self.container.cavities {
-            for (k, (s, c)) in size.iter_mut().zip(cavity.size).enumerate() {
-                *s = if k == axis { *s + c } else { s.max(c) };
+            for (s, c) in size.iter_mut().zip(cavity.size) {
+                *s = s.max(c);
             }
         }
-        size[axis] += self.container.wall_thickness * (self.container.cavities.len() - 1) as f64;
+        size[axis] = self.cavities_length();
         self.container.size = size;
         if let Some(empty) = self.cavity_layout().iter().find(|c| c.count == 0) {
             return Err(bad(
@@ -408,6 +408,14 @@ impl Scene {
             ));
         }
         Ok(())
+    }
+
+    /// The cavities' extent along the drive axis, with the walls between them, m.
+    fn cavities_length(&self) -> f64 {
+        let c = &self.container;
+        let axis = self.drive.axis.index();
+        c.cavities.iter().map(|c| c.size[axis]).sum::<f64>()
+            + c.wall_thickness * (c.cavities.len() - 1) as f64
     }
 
     /// The cavities in the container frame and their grains: one, the whole box, without
@@ -449,9 +457,7 @@ impl Scene {
                 counts
             }
         };
-        let length: f64 = c.cavities.iter().map(|c| c.size[axis]).sum::<f64>()
-            + c.wall_thickness * (c.cavities.len() - 1) as f64;
-        let mut start = -0.5 * length;
+        let mut start = -0.5 * self.cavities_length();
         let mut first = 0;
         c.cavities
             .iter()
