@@ -21,6 +21,8 @@ pub struct Recorder {
     snapshot_every_periods: u32,
     /// A period whose snapshot is due: flushed and reported with it.
     unflushed: Option<PeriodSummary>,
+    /// Whether the log's scene has the container's mesh walls.
+    mesh_drawn: bool,
 }
 
 impl Recorder {
@@ -33,6 +35,7 @@ impl Recorder {
             report_periods: false,
             snapshot_every_periods: sampling.snapshot_every_periods,
             unflushed: None,
+            mesh_drawn: false,
         }
     }
 
@@ -94,7 +97,12 @@ impl Observer for Recorder {
             box_centre: xyz(&f.container_centre).to_vec(),
         };
         // viewers draw the container from its outline
-        let Outline::Cuboids(cuboids) = f.outline;
+        let Outline { cuboids, triangles } = f.outline;
+        if !self.mesh_drawn && !triangles.is_empty() {
+            let corners: Vec<[[f64; 3]; 3]> = triangles.iter().map(|t| t.map(|p| xyz(&p))).collect();
+            self.writer.set_mesh(&corners);
+            self.mesh_drawn = true;
+        }
         let boxes: Vec<BoxShape> = cuboids
             .iter()
             .map(|c| BoxShape {
@@ -399,6 +407,12 @@ pub fn metadata(sim: &Simulation, resumed_from: Option<&str>) -> BTreeMap<String
         "cavities".into(),
         serde_json::to_string(sim.cavities()).expect("cavity layouts serialise"),
     );
+    if let Some(g) = &s.container.geometry {
+        m.insert(
+            "meshes".into(),
+            serde_json::to_string(&g.sources).expect("mesh sources serialise"),
+        );
+    }
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())

@@ -109,7 +109,26 @@ fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
                 log.display()
             )
         })?;
-    let scene = Scene::from_toml(text)?;
+    let mut scene = Scene::from_toml(text)?;
+    crate::scene_args::load_meshes(&mut scene)?;
+    if let Some(g) = &scene.container.geometry {
+        // the log names its meshes by path: resuming with a changed file would be another run
+        let logged = reader.metadata().and_then(|m| m.get("meshes")).map(String::as_str);
+        let now = serde_json::to_string(&g.sources)?;
+        let digests = |text: &str| -> Vec<String> {
+            serde_json::from_str::<Vec<gdamp_sim::geometry::MeshSource>>(text)
+                .map(|v| v.into_iter().map(|s| format!("{} {}", s.path, s.digest)).collect())
+                .unwrap_or_default()
+        };
+        if logged.map(digests) != Some(digests(&now)) {
+            return Err(format!(
+                "{}: the mesh files differ from the ones the run used (logged: {}; now: {now}); restore them to resume",
+                log.display(),
+                logged.unwrap_or("none")
+            )
+            .into());
+        }
+    }
     let snapshot = reader.last_snapshot()?.ok_or_else(|| {
         format!(
             "{} holds no snapshot to resume from (output.snapshots_per_period = 0?)",

@@ -111,7 +111,14 @@ pub fn main(mut args: Args) -> CliResult {
             .load_with(&sweep::overrides(&combo))
             .map_err(|e| format!("sweep point {}: {e}", sweep::overrides(&combo).join(" ")))?;
         let name = sweep::run_name(&combo);
-        let fingerprint = sweep::fingerprint(&scene.to_toml(), &plan);
+        let mut resolved = scene.to_toml();
+        if let Some(g) = &scene.container.geometry {
+            // a mesh is part of the run: an edited file makes its results stale
+            for m in &g.sources {
+                resolved += &format!("# mesh {} {}\n", m.path, m.digest);
+            }
+        }
+        let fingerprint = sweep::fingerprint(&resolved, &plan);
         jobs.push(Job {
             combo,
             name,
@@ -241,6 +248,7 @@ fn apply_study(args: &mut Args, path: &Path) -> CliResult {
     }
     let here = path.parent().unwrap_or(Path::new("."));
     args.scene.scene = study.scene.as_ref().map(|s| here.join(s));
+    args.scene.mesh_base = Some(here.to_path_buf());
     let mut set = study.set.clone();
     set.append(&mut args.scene.set);
     args.scene.set = set;

@@ -13,7 +13,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use foxglove::schemas::{
-    line_primitive, Color, CubePrimitive, FrameTransform, LinePrimitive, Point3, Pose, Quaternion,
+    line_primitive, Color, CubePrimitive, FrameTransform, LinePrimitive, Point3, TriangleListPrimitive, Pose, Quaternion,
     SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
 };
 use foxglove::Encode as _;
@@ -440,6 +440,13 @@ impl LogWriter {
         Ok(())
     }
 
+    /// Mesh walls (corner triples in frame `box`, m) that every later scene update draws with
+    /// the boxes, moving with the container.
+    pub fn set_mesh(&mut self, triangles: &[[[f64; 3]; 3]]) {
+        self.scene.triangles = triangles.to_vec();
+        self.scene.update.entities.clear();
+    }
+
     /// Ends the current chunk and hands everything written so far to the OS (and to the disk
     /// with [`WriterOptions::sync_on_flush`]): a kill after this loses nothing before it.
     /// Call it about once per drive period.
@@ -567,13 +574,19 @@ const EDGE: Color = Color {
 struct SceneCache {
     update: SceneUpdate,
     boxes: Vec<BoxShape>,
+    /// Mesh walls in frame `box`, corner triples, m.
+    triangles: Vec<[[f64; 3]; 3]>,
 }
 
 impl SceneCache {
     fn update(&mut self, frame: &ParticleFrame, stamp: Option<Timestamp>, boxes: &[BoxShape]) {
         if self.update.entities.len() != 2 || self.boxes != boxes {
             self.boxes = boxes.to_vec();
-            self.update.entities = vec![box_entity(boxes), granulate_entity()];
+            let mut container = box_entity(boxes);
+            if !self.triangles.is_empty() {
+                container.triangles = vec![mesh_primitive(&self.triangles)];
+            }
+            self.update.entities = vec![container, granulate_entity()];
         }
         for e in &mut self.update.entities {
             e.timestamp = stamp;
@@ -653,6 +666,27 @@ fn box_entity(boxes: &[BoxShape]) -> SceneEntity {
             color: Some(EDGE),
             ..Default::default()
         }],
+        ..Default::default()
+    }
+}
+
+/// Mesh walls, translucent like the box.
+fn mesh_primitive(triangles: &[[[f64; 3]; 3]]) -> TriangleListPrimitive {
+    TriangleListPrimitive {
+        pose: Some(Pose {
+            position: Some(vec3([0.0; 3])),
+            orientation: Some(identity()),
+        }),
+        points: triangles
+            .iter()
+            .flatten()
+            .map(|p| Point3 {
+                x: p[0],
+                y: p[1],
+                z: p[2],
+            })
+            .collect(),
+        color: Some(GLASS),
         ..Default::default()
     }
 }

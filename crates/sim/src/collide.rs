@@ -187,6 +187,10 @@ pub fn collide(scene: &Scene, impact: &Impact, dt: f64) -> Result<CollisionRepor
     let size = 40.0 * r + 4.0 * travel;
     s.container.size = [size; 3];
     s.container.cavities.clear();
+    // the rig's own box: the laws are the same on any wall
+    s.container.mesh = None;
+    s.container.obstacles.clear();
+    s.container.geometry = None;
     // the surfaces meet `phase` of a step before the third step ends (phase 0: at its end)
     let gap = (3.0 - phase) * velocity * dt;
     let wall_x = -size / 2.0;

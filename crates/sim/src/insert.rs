@@ -2,6 +2,7 @@
 
 use crate::error::SceneError;
 use crate::scene::Scene;
+use crate::walls::{Container, Walls};
 use crate::Vec3;
 
 /// SplitMix64: tiny, fast, and its stream never changes with a dependency's version.
@@ -34,10 +35,13 @@ pub const MAX_INSERTION_FRACTION: f64 = 0.36;
 /// cavity its share, cavity by cavity (the order the engine expects), from one random stream.
 pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
     let mut rng = Rng::new(scene.seed);
+    if scene.has_meshes() {
+        return in_walls(scene, &mut rng);
+    }
     let layout = scene.cavity_layout();
     let mut all = Vec::with_capacity(scene.particles.count);
     for cavity in &layout {
-        let placed = in_box(scene, cavity.size, cavity.count, &mut rng).map_err(|e| match e {
+        let placed = in_box(scene, cavity.size, cavity.count, &mut rng, |_| true, 0.0).map_err(|e| match e {
             SceneError::Insertion(why) if layout.len() > 1 => {
                 SceneError::Insertion(format!("cavity {}: {why}", cavity.index))
             }
@@ -52,12 +56,59 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
     Ok(all)
 }
 
-/// `n` spheres in a box of `size` centred on the origin.
-fn in_box(scene: &Scene, size: [f64; 3], n: usize, rng: &mut Rng) -> Result<Vec<Vec3>, SceneError> {
+/// The scene's grains in a container with meshes: uniform in its bounding box, kept where a
+/// grain is inside and clear of every wall.
+fn in_walls(scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3>, SceneError> {
+    let walls = Container::of(scene)?;
+    let r = scene.particles.radius;
+    let (lo, hi) = walls.bounds();
+    let layout = scene.cavity_layout();
+    let volume = layout[0].mesh.as_ref().map_or(0.0, |m| m.volume);
+    let n = scene.particles.count;
+    let fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / volume;
+    if !(volume > 0.0) || fraction > MAX_INSERTION_FRACTION {
+        return Err(SceneError::Insertion(format!(
+            "{n} particles of radius {r} m fill {:.1}% of the cavity's free volume ({:.1} mm^3); random insertion \
+             cannot place more than {:.0}%: scale the mesh up (container.scale) or reduce particles.count",
+            100.0 * fraction,
+            volume * 1e9,
+            100.0 * MAX_INSERTION_FRACTION
+        )));
+    }
+    let span = hi - lo;
+    let centre = (lo + hi) * 0.5;
+    let mut placed = in_box(
+        scene,
+        [span[0], span[1], span[2]],
+        n,
+        rng,
+        |p| {
+            let x = p + centre;
+            walls.contains(0, &x) && !walls.near(0, &x, r)
+        },
+        fraction,
+    )?;
+    for p in &mut placed {
+        *p += centre;
+    }
+    Ok(placed)
+}
+
+/// `n` spheres in a box of `size` centred on the origin, where `fits` (box-relative) holds.
+fn in_box(
+    scene: &Scene,
+    size: [f64; 3],
+    n: usize,
+    rng: &mut Rng,
+    fits: impl Fn(&Vec3) -> bool,
+    meshed_fraction: f64,
+) -> Result<Vec<Vec3>, SceneError> {
     let r = scene.particles.radius;
     let box_volume: f64 = size.iter().product();
-    let fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / box_volume;
-    if fraction > MAX_INSERTION_FRACTION {
+    let mut fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / box_volume;
+    if meshed_fraction > 0.0 {
+        fraction = meshed_fraction;
+    } else if fraction > MAX_INSERTION_FRACTION {
         return Err(SceneError::Insertion(format!(
             "{n} particles of radius {r} m fill {:.1}% of the {}x{}x{} m box; random insertion cannot place more \
              than {:.0}%: enlarge container.size or reduce particles.count",
@@ -94,6 +145,9 @@ fn in_box(scene: &Scene, size: [f64; 3], n: usize, rng: &mut Rng) -> Result<Vec<
                 lo[1] + span[1] * rng.uniform(),
                 lo[2] + span[2] * rng.uniform(),
             );
+            if !fits(&p) {
+                continue;
+            }
             let c = cell_of(&p);
             let free = neighbours(c, &dims).all(|idx| {
                 grid[idx]
@@ -110,7 +164,7 @@ fn in_box(scene: &Scene, size: [f64; 3], n: usize, rng: &mut Rng) -> Result<Vec<
         if !ok {
             return Err(SceneError::Insertion(format!(
                 "placed {} of {n} particles, then {attempts_per_particle} random tries found no free spot \
-                 (solid fraction {:.1}%): enlarge container.size or reduce particles.count",
+                 (solid fraction {:.1}%): enlarge the container or reduce particles.count",
                 placed.len(),
                 100.0 * fraction
             )));

@@ -36,6 +36,46 @@ pub struct Container {
     pub wall_thickness: f64,
     /// How `particles.count` is shared among the cavities.
     pub split: Split,
+    /// An STL file (ASCII or binary) whose closed surface bounds the cavity, instead of the
+    /// box: `size` becomes its bounding box. A relative path is relative to the scene file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    /// Metres per unit of `mesh` (0.001 for a mesh drawn in mm).
+    #[serde(skip_serializing_if = "is_one")]
+    pub scale: f64,
+    /// Where the mesh's origin goes in the container frame, m (after scaling).
+    #[serde(skip_serializing_if = "is_origin")]
+    pub offset: [f64; 3],
+    /// Meshes inside the cavity (the box's or the mesh's): a closed one is an obstacle the
+    /// grains stay out of, an open one a sheet they meet from either side.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<MeshPart>,
+    /// The meshes' triangles, read by whoever loaded the scene (`Scene::load_meshes`).
+    #[serde(skip)]
+    pub geometry: Option<std::sync::Arc<crate::geometry::Geometry>>,
+}
+
+/// One mesh of `container.obstacles`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshPart {
+    pub mesh: String,
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub scale: f64,
+    #[serde(default, skip_serializing_if = "is_origin")]
+    pub offset: [f64; 3],
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
+fn is_origin(x: &[f64; 3]) -> bool {
+    *x == [0.0; 3]
 }
 
 /// One cavity of a multicomponent damper.
@@ -68,6 +108,9 @@ pub struct CavityLayout {
     /// Its grains are `first .. first + count`.
     pub first: usize,
     pub count: usize,
+    /// For a cavity with meshes, how the quasi-particle model sees it (`size` is its bounding box).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<crate::geometry::MeshCavity>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -209,6 +252,11 @@ impl Default for Container {
             cavities: Vec::new(),
             wall_thickness: 0.0,
             split: Split::Length,
+            mesh: None,
+            scale: 1.0,
+            offset: [0.0; 3],
+            obstacles: Vec::new(),
+            geometry: None,
         }
     }
 }
@@ -296,6 +344,10 @@ pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 /// Keys a scene may hold that the default scene leaves out.
 const OPTIONAL_KEYS: &[&str] = &[
     "container.cavities",
+    "container.mesh",
+    "container.obstacles",
+    "container.offset",
+    "container.scale",
     "contact.reference_velocity",
     "time.dt",
     "time.dt_fraction",
@@ -424,12 +476,22 @@ impl Scene {
     pub fn cavity_layout(&self) -> Vec<CavityLayout> {
         let c = &self.container;
         if c.cavities.is_empty() {
+            let mut centre = [0.0; 3];
+            let mesh = c.geometry.as_ref().map(|g| {
+                if let Some(cavity) = &g.cavity {
+                    let (lo, hi) = cavity.surface.bounds();
+                    let mid = (lo + hi) * 0.5;
+                    centre = [mid[0], mid[1], mid[2]];
+                }
+                g.mesh_cavity(self.drive.axis.index(), c.size)
+            });
             return vec![CavityLayout {
                 index: 0,
-                centre: [0.0; 3],
+                centre,
                 size: c.size,
                 first: 0,
                 count: self.particles.count,
+                mesh,
             }];
         }
         let axis = self.drive.axis.index();
@@ -473,6 +535,7 @@ impl Scene {
                     size: cavity.size,
                     first,
                     count,
+                    mesh: None,
                 };
                 first += count;
                 layout
@@ -555,6 +618,18 @@ impl Scene {
                     ),
                 );
             }
+        }
+        if self.container.mesh.is_some() && !(self.container.scale.is_finite() && self.container.scale > 0.0) {
+            return bad(
+                "container.scale",
+                format!("{} is not a positive number of m per mesh unit (0.001 for mm)", self.container.scale),
+            );
+        }
+        if self.has_meshes() && !self.container.cavities.is_empty() {
+            return bad(
+                "container.mesh",
+                "meshes go in a one-cavity container; give either container.cavities or meshes".into(),
+            );
         }
         positive("drive.frequency", self.drive.frequency)?;
         if !(self.drive.amplitude.is_finite() && self.drive.amplitude >= 0.0) {

@@ -69,6 +69,9 @@ impl Lists {
         if walls.regions() > 1 {
             self.keep_pairs_within_regions(p);
         }
+        if walls.has_sheets() {
+            self.drop_pairs_across_sheets(p, walls, centre);
+        }
         if p.parallel_pairs {
             self.pairs.build_incidence(p.len());
         }
@@ -85,6 +88,26 @@ impl Lists {
         for k in 0..list.pairs.len() {
             let [i, j] = list.pairs[k];
             if p.region[i as usize] == p.region[j as usize] {
+                list.pairs[kept] = list.pairs[k];
+                list.history[kept] = list.history[k];
+                list.live[kept] = list.live[k];
+                kept += 1;
+            }
+        }
+        list.pairs.truncate(kept);
+        list.history.truncate(kept);
+        list.live.truncate(kept);
+    }
+
+    /// Grains on opposite sides of a sheet never meet through it: drop their pairs (the sheet
+    /// keeps them on their sides until the next build).
+    fn drop_pairs_across_sheets<W: Walls>(&mut self, p: &Particles, walls: &W, centre: Vec3) {
+        let list = &mut self.pairs;
+        let mut kept = 0;
+        for k in 0..list.pairs.len() {
+            let [i, j] = list.pairs[k];
+            let (a, b) = (p.positions[i as usize] - centre, p.positions[j as usize] - centre);
+            if !walls.separates(p.region[i as usize], &a, &b) {
                 list.pairs[kept] = list.pairs[k];
                 list.history[kept] = list.history[k];
                 list.live[kept] = list.live[k];

@@ -11,7 +11,7 @@ use crate::error::{SceneError, SimError};
 use crate::observer::{Observer, Sampling, WallSample};
 use crate::scene::{CavityLayout, ContactModel, Scene};
 use crate::snapshot::Snapshot;
-use crate::walls::{Cavities, WallInfo, Walls};
+use crate::walls::{Container, WallInfo, Walls};
 use crate::Vec3;
 
 /// What `Simulation` needs of an engine, whatever its contact laws.
@@ -111,7 +111,7 @@ pub struct Simulation {
 
 /// Each particle's cavity: the one holding it (one cavity: all). A state for several cavities
 /// lists their grains cavity by cavity, as insertion does, so each cavity's are a range.
-fn regions_of(walls: &Cavities, positions: &[Vec3], origin: Vec3) -> Result<Vec<u32>, SceneError> {
+fn regions_of(walls: &Container, positions: &[Vec3], origin: Vec3) -> Result<Vec<u32>, SceneError> {
     if walls.regions() == 1 {
         return Ok(vec![0; positions.len()]);
     }
@@ -178,7 +178,7 @@ impl Simulation {
         let mut scene = scene.clone();
         scene.particles.count = n;
         let constants = Constants::of(&scene, dt);
-        let walls = Cavities::of(&scene);
+        let walls = Container::of(&scene)?;
         let region = regions_of(&walls, &state.positions, origin)?;
         let cavities = cavities_of(&scene, &region);
         let frictional = scene.material.friction > 0.0;

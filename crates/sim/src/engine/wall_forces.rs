@@ -4,22 +4,22 @@
 use super::contact::{Dissipative, Kernel, Tally, WallMotion};
 use super::state::{Accumulation, Kinematics};
 use crate::contact::{History, NormalLaw, TangentialLaw};
-use crate::walls::{Touch, WallId, Walls};
+use crate::walls::{Touch, Walls};
 use crate::Vec3;
 
-/// Live particle-wall contacts of the last evaluation, sorted by (particle, wall).
+/// Live particle-wall contacts of the last evaluation, sorted by (particle, contact key).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct WallContacts {
-    pub ids: Vec<(u32, WallId)>,
+    pub ids: Vec<(u32, u32)>,
     pub history: Vec<History>,
-    next_ids: Vec<(u32, WallId)>,
+    next_ids: Vec<(u32, u32)>,
     next_history: Vec<History>,
     touches: Vec<Touch>,
 }
 
 impl WallContacts {
-    /// From (particle, wall) ids and their histories, in any order.
-    pub fn from_entries(mut entries: Vec<((u32, WallId), History)>) -> WallContacts {
+    /// From (particle, key) ids and their histories, in any order.
+    pub fn from_entries(mut entries: Vec<((u32, u32), History)>) -> WallContacts {
         entries.sort_by_key(|e| e.0);
         let (ids, history) = entries.into_iter().unzip();
         WallContacts {
@@ -70,7 +70,59 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
         tally.tangential += history[*old].energy;
         *old += 1;
     };
+    let carries = T::ENABLED && walls.carries_history();
+    let (mut taken, mut found): (Vec<bool>, Vec<Option<usize>>) = (Vec::new(), Vec::new());
     for &i in near {
+        if carries {
+            // a particle's old contacts are ids[lo..hi]; a new contact takes its own history,
+            // else that of an old one it has slid over from (a neighbouring feature)
+            while old < ids.len() && ids[old].0 < i {
+                release(&mut old, tally);
+            }
+            let lo = old;
+            while old < ids.len() && ids[old].0 == i {
+                old += 1;
+            }
+            let hi = old;
+            let iu = i as usize;
+            let rel = s.positions[iu] - motion.centre;
+            touches.clear();
+            walls.within(s.region[iu], &rel, kernel.radius, |t| touches.push(t));
+            taken.clear();
+            taken.resize(hi - lo, false);
+            found.clear();
+            found.extend(touches.iter().map(|t| {
+                let k = (lo..hi).find(|&k| ids[k].1 == t.key)?;
+                taken[k - lo] = true;
+                Some(k)
+            }));
+            for (n, t) in touches.iter().enumerate() {
+                if found[n].is_none() {
+                    found[n] = (lo..hi).find(|&k| !taken[k - lo] && walls.adjacent(ids[k].1, t.key));
+                    if let Some(k) = found[n] {
+                        taken[k - lo] = true;
+                    }
+                }
+            }
+            for k in lo..hi {
+                if !taken[k - lo] {
+                    tally.tangential += history[k].energy;
+                }
+            }
+            for (n, t) in touches.iter().enumerate() {
+                let mut h = found[n].map(|k| history[k]).unwrap_or_default();
+                let c = kernel.wall(iu, t, motion, s, Some(&mut h), tally);
+                next_ids.push((i, t.key));
+                next_history.push(h);
+                acc.torques[iu] += c.torque;
+                acc.mark(iu);
+                acc.forces[iu] += c.force;
+                out.per_wall[t.wall as usize] += c.force;
+                out.per_wall_contacts[t.wall as usize] += 1;
+                active.push(c.contact);
+            }
+            continue;
+        }
         while old < ids.len() && ids[old].0 < i {
             release(&mut old, tally);
         }
@@ -81,17 +133,17 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
         for t in touches.iter() {
             let mut h = History::default();
             if T::ENABLED {
-                while old < ids.len() && ids[old].0 == i && ids[old].1 < t.wall {
+                while old < ids.len() && ids[old].0 == i && ids[old].1 < t.key {
                     release(&mut old, tally);
                 }
-                if old < ids.len() && ids[old] == (i, t.wall) {
+                if old < ids.len() && ids[old] == (i, t.key) {
                     h = history[old];
                     old += 1;
                 }
             }
             let c = kernel.wall(iu, t, motion, s, T::ENABLED.then_some(&mut h), tally);
             if T::ENABLED {
-                next_ids.push((i, t.wall));
+                next_ids.push((i, t.key));
                 next_history.push(h);
                 acc.torques[iu] += c.torque;
             }

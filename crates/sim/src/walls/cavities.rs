@@ -79,15 +79,17 @@ impl Walls for Cavities {
     }
 
     fn outline(&self) -> Outline {
-        Outline::Cuboids(
-            self.boxes
+        Outline {
+            cuboids: self
+                .boxes
                 .iter()
                 .map(|b| Cuboid {
                     centre: b.centre,
                     size: b.half * 2.0,
                 })
                 .collect(),
-        )
+            triangles: Vec::new(),
+        }
     }
 }
 

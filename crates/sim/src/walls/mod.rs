@@ -5,10 +5,17 @@
 //! walls, and grains of different regions never meet.
 
 mod cavities;
+mod container;
+mod meshes;
 mod planes;
+pub mod surface;
+pub mod triangle;
 
 pub use cavities::Cavities;
+pub use container::Container;
+pub use meshes::{MeshWalls, NamedSurface};
 pub use planes::BoxPlanes;
+pub use surface::{Side, Surface, SurfaceError, SurfaceErrorKind};
 
 use crate::Vec3;
 
@@ -19,6 +26,9 @@ pub type WallId = u32;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Touch {
     pub wall: WallId,
+    /// The contact's identity for its tangential history: the wall for a plane; for a mesh,
+    /// the face patch, bent edge or corner touched (unique in the container).
+    pub key: u32,
     /// Unit normal of the wall at the nearest point, pointing into the container.
     pub normal: Vec3,
     /// Distance from the centre to the wall's surface, m.
@@ -44,11 +54,11 @@ pub struct Cuboid {
     pub size: Vec3,
 }
 
-/// What a container's walls look like, for viewers.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Outline {
-    /// Axis-aligned boxes.
-    Cuboids(Vec<Cuboid>),
+/// What a container's walls look like, for viewers: boxes and triangles, container frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Outline {
+    pub cuboids: Vec<Cuboid>,
+    pub triangles: Vec<[Vec3; 3]>,
 }
 
 /// A set of walls in the container frame, split among regions.
@@ -62,12 +72,29 @@ pub trait Walls: Clone + Send + Sync + 'static {
     /// Whether a centre at `x` in `region` is within `reach` of one of its walls (the wall
     /// stage's work list).
     fn near(&self, region: u32, x: &Vec3, reach: f64) -> bool;
-    /// Calls `visit` for each wall of `region` closer than `reach` to a centre at `x`, in
-    /// ascending id.
+    /// Calls `visit` for each wall contact of `region` closer than `reach` to a centre at `x`,
+    /// in ascending key.
     fn within(&self, region: u32, x: &Vec3, reach: f64, visit: impl FnMut(Touch));
     /// Whether a centre at `x` lies inside `region`.
     fn contains(&self, region: u32, x: &Vec3) -> bool;
     /// Corners of a box holding every wall: the neighbour grid's extent.
     fn bounds(&self) -> (Vec3, Vec3);
     fn outline(&self) -> Outline;
+    /// Whether a contact's history may pass to a neighbouring feature (a grain sliding from
+    /// one mesh facet onto the next).
+    fn carries_history(&self) -> bool {
+        false
+    }
+    /// Whether contact keys `a` and `b` are features that touch (share a corner).
+    fn adjacent(&self, _a: u32, _b: u32) -> bool {
+        false
+    }
+    /// Whether some walls are open sheets with grains on both sides.
+    fn has_sheets(&self) -> bool {
+        false
+    }
+    /// Whether a sheet lies between centres `a` and `b` (they must not touch through it).
+    fn separates(&self, _region: u32, _a: &Vec3, _b: &Vec3) -> bool {
+        false
+    }
 }

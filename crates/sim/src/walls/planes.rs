@@ -48,8 +48,10 @@ impl BoxPlanes {
         for face in 0..FACES {
             let gap = self.gap(face, &x);
             if gap < reach {
+                let wall = self.first_wall + face as u32;
                 visit(Touch {
-                    wall: self.first_wall + face as u32,
+                    wall,
+                    key: wall,
                     normal: normal(face),
                     gap,
                 });

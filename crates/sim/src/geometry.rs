@@ -1,0 +1,271 @@
+//! A scene's meshes: STL bytes (read by the caller: the engine opens no file) made into
+//! checked surfaces in the container frame, with what the log says about where they came from.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SceneError;
+use crate::scene::Scene;
+use crate::walls::surface::{Side, Surface, SurfaceErrorKind};
+use crate::walls::{triangle, NamedSurface};
+use crate::Vec3;
+
+/// The meshes a scene names, loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Geometry {
+    /// The cavity's surface (None: the box of `container.size`).
+    pub cavity: Option<NamedSurface>,
+    pub obstacles: Vec<NamedSurface>,
+    pub sources: Vec<MeshSource>,
+}
+
+/// Where a mesh came from, for the log: a resumed run checks it is the same mesh.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeshSource {
+    /// The scene key that names it.
+    pub key: String,
+    pub path: String,
+    pub triangles: usize,
+    /// FNV-1a 64 of the file's bytes, hex.
+    pub digest: String,
+    /// Triangles turned over to agree with their neighbours.
+    pub flipped: usize,
+    /// What the grains see: "inside", "outside" (an obstacle) or "both" (a sheet).
+    pub side: String,
+}
+
+/// The triangles of an STL file, ASCII or binary, in its own units.
+pub fn parse_stl(bytes: &[u8]) -> Result<Vec<[Vec3; 3]>, String> {
+    // stl_io reads both encodings and welds nothing we rely on: Surface welds by coordinates
+    let mesh = stl_io::read_stl(&mut std::io::Cursor::new(bytes))
+        .map_err(|e| format!("is not a readable STL file (ASCII or binary): {e}"))?;
+    let vertex = |i: usize| -> Result<Vec3, String> {
+        let v = mesh
+            .vertices
+            .get(i)
+            .ok_or_else(|| format!("a facet names vertex {i}, beyond the file's vertices"))?;
+        Ok(Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+    };
+    mesh.faces
+        .iter()
+        .map(|f| Ok([vertex(f.vertices[0])?, vertex(f.vertices[1])?, vertex(f.vertices[2])?]))
+        .collect()
+}
+
+fn digest(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+fn stem(path: &str) -> String {
+    Path::new(path)
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.to_string())
+}
+
+/// Reads the mesh at `path` (key `key` of the scene) with `read`, scaled and moved.
+fn load_one(
+    key: &str,
+    path: &str,
+    scale: f64,
+    offset: [f64; 3],
+    side: Side,
+    read: &mut dyn FnMut(&str) -> Result<Vec<u8>, String>,
+) -> Result<(NamedSurface, MeshSource), SceneError> {
+    let bad = |why: String| SceneError::Invalid {
+        key: key.to_string(),
+        why: format!("{path}: {why}"),
+    };
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(SceneError::Invalid {
+            key: key.replace(".mesh", ".scale").replace("container.mesh", "container.scale"),
+            why: format!("{scale} is not a positive number of m per mesh unit (0.001 for mm)"),
+        });
+    }
+    let bytes = read(path).map_err(|e| bad(format!("cannot be read: {e}")))?;
+    let raw = parse_stl(&bytes).map_err(bad)?;
+    let offset = Vec3::from(offset);
+    let placed: Vec<[Vec3; 3]> = raw.iter().map(|t| t.map(|p| p * scale + offset)).collect();
+    let (surface, side) = match Surface::new(&placed, side, scale) {
+        // an obstacle that encloses nothing is a sheet
+        Err(e) if side == Side::Outside && e.kind == SurfaceErrorKind::Open => {
+            (Surface::new(&placed, Side::Both, scale).map_err(|e| bad(e.message))?, Side::Both)
+        }
+        Err(e) => return Err(bad(e.message)),
+        Ok(s) => (s, side),
+    };
+    let source = MeshSource {
+        key: key.to_string(),
+        path: path.to_string(),
+        triangles: surface.facets.len(),
+        digest: digest(&bytes),
+        flipped: surface.flipped,
+        side: match side {
+            Side::Inside => "inside",
+            Side::Outside => "outside",
+            Side::Both => "both",
+        }
+        .into(),
+    };
+    Ok((
+        NamedSurface {
+            name: stem(path),
+            surface,
+        },
+        source,
+    ))
+}
+
+impl Scene {
+    /// Whether the scene names any mesh.
+    pub fn has_meshes(&self) -> bool {
+        self.container.mesh.is_some() || !self.container.obstacles.is_empty()
+    }
+
+    /// Makes relative mesh paths relative to `base` (the scene file's directory).
+    pub fn resolve_mesh_paths(&mut self, base: &Path) {
+        let join = |p: &mut String| {
+            if Path::new(p.as_str()).is_relative() && !base.as_os_str().is_empty() {
+                *p = base.join(p.as_str()).to_string_lossy().into_owned();
+            }
+        };
+        if let Some(m) = &mut self.container.mesh {
+            join(m);
+        }
+        for o in &mut self.container.obstacles {
+            join(&mut o.mesh);
+        }
+    }
+
+    /// Loads the meshes the scene names through `read` (path -> bytes), checks them, and makes
+    /// `container.size` the mesh cavity's bounding box.
+    pub fn load_meshes(
+        &mut self,
+        read: &mut dyn FnMut(&str) -> Result<Vec<u8>, String>,
+    ) -> Result<(), SceneError> {
+        self.container.geometry = None;
+        if !self.has_meshes() {
+            return Ok(());
+        }
+        let c = &self.container;
+        if !c.cavities.is_empty() {
+            return Err(SceneError::Invalid {
+                key: if c.mesh.is_some() { "container.mesh" } else { "container.obstacles" }.into(),
+                why: "meshes go in a one-cavity container; give either container.cavities or meshes".into(),
+            });
+        }
+        let mut sources = Vec::new();
+        let cavity = match &c.mesh {
+            Some(path) => {
+                let (s, src) = load_one("container.mesh", path, c.scale, c.offset, Side::Inside, read)?;
+                sources.push(src);
+                Some(s)
+            }
+            None => None,
+        };
+        let mut obstacles = Vec::new();
+        for (i, o) in c.obstacles.iter().enumerate() {
+            let key = format!("container.obstacles[{i}].mesh");
+            let (s, src) = load_one(&key, &o.mesh, o.scale, o.offset, Side::Outside, read)?;
+            sources.push(src);
+            obstacles.push(s);
+        }
+        if let Some(cav) = &cavity {
+            let (lo, hi) = cav.surface.bounds();
+            let size = hi - lo;
+            self.container.size = [size[0], size[1], size[2]];
+        }
+        self.container.geometry = Some(std::sync::Arc::new(Geometry {
+            cavity,
+            obstacles,
+            sources,
+        }));
+        Ok(())
+    }
+}
+
+/// How the quasi-particle model sees a mesh cavity: the free length along the drive axis
+/// through the centroid of the free volume (the centre of mass of grains spread through it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeshCavity {
+    /// Free volume (cavity minus obstacles), m^3.
+    pub volume: f64,
+    pub centroid: [f64; 3],
+    /// Total length of the drive-axis line through the centroid that lies in the free volume, m.
+    pub free_length: f64,
+    /// Where that line enters and leaves the free volume, along the axis, m.
+    pub crossings: Vec<f64>,
+    pub method: String,
+}
+
+impl Geometry {
+    /// Every closed surface's facets, oriented towards the grains.
+    fn closed(&self) -> impl Iterator<Item = &Surface> {
+        self.cavity
+            .iter()
+            .chain(&self.obstacles)
+            .map(|s| &s.surface)
+            .filter(|s| s.side != Side::Both)
+    }
+
+    /// The drive-axis view of the cavity, with `box_size` the box when there is no cavity mesh.
+    pub fn mesh_cavity(&self, axis: usize, box_size: [f64; 3]) -> MeshCavity {
+        // normals point at the grains, so a facet's tetrahedron counts minus its volume
+        let (mut volume, mut moment) = (0.0, Vec3::zeros());
+        for s in self.closed() {
+            for f in &s.facets {
+                let [a, b, c] = f.corners;
+                let v = -a.dot(&b.cross(&c)) / 6.0;
+                volume += v;
+                moment += (a + b + c) * (v / 4.0);
+            }
+        }
+        if self.cavity.is_none() {
+            let b: f64 = box_size.iter().product();
+            volume += b;
+        }
+        let centroid = if volume > 0.0 { moment / volume } else { Vec3::zeros() };
+        // crossings of the line with every wall, the box's faces included
+        let mut dir = Vec3::zeros();
+        dir[axis] = 1.0;
+        let reach = 1e3 * (box_size.iter().fold(0.0_f64, |a, &b| a.max(b)) + 1.0);
+        let (p, q) = (centroid - dir * reach, centroid + dir * reach);
+        let mut ts: Vec<f64> = Vec::new();
+        for s in self.closed() {
+            for f in &s.facets {
+                let [a, b, c] = &f.corners;
+                if triangle::segment_crosses(&p, &q, a, b, c) {
+                    let t = (a - centroid).dot(&f.normal) / f.normal[axis];
+                    ts.push(centroid[axis] + t);
+                }
+            }
+        }
+        if self.cavity.is_none() {
+            ts.push(-0.5 * box_size[axis]);
+            ts.push(0.5 * box_size[axis]);
+        }
+        ts.sort_by(f64::total_cmp);
+        ts.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        // inside and outside alternate along the line, starting outside
+        let free_length = ts.chunks(2).map(|w| if w.len() == 2 { w[1] - w[0] } else { 0.0 }).sum();
+        let axis_name = ["x", "y", "z"][axis];
+        MeshCavity {
+            volume,
+            centroid: [centroid[0], centroid[1], centroid[2]],
+            free_length,
+            method: format!(
+                "the length of the {axis_name} line through the free volume's centroid ({:.2}, {:.2}, {:.2}) mm that lies in it",
+                centroid[0] * 1e3,
+                centroid[1] * 1e3,
+                centroid[2] * 1e3
+            ),
+            crossings: ts,
+        }
+    }
+}
