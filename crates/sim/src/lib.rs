@@ -15,6 +15,7 @@ pub mod observer;
 pub mod restitution;
 pub mod scene;
 pub mod setup;
+pub mod shapes;
 pub mod snapshot;
 pub mod timestep;
 pub mod walls;
