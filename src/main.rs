@@ -40,6 +40,9 @@ enum Command {
     Sweep(cmd::sweep::Args),
     /// Cost against accuracy: the scene at a ladder of time steps with both contact models.
     Converge(cmd::converge::Args),
+    /// Write the thesis's chapter-4.2 cavities (cube, hour-glass, sphere, hexagon, obstacle) at
+    /// the seed cube's volume as STL meshes.
+    Mesh(cmd::mesh::Args),
 }
 
 /// A reader that stops early (`gdamp scene | head`) closes stdout; `println!` then fails. That
@@ -74,6 +77,7 @@ fn main() {
         Command::Predict(a) => cmd::predict::main(a),
         Command::Sweep(a) => cmd::sweep::main(a),
         Command::Converge(a) => cmd::converge::main(a),
+        Command::Mesh(a) => cmd::mesh::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");
