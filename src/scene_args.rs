@@ -37,15 +37,50 @@ impl SceneArgs {
             None => e.to_string(),
         };
         let mut scene = Scene::from_toml_with(&text, &overrides).map_err(located)?;
-        // relative mesh paths are relative to the scene file
-        let base = match (&self.scene, &self.mesh_base) {
-            (Some(path), _) => path.parent().map(PathBuf::from).unwrap_or_default(),
-            (None, Some(base)) => base.clone(),
-            (None, None) => PathBuf::new(),
+        // a mesh path is relative to where it was written: the scene file; a study's values
+        // to the study file (`mesh_base`); --set's to the current directory
+        let in_file = if self.scene.is_some() && scene.has_meshes() {
+            Scene::from_toml(&text).ok()
+        } else {
+            None
         };
-        scene.resolve_mesh_paths(&base);
+        let file_dir = self
+            .scene
+            .as_ref()
+            .and_then(|p| p.parent())
+            .map(PathBuf::from)
+            .unwrap_or_default();
+        let given_dir = self.mesh_base.clone().unwrap_or_default();
+        let from_file = |path: &str, file: Option<&str>| file == Some(path);
+        let base_for = |path: &str, file: Option<&str>| {
+            if from_file(path, file) {
+                file_dir.clone()
+            } else {
+                given_dir.clone()
+            }
+        };
+        let file_mesh = in_file.as_ref().and_then(|s| s.container.mesh.clone());
+        if let Some(m) = &mut scene.container.mesh {
+            *m = resolve(m, &base_for(m, file_mesh.as_deref()));
+        }
+        for (i, o) in scene.container.obstacles.iter_mut().enumerate() {
+            let file = in_file
+                .as_ref()
+                .and_then(|s| s.container.obstacles.get(i))
+                .map(|o| o.mesh.clone());
+            o.mesh = resolve(&o.mesh, &base_for(&o.mesh, file.as_deref()));
+        }
         load_meshes(&mut scene).map_err(located)?;
         Ok(scene)
+    }
+}
+
+/// `path` joined to `base` when relative.
+fn resolve(path: &str, base: &std::path::Path) -> String {
+    if std::path::Path::new(path).is_relative() && !base.as_os_str().is_empty() {
+        base.join(path).to_string_lossy().into_owned()
+    } else {
+        path.to_string()
     }
 }
 

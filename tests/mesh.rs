@@ -217,3 +217,58 @@ fn mesh_rejects_bad_values_with_a_message() {
         assert!(!out.exists(), "{args:?} wrote a file");
     }
 }
+
+/// A scene file beside its mesh, naming it by a relative path: the run finds it, the log
+/// names it, draws it, and its analysis takes the mesh's free length for the model.
+#[test]
+fn a_scene_runs_in_a_mesh_cavity_named_relative_to_the_scene_file() {
+    let dir = temp("hexagon-run");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(root().join("fixtures/meshes/hexagon.stl"), dir.join("cavity.stl")).unwrap();
+    let scene = dir.join("scene.toml");
+    let text = std::fs::read_to_string(fixture("small-fast.toml")).unwrap()
+        + "\n[container]\nmesh = \"cavity.stl\"\n";
+    std::fs::write(&scene, text).unwrap();
+    let log = dir.join("run.mcap");
+    ok(&["run", scene.to_str().unwrap(), "--set", "time.periods=2", "-o", log.to_str().unwrap()]);
+    let info = json(&ok(&["info", "--json", log.to_str().unwrap()]));
+    let meshes: serde_json::Value =
+        serde_json::from_str(info["metadata"]["gdamp"]["meshes"].as_str().unwrap()).unwrap();
+    assert_eq!(meshes[0]["triangles"], 20);
+    assert_eq!(meshes[0]["side"], "inside");
+    let report = json(&ok(&["analyze", "--json", log.to_str().unwrap()]));
+    // the packing estimate: the free length across the hexagon's flats (not its bounding box)
+    // minus the grains' volume at solid fraction 0.6 over the mean cross-section V / L
+    let (length, volume) = (0.0537285, 1.25e-4);
+    let grains = 100.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.002f64.powi(3);
+    let gap = length - grains / (0.6 * volume / length);
+    let estimate = report["quasi_particle"]["gap_packing_estimate"].as_f64().unwrap_or(f64::NAN);
+    assert!((estimate - gap).abs() < 2e-6, "{estimate} against {gap}: {report}");
+}
+
+#[test]
+fn a_broken_mesh_says_what_is_wrong_and_where() {
+    let dir = temp("broken-mesh");
+    std::fs::create_dir_all(&dir).unwrap();
+    // the cube with one triangle gone, in mm
+    let mut tris = gdamp_sim::shapes::cube();
+    tris.remove(3);
+    let mm: Vec<Triangle> = tris.iter().map(|t| t.map(|p| p.map(|x| x * 1e3))).collect();
+    let mut bytes = Vec::new();
+    gdamp_sim::shapes::write_ascii_stl(&mut bytes, "holed", &mm).unwrap();
+    std::fs::write(dir.join("holed.stl"), bytes).unwrap();
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, "[container]\nmesh = \"holed.stl\"\nscale = 0.001\n").unwrap();
+    let err = fails_cleanly(&["run", scene.to_str().unwrap(), "-o", dir.join("x.mcap").to_str().unwrap()]);
+    assert!(
+        err.contains("container.mesh") && err.contains("holed.stl") && err.contains("is not closed")
+            && err.contains("25"),
+        "{err}"
+    );
+    std::fs::write(dir.join("holed.stl"), b"not an stl at all").unwrap();
+    let err = fails_cleanly(&["run", scene.to_str().unwrap(), "-o", dir.join("x.mcap").to_str().unwrap()]);
+    assert!(err.contains("is not a readable STL"), "{err}");
+    std::fs::write(&scene, "[container]\nmesh = \"missing.stl\"\n").unwrap();
+    let err = fails_cleanly(&["predict", scene.to_str().unwrap()]);
+    assert!(err.contains("missing.stl") && err.contains("cannot be read"), "{err}");
+}

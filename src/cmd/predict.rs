@@ -41,13 +41,14 @@ impl Model {
 
 /// The quasi-particle model of a scene, from the same resolved TOML a log carries.
 pub fn model(scene: &Scene, packing: f64) -> Result<Model, Box<dyn std::error::Error>> {
-    let params = SceneParams::from_toml(&scene.to_toml())?;
-    if scene.container.cavities.is_empty() {
-        return Ok(Model::Box(predict(&params, packing)?));
-    }
+    let mut params = SceneParams::from_toml(&scene.to_toml())?;
     // the cavities as the engine lays them out, as a log's metadata would carry them
     let layout: Vec<LoggedCavity> =
         serde_json::from_value(serde_json::to_value(scene.cavity_layout())?)?;
+    if scene.container.cavities.is_empty() {
+        params.mesh = layout.first().and_then(|c| c.mesh.clone());
+        return Ok(Model::Box(predict(&params, packing)?));
+    }
     Ok(Model::Cavities(predict_cavities(
         &params, &layout, packing,
     )?))

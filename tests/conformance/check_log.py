@@ -118,7 +118,7 @@ def stamp_ns(ts):
     return ts.seconds * 1_000_000_000 + ts.nanos
 
 
-def check_foxglove(c, frames, scenes, tfs, scene, cavities=None):
+def check_foxglove(c, frames, scenes, tfs, scene, cavities=None, meshes=None):
     """What Foxglove's 3D panel needs to show a moving damper: per frame a SceneUpdate with the box
     (a cube per cavity, of its size at its centre, as the metadata's `cavities` lists them, or one
     of the container's size, locked to frame `box`) and the granulate (one sphere per
@@ -150,6 +150,15 @@ def check_foxglove(c, frames, scenes, tfs, scene, cavities=None):
             problems.append(f"at {t} ns: box in '{box.frame_id}' (locked {box.frame_locked}), granulate in '{grains.frame_id}'")
             break
         expected = [(list(k["centre"]), list(k["size"])) for k in cavities] if cavities else [([0.0, 0.0, 0.0], size)]
+        if meshes:
+            # mesh walls: one triangle list of every mesh's triangles; a cube only for a box beside them
+            want = sum(m["triangles"] for m in meshes)
+            got = sum(len(tl.points) for tl in box.triangles)
+            if len(box.triangles) != 1 or got != 3 * want:
+                problems.append(f"at {t} ns: mesh walls drawn as {len(box.triangles)} triangle lists of {got} points; the meshes have {want} triangles")
+                break
+            if any(m["key"] == "container.mesh" for m in meshes):
+                expected = []
         if len(box.cubes) != len(expected) or box.spheres or grains.cubes or grains.lines:
             problems.append(f"at {t} ns: box has {len(box.cubes)} cubes for {len(expected)} cavities and {len(box.spheres)} spheres")
             break
@@ -308,7 +317,9 @@ def main(argv):
         c.eq("particle radius (float32)", as_f32(last["frame"]["radius"]), as_f32(p.radius))
     cavities_text = metadata.get("gdamp", {}).get("cavities")
     cavities = json.loads(cavities_text) if cavities_text is not None else None
-    check_foxglove(c, frames, msgs("/foxglove/scene"), msgs("/tf"), scene_of(metadata), cavities)
+    meshes_text = metadata.get("gdamp", {}).get("meshes")
+    meshes = json.loads(meshes_text) if meshes_text is not None else None
+    check_foxglove(c, frames, msgs("/foxglove/scene"), msgs("/tf"), scene_of(metadata), cavities, meshes)
 
     # /period and /snapshot.
     periods = msgs("/period")

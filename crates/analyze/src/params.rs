@@ -28,6 +28,8 @@ pub struct SceneParams {
     pub density: f64,
     pub restitution: f64,
     pub friction: f64,
+    /// A mesh cavity's drive-axis view (None: the box `box_size`).
+    pub mesh: Option<LoggedMeshCavity>,
 }
 
 impl SceneParams {
@@ -116,6 +118,7 @@ impl SceneParams {
             density: positive("particles.density")?,
             restitution: num("material.restitution")?,
             friction: num("material.friction")?,
+            mesh: None,
         })
     }
 
@@ -149,11 +152,18 @@ impl SceneParams {
 
     /// Box length along the drive axis, m.
     pub fn length(&self) -> f64 {
-        self.box_size[self.axis]
+        match &self.mesh {
+            Some(m) => m.free_length,
+            None => self.box_size[self.axis],
+        }
     }
 
     /// Box cross-section normal to the drive axis, m^2.
     pub fn cross_section(&self) -> f64 {
+        // a mesh cavity: its free volume spread over its free length
+        if let Some(m) = &self.mesh {
+            return m.volume / m.free_length;
+        }
         let s = self.box_size;
         s[(self.axis + 1) % 3] * s[(self.axis + 2) % 3]
     }
@@ -196,6 +206,19 @@ pub struct LoggedCavity {
     /// Its grains are `first .. first + count`.
     pub first: usize,
     pub count: usize,
+    /// For a cavity with meshes: how the quasi-particle model sees it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<LoggedMeshCavity>,
+}
+
+/// A mesh cavity along the drive axis, as the engine measured it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoggedMeshCavity {
+    /// Free volume (cavity minus obstacles), m^3.
+    pub volume: f64,
+    /// Length of the drive-axis line through the free volume's centroid that lies in it, m.
+    pub free_length: f64,
+    pub method: String,
 }
 
 /// One wall of the run's container.
@@ -261,8 +284,13 @@ impl RunParams {
                 size: scene.box_size,
                 first: 0,
                 count: scene.count,
+                mesh: None,
             }],
         };
+        let mut scene = scene;
+        if let [LoggedCavity { mesh: Some(m), .. }] = cavities.as_slice() {
+            scene.mesh = Some(m.clone());
+        }
 
         let mut next = 0;
         for c in &cavities {

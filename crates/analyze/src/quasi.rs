@@ -151,7 +151,11 @@ pub fn packed_layer_thickness(scene: &SceneParams, packing: f64) -> f64 {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Prediction {
     pub amplitude: f64,
+    /// The cavity's length along the drive axis (a mesh's free length), m.
     pub box_length: f64,
+    /// How that length was found, for a mesh cavity.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub length_source: Option<String>,
     /// Solid fraction assumed for the packed layer.
     pub packing_fraction: f64,
     /// Where the layer thickness comes from.
@@ -198,6 +202,7 @@ pub fn predict(scene: &SceneParams, packing: f64) -> Result<Prediction> {
     Ok(Prediction {
         amplitude: scene.amplitude,
         box_length: length,
+        length_source: scene.mesh.as_ref().map(|m| m.method.clone()),
         packing_fraction: packing,
         layer_source: format!(
             "grain volume ({} spheres of radius {} m) over the box cross-section at solid fraction {packing} \
@@ -249,6 +254,7 @@ pub fn predict_cavities(
         let mut own = scene.clone();
         own.box_size = c.size;
         own.count = c.count;
+        own.mesh = c.mesh.clone();
         let prediction =
             predict(&own, packing).map_err(|e| Error::Model(format!("cavity {}: {e}", c.index)))?;
         parts.push(CavityPrediction {
@@ -357,6 +363,7 @@ mod tests {
             density: 7800.0,
             restitution: 0.9,
             friction: 0.1,
+            mesh: None,
         };
         let loose = predict(&scene, RANDOM_LOOSE_PACKING).unwrap();
         let close = predict(&scene, RANDOM_CLOSE_PACKING).unwrap();

@@ -262,6 +262,9 @@ pub fn render_prediction(name: &str, p: &Prediction) -> String {
         p.amplitude * 1e3,
         p.box_length * 1e3
     );
+    if let Some(how) = &p.length_source {
+        let _ = writeln!(s, "length: a mesh cavity's: {how}");
+    }
     let _ = writeln!(
         s,
         "layer:  {:.3} mm, from the {}",

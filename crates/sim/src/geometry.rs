@@ -128,21 +128,6 @@ impl Scene {
         self.container.mesh.is_some() || !self.container.obstacles.is_empty()
     }
 
-    /// Makes relative mesh paths relative to `base` (the scene file's directory).
-    pub fn resolve_mesh_paths(&mut self, base: &Path) {
-        let join = |p: &mut String| {
-            if Path::new(p.as_str()).is_relative() && !base.as_os_str().is_empty() {
-                *p = base.join(p.as_str()).to_string_lossy().into_owned();
-            }
-        };
-        if let Some(m) = &mut self.container.mesh {
-            join(m);
-        }
-        for o in &mut self.container.obstacles {
-            join(&mut o.mesh);
-        }
-    }
-
     /// Loads the meshes the scene names through `read` (path -> bytes), checks them, and makes
     /// `container.size` the mesh cavity's bounding box.
     pub fn load_meshes(

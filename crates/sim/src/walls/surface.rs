@@ -431,46 +431,16 @@ fn bounding_diagonal(points: &[Vec3]) -> f64 {
     (hi - lo).norm()
 }
 
-/// The 12 triangles of an axis-aligned box centred on `centre`, each face split along a diagonal.
-pub fn box_triangles(centre: Vec3, size: Vec3, subdivisions: usize) -> Vec<[Vec3; 3]> {
-    let n = subdivisions.max(1);
-    let half = size * 0.5;
-    let mut out = Vec::new();
-    for axis in 0..3 {
-        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-        for sign in [-1.0, 1.0] {
-            let corner = |i: usize, j: usize| {
-                let mut p = Vec3::zeros();
-                p[axis] = sign * half[axis];
-                p[u] = -half[u] + size[u] * i as f64 / n as f64;
-                p[v] = -half[v] + size[v] * j as f64 / n as f64;
-                centre + p
-            };
-            for i in 0..n {
-                for j in 0..n {
-                    let (a, b, c, d) =
-                        (corner(i, j), corner(i + 1, j), corner(i + 1, j + 1), corner(i, j + 1));
-                    // outward: (u, v, axis) is right-handed, so u x v points along +axis
-                    if sign > 0.0 {
-                        out.push([a, b, c]);
-                        out.push([a, c, d]);
-                    } else {
-                        out.push([a, c, b]);
-                        out.push([a, d, c]);
-                    }
-                }
-            }
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn vectors(t: &[crate::shapes::Triangle], scale: f64) -> Vec<[Vec3; 3]> {
+        t.iter().map(|t| t.map(|p| Vec3::from(p) * scale)).collect()
+    }
+
     fn cube(n: usize) -> Vec<[Vec3; 3]> {
-        box_triangles(Vec3::zeros(), Vec3::repeat(0.05), n)
+        vectors(&crate::shapes::cube_subdivided(n).unwrap(), 1.0)
     }
 
     #[test]
@@ -509,7 +479,7 @@ mod tests {
         let mut holed = cube(1);
         holed.remove(5);
         let err = Surface::new(&holed, Side::Inside, 1e-3).unwrap_err().message;
-        assert!(err.contains("is not closed") && err.contains("(25, "), "{err}");
+        assert!(err.contains("is not closed") && err.contains("25, "), "{err}");
         let mut twice = cube(1);
         twice.push(twice[2]);
         let err = Surface::new(&twice, Side::Inside, 1e-3).unwrap_err().message;
@@ -527,7 +497,7 @@ mod tests {
     #[test]
     fn a_cavity_with_an_inner_shell_has_the_volume_between() {
         let mut t = cube(1);
-        t.extend(box_triangles(Vec3::zeros(), Vec3::repeat(0.01), 1));
+        t.extend(vectors(&crate::shapes::cube(), 0.2));
         let s = Surface::new(&t, Side::Inside, 1e-3).unwrap();
         assert!((s.volume - (0.05f64.powi(3) - 0.01f64.powi(3))).abs() < 1e-15);
         // the inner shell's normals point away from its centre, into the cavity
