@@ -67,6 +67,8 @@ pub enum SimError {
         time: f64,
         step: u64,
         particle: usize,
+        /// Where it was, in the container frame, m.
+        position: [f64; 3],
         suggested_dt: f64,
     },
     /// The observer (a recorder) failed; the run stops rather than lose data.
@@ -134,10 +136,13 @@ impl fmt::Display for SimError {
                 "particle {particle} has a non-finite position or velocity at t = {time:.6} s (step {step}); \
                  try time.dt = {suggested_dt:.3e}"
             ),
-            SimError::Escaped { time, step, particle, suggested_dt } => write!(
+            SimError::Escaped { time, step, particle, position, suggested_dt } => write!(
                 f,
-                "particle {particle} left the container at t = {time:.6} s (step {step}): walls moved through it \
-                 within a step; try time.dt = {suggested_dt:.3e}"
+                "particle {particle} left the container at t = {time:.6} s (step {step}), at ({:.3}, {:.3}, {:.3}) mm \
+                 in the container frame: walls moved through it within a step; try time.dt = {suggested_dt:.3e}",
+                position[0] * 1e3,
+                position[1] * 1e3,
+                position[2] * 1e3
             ),
             SimError::Observer(m) => write!(f, "recording failed, run stopped: {m}"),
         }

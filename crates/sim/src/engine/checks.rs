@@ -68,11 +68,13 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                     suggested_dt: self.suggest_dt(),
                 });
             }
-            if !self.walls.contains(p.region[i], &(x - centre)) {
+            let rel = x - centre;
+            if !self.walls.contains(p.region[i], &rel) {
                 return Err(SimError::Escaped {
                     time: t,
                     step: self.step,
                     particle: i,
+                    position: [rel[0], rel[1], rel[2]],
                     suggested_dt: self.suggest_dt(),
                 });
             }

@@ -199,19 +199,22 @@ impl Grid {
     }
 }
 
-/// The closed facets nearest a point, and their summed normals.
+/// The closed facets nearest a point: how near, and the side the clearest of them puts it on.
 struct Nearest {
     distance: f64,
-    point: Vec3,
-    normals: Vec3,
+    /// Cosine between (x - nearest point) and that facet's normal, the largest in size among
+    /// the facets (nearly) as near: + on the grains' side.
+    side: f64,
+    /// Two facets as near put it on opposite sides (coincident walls of two meshes).
+    torn: bool,
 }
 
 impl Default for Nearest {
     fn default() -> Nearest {
         Nearest {
             distance: f64::INFINITY,
-            point: Vec3::zeros(),
-            normals: Vec3::zeros(),
+            side: 0.0,
+            torn: false,
         }
     }
 }
@@ -226,15 +229,19 @@ impl Nearest {
             let [a, b, c] = &facet.corners;
             let q = closest_point(x, a, b, c).0;
             let d = (x - q).norm();
-            let tie = 1e-12 * (1.0 + self.distance.min(1.0));
+            // facets as near as the nearest (within rounding): the one seen most squarely decides,
+            // since a facet seen edge-on (a neighbour's plane through x) cannot tell the side
+            let tie = 1e-9 * self.distance.min(d) + 1e-15;
+            let side = if d > 0.0 { (x - q).dot(&facet.normal) / d } else { 0.0 };
             if d < self.distance - tie {
                 self.distance = d;
-                self.point = q;
-                self.normals = facet.normal;
-            } else if d <= self.distance + tie && (q - self.point).norm() <= tie {
-                // the same nearest point on another facet (a shared edge or corner: any positive
-                // sum of their normals tells the side), or on the same one listed twice
-                self.normals += facet.normal;
+                self.side = side;
+                self.torn = false;
+            } else if d <= self.distance + tie {
+                self.torn |= side * self.side < -1e-12;
+                if side.abs() > self.side.abs() {
+                    self.side = side;
+                }
             }
         }
     }
@@ -450,8 +457,8 @@ impl MeshWalls {
                     nearest.visit(self, x, self.grid.listed(c));
                 }
             }
-            if nearest.distance <= bound && nearest.distance > 0.0 {
-                return (x - nearest.point).dot(&nearest.normals) > 0.0;
+            if nearest.distance <= bound && nearest.side.abs() > 1e-6 && !nearest.torn {
+                return nearest.side > 0.0;
             }
         }
         self.enclosed(x)
@@ -679,5 +686,47 @@ impl Walls for MeshWalls {
             let [p, q, r] = &self.facets[f as usize].corners;
             segment_crosses(a, b, p, q, r)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::insert::Rng;
+
+    fn surface(t: &[crate::shapes::Triangle], side: Side) -> NamedSurface {
+        let v: Vec<[Vec3; 3]> = t.iter().map(|t| t.map(Vec3::from)).collect();
+        NamedSurface {
+            name: "test".into(),
+            surface: Surface::new(&v, side, 1.0).unwrap(),
+        }
+    }
+
+    #[test]
+    fn the_fast_inside_test_agrees_with_winding_numbers() {
+        let ob = crate::shapes::obstacle_box();
+        for walls in [
+            MeshWalls::new(
+                None,
+                vec![surface(&ob.cavity, Side::Inside), surface(&ob.post, Side::Outside)],
+                0.0022,
+            ),
+            MeshWalls::new(None, vec![surface(&crate::shapes::sphere(2).unwrap(), Side::Inside)], 0.0022),
+            MeshWalls::new(None, vec![surface(&crate::shapes::hourglass(2.0, 2.0).unwrap(), Side::Inside)], 0.0022),
+        ] {
+            let (lo, hi) = walls.bounds();
+            // points level with a post face, where one facet alone would say "on the plane"
+            for dx in [-1e-6, -1e-9, 0.0, 1e-9, 1e-6] {
+                for y in [-0.00885, -0.0051, 0.0051, 0.00885] {
+                    let x = Vec3::new(-0.005 + dx, y, 0.010585);
+                    assert_eq!(walls.in_free_volume(&x), walls.enclosed(&x), "at {x:?}");
+                }
+            }
+            let mut rng = Rng::new(7);
+            for _ in 0..20_000 {
+                let x = lo + (hi - lo).component_mul(&Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()));
+                assert_eq!(walls.in_free_volume(&x), walls.enclosed(&x), "at {x:?}");
+            }
+        }
     }
 }
