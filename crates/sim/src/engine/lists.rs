@@ -11,6 +11,9 @@ pub(crate) struct Lists {
     /// Particles within a radius plus half a skin of a wall when the lists were built: the
     /// wall stage's work list, ascending.
     pub near_wall: Vec<u32>,
+    /// What the walls listed for each of them: `listed[starts[k]..starts[k + 1]]` for the k-th.
+    pub listed: Vec<u32>,
+    pub listed_starts: Vec<u32>,
     /// Container origin when the lists were built.
     pub box_reference: Vec3,
     /// Upper bound of any particle's displacement since the list was built (sum of top speeds x dt).
@@ -22,6 +25,8 @@ impl Lists {
         Lists {
             pairs: PairList::new(contact_distance, skin),
             near_wall: Vec::new(),
+            listed: Vec::new(),
+            listed_starts: vec![0],
             box_reference: Vec3::zeros(),
             displacement_bound: 0.0,
         }
@@ -125,9 +130,16 @@ impl Lists {
         let reach = p.radius + 0.5 * self.pairs.skin;
         let centre = self.box_reference;
         self.near_wall.clear();
+        self.listed.clear();
+        self.listed_starts.clear();
+        self.listed_starts.push(0);
         for (i, x) in self.pairs.reference.iter().enumerate() {
-            if walls.near(p.region[i], &(x - centre), reach) {
+            let before = self.listed.len();
+            if walls.near_listing(p.region[i], &(x - centre), reach, &mut self.listed) {
                 self.near_wall.push(i as u32);
+                self.listed_starts.push(self.listed.len() as u32);
+            } else {
+                self.listed.truncate(before);
             }
         }
     }

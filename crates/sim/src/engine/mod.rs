@@ -199,6 +199,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             &kernel,
             &self.walls,
             &self.lists.near_wall,
+            (&self.lists.listed, &self.lists.listed_starts),
             &self.motion,
             &state,
             &mut acc,

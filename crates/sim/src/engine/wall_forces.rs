@@ -45,6 +45,7 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
     kernel: &Kernel<N, T>,
     walls: &W,
     near: &[u32],
+    listed: (&[u32], &[u32]),
     motion: &WallMotion,
     s: &Kinematics,
     acc: &mut Accumulation,
@@ -72,7 +73,9 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
     };
     let carries = T::ENABLED && walls.carries_history();
     let (mut taken, mut found): (Vec<bool>, Vec<Option<usize>>) = (Vec::new(), Vec::new());
-    for &i in near {
+    let (listed, starts) = listed;
+    for (k, &i) in near.iter().enumerate() {
+        let mine = &listed[starts[k] as usize..starts[k + 1] as usize];
         if carries {
             // a particle's old contacts are ids[lo..hi]; a new contact takes its own history,
             // else that of an old one it has slid over from (a neighbouring feature)
@@ -87,7 +90,7 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
             let iu = i as usize;
             let rel = s.positions[iu] - motion.centre;
             touches.clear();
-            walls.within(s.region[iu], &rel, kernel.radius, |t| touches.push(t));
+            walls.within_listed(s.region[iu], &rel, kernel.radius, mine, |t| touches.push(t));
             taken.clear();
             taken.resize(hi - lo, false);
             found.clear();
@@ -129,7 +132,7 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
         let iu = i as usize;
         let rel = s.positions[iu] - motion.centre;
         touches.clear();
-        walls.within(s.region[iu], &rel, kernel.radius, |t| touches.push(t));
+        walls.within_listed(s.region[iu], &rel, kernel.radius, mine, |t| touches.push(t));
         for t in touches.iter() {
             let mut h = History::default();
             if T::ENABLED {

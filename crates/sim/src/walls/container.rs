@@ -61,6 +61,13 @@ impl Walls for Container {
     fn within(&self, region: u32, x: &Vec3, reach: f64, visit: impl FnMut(Touch)) {
         each!(self, w => w.within(region, x, reach, visit))
     }
+    fn near_listing(&self, region: u32, x: &Vec3, reach: f64, listed: &mut Vec<u32>) -> bool {
+        each!(self, w => w.near_listing(region, x, reach, listed))
+    }
+    #[inline(always)]
+    fn within_listed(&self, region: u32, x: &Vec3, reach: f64, listed: &[u32], visit: impl FnMut(Touch)) {
+        each!(self, w => w.within_listed(region, x, reach, listed, visit))
+    }
     fn contains(&self, region: u32, x: &Vec3) -> bool {
         each!(self, w => w.contains(region, x))
     }

@@ -6,7 +6,7 @@ use std::cell::RefCell;
 
 use super::planes::{BoxPlanes, FACES, NAMES};
 use super::surface::{Side, Surface};
-use super::triangle::{closest_point, segment_crosses, Feature};
+use super::triangle::{closest_point, crossing, segment_crosses, Feature};
 use super::{Cuboid, Outline, Touch, WallId, WallInfo, Walls};
 use crate::Vec3;
 
@@ -89,7 +89,7 @@ pub struct MeshWalls {
     /// Sheets' facets (grains on either side never touch across them).
     sheets: Vec<u32>,
     grid: Grid,
-    /// Per grid cell listing no closed surface's facet: whether it lies in the free volume.
+    /// Per grid cell: whether its centre lies in the free volume.
     free_cell: Vec<bool>,
 }
 
@@ -386,6 +386,33 @@ impl MeshWalls {
         walls
     }
 
+    /// Whether a segment within one cell (or two neighbouring ones) crosses an odd number of
+    /// the closed facets listed there; None when one crossing is within rounding.
+    fn odd_crossings(&self, p: &Vec3, q: &Vec3, lists: &[&[u32]]) -> Option<bool> {
+        let mut odd = false;
+        let mut seen: Vec<u32> = Vec::new();
+        for list in lists {
+            for &f in *list {
+                let facet = &self.facets[f as usize];
+                if facet.two_sided || (lists.len() > 1 && seen.contains(&f)) {
+                    continue;
+                }
+                if lists.len() > 1 {
+                    seen.push(f);
+                }
+                let [a, b, c] = &facet.corners;
+                odd ^= crossing(p, q, a, b, c)?;
+            }
+        }
+        Some(odd)
+    }
+
+    fn cell_centre(&self, c: usize) -> Vec3 {
+        let g = &self.grid;
+        let (x, y, z) = (c % g.dims[0], (c / g.dims[0]) % g.dims[1], c / (g.dims[0] * g.dims[1]));
+        g.origin + Vec3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * g.cell
+    }
+
     /// Whether `x` is on the grains' side of every closed surface (winding numbers: exact, slow).
     fn enclosed(&self, x: &Vec3) -> bool {
         self.surfaces.iter().all(|s| match s.surface.side {
@@ -395,41 +422,33 @@ impl MeshWalls {
         })
     }
 
-    /// Cells no closed facet comes near are wholly in or out: one winding number per connected
-    /// group of such cells labels them all.
+    /// Whether each cell's centre is in the free volume: one winding number, then from cell to
+    /// neighbouring cell by the parity of the facets the segment between their centres crosses
+    /// (a winding number again where a crossing is too close to call).
     fn label_cells(&self) -> Vec<bool> {
         let g = &self.grid;
         let n = g.dims[0] * g.dims[1] * g.dims[2];
-        let empty = |c: usize| {
-            g.items[g.starts[c] as usize..g.starts[c + 1] as usize]
-                .iter()
-                .all(|&f| self.facets[f as usize].two_sided)
-        };
         let mut label = vec![None::<bool>; n];
         for start in 0..n {
-            if label[start].is_some() || !empty(start) {
+            if label[start].is_some() {
                 continue;
             }
-            let (x, y, z) = (start % g.dims[0], (start / g.dims[0]) % g.dims[1], start / (g.dims[0] * g.dims[1]));
-            let centre = g.origin + Vec3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * g.cell;
-            let inside = self.enclosed(&centre);
-            label[start] = Some(inside);
+            label[start] = Some(self.enclosed(&self.cell_centre(start)));
             let mut stack = vec![start];
             while let Some(c) = stack.pop() {
-                let (x, y, z) = (c % g.dims[0], (c / g.dims[0]) % g.dims[1], c / (g.dims[0] * g.dims[1]));
-                let mut visit = |nx: usize, ny: usize, nz: usize| {
-                    let k = (nz * g.dims[1] + ny) * g.dims[0] + nx;
-                    if label[k].is_none() && empty(k) {
-                        label[k] = Some(inside);
-                        stack.push(k);
+                let here = label[c].unwrap_or(false);
+                let from = self.cell_centre(c);
+                for k in g.around(c) {
+                    if label[k].is_some() {
+                        continue;
                     }
-                };
-                if x > 0 { visit(x - 1, y, z) }
-                if y > 0 { visit(x, y - 1, z) }
-                if z > 0 { visit(x, y, z - 1) }
-                if x + 1 < g.dims[0] { visit(x + 1, y, z) }
-                if y + 1 < g.dims[1] { visit(x, y + 1, z) }
-                if z + 1 < g.dims[2] { visit(x, y, z + 1) }
+                    let to = self.cell_centre(k);
+                    label[k] = Some(match self.odd_crossings(&from, &to, &[g.listed(c), g.listed(k)]) {
+                        Some(odd) => here != odd,
+                        None => self.enclosed(&to),
+                    });
+                    stack.push(k);
+                }
             }
         }
         label.into_iter().map(|l| l.unwrap_or(false)).collect()
@@ -445,6 +464,10 @@ impl MeshWalls {
         let listed = self.grid.listed(cell);
         if listed.iter().all(|&f| self.facets[f as usize].two_sided) {
             return self.free_cell[cell];
+        }
+        // from the cell's centre: its side, flipped by each listed facet the way crosses
+        if let Some(odd) = self.odd_crossings(&self.cell_centre(cell), x, &[listed]) {
+            return self.free_cell[cell] != odd;
         }
         let depth = self.grid.margin + self.grid.depth_in_cell(x, cell);
         // an unlisted facet is at least `depth` away; the 27 cells around list all within a cell more
@@ -480,10 +503,10 @@ impl MeshWalls {
         &self.surfaces
     }
 
-    /// The features of the facets listed near `x` within `reach`, each shared one once.
-    fn candidates(&self, x: &Vec3, reach: f64, out: &mut Vec<Candidate>) {
+    /// The features of `facets` within `reach` of `x`.
+    fn candidates(&self, x: &Vec3, reach: f64, facets: &[u32], out: &mut Vec<Candidate>) {
         out.clear();
-        for &f in self.grid.near(x) {
+        for &f in facets {
             let planes = &self.planes_of[f as usize];
             let d = planes.normal.dot(x) - planes.offset;
             if d.abs() >= reach {
@@ -613,14 +636,30 @@ impl Walls for MeshWalls {
         })
     }
 
-    fn within(&self, _region: u32, x: &Vec3, reach: f64, mut visit: impl FnMut(Touch)) {
+    fn within(&self, region: u32, x: &Vec3, reach: f64, visit: impl FnMut(Touch)) {
+        self.within_listed(region, x, reach, self.grid.near(x), visit)
+    }
+
+    fn near_listing(&self, _region: u32, x: &Vec3, reach: f64, listed: &mut Vec<u32>) -> bool {
+        let start = listed.len();
+        listed.extend(self.grid.near(x).iter().copied().filter(|&f| {
+            let facet = &self.facets[f as usize];
+            let [a, b, c] = &facet.corners;
+            (x - facet.corners[0]).dot(&facet.normal).abs() < reach
+                && (x - closest_point(x, a, b, c).0).norm() < reach
+        }));
+        listed.len() > start || self.planes.is_some_and(|p| p.near(x, reach))
+    }
+
+    #[inline]
+    fn within_listed(&self, _region: u32, x: &Vec3, reach: f64, listed: &[u32], mut visit: impl FnMut(Touch)) {
         SCRATCH.with(|scratch| {
             let (cands, touches) = &mut *scratch.borrow_mut();
             touches.clear();
             if let Some(p) = &self.planes {
                 p.within(x, reach, |t| touches.push(t));
             }
-            self.candidates(x, reach, cands);
+            self.candidates(x, reach, listed, cands);
             if cands.is_empty() && touches.is_empty() {
                 return;
             }

@@ -85,6 +85,23 @@ pub trait Walls: Clone + Send + Sync + 'static {
     fn carries_history(&self) -> bool {
         false
     }
+    /// As `near`, and appends to `listed` what `within_listed` needs to look at for this
+    /// centre until it moves `reach - radius` (mesh facets; nothing for planes).
+    fn near_listing(&self, region: u32, x: &Vec3, reach: f64, _listed: &mut Vec<u32>) -> bool {
+        self.near(region, x, reach)
+    }
+    /// As `within`, looking only at what `near_listing` listed for this centre.
+    #[inline(always)]
+    fn within_listed(
+        &self,
+        region: u32,
+        x: &Vec3,
+        reach: f64,
+        _listed: &[u32],
+        visit: impl FnMut(Touch),
+    ) {
+        self.within(region, x, reach, visit)
+    }
     /// Whether contact keys `a` and `b` are features that touch (share a corner).
     fn adjacent(&self, _a: u32, _b: u32) -> bool {
         false

@@ -71,6 +71,40 @@ pub fn segment_crosses(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> bool
     t > 0.0 && t < 1.0
 }
 
+/// Whether the segment p..q crosses triangle (a, b, c): None when it passes within rounding of
+/// the triangle's rim or an end lies on its plane (the answer would be a coin toss).
+pub fn crossing(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<bool> {
+    const EPS: f64 = 1e-9;
+    let dir = q - p;
+    let (e1, e2) = (b - a, c - a);
+    let h = dir.cross(&e2);
+    let det = e1.dot(&h);
+    let scale = dir.norm() * e1.norm() * e2.norm();
+    if det.abs() <= 1e-12 * scale {
+        // parallel: it crosses nothing unless it lies in the plane
+        let n = e1.cross(&e2);
+        return if (p - a).dot(&n).abs() <= EPS * n.norm() * (1e-3 + dir.norm()) { None } else { Some(false) };
+    }
+    let inv = 1.0 / det;
+    let s = p - a;
+    let u = s.dot(&h) * inv;
+    let qv = s.cross(&e1);
+    let v = dir.dot(&qv) * inv;
+    let t = e2.dot(&qv) * inv;
+    let near = |x: f64| x.abs() <= EPS;
+    if near(u) || near(v) || near(1.0 - u - v) {
+        if (0.0..=1.0).contains(&t) || near(t) || near(1.0 - t) {
+            return None;
+        }
+    }
+    if near(t) || near(1.0 - t) {
+        if u >= -EPS && v >= -EPS && u + v <= 1.0 + EPS {
+            return None;
+        }
+    }
+    Some(u > 0.0 && v > 0.0 && u + v < 1.0 && t > 0.0 && t < 1.0)
+}
+
 /// Signed solid angle of triangle (a, b, c) seen from `p` (Van Oosterom and Strackee): summed
 /// over a closed surface it is +-4 pi inside and 0 outside.
 pub fn solid_angle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
