@@ -227,3 +227,68 @@ fn bytes_of(tris: &[Triangle]) -> Vec<u8> {
     shapes::write_binary_stl(&mut bytes, "test", tris).unwrap();
     bytes
 }
+
+#[test]
+fn a_grain_sliding_over_a_bent_edge_keeps_its_friction_history() {
+    // a closed box whose floor is two planes meeting at a ridge along y at x = 0, bent 0.005
+    // degrees each way; a grain hits the floor just before the ridge, sliding towards it slowly
+    // (a step's slip is a twentieth of the spring), so its contact goes face, edge, face while
+    // loaded, and each needs the spring of the one before
+    let angle = 0.005f64.to_radians();
+    let (h, rise) = (0.025, 0.025 * angle.tan());
+    let p = |x: f64, y: f64, z: f64| [x, y, z];
+    let (a0, a1, b0, b1) = (p(-h, -h, -h), p(-h, h, -h), p(h, -h, -h), p(h, h, -h));
+    let (m0, m1) = (p(0.0, -h, -h + rise), p(0.0, h, -h + rise));
+    let (t0, t1, t2, t3) = (p(-h, -h, h), p(-h, h, h), p(h, -h, h), p(h, h, h));
+    let tris: Vec<Triangle> = vec![
+        // the floor's two patches
+        [a0, m0, m1], [a0, m1, a1], [m0, b0, b1], [m0, b1, m1],
+        // roof, -x and +x walls
+        [t0, t1, t3], [t0, t3, t2], [a0, a1, t1], [a0, t1, t0], [b0, t2, t3], [b0, t3, b1],
+        // -y and +y walls, fanned from the ridge's ends
+        [a0, t0, m0], [m0, t0, t2], [m0, t2, b0], [a1, m1, t1], [m1, t3, t1], [m1, b1, t3],
+    ];
+    let s = with_meshes(still(&["container.mesh=\"ridge.stl\""]), &[("ridge.stl", tris)]);
+    let r = s.particles.radius;
+    let v = Vec3::new(0.05, 0.0, -0.5);
+    // where the floor under x = -0.1 um is, and a start 1 um above it
+    let x_touch = -2.5e-7;
+    let floor = -h + rise * (1.0 + x_touch / h);
+    let lead = 1e-6;
+    let start = Vec3::new(x_touch - v[0] * lead / -v[2], 0.0, floor + r / angle.cos() + lead);
+    let mut sim = Simulation::with_state(
+        &s,
+        State {
+            positions: vec![start],
+            velocities: vec![v],
+            ..State::default()
+        },
+    )
+    .unwrap();
+    let (mut key, mut spring_before, mut switched, mut touched) = (None, 0.0, 0, false);
+    for _ in 0..100_000 {
+        sim.step().unwrap();
+        let snap = sim.snapshot();
+        if snap.wall_contact_ids.len() != 1 {
+            if touched {
+                break;
+            }
+            continue;
+        }
+        touched = true;
+        let k = snap.wall_contact_ids[0][1];
+        let w = snap.wall_history[0];
+        let spring = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        if key.is_some_and(|old| old != k) {
+            assert!(
+                spring > 0.5 * spring_before && spring_before > 0.0,
+                "the history restarted on the new feature: {spring} after {spring_before}"
+            );
+            switched += 1;
+        }
+        key = Some(k);
+        spring_before = spring;
+    }
+    assert!(touched);
+    assert!(switched >= 2, "the contact went over {switched} feature boundaries, not face-edge-face (at {:?})", sim.positions()[0]);
+}
