@@ -224,13 +224,24 @@ fn mesh_rejects_bad_values_with_a_message() {
 fn a_scene_runs_in_a_mesh_cavity_named_relative_to_the_scene_file() {
     let dir = temp("hexagon-run");
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(root().join("fixtures/meshes/hexagon.stl"), dir.join("cavity.stl")).unwrap();
+    std::fs::copy(
+        root().join("fixtures/meshes/hexagon.stl"),
+        dir.join("cavity.stl"),
+    )
+    .unwrap();
     let scene = dir.join("scene.toml");
     let text = std::fs::read_to_string(fixture("small-fast.toml")).unwrap()
         + "\n[container]\nmesh = \"cavity.stl\"\n";
     std::fs::write(&scene, text).unwrap();
     let log = dir.join("run.mcap");
-    ok(&["run", scene.to_str().unwrap(), "--set", "time.periods=2", "-o", log.to_str().unwrap()]);
+    ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--set",
+        "time.periods=2",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
     let info = json(&ok(&["info", "--json", log.to_str().unwrap()]));
     let meshes: serde_json::Value =
         serde_json::from_str(info["metadata"]["gdamp"]["meshes"].as_str().unwrap()).unwrap();
@@ -242,8 +253,13 @@ fn a_scene_runs_in_a_mesh_cavity_named_relative_to_the_scene_file() {
     let (length, volume) = (0.0537285, 1.25e-4);
     let grains = 100.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.002f64.powi(3);
     let gap = length - grains / (0.6 * volume / length);
-    let estimate = report["quasi_particle"]["gap_packing_estimate"].as_f64().unwrap_or(f64::NAN);
-    assert!((estimate - gap).abs() < 2e-6, "{estimate} against {gap}: {report}");
+    let estimate = report["quasi_particle"]["gap_packing_estimate"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    assert!(
+        (estimate - gap).abs() < 2e-6,
+        "{estimate} against {gap}: {report}"
+    );
 }
 
 #[test]
@@ -259,16 +275,31 @@ fn a_broken_mesh_says_what_is_wrong_and_where() {
     std::fs::write(dir.join("holed.stl"), bytes).unwrap();
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, "[container]\nmesh = \"holed.stl\"\nscale = 0.001\n").unwrap();
-    let err = fails_cleanly(&["run", scene.to_str().unwrap(), "-o", dir.join("x.mcap").to_str().unwrap()]);
+    let err = fails_cleanly(&[
+        "run",
+        scene.to_str().unwrap(),
+        "-o",
+        dir.join("x.mcap").to_str().unwrap(),
+    ]);
     assert!(
-        err.contains("container.mesh") && err.contains("holed.stl") && err.contains("is not closed")
+        err.contains("container.mesh")
+            && err.contains("holed.stl")
+            && err.contains("is not closed")
             && err.contains("25"),
         "{err}"
     );
     std::fs::write(dir.join("holed.stl"), b"not an stl at all").unwrap();
-    let err = fails_cleanly(&["run", scene.to_str().unwrap(), "-o", dir.join("x.mcap").to_str().unwrap()]);
+    let err = fails_cleanly(&[
+        "run",
+        scene.to_str().unwrap(),
+        "-o",
+        dir.join("x.mcap").to_str().unwrap(),
+    ]);
     assert!(err.contains("is not a readable STL"), "{err}");
     std::fs::write(&scene, "[container]\nmesh = \"missing.stl\"\n").unwrap();
     let err = fails_cleanly(&["predict", scene.to_str().unwrap()]);
-    assert!(err.contains("missing.stl") && err.contains("cannot be read"), "{err}");
+    assert!(
+        err.contains("missing.stl") && err.contains("cannot be read"),
+        "{err}"
+    );
 }

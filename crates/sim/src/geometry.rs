@@ -49,7 +49,13 @@ pub fn parse_stl(bytes: &[u8]) -> Result<Vec<[Vec3; 3]>, String> {
     };
     mesh.faces
         .iter()
-        .map(|f| Ok([vertex(f.vertices[0])?, vertex(f.vertices[1])?, vertex(f.vertices[2])?]))
+        .map(|f| {
+            Ok([
+                vertex(f.vertices[0])?,
+                vertex(f.vertices[1])?,
+                vertex(f.vertices[2])?,
+            ])
+        })
         .collect()
 }
 
@@ -84,7 +90,9 @@ fn load_one(
     };
     if !(scale.is_finite() && scale > 0.0) {
         return Err(SceneError::Invalid {
-            key: key.replace(".mesh", ".scale").replace("container.mesh", "container.scale"),
+            key: key
+                .replace(".mesh", ".scale")
+                .replace("container.mesh", "container.scale"),
             why: format!("{scale} is not a positive number of m per mesh unit (0.001 for mm)"),
         });
     }
@@ -94,9 +102,10 @@ fn load_one(
     let placed: Vec<[Vec3; 3]> = raw.iter().map(|t| t.map(|p| p * scale + offset)).collect();
     let (surface, side) = match Surface::new(&placed, side, scale) {
         // an obstacle that encloses nothing is a sheet
-        Err(e) if side == Side::Outside && e.kind == SurfaceErrorKind::Open => {
-            (Surface::new(&placed, Side::Both, scale).map_err(|e| bad(e.message))?, Side::Both)
-        }
+        Err(e) if side == Side::Outside && e.kind == SurfaceErrorKind::Open => (
+            Surface::new(&placed, Side::Both, scale).map_err(|e| bad(e.message))?,
+            Side::Both,
+        ),
         Err(e) => return Err(bad(e.message)),
         Ok(s) => (s, side),
     };
@@ -141,14 +150,28 @@ impl Scene {
         let c = &self.container;
         if !c.cavities.is_empty() {
             return Err(SceneError::Invalid {
-                key: if c.mesh.is_some() { "container.mesh" } else { "container.obstacles" }.into(),
-                why: "meshes go in a one-cavity container; give either container.cavities or meshes".into(),
+                key: if c.mesh.is_some() {
+                    "container.mesh"
+                } else {
+                    "container.obstacles"
+                }
+                .into(),
+                why:
+                    "meshes go in a one-cavity container; give either container.cavities or meshes"
+                        .into(),
             });
         }
         let mut sources = Vec::new();
         let cavity = match &c.mesh {
             Some(path) => {
-                let (s, src) = load_one("container.mesh", path, c.scale, c.offset, Side::Inside, read)?;
+                let (s, src) = load_one(
+                    "container.mesh",
+                    path,
+                    c.scale,
+                    c.offset,
+                    Side::Inside,
+                    read,
+                )?;
                 sources.push(src);
                 Some(s)
             }
@@ -215,7 +238,11 @@ impl Geometry {
             let b: f64 = box_size.iter().product();
             volume += b;
         }
-        let centroid = if volume > 0.0 { moment / volume } else { Vec3::zeros() };
+        let centroid = if volume > 0.0 {
+            moment / volume
+        } else {
+            Vec3::zeros()
+        };
         // crossings of the line with every wall, the box's faces included
         let mut dir = Vec3::zeros();
         dir[axis] = 1.0;
@@ -238,7 +265,10 @@ impl Geometry {
         ts.sort_by(f64::total_cmp);
         ts.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
         // inside and outside alternate along the line, starting outside
-        let free_length = ts.chunks(2).map(|w| if w.len() == 2 { w[1] - w[0] } else { 0.0 }).sum();
+        let free_length = ts
+            .chunks(2)
+            .map(|w| if w.len() == 2 { w[1] - w[0] } else { 0.0 })
+            .sum();
         let axis_name = ["x", "y", "z"][axis];
         MeshCavity {
             volume,

@@ -41,12 +41,14 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
     let layout = scene.cavity_layout();
     let mut all = Vec::with_capacity(scene.particles.count);
     for cavity in &layout {
-        let placed = in_box(scene, cavity.size, cavity.count, &mut rng, |_| true, 0.0).map_err(|e| match e {
-            SceneError::Insertion(why) if layout.len() > 1 => {
-                SceneError::Insertion(format!("cavity {}: {why}", cavity.index))
-            }
-            e => e,
-        })?;
+        let placed = in_box(scene, cavity.size, cavity.count, &mut rng, |_| true, 0.0).map_err(
+            |e| match e {
+                SceneError::Insertion(why) if layout.len() > 1 => {
+                    SceneError::Insertion(format!("cavity {}: {why}", cavity.index))
+                }
+                e => e,
+            },
+        )?;
         if layout.len() == 1 {
             all = placed;
         } else {
@@ -66,7 +68,7 @@ fn in_walls(scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3>, SceneError> {
     let volume = layout[0].mesh.as_ref().map_or(0.0, |m| m.volume);
     let n = scene.particles.count;
     let fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / volume;
-    if !(volume > 0.0) || fraction > MAX_INSERTION_FRACTION {
+    if volume <= 0.0 || volume.is_nan() || fraction > MAX_INSERTION_FRACTION {
         return Err(SceneError::Insertion(format!(
             "{n} particles of radius {r} m fill {:.1}% of the cavity's free volume ({:.1} mm^3); random insertion \
              cannot place more than {:.0}%: scale the mesh up (container.scale) or reduce particles.count",

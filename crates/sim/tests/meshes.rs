@@ -47,7 +47,8 @@ fn period_etas(scene: &Scene, periods: u64) -> Vec<f64> {
             Ok(())
         }
     }
-    sim.run_periods(periods, &sampling, &mut Periods(&mut etas)).unwrap();
+    sim.run_periods(periods, &sampling, &mut Periods(&mut etas))
+        .unwrap();
     etas
 }
 
@@ -58,11 +59,17 @@ fn the_seed_cube_as_a_mesh_gives_the_box_results() {
         ("cube.stl", shapes::cube()),
         ("fine.stl", shapes::cube_subdivided(8).unwrap()),
     ] {
-        let s = with_meshes(scene(&[&format!("container.mesh=\"{name}\"")]), &[(name, tris)]);
+        let s = with_meshes(
+            scene(&[&format!("container.mesh=\"{name}\"")]),
+            &[(name, tris)],
+        );
         let etas = period_etas(&s, 2);
         // the meshes' corners are f32 (STL): the runs part within the period noise, no more
         for (a, b) in etas.iter().zip(&box_etas) {
-            assert!((a - b).abs() < 0.05, "{name}: eta {etas:?} against the box's {box_etas:?}");
+            assert!(
+                (a - b).abs() < 0.05,
+                "{name}: eta {etas:?} against the box's {box_etas:?}"
+            );
         }
     }
 }
@@ -153,8 +160,15 @@ fn a_convex_edge_of_an_obstacle_is_one_contact_along_its_bisector() {
     let (e_edge, n) = rebound(&s, start, -diagonal * 0.4);
     assert_eq!(n, 1, "one contact with the edge");
     let plane = still(&[]);
-    let (e_face, _) = rebound(&plane, Vec3::new(0.0, 0.0, -0.025 + r + 0.004), Vec3::new(0.0, 0.0, -0.4));
-    assert!((e_edge - e_face).abs() < 1e-3 * e_face, "edge {e_edge}, face {e_face}");
+    let (e_face, _) = rebound(
+        &plane,
+        Vec3::new(0.0, 0.0, -0.025 + r + 0.004),
+        Vec3::new(0.0, 0.0, -0.4),
+    );
+    assert!(
+        (e_edge - e_face).abs() < 1e-3 * e_face,
+        "edge {e_edge}, face {e_face}"
+    );
 }
 
 #[test]
@@ -177,7 +191,10 @@ fn grains_on_the_two_sides_of_a_sheet_never_touch() {
     let mut sim = Simulation::with_state(
         &s,
         State {
-            positions: vec![Vec3::new(-1.2 * r, 0.001, 0.0), Vec3::new(1.2 * r, 0.0, 0.0)],
+            positions: vec![
+                Vec3::new(-1.2 * r, 0.001, 0.0),
+                Vec3::new(1.2 * r, 0.0, 0.0),
+            ],
             velocities: vec![Vec3::new(0.3, 0.0, 0.0), Vec3::new(-0.3, 0.0, 0.0)],
             ..State::default()
         },
@@ -189,7 +206,10 @@ fn grains_on_the_two_sides_of_a_sheet_never_touch() {
         most = most.max(sim.wall_sample().contacts);
         let p = sim.positions();
         assert!(p[0][0] < 0.0 && p[1][0] > 0.0, "a grain crossed the sheet");
-        assert!(sim.neighbour_pairs().is_empty(), "a pair listed across the sheet");
+        assert!(
+            sim.neighbour_pairs().is_empty(),
+            "a pair listed across the sheet"
+        );
     }
     assert_eq!(most, 2, "each grain met the sheet");
     let v = sim.velocities();
@@ -202,24 +222,51 @@ fn broken_meshes_name_the_problem_and_where() {
     holed.pop();
     let mut s = scene(&["container.mesh=\"holed.stl\"", "container.scale=0.001"]);
     let mut bytes = Vec::new();
-    let mm: Vec<Triangle> = holed.iter().map(|t| t.map(|p| p.map(|x| x * 1e3))).collect();
+    let mm: Vec<Triangle> = holed
+        .iter()
+        .map(|t| t.map(|p| p.map(|x| x * 1e3)))
+        .collect();
     shapes::write_binary_stl(&mut bytes, "test", &mm).unwrap();
-    let err = s.load_meshes(&mut |_| Ok(bytes.clone())).unwrap_err().to_string();
+    let err = s
+        .load_meshes(&mut |_| Ok(bytes.clone()))
+        .unwrap_err()
+        .to_string();
     assert!(
-        err.contains("container.mesh") && err.contains("holed.stl") && err.contains("is not closed")
+        err.contains("container.mesh")
+            && err.contains("holed.stl")
+            && err.contains("is not closed")
             && err.contains("25"),
         "{err}"
     );
-    let err = s.load_meshes(&mut |_| Ok(b"solid nothing\n facet oops".to_vec())).unwrap_err().to_string();
+    let err = s
+        .load_meshes(&mut |_| Ok(b"solid nothing\n facet oops".to_vec()))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("is not a readable STL"), "{err}");
-    let err = s.load_meshes(&mut |_| Err("No such file".into())).unwrap_err().to_string();
+    let err = s
+        .load_meshes(&mut |_| Err("No such file".into()))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("cannot be read: No such file"), "{err}");
     // a mesh too small for the grains
     let mut tiny = scene(&["container.mesh=\"tiny.stl\"", "container.scale=0.0002"]);
-    tiny.load_meshes(&mut |_| Ok(bytes_of(&shapes::cube().iter().map(|t| t.map(|p| p.map(|x| x * 1e3))).collect::<Vec<_>>())))
-        .unwrap();
-    let err = Simulation::new(&tiny).err().expect("cannot fit").to_string();
-    assert!(err.contains("free volume") && err.contains("container.scale"), "{err}");
+    tiny.load_meshes(&mut |_| {
+        Ok(bytes_of(
+            &shapes::cube()
+                .iter()
+                .map(|t| t.map(|p| p.map(|x| x * 1e3)))
+                .collect::<Vec<_>>(),
+        ))
+    })
+    .unwrap();
+    let err = Simulation::new(&tiny)
+        .err()
+        .expect("cannot fit")
+        .to_string();
+    assert!(
+        err.contains("free volume") && err.contains("container.scale"),
+        "{err}"
+    );
 }
 
 fn bytes_of(tris: &[Triangle]) -> Vec<u8> {
@@ -242,20 +289,40 @@ fn a_grain_sliding_over_a_bent_edge_keeps_its_friction_history() {
     let (t0, t1, t2, t3) = (p(-h, -h, h), p(-h, h, h), p(h, -h, h), p(h, h, h));
     let tris: Vec<Triangle> = vec![
         // the floor's two patches
-        [a0, m0, m1], [a0, m1, a1], [m0, b0, b1], [m0, b1, m1],
+        [a0, m0, m1],
+        [a0, m1, a1],
+        [m0, b0, b1],
+        [m0, b1, m1],
         // roof, -x and +x walls
-        [t0, t1, t3], [t0, t3, t2], [a0, a1, t1], [a0, t1, t0], [b0, t2, t3], [b0, t3, b1],
+        [t0, t1, t3],
+        [t0, t3, t2],
+        [a0, a1, t1],
+        [a0, t1, t0],
+        [b0, t2, t3],
+        [b0, t3, b1],
         // -y and +y walls, fanned from the ridge's ends
-        [a0, t0, m0], [m0, t0, t2], [m0, t2, b0], [a1, m1, t1], [m1, t3, t1], [m1, b1, t3],
+        [a0, t0, m0],
+        [m0, t0, t2],
+        [m0, t2, b0],
+        [a1, m1, t1],
+        [m1, t3, t1],
+        [m1, b1, t3],
     ];
-    let s = with_meshes(still(&["container.mesh=\"ridge.stl\""]), &[("ridge.stl", tris)]);
+    let s = with_meshes(
+        still(&["container.mesh=\"ridge.stl\""]),
+        &[("ridge.stl", tris)],
+    );
     let r = s.particles.radius;
     let v = Vec3::new(0.05, 0.0, -0.5);
     // where the floor under x = -0.1 um is, and a start 1 um above it
     let x_touch = -2.5e-7;
     let floor = -h + rise * (1.0 + x_touch / h);
     let lead = 1e-6;
-    let start = Vec3::new(x_touch - v[0] * lead / -v[2], 0.0, floor + r / angle.cos() + lead);
+    let start = Vec3::new(
+        x_touch - v[0] * lead / -v[2],
+        0.0,
+        floor + r / angle.cos() + lead,
+    );
     let mut sim = Simulation::with_state(
         &s,
         State {
@@ -290,5 +357,9 @@ fn a_grain_sliding_over_a_bent_edge_keeps_its_friction_history() {
         spring_before = spring;
     }
     assert!(touched);
-    assert!(switched >= 2, "the contact went over {switched} feature boundaries, not face-edge-face (at {:?})", sim.positions()[0]);
+    assert!(
+        switched >= 2,
+        "the contact went over {switched} feature boundaries, not face-edge-face (at {:?})",
+        sim.positions()[0]
+    );
 }

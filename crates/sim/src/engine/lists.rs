@@ -111,7 +111,10 @@ impl Lists {
         let mut kept = 0;
         for k in 0..list.pairs.len() {
             let [i, j] = list.pairs[k];
-            let (a, b) = (p.positions[i as usize] - centre, p.positions[j as usize] - centre);
+            let (a, b) = (
+                p.positions[i as usize] - centre,
+                p.positions[j as usize] - centre,
+            );
             if !walls.separates(p.region[i as usize], &a, &b) {
                 list.pairs[kept] = list.pairs[k];
                 list.history[kept] = list.history[k];

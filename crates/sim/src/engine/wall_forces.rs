@@ -101,7 +101,8 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
             }));
             for (n, t) in touches.iter().enumerate() {
                 if found[n].is_none() {
-                    found[n] = (lo..hi).find(|&k| !taken[k - lo] && walls.adjacent(ids[k].1, t.key));
+                    found[n] =
+                        (lo..hi).find(|&k| !taken[k - lo] && walls.adjacent(ids[k].1, t.key));
                     if let Some(k) = found[n] {
                         taken[k - lo] = true;
                     }

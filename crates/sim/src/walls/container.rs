@@ -19,8 +19,14 @@ impl Container {
         }
         let Some(g) = &scene.container.geometry else {
             return Err(SceneError::Invalid {
-                key: if scene.container.mesh.is_some() { "container.mesh" } else { "container.obstacles" }.into(),
-                why: "the scene names a mesh that was not loaded (Scene::load_meshes reads it)".into(),
+                key: if scene.container.mesh.is_some() {
+                    "container.mesh"
+                } else {
+                    "container.obstacles"
+                }
+                .into(),
+                why: "the scene names a mesh that was not loaded (Scene::load_meshes reads it)"
+                    .into(),
             });
         };
         let planes = g
@@ -30,7 +36,9 @@ impl Container {
         let surfaces = g.cavity.iter().chain(&g.obstacles).cloned().collect();
         // the largest reach the engine asks about: a radius plus the skin
         let margin = scene.particles.radius * (1.0 + scene.contact.skin);
-        Ok(Container::Meshes(Box::new(MeshWalls::new(planes, surfaces, margin))))
+        Ok(Container::Meshes(Box::new(MeshWalls::new(
+            planes, surfaces, margin,
+        ))))
     }
 }
 
@@ -65,7 +73,14 @@ impl Walls for Container {
         each!(self, w => w.near_listing(region, x, reach, listed))
     }
     #[inline(always)]
-    fn within_listed(&self, region: u32, x: &Vec3, reach: f64, listed: &[u32], visit: impl FnMut(Touch)) {
+    fn within_listed(
+        &self,
+        region: u32,
+        x: &Vec3,
+        reach: f64,
+        listed: &[u32],
+        visit: impl FnMut(Touch),
+    ) {
         each!(self, w => w.within_listed(region, x, reach, listed, visit))
     }
     fn contains(&self, region: u32, x: &Vec3) -> bool {

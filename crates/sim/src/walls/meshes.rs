@@ -37,7 +37,10 @@ impl Planes {
         let mut edges = [Vec3::zeros(); 3];
         let mut edge_offsets = [0.0; 3];
         // corners run counter-clockwise about the normal whichever way it points
-        let turn = (corners[1] - corners[0]).cross(&(corners[2] - corners[0])).dot(normal).signum();
+        let turn = (corners[1] - corners[0])
+            .cross(&(corners[2] - corners[0]))
+            .dot(normal)
+            .signum();
         for k in 0..3 {
             let (a, b) = (corners[k], corners[(k + 1) % 3]);
             let m = normal.cross(&(b - a)) * turn;
@@ -120,9 +123,17 @@ impl Grid {
         let dims = [d[0], d[1], d[2]];
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
         for (f, facet) in facets.iter().enumerate() {
-            let flo = facet.corners.iter().fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
-            let fhi = facet.corners.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
-            let index = |x: f64, k: usize| ((((x - origin[k]) / cell).floor()).max(0.0) as usize).min(dims[k] - 1);
+            let flo = facet
+                .corners
+                .iter()
+                .fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
+            let fhi = facet
+                .corners
+                .iter()
+                .fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+            let index = |x: f64, k: usize| {
+                ((((x - origin[k]) / cell).floor()).max(0.0) as usize).min(dims[k] - 1)
+            };
             let a: Vec<usize> = (0..3).map(|k| index(flo[k] - margin, k)).collect();
             let b: Vec<usize> = (0..3).map(|k| index(fhi[k] + margin, k)).collect();
             for z in a[2]..=b[2] {
@@ -177,7 +188,11 @@ impl Grid {
 
     /// How far `x` is inside cell `i` (to its nearest face).
     fn depth_in_cell(&self, x: &Vec3, i: usize) -> f64 {
-        let c = [i % self.dims[0], (i / self.dims[0]) % self.dims[1], i / (self.dims[0] * self.dims[1])];
+        let c = [
+            i % self.dims[0],
+            (i / self.dims[0]) % self.dims[1],
+            i / (self.dims[0] * self.dims[1]),
+        ];
         (0..3)
             .map(|k| {
                 let lo = self.origin[k] + c[k] as f64 * self.cell;
@@ -232,7 +247,11 @@ impl Nearest {
             // facets as near as the nearest (within rounding): the one seen most squarely decides,
             // since a facet seen edge-on (a neighbour's plane through x) cannot tell the side
             let tie = 1e-9 * self.distance.min(d) + 1e-15;
-            let side = if d > 0.0 { (x - q).dot(&facet.normal) / d } else { 0.0 };
+            let side = if d > 0.0 {
+                (x - q).dot(&facet.normal) / d
+            } else {
+                0.0
+            };
             if d < self.distance - tie {
                 self.distance = d;
                 self.side = side;
@@ -274,11 +293,11 @@ impl MeshWalls {
     pub fn new(planes: Option<BoxPlanes>, surfaces: Vec<NamedSurface>, margin: f64) -> MeshWalls {
         let mut infos: Vec<WallInfo> = Vec::new();
         if let Some(p) = &planes {
-            for face in 0..FACES {
+            for (face, name) in NAMES.iter().enumerate() {
                 let n = super::planes::normal(face);
                 infos.push(WallInfo {
                     id: p.first_wall + face as u32,
-                    name: NAMES[face].to_string(),
+                    name: name.to_string(),
                     normal: [n[0], n[1], n[2]],
                     region: 0,
                 });
@@ -295,7 +314,9 @@ impl MeshWalls {
             let mut wall_of_class = [None::<WallId>; FACES];
             let mut sums = [Vec3::zeros(); FACES];
             for f in &s.facets {
-                let area = (f.corners[1] - f.corners[0]).cross(&(f.corners[2] - f.corners[0])).norm();
+                let area = (f.corners[1] - f.corners[0])
+                    .cross(&(f.corners[2] - f.corners[0]))
+                    .norm();
                 sums[class_of(&f.normal)] += f.normal * area;
             }
             for class in 0..FACES {
@@ -321,7 +342,11 @@ impl MeshWalls {
             next_key = vertex_base + s.vertices.len() as u32;
             let global = |v: u32| corner_base + v;
             for (p, corners) in s.patch_vertices.iter().enumerate() {
-                let first = s.facets.iter().position(|f| f.patch == p as u32).unwrap_or(0);
+                let first = s
+                    .facets
+                    .iter()
+                    .position(|f| f.patch == p as u32)
+                    .unwrap_or(0);
                 features.push(FeatureInfo {
                     valence: 1,
                     flat: None,
@@ -332,8 +357,10 @@ impl MeshWalls {
             let mut edge_corners = vec![Vec::new(); s.edges.len()];
             for f in &s.facets {
                 for k in 0..3 {
-                    edge_corners[f.edges[k] as usize] =
-                        vec![global(f.vertices[k]).min(global(f.vertices[(k + 1) % 3])), global(f.vertices[k]).max(global(f.vertices[(k + 1) % 3]))];
+                    edge_corners[f.edges[k] as usize] = vec![
+                        global(f.vertices[k]).min(global(f.vertices[(k + 1) % 3])),
+                        global(f.vertices[k]).max(global(f.vertices[(k + 1) % 3])),
+                    ];
                 }
             }
             for (e, shared) in s.edges.iter().enumerate() {
@@ -373,7 +400,10 @@ impl MeshWalls {
         let grid = Grid::new(&facets, lo, hi, margin);
         let mut walls = MeshWalls {
             planes,
-            planes_of: facets.iter().map(|f| Planes::of(&f.corners, &f.normal)).collect(),
+            planes_of: facets
+                .iter()
+                .map(|f| Planes::of(&f.corners, &f.normal))
+                .collect(),
             facets,
             features,
             infos,
@@ -409,7 +439,11 @@ impl MeshWalls {
 
     fn cell_centre(&self, c: usize) -> Vec3 {
         let g = &self.grid;
-        let (x, y, z) = (c % g.dims[0], (c / g.dims[0]) % g.dims[1], c / (g.dims[0] * g.dims[1]));
+        let (x, y, z) = (
+            c % g.dims[0],
+            (c / g.dims[0]) % g.dims[1],
+            c / (g.dims[0] * g.dims[1]),
+        );
         g.origin + Vec3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * g.cell
     }
 
@@ -443,10 +477,12 @@ impl MeshWalls {
                         continue;
                     }
                     let to = self.cell_centre(k);
-                    label[k] = Some(match self.odd_crossings(&from, &to, &[g.listed(c), g.listed(k)]) {
-                        Some(odd) => here != odd,
-                        None => self.enclosed(&to),
-                    });
+                    label[k] = Some(
+                        match self.odd_crossings(&from, &to, &[g.listed(c), g.listed(k)]) {
+                            Some(odd) => here != odd,
+                            None => self.enclosed(&to),
+                        },
+                    );
                     stack.push(k);
                 }
             }
@@ -567,7 +603,11 @@ impl MeshWalls {
             let touch = if face {
                 let planes = &self.planes_of[c.facet as usize];
                 let d = planes.normal.dot(x) - planes.offset;
-                let sign = if facet.two_sided && d < 0.0 { -1.0 } else { 1.0 };
+                let sign = if facet.two_sided && d < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
                 Touch {
                     wall: facet.wall,
                     key,
@@ -652,7 +692,14 @@ impl Walls for MeshWalls {
     }
 
     #[inline]
-    fn within_listed(&self, _region: u32, x: &Vec3, reach: f64, listed: &[u32], mut visit: impl FnMut(Touch)) {
+    fn within_listed(
+        &self,
+        _region: u32,
+        x: &Vec3,
+        reach: f64,
+        listed: &[u32],
+        mut visit: impl FnMut(Touch),
+    ) {
         SCRATCH.with(|scratch| {
             let (cands, touches) = &mut *scratch.borrow_mut();
             touches.clear();
@@ -747,11 +794,25 @@ mod tests {
         for walls in [
             MeshWalls::new(
                 None,
-                vec![surface(&ob.cavity, Side::Inside), surface(&ob.post, Side::Outside)],
+                vec![
+                    surface(&ob.cavity, Side::Inside),
+                    surface(&ob.post, Side::Outside),
+                ],
                 0.0022,
             ),
-            MeshWalls::new(None, vec![surface(&crate::shapes::sphere(2).unwrap(), Side::Inside)], 0.0022),
-            MeshWalls::new(None, vec![surface(&crate::shapes::hourglass(2.0, 2.0).unwrap(), Side::Inside)], 0.0022),
+            MeshWalls::new(
+                None,
+                vec![surface(&crate::shapes::sphere(2).unwrap(), Side::Inside)],
+                0.0022,
+            ),
+            MeshWalls::new(
+                None,
+                vec![surface(
+                    &crate::shapes::hourglass(2.0, 2.0).unwrap(),
+                    Side::Inside,
+                )],
+                0.0022,
+            ),
         ] {
             let (lo, hi) = walls.bounds();
             // points level with a post face, where one facet alone would say "on the plane"
@@ -763,7 +824,12 @@ mod tests {
             }
             let mut rng = Rng::new(7);
             for _ in 0..20_000 {
-                let x = lo + (hi - lo).component_mul(&Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()));
+                let x = lo
+                    + (hi - lo).component_mul(&Vec3::new(
+                        rng.uniform(),
+                        rng.uniform(),
+                        rng.uniform(),
+                    ));
                 assert_eq!(walls.in_free_volume(&x), walls.enclosed(&x), "at {x:?}");
             }
         }

@@ -110,10 +110,13 @@ impl Surface {
             let mut ids = [0u32; 3];
             for (k, p) in t.iter().enumerate() {
                 if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
-                    return Err(fail(SurfaceErrorKind::NotFinite, format!(
-                        "triangle {} has a corner that is not a finite number",
-                        tris.len()
-                    )));
+                    return Err(fail(
+                        SurfaceErrorKind::NotFinite,
+                        format!(
+                            "triangle {} has a corner that is not a finite number",
+                            tris.len()
+                        ),
+                    ));
                 }
                 let key = [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()];
                 ids[k] = *index.entry(key).or_insert_with(|| {
@@ -335,10 +338,10 @@ impl Surface {
         }
         let mut patch_of_root: HashMap<u32, u32> = HashMap::new();
         let mut patch = vec![0u32; tris.len()];
-        for i in 0..tris.len() {
+        for (i, p) in patch.iter_mut().enumerate() {
             let r = root(&mut parent, i as u32);
             let next = patch_of_root.len() as u32;
-            patch[i] = *patch_of_root.entry(r).or_insert(next);
+            *p = *patch_of_root.entry(r).or_insert(next);
         }
         let patches = patch_of_root.len() as u32;
         let mut patch_vertices = vec![Vec::new(); patches as usize];
@@ -419,15 +422,25 @@ impl Surface {
     }
 
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        let lo = self.points.iter().fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
-        let hi = self.points.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+        let lo = self
+            .points
+            .iter()
+            .fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
+        let hi = self
+            .points
+            .iter()
+            .fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
         (lo, hi)
     }
 }
 
 fn bounding_diagonal(points: &[Vec3]) -> f64 {
-    let lo = points.iter().fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
-    let hi = points.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+    let lo = points
+        .iter()
+        .fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
+    let hi = points
+        .iter()
+        .fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
     (hi - lo).norm()
 }
 
@@ -452,7 +465,10 @@ mod tests {
             assert!((s.volume - 0.05f64.powi(3)).abs() < 1e-15);
             for f in &s.facets {
                 let centroid = (f.corners[0] + f.corners[1] + f.corners[2]) / 3.0;
-                assert!(f.normal.dot(&centroid) < 0.0, "normal points out of the cavity");
+                assert!(
+                    f.normal.dot(&centroid) < 0.0,
+                    "normal points out of the cavity"
+                );
             }
             let flat_edges = s.edges.iter().filter(|e| e.flat.is_some()).count();
             assert_eq!(s.edges.len() - flat_edges, 12 * n, "the cube's bent edges");
@@ -478,11 +494,18 @@ mod tests {
     fn broken_meshes_say_what_is_wrong_and_where() {
         let mut holed = cube(1);
         holed.remove(5);
-        let err = Surface::new(&holed, Side::Inside, 1e-3).unwrap_err().message;
-        assert!(err.contains("is not closed") && err.contains("25, "), "{err}");
+        let err = Surface::new(&holed, Side::Inside, 1e-3)
+            .unwrap_err()
+            .message;
+        assert!(
+            err.contains("is not closed") && err.contains("25, "),
+            "{err}"
+        );
         let mut twice = cube(1);
         twice.push(twice[2]);
-        let err = Surface::new(&twice, Side::Inside, 1e-3).unwrap_err().message;
+        let err = Surface::new(&twice, Side::Inside, 1e-3)
+            .unwrap_err()
+            .message;
         assert!(err.contains("triangles 2 and 12 are the same"), "{err}");
         let mut flat = cube(1);
         flat[4][2] = flat[4][1];

@@ -83,7 +83,11 @@ pub fn crossing(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<bool
     if det.abs() <= 1e-12 * scale {
         // parallel: it crosses nothing unless it lies in the plane
         let n = e1.cross(&e2);
-        return if (p - a).dot(&n).abs() <= EPS * n.norm() * (1e-3 + dir.norm()) { None } else { Some(false) };
+        return if (p - a).dot(&n).abs() <= EPS * n.norm() * (1e-3 + dir.norm()) {
+            None
+        } else {
+            Some(false)
+        };
     }
     let inv = 1.0 / det;
     let s = p - a;
@@ -92,15 +96,13 @@ pub fn crossing(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<bool
     let v = dir.dot(&qv) * inv;
     let t = e2.dot(&qv) * inv;
     let near = |x: f64| x.abs() <= EPS;
-    if near(u) || near(v) || near(1.0 - u - v) {
-        if (0.0..=1.0).contains(&t) || near(t) || near(1.0 - t) {
-            return None;
-        }
+    let on_rim = near(u) || near(v) || near(1.0 - u - v);
+    if on_rim && ((0.0..=1.0).contains(&t) || near(t) || near(1.0 - t)) {
+        return None;
     }
-    if near(t) || near(1.0 - t) {
-        if u >= -EPS && v >= -EPS && u + v <= 1.0 + EPS {
-            return None;
-        }
+    let end_on_plane = near(t) || near(1.0 - t);
+    if end_on_plane && u >= -EPS && v >= -EPS && u + v <= 1.0 + EPS {
+        return None;
     }
     Some(u > 0.0 && v > 0.0 && u + v < 1.0 && t > 0.0 && t < 1.0)
 }
@@ -120,7 +122,11 @@ mod tests {
     use super::*;
 
     fn tri() -> [Vec3; 3] {
-        [Vec3::zeros(), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)]
+        [
+            Vec3::zeros(),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ]
     }
 
     #[test]
@@ -134,7 +140,10 @@ mod tests {
         assert_eq!(at(-0.5, 2.0), (c, Feature::Vertex(2)));
         assert_eq!(at(0.5, -1.0), (Vec3::new(0.5, 0.0, 0.0), Feature::Edge(0)));
         assert_eq!(at(1.0, 1.0), (Vec3::new(0.5, 0.5, 0.0), Feature::Edge(1)));
-        assert_eq!(at(-1.0, 0.25), (Vec3::new(0.0, 0.25, 0.0), Feature::Edge(2)));
+        assert_eq!(
+            at(-1.0, 0.25),
+            (Vec3::new(0.0, 0.25, 0.0), Feature::Edge(2))
+        );
     }
 
     #[test]
@@ -159,6 +168,9 @@ mod tests {
         // the octant triangle (1,0,0), (0,1,0), (0,0,1) seen from the origin: 4 pi / 8
         let (a, b, c) = (Vec3::x(), Vec3::y(), Vec3::z());
         let omega = solid_angle(&Vec3::zeros(), &a, &b, &c);
-        assert!((omega - std::f64::consts::PI / 2.0).abs() < 1e-12, "{omega}");
+        assert!(
+            (omega - std::f64::consts::PI / 2.0).abs() < 1e-12,
+            "{omega}"
+        );
     }
 }
