@@ -363,3 +363,25 @@ fn a_grain_sliding_over_a_bent_edge_keeps_its_friction_history() {
         sim.positions()[0]
     );
 }
+
+#[test]
+fn a_sheet_lying_on_the_box_floor_adds_no_second_contact() {
+    // the same wall twice, from two sources: the box's floor plane and a sheet on it
+    let h = 0.025;
+    let sheet = vec![
+        [[-h, -h, -h], [h, -h, -h], [h, h, -h]],
+        [[-h, -h, -h], [h, h, -h], [-h, h, -h]],
+    ];
+    let doubled = with_meshes(
+        still(&["container.obstacles=[{mesh=\"floor.stl\"}]"]),
+        &[("floor.stl", sheet)],
+    );
+    let plane = still(&[]);
+    let r = plane.particles.radius;
+    let start = Vec3::new(0.003, 0.001, -h + r + 0.002);
+    let v = Vec3::new(0.0, 0.05, -0.4);
+    let (e_plane, _) = rebound(&plane, start, v);
+    let (e_doubled, n) = rebound(&doubled, start, v);
+    assert_eq!(n, 1, "one contact for the two coincident walls");
+    assert!((e_doubled - e_plane).abs() < 1e-4 * e_plane, "{e_doubled} against {e_plane}");
+}

@@ -623,11 +623,12 @@ impl MeshWalls {
                 }
             };
             // the same contact met twice (a patch through its flat edge, or coincident walls
-            // of two meshes) counts once
+            // of two meshes, as far apart as f32 corners put them) counts once
+            let apart = 1e-4 * self.grid.margin;
             if out.iter().any(|t| {
                 t.key == touch.key
                     || ((t.normal - touch.normal).norm_squared() < 1e-12
-                        && (t.gap - touch.gap).abs() <= 1e-9 * (1.0 + t.gap.abs()))
+                        && (t.gap - touch.gap).abs() <= apart)
             }) {
                 continue;
             }
