@@ -230,6 +230,10 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.put_rows("box_reference", &[s.box_reference]);
     let pairs: Vec<[u64; 2]> = s.pairs.iter().map(|p| [p[0] as u64, p[1] as u64]).collect();
     m.put_uint_rows("pairs", &pairs);
+    // only a container on a spring has a state of its own (a sine drive's log is as before)
+    if let Some(c) = &s.container {
+        m.put_rows("container", &[c.values()]);
+    }
     for (name, v) in ACCUMULATORS.iter().zip(accumulator_values(&s.accumulators)) {
         m.scalars.insert(name.to_string(), v);
     }
@@ -345,6 +349,10 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         contacts: counter("contacts")? as u32,
         wall_contacts: counter("wall_contacts")? as u32,
         max_overlap: scalar("max_overlap")?,
+        container: m
+            .rows::<10>("container")
+            .and_then(|r| r.first())
+            .map(gdamp_sim::drive::ContainerState::from_values),
     })
 }
 

@@ -45,3 +45,75 @@ impl Drive {
         v
     }
 }
+
+/// The state of a container on a spring at one step, as the leapfrog carries it: enough to
+/// resume bit-identically, with its own energy books.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ContainerState {
+    /// Displacement along the drive axis from the spring's rest position at step n, m.
+    pub position: f64,
+    /// Velocity over the half step before step n, m/s.
+    pub half_velocity: f64,
+    /// Acceleration at step n (from all forces on the container), m/s^2.
+    pub acceleration: f64,
+    /// The velocity the walls move with in the contact law at step n (predicted from the half
+    /// step before and the last acceleration, as for the grains), m/s.
+    pub predicted_velocity: f64,
+    /// Displacement over the step that ended at step n, m.
+    pub step: f64,
+    /// Viscous and forcing forces at step n, N (the trapezoid's last point).
+    pub viscous_force: f64,
+    pub forcing_force: f64,
+    /// Exact (trapezoid) work of the forcing on the container since t = 0, J.
+    pub forcing_work: f64,
+    /// Energy taken out by the viscous damper since t = 0, J.
+    pub dissipated_viscous: f64,
+    /// Container kinetic + spring energy at t = 0, J.
+    pub initial_energy: f64,
+}
+
+impl ContainerState {
+    /// The fields in declaration order, for a log's snapshot table.
+    pub fn values(&self) -> [f64; 10] {
+        [
+            self.position,
+            self.half_velocity,
+            self.acceleration,
+            self.predicted_velocity,
+            self.step,
+            self.viscous_force,
+            self.forcing_force,
+            self.forcing_work,
+            self.dissipated_viscous,
+            self.initial_energy,
+        ]
+    }
+
+    pub fn from_values(v: &[f64; 10]) -> ContainerState {
+        ContainerState {
+            position: v[0],
+            half_velocity: v[1],
+            acceleration: v[2],
+            predicted_velocity: v[3],
+            step: v[4],
+            viscous_force: v[5],
+            forcing_force: v[6],
+            forcing_work: v[7],
+            dissipated_viscous: v[8],
+            initial_energy: v[9],
+        }
+    }
+}
+
+/// Where the container of `scene` is at a snapshot: the spring's recorded position, or the
+/// sine at the snapshot's time.
+pub fn centre_at(scene: &Scene, step: u64, dt: f64, container: Option<&ContainerState>) -> Vec3 {
+    match container {
+        Some(c) => {
+            let mut v = Vec3::zeros();
+            v[scene.drive.axis.index()] = c.position;
+            v
+        }
+        None => Drive::of(scene).centre(step as f64 * dt),
+    }
+}

@@ -70,6 +70,32 @@ pub struct EnergySample {
     pub wall_contacts: u32,
     /// Largest overlap since the previous sample, m.
     pub max_overlap: f64,
+    /// The books of a container on a spring (None for a prescribed drive, whose wall work comes
+    /// from outside).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub container: Option<ContainerEnergy>,
+}
+
+/// What a container on a spring holds and what crossed its boundary. The walls' work on the
+/// grains is the container's work on them: inside the system, it cancels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ContainerEnergy {
+    /// Verlet's kinetic energy M V(n-1/2) V(n+1/2) / 2, J.
+    pub kinetic: f64,
+    /// k X^2 / 2, J.
+    pub spring: f64,
+    /// Work of the external forcing since t = 0, J.
+    pub forcing_work: f64,
+    /// Energy the viscous damper took since t = 0, J.
+    pub dissipated_viscous: f64,
+    /// kinetic + spring at t = 0, J.
+    pub initial_energy: f64,
+}
+
+impl ContainerEnergy {
+    pub fn stored(&self) -> f64 {
+        self.kinetic + self.spring
+    }
 }
 
 impl EnergySample {
@@ -86,13 +112,32 @@ impl EnergySample {
         self.dissipated_normal + self.dissipated_tangential + self.dissipated_sliding
     }
 
-    /// stored - initial - (work in - dissipated): zero for exact bookkeeping.
+    /// stored - initial - (work in - dissipated): zero for exact bookkeeping. With a container
+    /// on a spring the system is grains and container, and the work in is the forcing's.
     pub fn balance_error(&self) -> f64 {
-        self.stored() - self.initial_energy - (self.wall_work - self.dissipated())
+        match &self.container {
+            None => self.stored() - self.initial_energy - (self.wall_work - self.dissipated()),
+            Some(c) => {
+                self.stored() + c.stored()
+                    - self.initial_energy
+                    - c.initial_energy
+                    - (c.forcing_work - self.dissipated() - c.dissipated_viscous)
+            }
+        }
     }
 
     /// The energy that flowed through the system: what the error is measured against.
     pub fn scale(&self) -> f64 {
-        self.stored().abs() + self.initial_energy.abs() + self.wall_work.abs() + self.dissipated()
+        let own =
+            self.stored().abs() + self.initial_energy.abs() + self.wall_work.abs() + self.dissipated();
+        match &self.container {
+            None => own,
+            Some(c) => {
+                own + c.stored().abs()
+                    + c.initial_energy.abs()
+                    + c.forcing_work.abs()
+                    + c.dissipated_viscous
+            }
+        }
     }
 }

@@ -88,13 +88,62 @@ impl Axis {
     }
 }
 
-/// x(t) = amplitude * sin(2 pi frequency t) along `axis`.
+/// How the container moves along `axis`: prescribed, x(t) = amplitude * sin(2 pi frequency t)
+/// (`kind = "sine"`, the default), or as a rigid body of mass `mass` on a linear spring of
+/// natural frequency `frequency` (`kind = "spring"`: k = mass (2 pi frequency)^2, the container
+/// alone), viscous damping `damping_ratio` (c = 2 damping_ratio mass 2 pi frequency), released at
+/// rest from x = amplitude, optionally forced by force sin(2 pi forcing_frequency t).
+/// The spring keys are left out of a sine scene's text, so its resolved scene is as before.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Drive {
+    #[serde(skip_serializing_if = "DriveKind::is_sine")]
+    pub kind: DriveKind,
     pub axis: Axis,
     pub amplitude: f64,
     pub frequency: f64,
+    /// Container mass besides the grains, kg (spring only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Viscous damping as a fraction of critical (spring only; absent: 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
+    /// Amplitude of a harmonic force on the container, N (spring only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force: Option<f64>,
+    /// Its frequency, Hz (needed with `force`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forcing_frequency: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveKind {
+    /// Prescribed motion x(t) = A sin(w t): the thesis's shaker.
+    #[default]
+    Sine,
+    /// A container of its own mass on a spring, moved by the grains (free decay, forced response).
+    Spring,
+}
+
+impl DriveKind {
+    pub fn is_sine(&self) -> bool {
+        *self == DriveKind::Sine
+    }
+}
+
+/// The spring drive's constants, resolved from `[drive]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpringDrive {
+    /// Container mass, kg.
+    pub mass: f64,
+    /// Stiffness, N/m.
+    pub stiffness: f64,
+    /// Viscous coefficient, N s/m.
+    pub damping: f64,
+    /// Forcing amplitude (N) and angular frequency (rad/s); 0 N without forcing.
+    pub force: f64,
+    pub forcing_omega: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -216,9 +265,14 @@ impl Default for Container {
 impl Default for Drive {
     fn default() -> Self {
         Drive {
+            kind: DriveKind::Sine,
             axis: Axis::X,
             amplitude: 0.0128,
             frequency: 5.0,
+            mass: None,
+            damping_ratio: None,
+            force: None,
+            forcing_frequency: None,
         }
     }
 }
@@ -297,6 +351,11 @@ pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 const OPTIONAL_KEYS: &[&str] = &[
     "container.cavities",
     "contact.reference_velocity",
+    "drive.damping_ratio",
+    "drive.force",
+    "drive.forcing_frequency",
+    "drive.kind",
+    "drive.mass",
     "time.dt",
     "time.dt_fraction",
 ];
@@ -525,6 +584,33 @@ impl Scene {
         self.particle_mass() * self.particles.count as f64
     }
 
+    /// The spring drive's constants, or None for the prescribed sine.
+    pub fn spring(&self) -> Option<SpringDrive> {
+        let d = &self.drive;
+        if d.kind != DriveKind::Spring {
+            return None;
+        }
+        let mass = d.mass.unwrap_or(0.0);
+        let w = self.omega();
+        Some(SpringDrive {
+            mass,
+            stiffness: mass * w * w,
+            damping: 2.0 * d.damping_ratio.unwrap_or(0.0) * mass * w,
+            force: d.force.unwrap_or(0.0),
+            forcing_omega: 2.0 * std::f64::consts::PI * d.forcing_frequency.unwrap_or(0.0),
+        })
+    }
+
+    /// The container's origin at t = 0: at rest at the origin for the sine (x(0) = 0), released
+    /// from `drive.amplitude` for the spring.
+    pub fn initial_centre(&self) -> [f64; 3] {
+        let mut c = [0.0; 3];
+        if self.drive.kind == DriveKind::Spring {
+            c[self.drive.axis.index()] = self.drive.amplitude;
+        }
+        c
+    }
+
     /// E_max = 4 M A^2 w^2 per period (PHYSICS.md 5).
     pub fn e_max(&self) -> f64 {
         let a = self.drive.amplitude;
@@ -557,6 +643,7 @@ impl Scene {
             }
         }
         positive("drive.frequency", self.drive.frequency)?;
+        self.validate_drive()?;
         if !(self.drive.amplitude.is_finite() && self.drive.amplitude >= 0.0) {
             return bad(
                 "drive.amplitude",
@@ -651,6 +738,76 @@ impl Scene {
         positive("limits.energy_tolerance", self.limits.energy_tolerance)?;
         if self.limits.check_every == 0 {
             return bad("limits.check_every", "must be at least 1 step".into());
+        }
+        Ok(())
+    }
+}
+
+impl Scene {
+    /// The spring keys: required, allowed and in range by `drive.kind`.
+    fn validate_drive(&self) -> Result<(), SceneError> {
+        let d = &self.drive;
+        let bad = |key: &str, why: String| {
+            Err(SceneError::Invalid {
+                key: key.to_string(),
+                why,
+            })
+        };
+        let spring_keys = [
+            ("drive.mass", d.mass),
+            ("drive.damping_ratio", d.damping_ratio),
+            ("drive.force", d.force),
+            ("drive.forcing_frequency", d.forcing_frequency),
+        ];
+        match d.kind {
+            DriveKind::Sine => {
+                if let Some((key, _)) = spring_keys.iter().find(|(_, v)| v.is_some()) {
+                    return bad(
+                        key,
+                        "belongs to a spring drive; set drive.kind = \"spring\" (the sine drive is prescribed)".into(),
+                    );
+                }
+            }
+            DriveKind::Spring => {
+                match d.mass {
+                    None => {
+                        return bad(
+                            "drive.mass",
+                            "a spring drive needs the container's mass in kg (besides the grains)".into(),
+                        )
+                    }
+                    Some(m) => positive("drive.mass", m)?,
+                }
+                if let Some(z) = d.damping_ratio {
+                    if !(z.is_finite() && z >= 0.0) {
+                        return bad(
+                            "drive.damping_ratio",
+                            format!("{z} is not a damping ratio >= 0 (a fraction of critical)"),
+                        );
+                    }
+                }
+                match (d.force, d.forcing_frequency) {
+                    (Some(f), Some(w)) => {
+                        if !f.is_finite() {
+                            return bad("drive.force", format!("{f} is not a force in N"));
+                        }
+                        positive("drive.forcing_frequency", w)?;
+                    }
+                    (Some(_), None) => {
+                        return bad(
+                            "drive.forcing_frequency",
+                            "drive.force needs the frequency it acts at, in Hz".into(),
+                        )
+                    }
+                    (None, Some(_)) => {
+                        return bad(
+                            "drive.force",
+                            "drive.forcing_frequency is given without a force amplitude in N".into(),
+                        )
+                    }
+                    (None, None) => {}
+                }
+            }
         }
         Ok(())
     }
@@ -825,5 +982,46 @@ mod tests {
         let err =
             Scene::seed_with(&["time.dt=1e-7".into(), "time.dt_fraction=0.01".into()]).unwrap_err();
         assert!(err.to_string().contains("not both"));
+    }
+
+    #[test]
+    fn a_spring_drive_is_read_and_its_bad_values_are_named() {
+        let spring = |more: &[&str]| {
+            let mut o: Vec<String> = vec!["drive.kind=spring".into(), "drive.mass=13.25".into()];
+            o.extend(more.iter().map(|s| s.to_string()));
+            Scene::seed_with(&o)
+        };
+        let s = spring(&["drive.damping_ratio=0.01"]).unwrap();
+        assert_eq!(s.drive.kind, DriveKind::Spring);
+        let k = s.spring().unwrap();
+        let w = 2.0 * std::f64::consts::PI * 5.0;
+        assert!((k.stiffness - 13.25 * w * w).abs() < 1e-9 * k.stiffness);
+        assert!((k.damping - 2.0 * 0.01 * 13.25 * w).abs() < 1e-12);
+        assert_eq!(k.force, 0.0);
+        assert_eq!(s.initial_centre(), [0.0128, 0.0, 0.0]);
+        // the resolved text round-trips, and a sine scene's text holds no spring key
+        assert_eq!(Scene::from_toml(&s.to_toml()).unwrap(), s);
+        let sine = Scene::default().to_toml();
+        assert!(!sine.contains("kind") && !sine.contains("mass"), "{sine}");
+        assert_eq!(Scene::default().spring(), None);
+        assert_eq!(Scene::default().initial_centre(), [0.0; 3]);
+        for (set, key) in [
+            (vec!["drive.mass=0"], "drive.mass"),
+            (vec!["drive.mass=-1"], "drive.mass"),
+            (vec!["drive.frequency=0"], "drive.frequency"),
+            (vec!["drive.frequency=-5"], "drive.frequency"),
+            (vec!["drive.damping_ratio=-0.1"], "drive.damping_ratio"),
+            (vec!["drive.force=1"], "drive.forcing_frequency"),
+            (vec!["drive.forcing_frequency=5"], "drive.force"),
+            (vec!["drive.force=1", "drive.forcing_frequency=0"], "drive.forcing_frequency"),
+            (vec!["drive.kind=pendulum"], "drive.kind"),
+        ] {
+            let err = spring(&set).unwrap_err().to_string();
+            assert!(err.contains(key), "{set:?}: {err}");
+        }
+        let err = Scene::seed_with(&["drive.kind=spring".into()]).unwrap_err().to_string();
+        assert!(err.contains("drive.mass"), "{err}");
+        let err = Scene::seed_with(&["drive.mass=2".into()]).unwrap_err().to_string();
+        assert!(err.contains("drive.mass") && err.contains("spring"), "{err}");
     }
 }

@@ -17,9 +17,13 @@ pub fn time_step_of(scene: &Scene) -> f64 {
 }
 
 impl Simulation {
-    /// The scene's particles inserted at random, at rest.
+    /// The scene's particles inserted at random, at rest, in the container where it starts.
     pub fn new(scene: &Scene) -> Result<Simulation, SceneError> {
-        let positions = random_positions(scene)?;
+        let mut positions = random_positions(scene)?;
+        if scene.spring().is_some() {
+            let origin = crate::Vec3::from(scene.initial_centre());
+            positions.iter_mut().for_each(|x| *x += origin);
+        }
         Simulation::with_state(
             scene,
             State {

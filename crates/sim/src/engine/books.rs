@@ -178,6 +178,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             contacts: self.books.contacts,
             wall_contacts: self.books.wall_contacts,
             max_overlap: self.books.max_overlap,
+            container: self.container.energy(dt),
         }
     }
 }

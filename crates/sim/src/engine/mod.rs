@@ -6,6 +6,7 @@ mod books;
 mod checks;
 mod constants;
 mod contact;
+mod container;
 mod integrate;
 mod lists;
 mod pair_forces;
@@ -20,6 +21,7 @@ pub use simulation::Simulation;
 pub use state::State;
 
 use books::Books;
+use container::Container;
 use contact::WallMotion;
 use contact::{Kernel, Tally};
 use lists::Lists;
@@ -27,7 +29,6 @@ use state::Particles;
 use wall_forces::{WallContacts, WallOutcome};
 
 use crate::contact::{NormalLaw, TangentialLaw};
-use crate::drive::Drive;
 use crate::energy::Accumulators;
 use crate::error::SimError;
 use crate::scene::Scene;
@@ -41,7 +42,8 @@ pub const PARALLEL_PARTICLES: usize = 8192;
 struct Engine<N: NormalLaw, T: TangentialLaw, W: Walls> {
     scene: Scene,
     constants: Constants,
-    drive: Drive,
+    /// How the container moves: prescribed, or a body on a spring.
+    container: Container,
     walls: W,
     outline: Outline,
     normal_pair: N,
@@ -80,10 +82,10 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         // grains of different regions never meet, so a region's size decides the pair path
         let largest = particles.region.chunk_by(|a, b| a == b).map(<[u32]>::len).max();
         particles.parallel_pairs = largest.unwrap_or(0) >= PARALLEL_PARTICLES;
-        let drive = Drive::of(&scene);
-        let motion = WallMotion::of(&drive, 0.0, 0.0, constants.dt);
+        let container = Container::of(&scene);
+        let motion = container.start(constants.dt);
         let mut engine = Engine {
-            drive,
+            container,
             outline: walls.outline(),
             normal_pair: N::new(&c.particle),
             normal_wall: N::new(&c.wall),
@@ -106,6 +108,10 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let weight = engine.particles.weight;
         engine.particles.next_forces.fill(weight);
         let wall_force = engine.compute_forces();
+        let dt = engine.constants.dt;
+        engine
+            .container
+            .push(&mut engine.motion, &wall_force, 0.0, dt, true);
         // from full-step to half-step velocities
         let p = &mut engine.particles;
         let (kick, spin) = (
@@ -135,7 +141,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let dt = self.constants.dt;
         let top_component = integrate::kick_drift(&mut self.particles, dt, T::ENABLED);
         self.step += 1;
-        self.motion = WallMotion::of(&self.drive, self.time(), dt, dt);
+        self.motion = self.container.advance(self.time(), dt);
         if self.lists.update(
             &self.particles,
             &self.walls,
@@ -147,6 +153,9 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             integrate::refresh_speed_bound(&mut self.particles);
         }
         let wall_force = self.compute_forces();
+        let t = self.time();
+        self.container
+            .push(&mut self.motion, &wall_force, t, dt, false);
         self.book_step(&wall_force);
         self.check_overlap()
     }

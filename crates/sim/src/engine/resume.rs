@@ -42,6 +42,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             contacts: self.books.contacts,
             wall_contacts: self.books.wall_contacts,
             max_overlap: self.books.max_overlap,
+            container: self.container.state(),
         }
     }
 
@@ -74,10 +75,13 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 bad[0], bad[1]
             ));
         }
-        self.step = s.step;
         let dt = self.constants.dt;
-        let taken = if self.step == 0 { 0.0 } else { dt };
-        self.motion = super::contact::WallMotion::of(&self.drive, self.time(), taken, dt);
+        let taken = if s.step == 0 { 0.0 } else { dt };
+        let t = s.step as f64 * dt;
+        self.motion = self
+            .container
+            .restore(s.container.as_ref(), t, taken, dt)?;
+        self.step = s.step;
         let p = &mut self.particles;
         p.positions = unpack(&s.positions);
         p.velocities = unpack(&s.half_step_velocities);

@@ -124,11 +124,12 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     pub(super) fn wall_sample(&self) -> WallSample {
         let t = self.time();
         let imp = self.books.acc.impulse;
+        let (position, velocity) = self.container.position_velocity(t, self.constants.dt);
         WallSample {
             time: t,
             step: self.step,
-            position: self.drive.position(t),
-            velocity: self.drive.velocity(t),
+            position,
+            velocity,
             force: self.books.wall_force.iter().sum(),
             wall_force: self.books.wall_force.clone(),
             wall_work: self.books.wall_work.clone(),

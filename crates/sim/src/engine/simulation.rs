@@ -5,7 +5,6 @@ use super::{Constants, Engine, State};
 use crate::contact::{
     Frictionless, Hertz, NormalLaw, TangentialHistory, TangentialLaw, Viscoelastic,
 };
-use crate::drive::Drive;
 use crate::energy::EnergySample;
 use crate::error::{SceneError, SimError};
 use crate::observer::{Observer, Sampling, WallSample};
@@ -152,7 +151,7 @@ impl Simulation {
     /// The scene run at step `dt`, with particles placed by the caller: the engine's own
     /// constructor. `Simulation::new` and `with_state` (in `setup`) choose the step first.
     pub fn start(scene: &Scene, dt: f64, state: State) -> Result<Simulation, SceneError> {
-        Simulation::start_with(scene, dt, state, Vec3::zeros())
+        Simulation::start_with(scene, dt, state, Vec3::from(scene.initial_centre()))
     }
 
     /// As `start`, for a state whose container origin is at `origin` (a resumed run's).
@@ -238,7 +237,7 @@ impl Simulation {
             scene,
             dt,
             state,
-            Drive::of(scene).centre(snapshot.step as f64 * dt),
+            crate::drive::centre_at(scene, snapshot.step, dt, snapshot.container.as_ref()),
         )?;
         sim.engine.restore(snapshot).map_err(mismatch)?;
         Ok(sim)
