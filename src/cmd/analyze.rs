@@ -23,10 +23,26 @@ pub struct Args {
     /// Write the charts (SVG and PNG) into DIR.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// A spring log's eta per cycle against a prescribed-drive amplitude sweep: its
+    /// `results.csv` (`gdamp sweep ... --vary drive.amplitude=...`; rows at the log's values of
+    /// the sweep's other keys).
+    #[arg(long, value_name = "RESULTS_CSV")]
+    compare: Option<PathBuf>,
 }
 
 pub fn main(args: Args) -> CliResult {
-    let (rec, analysis) = gdamp_analyze::analyse_log(&args.log)?;
+    let (rec, mut analysis) = gdamp_analyze::analyse_log(&args.log)?;
+    if let Some(csv) = &args.compare {
+        let Some(decay) = analysis.decay.as_mut() else {
+            return Err(format!(
+                "--compare sets a spring log's decay against a sweep, but {} was run with a prescribed drive (drive.kind = \"sine\")",
+                args.log.display()
+            )
+            .into());
+        };
+        let points = gdamp_analyze::decay::read_prescribed(csv, &rec.params.scene_toml)?;
+        decay.compare(&csv.display().to_string(), points);
+    }
     let mut written = Vec::new();
     if let Some(dir) = &args.csv {
         written.extend(write_tables(&rec, &analysis, dir, Format::Csv)?);
@@ -36,6 +52,11 @@ pub fn main(args: Args) -> CliResult {
     }
     if let Some(dir) = &args.plot {
         written.extend(gdamp_analyze::plot::write_plots(&rec, &analysis, dir)?);
+        if let Some(decay) = &analysis.decay {
+            written.extend(gdamp_analyze::plot_decay::write_decay_plots(
+                &rec, decay, dir,
+            )?);
+        }
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&analysis)?);

@@ -21,8 +21,12 @@ pub const LAYER_QUANTILE: f64 = 0.10;
 /// signs, so they add up: near 1 when the impulse arrives at fixed phases, near 0 when it is
 /// spread over the period (a gas).
 pub fn impulse_phase_lock(rec: &Recording, from_step: u64, to_step: u64) -> f64 {
+    impulse_phase_lock_at(rec, from_step, to_step, rec.params.scene.omega())
+}
+
+/// The same at angular frequency `omega` (a spring's cycle has its own).
+pub fn impulse_phase_lock_at(rec: &Recording, from_step: u64, to_step: u64, omega: f64) -> f64 {
     let w = &rec.wall;
-    let omega = rec.params.scene.omega();
     let lo = w.step.partition_point(|&s| s < from_step);
     let hi = w.step.partition_point(|&s| s <= to_step);
     let (mut re, mut im, mut total) = (0.0f64, 0.0f64, 0.0f64);
@@ -134,6 +138,9 @@ pub struct Analysis {
     /// Each cavity on its own (one, the whole, for a plain box). The damper's eta above is
     /// theirs combined: E_diss the sum of their wall work, E_max from the total mass.
     pub cavities: Vec<CavityReport>,
+    /// A container on a spring: its decay cycle by cycle (and a forced run's response).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decay: Option<crate::decay::Decay>,
 }
 
 /// One cavity of a multicomponent damper, analysed as a damper of its own.
@@ -214,6 +221,7 @@ fn mean(x: impl Iterator<Item = f64>) -> Option<f64> {
 /// Analyses a recording: the whole damper, and each cavity on its own.
 pub fn analyse(rec: &Recording) -> Analysis {
     let mut whole = analyse_one(rec);
+    whole.decay = crate::decay::decay(rec);
     if rec.cavities.is_empty() {
         whole.cavities = vec![CavityReport::of(0, &whole)];
         return whole;
@@ -469,5 +477,6 @@ fn analyse_one(rec: &Recording) -> Analysis {
         engine_check,
         periods,
         cavities: Vec::new(),
+        decay: None,
     }
 }

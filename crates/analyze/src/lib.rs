@@ -7,6 +7,7 @@
 //! - [`steady`]: where the transient ends (MSER), mean, std and standard error of eta;
 //! - [`regime`]: collect-and-collide, gaseous or clumped, from measured features;
 //! - [`quasi`]: the quasi-particle model (also without a log: [`quasi::predict`]);
+//! - [`decay`]: a container on a spring: its decay cycle by cycle, a forced run's response;
 //! - [`analysis`]: all of it for one log; [`report`] as text;
 //! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts;
 //! - [`study`]: results tables and charts of many runs (sweeps, convergence studies).
@@ -19,12 +20,14 @@
 //! ```
 
 pub mod analysis;
+pub mod decay;
 pub mod error;
 pub mod fit;
 pub mod load;
 pub mod params;
 pub mod periods;
 pub mod plot;
+pub mod plot_decay;
 pub mod quasi;
 pub mod regime;
 pub mod report;

@@ -28,6 +28,22 @@ pub struct SceneParams {
     pub density: f64,
     pub restitution: f64,
     pub friction: f64,
+    /// The container on a spring (`drive.kind = "spring"`); None for the prescribed sine.
+    pub spring: Option<SpringParams>,
+}
+
+/// A container of its own mass on a spring (the scene's `[drive]` with `kind = "spring"`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SpringParams {
+    /// Container mass besides the grains, kg.
+    pub mass: f64,
+    /// Stiffness k = mass (2 pi frequency)^2, N/m (same arithmetic as the engine).
+    pub stiffness: f64,
+    /// Viscous damping ratio.
+    pub damping_ratio: f64,
+    /// Forcing amplitude, N (0: a free decay) and frequency, Hz.
+    pub force: f64,
+    pub forcing_frequency: f64,
 }
 
 impl SceneParams {
@@ -105,7 +121,38 @@ impl SceneParams {
                 "'drive.amplitude' is {amplitude}; it must be >= 0"
             )));
         }
+        let kind = match get("drive.kind") {
+            Ok(v) => v.as_str().unwrap_or("").to_string(),
+            // a scene without the key is a sine drive (its text leaves the default out)
+            Err(_) => "sine".to_string(),
+        };
+        let optional = |key: &str| -> Result<Option<f64>> {
+            match get(key) {
+                Ok(_) => num(key).map(Some),
+                Err(_) => Ok(None),
+            }
+        };
+        let spring = match kind.as_str() {
+            "sine" => None,
+            "spring" => {
+                let mass = positive("drive.mass")?;
+                let w = 2.0 * PI * positive("drive.frequency")?;
+                Some(SpringParams {
+                    mass,
+                    stiffness: mass * w * w,
+                    damping_ratio: optional("drive.damping_ratio")?.unwrap_or(0.0),
+                    force: optional("drive.force")?.unwrap_or(0.0),
+                    forcing_frequency: optional("drive.forcing_frequency")?.unwrap_or(0.0),
+                })
+            }
+            other => {
+                return Err(Error::Scene(format!(
+                    "'drive.kind' is \"{other}\"; this analysis knows \"sine\" and \"spring\""
+                )))
+            }
+        };
         Ok(SceneParams {
+            spring,
             name: get("name")?.as_str().unwrap_or("").to_string(),
             axis,
             amplitude,
@@ -184,6 +231,9 @@ pub struct RunParams {
     pub walls: Vec<LoggedWall>,
     /// The cavities and the grains in each, as the engine laid them out (one for a plain box).
     pub cavities: Vec<LoggedCavity>,
+    /// The resolved scene's TOML text as logged (to match a sweep's rows to this run).
+    #[serde(skip)]
+    pub scene_toml: String,
 }
 
 /// One cavity of the run's container.
@@ -281,6 +331,7 @@ impl RunParams {
             )));
         }
         Ok(RunParams {
+            scene_toml: meta.get("scene").cloned().unwrap_or_default(),
             scene,
             dt: num("dt")?,
             steps_per_period: num("steps_per_period")?,
@@ -304,6 +355,7 @@ impl RunParams {
         scene.count = c.count;
         RunParams {
             scene,
+            scene_toml: self.scene_toml.clone(),
             dt: self.dt,
             steps_per_period: self.steps_per_period,
             e_max_logged: None,

@@ -106,8 +106,6 @@ pub fn periods(rec: &Recording) -> Vec<Period> {
         return Vec::new();
     };
     let e_max = s.e_max();
-    let momentum = s.total_mass() * s.amplitude * s.omega();
-    let floor = IMPULSE_FLOOR * momentum;
     let omega = s.omega();
     let mut out = Vec::new();
     let mut k = (first as f64 / p.steps_per_period).floor() as u64;
@@ -119,8 +117,52 @@ pub fn periods(rec: &Recording) -> Vec<Period> {
         if b1 > last {
             break;
         }
-        let (Some((w0, x0)), Some((w1, x1))) = (work_at(rec, b0), work_at(rec, b1)) else {
+        let window = Window {
+            index: k as u32,
+            step_start: b0,
+            step_end: b1,
+            omega,
+            t_origin: 0.0,
+            steps: p.steps_per_period,
+            e_max,
+        };
+        let Some(period) = window.measure(rec) else {
             break;
+        };
+        out.push(period);
+        k += 1;
+    }
+    out
+}
+
+/// A stretch of the log measured as a period is: a drive period, or one cycle of a container
+/// on a spring (its own length and frequency; times in the fit counted from `t_origin`).
+#[derive(Clone, Copy, Debug)]
+pub struct Window {
+    pub index: u32,
+    pub step_start: u64,
+    pub step_end: u64,
+    /// Angular frequency of the harmonic fit, rad/s.
+    pub omega: f64,
+    /// Time the fit's phases are counted from, s (0: the drive's own phase).
+    pub t_origin: f64,
+    /// Its length in steps (what the impact merge gap is a fraction of).
+    pub steps: f64,
+    /// The energy eta is measured against, J.
+    pub e_max: f64,
+}
+
+impl Window {
+    /// The window's measures, or None when the log does not reach both ends.
+    pub fn measure(&self, rec: &Recording) -> Option<Period> {
+        let p = &rec.params;
+        let s = &p.scene;
+        let w = &rec.wall;
+        let (b0, b1, omega, e_max) = (self.step_start, self.step_end, self.omega, self.e_max);
+        let momentum = s.total_mass() * s.amplitude * s.omega();
+        let floor = IMPULSE_FLOOR * momentum;
+        let (Some((w0, x0)), Some((w1, x1))) = (work_at(rec, b0), work_at(rec, b1)) else {
+            return None;
         };
         let work = w1 - w0;
         let (lo, hi) = range_incl(&w.step, b0, b1);
@@ -132,7 +174,7 @@ pub fn periods(rec: &Recording) -> Vec<Period> {
         }
         // impacts from the exact impulse increments: a run of intervals pushing one way (one
         // wall), through gaps without impulse shorter than IMPACT_MERGE of a period
-        let merge_steps = (IMPACT_MERGE * p.steps_per_period) as u64;
+        let merge_steps = (IMPACT_MERGE * self.steps) as u64;
         let mut events: Vec<f64> = Vec::new();
         let mut sign = 0i8;
         let mut last_push = 0u64;
@@ -179,7 +221,7 @@ pub fn periods(rec: &Recording) -> Vec<Period> {
         // centre of mass relative to the box
         let f = &rec.frames;
         let (flo, fhi) = range_incl(&f.step, b0, b1);
-        let t: Vec<f64> = f.time[flo..fhi].to_vec();
+        let t: Vec<f64> = f.time[flo..fhi].iter().map(|t| t - self.t_origin).collect();
         let u: Vec<f64> = (flo..fhi).map(|i| f.com_relative(s.axis, i)).collect();
         let fit_hi = if fhi > flo && f.step[fhi - 1] == b1 {
             u.len() - 1
@@ -191,14 +233,14 @@ pub fn periods(rec: &Recording) -> Vec<Period> {
             u.iter().copied().fold(f64::NEG_INFINITY, f64::max)
                 - u.iter().copied().fold(f64::INFINITY, f64::min)
         });
-        let index = k as u32;
+        let index = self.index;
         let eta_engine = rec
             .periods
             .iter()
             .find(|q| q.index == index && q.step_start == b0)
             .map(|q| q.efficiency);
         let dt = p.dt;
-        out.push(Period {
+        Some(Period {
             index,
             step_start: b0,
             step_end: b1,
@@ -228,8 +270,6 @@ pub fn periods(rec: &Recording) -> Vec<Period> {
             com,
             com_range,
             frames: fhi - flo,
-        });
-        k += 1;
+        })
     }
-    out
 }

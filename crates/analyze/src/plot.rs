@@ -36,13 +36,13 @@ fn register_font() -> Result<()> {
     }
 }
 
-type DrawResult = std::result::Result<(), String>;
+pub(crate) type DrawResult = std::result::Result<(), String>;
 
-fn e2s<E: std::fmt::Debug>(e: E) -> String {
+pub(crate) fn e2s<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
-fn pad(lo: f64, hi: f64) -> (f64, f64) {
+pub(crate) fn pad(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (0.0, 1.0);
     }
@@ -50,7 +50,7 @@ fn pad(lo: f64, hi: f64) -> (f64, f64) {
     (lo - 0.08 * span, hi + 0.08 * span)
 }
 
-fn min_max(v: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn min_max(v: impl Iterator<Item = f64>) -> (f64, f64) {
     v.filter(|x| x.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
             (a.min(x), b.max(x))
@@ -347,7 +347,7 @@ fn draw_model<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysis) ->
 }
 
 /// Draws one chart into `dir/name.svg` and `dir/name.png`.
-fn both(
+pub(crate) fn both(
     dir: &Path,
     name: &str,
     out: &mut Vec<PathBuf>,

@@ -357,6 +357,7 @@ mod tests {
             density: 7800.0,
             restitution: 0.9,
             friction: 0.1,
+            spring: None,
         };
         let loose = predict(&scene, RANDOM_LOOSE_PACKING).unwrap();
         let close = predict(&scene, RANDOM_CLOSE_PACKING).unwrap();

@@ -209,8 +209,86 @@ pub fn render_text(a: &Analysis) -> String {
             ", E_max relative difference {v:.1e}"
         ))
     );
+    if let Some(d) = &a.decay {
+        s.push_str(&render_decay(d));
+    }
     for w in &a.warnings {
         let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
+/// The decay of a container on a spring, cycle by cycle, and a forced run's response.
+pub fn render_decay(d: &crate::decay::Decay) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "container on a spring: mass {:.1} x the grains', natural frequency {} Hz, {} turning points, {} whole cycles{}",
+        d.mass_ratio,
+        d.natural_frequency,
+        d.turning_points.len(),
+        d.cycles.len(),
+        opt(d.log_decrement, |v| format!(", logarithmic decrement {v:.4} per cycle"))
+    );
+    if !d.cycles.is_empty() {
+        let compared = d.comparison.as_ref();
+        let _ = writeln!(
+            s,
+            "  cycle   t_start s   A mm  A_start mm  A_end mm   f Hz   lost mJ      eta   log dec  regime{}",
+            if compared.is_some() { "               eta sweep  decay-sweep" } else { "" }
+        );
+        for (k, c) in d.cycles.iter().enumerate() {
+            let _ = write!(
+                s,
+                "  {:5} {:11.4} {:6.2} {:11.2} {:9.2} {:6.3} {:9.3} {:8.4} {:9.4}  {:<20}",
+                c.index,
+                c.t_start,
+                c.amplitude * 1e3,
+                c.amplitude_start * 1e3,
+                c.amplitude_end * 1e3,
+                c.frequency,
+                c.energy_lost * 1e3,
+                c.eta,
+                c.log_decrement,
+                c.regime
+            );
+            if let Some(cmp) = compared {
+                let _ = write!(
+                    s,
+                    " {:>9} {:>12}",
+                    opt(cmp.eta_prescribed[k], |v| format!("{v:.4}")),
+                    opt(cmp.difference[k], |v| format!("{v:+.4}"))
+                );
+            }
+            s.push('\n');
+        }
+    }
+    if let Some(cmp) = &d.comparison {
+        let _ = writeln!(
+            s,
+            "  against {} ({} prescribed runs, {:.1}-{:.1} mm)",
+            cmp.source,
+            cmp.points.len(),
+            cmp.points.first().map_or(f64::NAN, |p| p.amplitude * 1e3),
+            cmp.points.last().map_or(f64::NAN, |p| p.amplitude * 1e3)
+        );
+    }
+    if let Some(f) = &d.forced {
+        let _ = writeln!(
+            s,
+            "  forced: {} N at {} Hz (ratio {:.3}): steady amplitude {:.3} mm, lag {:.1} deg behind the force, over the last {} forcing periods (amplitude change between their halves {:+.2}%{})",
+            f.force,
+            f.forcing_frequency,
+            f.frequency_ratio,
+            f.amplitude * 1e3,
+            f.phase_lag_deg,
+            f.periods_fitted,
+            f.amplitude_change * 100.0,
+            if f.steady { "" } else { ": not yet steady" }
+        );
+    }
+    for n in &d.notes {
+        let _ = writeln!(s, "  note: {n}");
     }
     s
 }
