@@ -1,0 +1,133 @@
+//! A damper on a spring through the real program: a free decay and a forced run from scene
+//! files, their analysis, and the physics check that a heavy container's free decay gives the
+//! prescribed drive's eta at the amplitudes it passes through.
+
+mod common;
+use common::*;
+
+fn cycles(report: &serde_json::Value) -> &Vec<serde_json::Value> {
+    report["decay"]["cycles"].as_array().expect("decay.cycles[]")
+}
+
+#[test]
+fn a_heavy_containers_free_decay_gives_the_prescribed_drives_eta() {
+    // the seed damper on a container 100 times the grains' mass, from 20 mm: the amplitude falls
+    // about 3% a cycle, slowly enough for each cycle to be a prescribed run at its amplitude
+    let log = temp("decay.mcap");
+    ok(&[
+        "run",
+        &fixture("free-decay.toml"),
+        "--set",
+        "drive.amplitude=0.02",
+        "--periods",
+        "7",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    let report = json(&ok(&["analyze", "--json", log.to_str().unwrap()]));
+    let cycles = cycles(&report);
+    assert!(cycles.len() >= 6, "{report}");
+    for c in cycles {
+        for key in ["amplitude", "energy_lost", "eta", "regime", "log_decrement"] {
+            assert!(c.get(key).is_some(), "missing {key}: {c}");
+        }
+    }
+    let f = |c: &serde_json::Value, k: &str| c[k].as_f64().unwrap();
+    // the envelope falls, and what the container lost went to the grains
+    for c in cycles {
+        assert!(f(c, "amplitude_end") < f(c, "amplitude_start"), "{c}");
+        let (lost, drop) = (f(c, "energy_lost"), f(c, "container_energy_drop"));
+        assert!((lost - drop).abs() < 0.02 * drop, "{c}");
+    }
+    // the first two cycles form the lump (the grains start at rest, at random); then each
+    // cycle against prescribed runs at the amplitudes the decay passes through
+    let later = &cycles[2..];
+    let mean_amplitude = later.iter().map(|c| f(c, "amplitude")).sum::<f64>() / later.len() as f64;
+    let decay_eta: Vec<f64> = later.iter().map(|c| f(c, "eta")).collect();
+    let mean_decay = decay_eta.iter().sum::<f64>() / decay_eta.len() as f64;
+    let noise_decay = (decay_eta.iter().map(|e| (e - mean_decay).powi(2)).sum::<f64>()
+        / (decay_eta.len() - 1) as f64)
+        .sqrt();
+    for c in later {
+        assert_eq!(c["regime"], "collect-and-collide", "{c}");
+    }
+    let prescribed = temp("prescribed.mcap");
+    ok(&[
+        "run",
+        "--set",
+        &format!("drive.amplitude={mean_amplitude}"),
+        "--set",
+        "contact.reference_velocity=0.80425",
+        "--periods",
+        "6",
+        "-o",
+        prescribed.to_str().unwrap(),
+    ]);
+    let sine = json(&ok(&["analyze", "--json", prescribed.to_str().unwrap()]));
+    assert!(sine.get("decay").is_none(), "a sine log has no decay: {sine}");
+    let eta = sine["eta_mean"].as_f64().unwrap();
+    let std = sine["eta_std"].as_f64().unwrap();
+    // within the period-to-period noise of either (measured: README, "A damper on a spring")
+    let noise = std.max(noise_decay);
+    assert!(
+        (mean_decay - eta).abs() < 3.0 * noise.max(0.005),
+        "decay {mean_decay:.4} +- {noise_decay:.4} against prescribed {eta:.4} +- {std:.4} at A = {:.2} mm",
+        mean_amplitude * 1e3
+    );
+}
+
+#[test]
+fn a_forced_run_reports_its_steady_response_and_a_sine_log_refuses_compare() {
+    let log = temp("forced.mcap");
+    ok(&[
+        "run",
+        &fixture("forced.toml"),
+        "--set",
+        "drive.mass=2.0",
+        "--set",
+        "particles.count=100",
+        "--set",
+        "drive.forcing_frequency=2.5",
+        "--set",
+        "drive.damping_ratio=0.2",
+        "--periods",
+        "8",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    let report = json(&ok(&["analyze", "--json", log.to_str().unwrap()]));
+    let forced = &report["decay"]["forced"];
+    let amplitude = forced["amplitude"].as_f64().unwrap();
+    let lag = forced["phase_lag_deg"].as_f64().unwrap();
+    // below resonance (r = 0.5): close to the empty container's F/k / |1 - r^2 + 2 i zeta r|
+    let k = 2.0 * (2.0 * std::f64::consts::PI * 5.0_f64).powi(2);
+    let (r, zeta) = (0.5_f64, 0.2_f64);
+    let empty = 30.0 / k / ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).sqrt();
+    assert!(amplitude > 0.5 * empty && amplitude < 1.1 * empty, "{forced} (empty {empty})");
+    assert!(lag > 0.0 && lag < 90.0, "{forced}");
+    let text = ok(&["analyze", log.to_str().unwrap()]);
+    assert!(text.contains("forced: 30 N at 2.5 Hz"), "{text}");
+    // --compare needs a spring log and a sweep's table
+    let sine = temp("sine.mcap");
+    ok(&["run", &fixture("small-fast.toml"), "--periods", "1", "-o", sine.to_str().unwrap()]);
+    let err = fails_cleanly(&["analyze", sine.to_str().unwrap(), "--compare", "nothing.csv"]);
+    assert!(err.contains("spring"), "{err}");
+    let err = fails_cleanly(&["analyze", log.to_str().unwrap(), "--compare", "/nonexistent/results.csv"]);
+    assert!(err.contains("/nonexistent/results.csv"), "{err}");
+}
+
+#[test]
+fn bad_spring_values_are_named() {
+    for (set, key) in [
+        ("drive.mass=-1", "drive.mass"),
+        ("drive.mass=0", "drive.mass"),
+        ("drive.frequency=0", "drive.frequency"),
+        ("drive.damping_ratio=-0.5", "drive.damping_ratio"),
+        ("drive.forcing_frequency=-2", "drive.forcing_frequency"),
+    ] {
+        let err = fails_cleanly(&["run", &fixture("free-decay.toml"), "--set", set]);
+        assert!(err.contains(key), "{set}: {err}");
+    }
+    let err = fails_cleanly(&["run", "--set", "drive.kind=spring"]);
+    assert!(err.contains("drive.mass"), "{err}");
+}
