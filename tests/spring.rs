@@ -5,8 +5,12 @@
 mod common;
 use common::*;
 
+use gdamp_record::LogReader;
+
 fn cycles(report: &serde_json::Value) -> &Vec<serde_json::Value> {
-    report["decay"]["cycles"].as_array().expect("decay.cycles[]")
+    report["decay"]["cycles"]
+        .as_array()
+        .expect("decay.cycles[]")
 }
 
 #[test]
@@ -43,10 +47,29 @@ fn a_heavy_containers_free_decay_gives_the_prescribed_drives_eta() {
     // cycle against prescribed runs at the amplitudes the decay passes through
     let later = &cycles[2..];
     let mean_amplitude = later.iter().map(|c| f(c, "amplitude")).sum::<f64>() / later.len() as f64;
-    let decay_eta: Vec<f64> = later.iter().map(|c| f(c, "eta")).collect();
-    let mean_decay = decay_eta.iter().sum::<f64>() / decay_eta.len() as f64;
-    let noise_decay = (decay_eta.iter().map(|e| (e - mean_decay).powi(2)).sum::<f64>()
-        / (decay_eta.len() - 1) as f64)
+    // eta rises as the amplitude falls towards the optimum: the noise is the scatter about a
+    // straight line in A, and the line's value at the mean amplitude is the decay's eta there
+    let (amps, etas): (Vec<f64>, Vec<f64>) = later
+        .iter()
+        .map(|c| (f(c, "amplitude"), f(c, "eta")))
+        .unzip();
+    let n = etas.len() as f64;
+    let mean_decay = etas.iter().sum::<f64>() / n;
+    let slope = amps
+        .iter()
+        .zip(&etas)
+        .map(|(a, e)| (a - mean_amplitude) * (e - mean_decay))
+        .sum::<f64>()
+        / amps
+            .iter()
+            .map(|a| (a - mean_amplitude).powi(2))
+            .sum::<f64>();
+    let noise_decay = (amps
+        .iter()
+        .zip(&etas)
+        .map(|(a, e)| (e - mean_decay - slope * (a - mean_amplitude)).powi(2))
+        .sum::<f64>()
+        / (n - 2.0))
         .sqrt();
     for c in later {
         assert_eq!(c["regime"], "collect-and-collide", "{c}");
@@ -64,13 +87,20 @@ fn a_heavy_containers_free_decay_gives_the_prescribed_drives_eta() {
         prescribed.to_str().unwrap(),
     ]);
     let sine = json(&ok(&["analyze", "--json", prescribed.to_str().unwrap()]));
-    assert!(sine.get("decay").is_none(), "a sine log has no decay: {sine}");
+    assert!(
+        sine.get("decay").is_none(),
+        "a sine log has no decay: {sine}"
+    );
     let eta = sine["eta_mean"].as_f64().unwrap();
     let std = sine["eta_std"].as_f64().unwrap();
+    eprintln!(
+        "decay {mean_decay:.4} +- {noise_decay:.4} against prescribed {eta:.4} +- {std:.4} at A = {:.2} mm",
+        mean_amplitude * 1e3
+    );
     // within the period-to-period noise of either (measured: README, "A damper on a spring")
-    let noise = std.max(noise_decay);
+    let noise = std.max(noise_decay).max(0.003);
     assert!(
-        (mean_decay - eta).abs() < 3.0 * noise.max(0.005),
+        (mean_decay - eta).abs() < 3.0 * noise,
         "decay {mean_decay:.4} +- {noise_decay:.4} against prescribed {eta:.4} +- {std:.4} at A = {:.2} mm",
         mean_amplitude * 1e3
     );
@@ -103,16 +133,70 @@ fn a_forced_run_reports_its_steady_response_and_a_sine_log_refuses_compare() {
     let k = 2.0 * (2.0 * std::f64::consts::PI * 5.0_f64).powi(2);
     let (r, zeta) = (0.5_f64, 0.2_f64);
     let empty = 30.0 / k / ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).sqrt();
-    assert!(amplitude > 0.5 * empty && amplitude < 1.1 * empty, "{forced} (empty {empty})");
+    assert!(
+        amplitude > 0.5 * empty && amplitude < 1.1 * empty,
+        "{forced} (empty {empty})"
+    );
     assert!(lag > 0.0 && lag < 90.0, "{forced}");
     let text = ok(&["analyze", log.to_str().unwrap()]);
     assert!(text.contains("forced: 30 N at 2.5 Hz"), "{text}");
+    // the frames (and Foxglove's /tf, written from the same centre) follow the container
+    let reader = LogReader::open(&log).unwrap();
+    let walls: std::collections::BTreeMap<u64, f64> = reader
+        .wall(..)
+        .map(|w| w.unwrap())
+        .map(|w| (w.step, w.position))
+        .collect();
+    // (the two rates' step grids differ: interpolate the wall samples, 1000 a period, to each frame)
+    let mut seen = 0;
+    for frame in reader.frames(..) {
+        let frame = frame.unwrap();
+        let (Some((&s0, &x0)), Some((&s1, &x1))) = (
+            walls.range(..=frame.step).next_back(),
+            walls.range(frame.step..).next(),
+        ) else {
+            continue;
+        };
+        let x = if s1 == s0 {
+            x0
+        } else {
+            x0 + (x1 - x0) * (frame.step - s0) as f64 / (s1 - s0) as f64
+        };
+        assert!(
+            (frame.box_centre[0] - x).abs() < 1e-6,
+            "step {}: {} against {x}",
+            frame.step,
+            frame.box_centre[0]
+        );
+        seen += 1;
+    }
+    assert!(
+        seen > 100 && walls.values().any(|x| x.abs() > 0.005),
+        "{seen} frames"
+    );
     // --compare needs a spring log and a sweep's table
     let sine = temp("sine.mcap");
-    ok(&["run", &fixture("small-fast.toml"), "--periods", "1", "-o", sine.to_str().unwrap()]);
-    let err = fails_cleanly(&["analyze", sine.to_str().unwrap(), "--compare", "nothing.csv"]);
+    ok(&[
+        "run",
+        &fixture("small-fast.toml"),
+        "--periods",
+        "1",
+        "-o",
+        sine.to_str().unwrap(),
+    ]);
+    let err = fails_cleanly(&[
+        "analyze",
+        sine.to_str().unwrap(),
+        "--compare",
+        "nothing.csv",
+    ]);
     assert!(err.contains("spring"), "{err}");
-    let err = fails_cleanly(&["analyze", log.to_str().unwrap(), "--compare", "/nonexistent/results.csv"]);
+    let err = fails_cleanly(&[
+        "analyze",
+        log.to_str().unwrap(),
+        "--compare",
+        "/nonexistent/results.csv",
+    ]);
     assert!(err.contains("/nonexistent/results.csv"), "{err}");
 }
 

@@ -160,9 +160,8 @@ pub fn decay(rec: &Recording) -> Option<Decay> {
         }
     }
     if cycles.is_empty() {
-        notes.push(
-            "the log holds no whole cycle of the container (maximum to maximum)".to_string(),
-        );
+        notes
+            .push("the log holds no whole cycle of the container (maximum to maximum)".to_string());
     }
     let log_decrement = match (cycles.first(), cycles.last()) {
         (Some(a), Some(b)) if b.amplitude_end > 0.0 => {
@@ -209,7 +208,11 @@ fn measure_cycle(
     let (i0, i1) = (w.at_step(start.step)?, w.at_step(end.step)?);
     let duration = end.time - start.time;
     let omega = 2.0 * PI / duration;
-    let (a0, a1, a2) = (start.position.abs(), middle.position.abs(), end.position.abs());
+    let (a0, a1, a2) = (
+        start.position.abs(),
+        middle.position.abs(),
+        end.position.abs(),
+    );
     let amplitude = 0.25 * (a0 + 2.0 * a1 + a2);
     let e_max = 4.0 * s.total_mass() * amplitude * amplitude * omega * omega;
     let energy_lost = w.work[i1] - w.work[i0];
@@ -256,9 +259,9 @@ fn cycle_regime(rec: &Recording, window: &Window, eta: f64) -> (String, f64) {
         .map(|c| {
             let e_max = window.e_max * c.params.scene.total_mass() / rec.params.scene.total_mass();
             let own = Window { e_max, ..*window };
-            let eta = own
-                .measure(c)
-                .map_or(f64::NAN, |p| if e_max > 0.0 { p.work / e_max } else { 0.0 });
+            let eta =
+                own.measure(c)
+                    .map_or(f64::NAN, |p| if e_max > 0.0 { p.work / e_max } else { 0.0 });
             classify_window(c, &own, eta)
         })
         .collect();
@@ -418,7 +421,10 @@ fn same_value(cell: &str, v: &toml::Value) -> bool {
 /// The prescribed-drive curve in a sweep's `results.csv` (`gdamp sweep`): its rows that ran,
 /// varied `drive.amplitude`, and match the log's scene in every other varied key (a sweep over
 /// amplitude and friction gives the rows at the log's friction), sorted by amplitude.
-pub fn read_prescribed(path: &std::path::Path, scene_toml: &str) -> crate::Result<Vec<PrescribedPoint>> {
+pub fn read_prescribed(
+    path: &std::path::Path,
+    scene_toml: &str,
+) -> crate::Result<Vec<PrescribedPoint>> {
     use crate::Error;
     let bad = |why: String| Error::Scene(format!("{}: {why}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
@@ -426,7 +432,8 @@ pub fn read_prescribed(path: &std::path::Path, scene_toml: &str) -> crate::Resul
     let mut lines = text.lines();
     let header = csv_fields(lines.next().ok_or_else(|| bad("empty".into()))?);
     let col = |name: &str| header.iter().position(|h| h == name);
-    let (Some(a), Some(eta), Some(status)) = (col("drive.amplitude"), col("eta_mean"), col("status"))
+    let (Some(a), Some(eta), Some(status)) =
+        (col("drive.amplitude"), col("eta_mean"), col("status"))
     else {
         return Err(bad(
             "not a sweep's results table over drive.amplitude (needs columns drive.amplitude, status, eta_mean)".into(),
@@ -444,7 +451,10 @@ pub fn read_prescribed(path: &std::path::Path, scene_toml: &str) -> crate::Resul
         if f.get(status).map(String::as_str) != Some("ok") {
             continue;
         }
-        if !others.iter().all(|(k, v)| f.get(*k).is_some_and(|c| same_value(c, v))) {
+        if !others
+            .iter()
+            .all(|(k, v)| f.get(*k).is_some_and(|c| same_value(c, v)))
+        {
             continue;
         }
         let num = |k: usize| f.get(k).and_then(|c| c.trim().parse::<f64>().ok());

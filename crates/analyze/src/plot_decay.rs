@@ -27,7 +27,10 @@ fn draw_trace<DB: DrawingBackend>(
     let (lo, hi) = min_max(w.position.iter().map(|x| x * 1e3));
     let (lo, hi) = pad(lo, hi);
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("{name}: container displacement and envelope"), (FAMILY, 22))
+        .caption(
+            format!("{name}: container displacement and envelope"),
+            (FAMILY, 22),
+        )
         .margin(12)
         .x_label_area_size(42)
         .y_label_area_size(64)
@@ -42,7 +45,9 @@ fn draw_trace<DB: DrawingBackend>(
         .map_err(e2s)?;
     chart
         .draw_series(LineSeries::new(
-            (0..w.len()).step_by(stride).map(|i| (w.time[i], w.position[i] * 1e3)),
+            (0..w.len())
+                .step_by(stride)
+                .map(|i| (w.time[i], w.position[i] * 1e3)),
             BLUE.mix(0.6),
         ))
         .map_err(e2s)?
@@ -74,7 +79,11 @@ fn draw_eta_amplitude<DB: DrawingBackend>(
     name: &str,
 ) -> DrawResult {
     root.fill(&WHITE).map_err(e2s)?;
-    let prescribed = d.comparison.as_ref().map(|c| c.points.as_slice()).unwrap_or(&[]);
+    let prescribed = d
+        .comparison
+        .as_ref()
+        .map(|c| c.points.as_slice())
+        .unwrap_or(&[]);
     let (a_lo, a_hi) = min_max(
         d.cycles
             .iter()
@@ -133,14 +142,25 @@ fn draw_eta_amplitude<DB: DrawingBackend>(
                 RED.stroke_width(2),
             ))
             .map_err(e2s)?
-            .label(format!("prescribed sine, {} runs ({})", prescribed.len(), c.source))
+            .label(format!(
+                "prescribed sine, {} runs ({})",
+                prescribed.len(),
+                c.source
+            ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
         chart
             .draw_series(prescribed.iter().flat_map(|p| {
                 let (x, e) = (p.amplitude * 1e3, p.eta);
-                let s = if p.eta_stderr.is_finite() { p.eta_stderr } else { 0.0 };
+                let s = if p.eta_stderr.is_finite() {
+                    p.eta_stderr
+                } else {
+                    0.0
+                };
                 [
-                    PathElement::new(vec![(x, e - 2.0 * s), (x, e + 2.0 * s)], RED.stroke_width(2)),
+                    PathElement::new(
+                        vec![(x, e - 2.0 * s), (x, e + 2.0 * s)],
+                        RED.stroke_width(2),
+                    ),
                     PathElement::new(vec![(x, e), (x, e)], RED.stroke_width(2)),
                 ]
             }))

@@ -128,8 +128,10 @@ impl EnergySample {
 
     /// The energy that flowed through the system: what the error is measured against.
     pub fn scale(&self) -> f64 {
-        let own =
-            self.stored().abs() + self.initial_energy.abs() + self.wall_work.abs() + self.dissipated();
+        let own = self.stored().abs()
+            + self.initial_energy.abs()
+            + self.wall_work.abs()
+            + self.dissipated();
         match &self.container {
             None => own,
             Some(c) => {

@@ -773,7 +773,8 @@ impl Scene {
                     None => {
                         return bad(
                             "drive.mass",
-                            "a spring drive needs the container's mass in kg (besides the grains)".into(),
+                            "a spring drive needs the container's mass in kg (besides the grains)"
+                                .into(),
                         )
                     }
                     Some(m) => positive("drive.mass", m)?,
@@ -802,7 +803,8 @@ impl Scene {
                     (None, Some(_)) => {
                         return bad(
                             "drive.force",
-                            "drive.forcing_frequency is given without a force amplitude in N".into(),
+                            "drive.forcing_frequency is given without a force amplitude in N"
+                                .into(),
                         )
                     }
                     (None, None) => {}
@@ -1013,15 +1015,25 @@ mod tests {
             (vec!["drive.damping_ratio=-0.1"], "drive.damping_ratio"),
             (vec!["drive.force=1"], "drive.forcing_frequency"),
             (vec!["drive.forcing_frequency=5"], "drive.force"),
-            (vec!["drive.force=1", "drive.forcing_frequency=0"], "drive.forcing_frequency"),
+            (
+                vec!["drive.force=1", "drive.forcing_frequency=0"],
+                "drive.forcing_frequency",
+            ),
             (vec!["drive.kind=pendulum"], "drive.kind"),
         ] {
             let err = spring(&set).unwrap_err().to_string();
             assert!(err.contains(key), "{set:?}: {err}");
         }
-        let err = Scene::seed_with(&["drive.kind=spring".into()]).unwrap_err().to_string();
+        let err = Scene::seed_with(&["drive.kind=spring".into()])
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("drive.mass"), "{err}");
-        let err = Scene::seed_with(&["drive.mass=2".into()]).unwrap_err().to_string();
-        assert!(err.contains("drive.mass") && err.contains("spring"), "{err}");
+        let err = Scene::seed_with(&["drive.mass=2".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("drive.mass") && err.contains("spring"),
+            "{err}"
+        );
     }
 }

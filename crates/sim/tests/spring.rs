@@ -30,8 +30,12 @@ fn empty(s: &Scene) -> Simulation {
 fn container_imbalance(sim: &Simulation) -> (f64, f64) {
     let e = sim.energy();
     let c = e.container.expect("a spring run books its container");
-    let error = c.stored() - c.initial_energy - (-e.wall_work + c.forcing_work - c.dissipated_viscous);
-    (error, c.initial_energy.abs() + c.stored().abs() + e.wall_work.abs())
+    let error =
+        c.stored() - c.initial_energy - (-e.wall_work + c.forcing_work - c.dissipated_viscous);
+    (
+        error,
+        c.initial_energy.abs() + c.stored().abs() + e.wall_work.abs(),
+    )
 }
 
 #[test]
@@ -47,10 +51,21 @@ fn an_empty_container_swings_at_its_natural_frequency_and_keeps_its_energy() {
         let t = sim.time();
         let wall = sim.wall_sample();
         // leapfrog's phase error is (w dt)^2 / 24 per radian: negligible at w dt ~ 2e-5
-        assert!((wall.position - 0.01 * (w * t).cos()).abs() < 1e-9, "{t}: {}", wall.position);
-        assert!((wall.velocity + 0.01 * w * (w * t).sin()).abs() < 1e-7, "{t}: {}", wall.velocity);
+        assert!(
+            (wall.position - 0.01 * (w * t).cos()).abs() < 1e-9,
+            "{t}: {}",
+            wall.position
+        );
+        assert!(
+            (wall.velocity + 0.01 * w * (w * t).sin()).abs() < 1e-7,
+            "{t}: {}",
+            wall.velocity
+        );
         let c = sim.energy().container.unwrap();
-        assert!((c.stored() - 0.5 * k * 1e-4).abs() < 1e-9 * c.stored(), "{c:?}");
+        assert!(
+            (c.stored() - 0.5 * k * 1e-4).abs() < 1e-9 * c.stored(),
+            "{c:?}"
+        );
         // the walls never touched the grain
         assert_eq!(sim.energy().wall_work, 0.0);
     }
@@ -60,7 +75,11 @@ fn an_empty_container_swings_at_its_natural_frequency_and_keeps_its_energy() {
 #[test]
 fn a_viscous_damper_takes_what_the_amplitude_loses() {
     let zeta: f64 = 0.02;
-    let s = scene(&["drive.mass=2.0", "drive.amplitude=0.01", &format!("drive.damping_ratio={zeta}")]);
+    let s = scene(&[
+        "drive.mass=2.0",
+        "drive.amplitude=0.01",
+        &format!("drive.damping_ratio={zeta}"),
+    ]);
     let mut sim = empty(&s);
     let w = 2.0 * PI * s.drive.frequency;
     let wd = w * (1.0 - zeta * zeta).sqrt();
@@ -91,7 +110,8 @@ fn a_forced_container_settles_on_the_textbook_response() {
     let mut sim = empty(&s);
     let sd = s.spring().unwrap();
     let r: f64 = 0.5;
-    let want_amplitude = force / sd.stiffness / ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).sqrt();
+    let want_amplitude =
+        force / sd.stiffness / ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).sqrt();
     let want_lag = (2.0 * zeta * r).atan2(1.0 - r * r);
     let dt = sim.dt();
     sim.steps((10.0 * s.period() / dt) as u64).unwrap();
@@ -109,7 +129,10 @@ fn a_forced_container_settles_on_the_textbook_response() {
     let (a, b) = (2.0 * a / n as f64, 2.0 * b / n as f64);
     let amplitude = a.hypot(b);
     let lag = (-b).atan2(a);
-    assert!((amplitude / want_amplitude - 1.0).abs() < 2e-3, "{amplitude} against {want_amplitude}");
+    assert!(
+        (amplitude / want_amplitude - 1.0).abs() < 2e-3,
+        "{amplitude} against {want_amplitude}"
+    );
     assert!((lag - want_lag).abs() < 5e-3, "{lag} against {want_lag}");
     // rounding over 3e6 steps
     let (error, scale) = container_imbalance(&sim);
@@ -133,7 +156,12 @@ fn the_grains_push_the_container_and_the_books_of_both_close() {
     let (error, scale) = container_imbalance(&sim);
     assert!(error.abs() < 1e-10 * scale, "{error} of {scale}");
     // the system's books (grains + container) close as the grains' do under a prescribed drive
-    assert!(e.balance_error().abs() < 1e-3 * e.scale(), "{} of {}", e.balance_error(), e.scale());
+    assert!(
+        e.balance_error().abs() < 1e-3 * e.scale(),
+        "{} of {}",
+        e.balance_error(),
+        e.scale()
+    );
     let c = e.container.unwrap();
     assert!(c.stored() < c.initial_energy, "{c:?}");
 }
@@ -175,7 +203,12 @@ fn a_two_cavity_container_moves_as_one_body_and_its_books_close() {
     assert!(e.wall_work > 0.0, "{e:?}");
     let (error, scale) = container_imbalance(&sim);
     assert!(error.abs() < 1e-10 * scale, "{error} of {scale}");
-    assert!(e.balance_error().abs() < 1e-3 * e.scale(), "{} of {}", e.balance_error(), e.scale());
+    assert!(
+        e.balance_error().abs() < 1e-3 * e.scale(),
+        "{} of {}",
+        e.balance_error(),
+        e.scale()
+    );
     // every wall moved with the container: each cavity's walls did work on its grains
     let walls = sim.walls();
     let work = sim.wall_sample().wall_work;

@@ -72,7 +72,14 @@ impl Container {
     /// opposite acts on the container), books the step, and sets the motion's coming step.
     /// At `first` (step 0) it turns the velocity at rest into the half step before.
     #[inline]
-    pub fn push(&mut self, motion: &mut WallMotion, wall_force: &Vec3, t: f64, dt: f64, first: bool) {
+    pub fn push(
+        &mut self,
+        motion: &mut WallMotion,
+        wall_force: &Vec3,
+        t: f64,
+        dt: f64,
+        first: bool,
+    ) {
         let Container::Spring(s) = self else {
             return;
         };

@@ -21,9 +21,9 @@ pub use simulation::Simulation;
 pub use state::State;
 
 use books::Books;
-use container::Container;
 use contact::WallMotion;
 use contact::{Kernel, Tally};
+use container::Container;
 use lists::Lists;
 use state::Particles;
 use wall_forces::{WallContacts, WallOutcome};
@@ -80,7 +80,11 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             Vec3::new(g[0], g[1], g[2]),
         );
         // grains of different regions never meet, so a region's size decides the pair path
-        let largest = particles.region.chunk_by(|a, b| a == b).map(<[u32]>::len).max();
+        let largest = particles
+            .region
+            .chunk_by(|a, b| a == b)
+            .map(<[u32]>::len)
+            .max();
         particles.parallel_pairs = largest.unwrap_or(0) >= PARALLEL_PARTICLES;
         let container = Container::of(&scene);
         let motion = container.start(constants.dt);

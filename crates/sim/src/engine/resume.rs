@@ -78,9 +78,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let dt = self.constants.dt;
         let taken = if s.step == 0 { 0.0 } else { dt };
         let t = s.step as f64 * dt;
-        self.motion = self
-            .container
-            .restore(s.container.as_ref(), t, taken, dt)?;
+        self.motion = self.container.restore(s.container.as_ref(), t, taken, dt)?;
         self.step = s.step;
         let p = &mut self.particles;
         p.positions = unpack(&s.positions);
