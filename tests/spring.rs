@@ -215,3 +215,49 @@ fn bad_spring_values_are_named() {
     let err = fails_cleanly(&["run", "--set", "drive.kind=spring"]);
     assert!(err.contains("drive.mass"), "{err}");
 }
+
+#[test]
+fn a_resumed_spring_run_ends_where_the_unbroken_one_does() {
+    let small = [
+        "--set",
+        "particles.count=100",
+        "--set",
+        "drive.mass=2.0",
+        "--set",
+        "drive.amplitude=0.015",
+        "--set",
+        "output.frames_per_period=10",
+    ];
+    let (whole, first, rest) = (temp("whole.mcap"), temp("first.mcap"), temp("rest.mcap"));
+    let scene = fixture("free-decay.toml");
+    let run = |periods: &str, out: &std::path::Path| {
+        let mut args = vec!["run", scene.as_str(), "--periods", periods];
+        args.extend(small);
+        args.extend(["-o", out.to_str().unwrap()]);
+        ok(&args);
+    };
+    run("3", &whole);
+    run("2", &first);
+    ok(&[
+        "run",
+        "--resume",
+        first.to_str().unwrap(),
+        "--periods",
+        "1",
+        "-o",
+        rest.to_str().unwrap(),
+    ]);
+    let last = |log: &std::path::Path| {
+        LogReader::open(log)
+            .unwrap()
+            .last_snapshot()
+            .unwrap()
+            .unwrap()
+    };
+    let (a, b) = (last(&whole), last(&rest));
+    assert!(
+        a.arrays.contains_key("container"),
+        "a spring snapshot holds the container"
+    );
+    assert_eq!(a, b);
+}
