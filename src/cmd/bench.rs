@@ -82,11 +82,25 @@ pub fn main(args: Args) -> CliResult {
     let t0 = Instant::now();
     sim.steps(form_steps)?;
     let form_wall = t0.elapsed().as_secs_f64();
-    // the timed runs start at t = 0 with the container at rest at the origin: carry the grains
-    // over where they are relative to the container, so each stays in its cavity
-    let origin = gdamp_sim::drive::Drive::of(&forming).centre(sim.time());
+    // the timed runs start at t = 0 with the container where it starts (the sine's at the
+    // origin, a spring's at its release amplitude): carry the grains over where they are
+    // relative to the container, so each stays in its cavity
+    let mut origin = gdamp_sim::Vec3::zeros();
+    origin[forming.drive.axis.index()] = sim.wall_sample().position;
+    let start = gdamp_sim::Vec3::from(scene.initial_centre());
+    let spring = scene.spring().is_some();
     let state = State {
-        positions: sim.positions().iter().map(|x| x - origin).collect(),
+        positions: sim
+            .positions()
+            .iter()
+            .map(|x| {
+                if spring {
+                    x - origin + start
+                } else {
+                    x - origin
+                }
+            })
+            .collect(),
         velocities: sim.velocities().to_vec(),
         angular_velocities: sim.angular_velocities().to_vec(),
     };
