@@ -364,6 +364,7 @@ mod tests {
             restitution: 0.9,
             friction: 0.1,
             mesh: None,
+            spring: None,
         };
         let loose = predict(&scene, RANDOM_LOOSE_PACKING).unwrap();
         let close = predict(&scene, RANDOM_CLOSE_PACKING).unwrap();

@@ -2,7 +2,7 @@
 
 use crate::error::SceneError;
 use crate::scene::Scene;
-use crate::walls::{Container, Walls};
+use crate::walls::{SceneWalls, Walls};
 use crate::Vec3;
 
 /// SplitMix64: tiny, fast, and its stream never changes with a dependency's version.
@@ -61,7 +61,7 @@ pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
 /// The scene's grains in a container with meshes: uniform in its bounding box, kept where a
 /// grain is inside and clear of every wall.
 fn in_walls(scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3>, SceneError> {
-    let walls = Container::of(scene)?;
+    let walls = SceneWalls::of(scene)?;
     let r = scene.particles.radius;
     let (lo, hi) = walls.bounds();
     let layout = scene.cavity_layout();

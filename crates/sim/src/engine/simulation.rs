@@ -5,13 +5,12 @@ use super::{Constants, Engine, State};
 use crate::contact::{
     Frictionless, Hertz, NormalLaw, TangentialHistory, TangentialLaw, Viscoelastic,
 };
-use crate::drive::Drive;
 use crate::energy::EnergySample;
 use crate::error::{SceneError, SimError};
 use crate::observer::{Observer, Sampling, WallSample};
 use crate::scene::{CavityLayout, ContactModel, Scene};
 use crate::snapshot::Snapshot;
-use crate::walls::{Container, WallInfo, Walls};
+use crate::walls::{SceneWalls, WallInfo, Walls};
 use crate::Vec3;
 
 /// What `Simulation` needs of an engine, whatever its contact laws.
@@ -111,7 +110,7 @@ pub struct Simulation {
 
 /// Each particle's cavity: the one holding it (one cavity: all). A state for several cavities
 /// lists their grains cavity by cavity, as insertion does, so each cavity's are a range.
-fn regions_of(walls: &Container, positions: &[Vec3], origin: Vec3) -> Result<Vec<u32>, SceneError> {
+fn regions_of(walls: &SceneWalls, positions: &[Vec3], origin: Vec3) -> Result<Vec<u32>, SceneError> {
     if walls.regions() == 1 {
         return Ok(vec![0; positions.len()]);
     }
@@ -152,7 +151,7 @@ impl Simulation {
     /// The scene run at step `dt`, with particles placed by the caller: the engine's own
     /// constructor. `Simulation::new` and `with_state` (in `setup`) choose the step first.
     pub fn start(scene: &Scene, dt: f64, state: State) -> Result<Simulation, SceneError> {
-        Simulation::start_with(scene, dt, state, Vec3::zeros())
+        Simulation::start_with(scene, dt, state, Vec3::from(scene.initial_centre()))
     }
 
     /// As `start`, for a state whose container origin is at `origin` (a resumed run's).
@@ -178,7 +177,7 @@ impl Simulation {
         let mut scene = scene.clone();
         scene.particles.count = n;
         let constants = Constants::of(&scene, dt);
-        let walls = Container::of(&scene)?;
+        let walls = SceneWalls::of(&scene)?;
         let region = regions_of(&walls, &state.positions, origin)?;
         let cavities = cavities_of(&scene, &region);
         let frictional = scene.material.friction > 0.0;
@@ -238,7 +237,7 @@ impl Simulation {
             scene,
             dt,
             state,
-            Drive::of(scene).centre(snapshot.step as f64 * dt),
+            crate::drive::centre_at(scene, snapshot.step, dt, snapshot.container.as_ref()),
         )?;
         sim.engine.restore(snapshot).map_err(mismatch)?;
         Ok(sim)

@@ -7,15 +7,15 @@ use crate::scene::Scene;
 use crate::Vec3;
 
 #[derive(Clone, Debug, PartialEq)]
-pub enum Container {
+pub enum SceneWalls {
     Boxes(Cavities),
     Meshes(Box<MeshWalls>),
 }
 
-impl Container {
-    pub fn of(scene: &Scene) -> Result<Container, SceneError> {
+impl SceneWalls {
+    pub fn of(scene: &Scene) -> Result<SceneWalls, SceneError> {
         if !scene.has_meshes() {
-            return Ok(Container::Boxes(Cavities::of(scene)));
+            return Ok(SceneWalls::Boxes(Cavities::of(scene)));
         }
         let Some(g) = &scene.container.geometry else {
             return Err(SceneError::Invalid {
@@ -36,7 +36,7 @@ impl Container {
         let surfaces = g.cavity.iter().chain(&g.obstacles).cloned().collect();
         // the largest reach the engine asks about: a radius plus the skin
         let margin = scene.particles.radius * (1.0 + scene.contact.skin);
-        Ok(Container::Meshes(Box::new(MeshWalls::new(
+        Ok(SceneWalls::Meshes(Box::new(MeshWalls::new(
             planes, surfaces, margin,
         ))))
     }
@@ -45,13 +45,13 @@ impl Container {
 macro_rules! each {
     ($self:ident, $w:ident => $e:expr) => {
         match $self {
-            Container::Boxes($w) => $e,
-            Container::Meshes($w) => $e,
+            SceneWalls::Boxes($w) => $e,
+            SceneWalls::Meshes($w) => $e,
         }
     };
 }
 
-impl Walls for Container {
+impl Walls for SceneWalls {
     fn count(&self) -> usize {
         each!(self, w => w.count())
     }

@@ -12,7 +12,7 @@ pub mod surface;
 pub mod triangle;
 
 pub use cavities::Cavities;
-pub use container::Container;
+pub use container::SceneWalls;
 pub use meshes::{MeshWalls, NamedSurface};
 pub use planes::BoxPlanes;
 pub use surface::{Side, Surface, SurfaceError, SurfaceErrorKind};
