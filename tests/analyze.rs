@@ -461,3 +461,21 @@ fn bad_input_gets_a_clear_error() {
     let err = fails(&["predict", "--set", "drive.amplitud=1"]);
     assert!(err.contains("drive.amplitud"), "{err}");
 }
+
+/// At the default step the period boundaries fall between /wall samples: every recorded
+/// period is still analysed, exactly as the engine booked it, and without a warning.
+#[test]
+fn a_default_step_run_analyses_every_period_exactly() {
+    let out = temp("default-step.mcap");
+    let o = out.to_str().unwrap();
+    ok(&["run", "--set", "time.periods=3", "-o", o]);
+    let a = analyze(o);
+    let periods = a["periods"].as_array().unwrap();
+    assert_eq!(periods.len(), 3, "{a}");
+    for p in periods {
+        assert_eq!(p["eta"], p["eta_engine"], "{p}");
+        assert_eq!(p["work_exact"], true);
+    }
+    let warnings = a["warnings"].to_string();
+    assert!(!warnings.contains("fall between"), "{warnings}");
+}

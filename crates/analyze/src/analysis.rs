@@ -69,7 +69,7 @@ pub struct RunSummary {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EngineCheck {
     pub periods_compared: usize,
-    /// Largest |eta - eta_engine|.
+    /// Largest |eta from /wall - eta_engine| over periods whose boundaries have /wall samples.
     pub max_eta_difference: f64,
     /// |E_max - the metadata's e_max| / E_max.
     pub e_max_relative_difference: Option<f64>,
@@ -411,7 +411,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
     // against the engine
     let diffs: Vec<f64> = periods
         .iter()
-        .filter_map(|q| q.eta_engine.map(|e| (q.eta - e).abs()))
+        .filter_map(|q| Some((q.eta_wall? - q.eta_engine?).abs()))
         .collect();
     let engine_check = EngineCheck {
         periods_compared: diffs.len(),

@@ -24,9 +24,11 @@ pub struct Period {
     pub step_end: u64,
     pub t_start: f64,
     pub t_end: f64,
-    /// Dissipated energy from the exact cumulative wall work, J.
+    /// Dissipated energy from the exact cumulative wall work, J: the engine's /period record
+    /// when the log has one, else the /wall samples' at the boundaries.
     pub work: f64,
-    /// Whether both boundaries had a /wall sample (otherwise the work is interpolated).
+    /// Whether the work is exact: from /period, or both boundaries had a /wall sample
+    /// (otherwise it is interpolated between samples).
     pub work_exact: bool,
     /// The same from the sampled v_wall * F, trapezoid rule, J.
     pub work_sampled: f64,
@@ -37,6 +39,9 @@ pub struct Period {
     pub eta_sampled: f64,
     /// The engine's eta for this period (/period), if logged.
     pub eta_engine: Option<f64>,
+    /// eta from the /wall samples' cumulative work, when both boundaries have one: what the
+    /// engine check compares with `eta_engine`.
+    pub eta_wall: Option<f64>,
     /// Wall samples in the period (both ends).
     pub wall_samples: usize,
     /// Impacts: runs of sample intervals over which the exact drive-axis impulse grows with one
@@ -97,6 +102,11 @@ fn range_incl(steps: &[u64], a: u64, b: u64) -> (usize, usize) {
     )
 }
 
+/// The engine's /period record of the stretch b0..b1, if the log has one.
+fn engine_record(rec: &Recording, b0: u64, b1: u64) -> Option<&gdamp_record::messages::PeriodSummary> {
+    rec.periods.iter().find(|q| q.step_start == b0 && q.step_end == b1)
+}
+
 /// All whole periods the log covers.
 pub fn periods(rec: &Recording) -> Vec<Period> {
     let p = &rec.params;
@@ -114,7 +124,8 @@ pub fn periods(rec: &Recording) -> Vec<Period> {
     }
     loop {
         let (b0, b1) = (p.boundary(k), p.boundary(k + 1));
-        if b1 > last {
+        // a period the /wall samples stop short of still counts when the engine recorded it
+        if b1 > last && engine_record(rec, b0, b1).is_none() {
             break;
         }
         let window = Window {
@@ -161,10 +172,16 @@ impl Window {
         let (b0, b1, omega, e_max) = (self.step_start, self.step_end, self.omega, self.e_max);
         let momentum = s.total_mass() * s.amplitude * s.omega();
         let floor = IMPULSE_FLOOR * momentum;
-        let (Some((w0, x0)), Some((w1, x1))) = (work_at(rec, b0), work_at(rec, b1)) else {
-            return None;
+        let record = engine_record(rec, b0, b1);
+        let wall_work = match (work_at(rec, b0), work_at(rec, b1)) {
+            (Some((w0, x0)), Some((w1, x1))) => Some((w1 - w0, x0 && x1)),
+            _ => None,
         };
-        let work = w1 - w0;
+        let (work, work_exact) = match (record, wall_work) {
+            (Some(q), _) => (q.work, true),
+            (None, Some(w)) => w,
+            (None, None) => return None,
+        };
         let (lo, hi) = range_incl(&w.step, b0, b1);
         // trapezoid of the sampled power v_wall * F along the drive axis
         let power = |i: usize| w.velocity[i] * w.force[i][s.axis];
@@ -234,11 +251,10 @@ impl Window {
                 - u.iter().copied().fold(f64::INFINITY, f64::min)
         });
         let index = self.index;
-        let eta_engine = rec
-            .periods
-            .iter()
-            .find(|q| q.index == index && q.step_start == b0)
-            .map(|q| q.efficiency);
+        let eta_engine = record.map(|q| q.efficiency);
+        let eta_wall = wall_work
+            .filter(|&(_, exact)| exact && e_max > 0.0)
+            .map(|(w, _)| w / e_max);
         let dt = p.dt;
         Some(Period {
             index,
@@ -247,7 +263,7 @@ impl Window {
             t_start: b0 as f64 * dt,
             t_end: b1 as f64 * dt,
             work,
-            work_exact: x0 && x1,
+            work_exact,
             work_sampled,
             e_max,
             eta: if e_max > 0.0 { work / e_max } else { 0.0 },
@@ -257,6 +273,7 @@ impl Window {
                 0.0
             },
             eta_engine,
+            eta_wall,
             wall_samples: hi - lo,
             impacts: events.len() as u32,
             impulse_top2: top2,

@@ -200,15 +200,21 @@ pub fn render_text(a: &Analysis) -> String {
         let _ = writeln!(s, "        note: {n}");
     }
     let e = &a.engine_check;
-    let _ = writeln!(
-        s,
-        "engine: {} periods compared with /period, largest |eta - engine| = {:.3e}{}",
-        e.periods_compared,
-        e.max_eta_difference,
-        opt(e.e_max_relative_difference, |v| format!(
-            ", E_max relative difference {v:.1e}"
-        ))
-    );
+    let e_max = opt(e.e_max_relative_difference, |v| {
+        format!(", E_max relative difference {v:.1e}")
+    });
+    if e.periods_compared == 0 && a.periods.iter().any(|p| p.eta_engine.is_some()) {
+        let _ = writeln!(
+            s,
+            "engine: each period's work is the engine's /period record (no period boundary falls on a /wall sample to check it by){e_max}"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "engine: {} periods compared with /period (work from /wall at sampled boundaries), largest |eta - engine| = {:.3e}{e_max}",
+            e.periods_compared, e.max_eta_difference,
+        );
+    }
     if let Some(d) = &a.decay {
         s.push_str(&render_decay(d));
     }

@@ -59,6 +59,11 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 self.emit(sampling, observer, false).map_err(obs)?;
             }
             if s == self.period_boundary(period + 1) {
+                // a /wall sample on every period boundary, so that a log's periods (and its
+                // cavities') are measured exactly whatever the step
+                if sampling.wall_every > 0 && !s.is_multiple_of(sampling.wall_every) {
+                    observer.wall(&self.wall_sample()).map_err(obs)?;
+                }
                 let work = self.books.acc.wall_work - period_start_work;
                 let e_max = self.constants.e_max;
                 let summary = PeriodSummary {
