@@ -479,3 +479,25 @@ fn a_default_step_run_analyses_every_period_exactly() {
     let warnings = a["warnings"].to_string();
     assert!(!warnings.contains("fall between"), "{warnings}");
 }
+
+/// A log cut inside its first chunk, or with flipped bytes there, is named as damaged, not as
+/// a run that recorded nothing.
+#[test]
+fn a_log_damaged_in_its_first_chunk_says_so() {
+    let out = temp("to-damage.mcap");
+    let o = out.to_str().unwrap();
+    ok(&["run", &scene_file("small-fast"), "--set", "time.periods=1", "-o", o]);
+    let bytes = std::fs::read(&out).unwrap();
+    let cut = temp("cut.mcap");
+    std::fs::write(&cut, &bytes[..5000]).unwrap();
+    let err = fails_cleanly(&["analyze", cut.to_str().unwrap()]);
+    assert!(err.contains("incomplete log") && err.contains("ends inside the chunk"), "{err}");
+    let mut flipped = bytes.clone();
+    for b in &mut flipped[3000..3010] {
+        *b ^= 0xff;
+    }
+    let bad = temp("flipped.mcap");
+    std::fs::write(&bad, &flipped).unwrap();
+    let err = fails_cleanly(&["analyze", bad.to_str().unwrap()]);
+    assert!(err.contains("corrupt chunk at offset"), "{err}");
+}

@@ -288,10 +288,23 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     read_all(log.periods(), &mut warnings, |p| periods.push(p));
 
     if wall.is_empty() {
-        return Err(Error::TooShort(format!(
-            "{} holds no /wall samples: nothing to analyse (output.wall_per_period = 0?)",
-            path.display()
-        )));
+        // a damaged log says where, not "no samples"
+        return Err(Error::TooShort(if warnings.is_empty() {
+            format!(
+                "{} holds no /wall samples: nothing to analyse (output.wall_per_period = 0?)",
+                path.display()
+            )
+        } else {
+            format!(
+                "{} holds no readable /wall sample: {}{}",
+                path.display(),
+                warnings[0],
+                match warnings.len() {
+                    1 => String::new(),
+                    n => format!(" (and {} more like it)", n - 1),
+                }
+            )
+        }));
     }
     let complete = log.is_complete();
     let path = path.display().to_string();
