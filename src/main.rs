@@ -43,6 +43,8 @@ enum Command {
     /// Write the thesis's chapter-4.2 cavities (cube, hour-glass, sphere, hexagon, obstacle) at
     /// the seed cube's volume as STL meshes.
     Mesh(cmd::mesh::Args),
+    /// Write a log's frames for other tools: VTK files and a .pvd time index for ParaView.
+    Export(cmd::export::Args),
 }
 
 /// A reader that stops early (`gdamp scene | head`) closes stdout; `println!` then fails. That
@@ -78,6 +80,7 @@ fn main() {
         Command::Sweep(a) => cmd::sweep::main(a),
         Command::Converge(a) => cmd::converge::main(a),
         Command::Mesh(a) => cmd::mesh::main(a),
+        Command::Export(a) => cmd::export::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -34,6 +34,7 @@ pub mod report;
 pub mod steady;
 pub mod study;
 pub mod tables;
+pub mod vtk;
 
 pub use analysis::{analyse, Analysis};
 pub use error::{Error, Result};
