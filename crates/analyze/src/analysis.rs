@@ -51,7 +51,11 @@ pub struct RunSummary {
     pub axis: String,
     pub amplitude: f64,
     pub frequency: f64,
+    /// The box, or a mesh cavity's bounding box.
     pub box_size: [f64; 3],
+    /// A mesh cavity: its free volume (m^3) and free length along the drive (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh_cavity: Option<[f64; 2]>,
     pub particles: usize,
     pub radius: f64,
     pub restitution: f64,
@@ -450,6 +454,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
             amplitude: s.amplitude,
             frequency: s.frequency,
             box_size: s.box_size,
+            mesh_cavity: s.mesh.as_ref().map(|m| [m.volume, m.free_length]),
             particles: s.count,
             radius: s.radius,
             restitution: s.restitution,

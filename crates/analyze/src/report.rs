@@ -19,15 +19,28 @@ pub fn render_text(a: &Analysis) -> String {
         a.log,
         if a.complete { "" } else { " (INCOMPLETE)" }
     );
+    let container = match r.mesh_cavity {
+        Some([volume, length]) => format!(
+            "a mesh cavity of {:.0} mm^3 ({:.2} mm free along the drive; bounding box {:.2} x {:.2} x {:.2} mm)",
+            volume * 1e9,
+            length * 1e3,
+            r.box_size[0] * 1e3,
+            r.box_size[1] * 1e3,
+            r.box_size[2] * 1e3
+        ),
+        None => format!(
+            "a {} x {} x {} mm box",
+            r.box_size[0] * 1e3,
+            r.box_size[1] * 1e3,
+            r.box_size[2] * 1e3
+        ),
+    };
     let _ = writeln!(
         s,
-        "run:    {}: {} grains of r = {} mm in a {} x {} x {} mm box, drive along {}: A = {} mm, f = {} Hz, e = {}, mu = {}",
+        "run:    {}: {} grains of r = {} mm in {container}, drive along {}: A = {} mm, f = {} Hz, e = {}, mu = {}",
         r.name,
         r.particles,
         r.radius * 1e3,
-        r.box_size[0] * 1e3,
-        r.box_size[1] * 1e3,
-        r.box_size[2] * 1e3,
         r.axis,
         r.amplitude * 1e3,
         r.frequency,
