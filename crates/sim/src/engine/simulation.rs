@@ -137,6 +137,31 @@ fn regions_of(walls: &SceneWalls, positions: &[Vec3], origin: Vec3) -> Result<Ve
     Ok(region)
 }
 
+/// The engine for the scene's contact laws on walls `walls`.
+fn engine_for<W: Walls>(
+    s: Scene,
+    constants: Constants,
+    walls: W,
+    state: State,
+    region: Vec<u32>,
+    frictional: bool,
+) -> Box<dyn Stepper> {
+    match (s.contact.model, frictional) {
+        (ContactModel::Viscoelastic, true) => Box::new(
+            Engine::<Viscoelastic, TangentialHistory, W>::new(s, constants, walls, state, region),
+        ),
+        (ContactModel::Viscoelastic, false) => Box::new(
+            Engine::<Viscoelastic, Frictionless, W>::new(s, constants, walls, state, region),
+        ),
+        (ContactModel::Hertz, true) => Box::new(
+            Engine::<Hertz, TangentialHistory, W>::new(s, constants, walls, state, region),
+        ),
+        (ContactModel::Hertz, false) => Box::new(
+            Engine::<Hertz, Frictionless, W>::new(s, constants, walls, state, region),
+        ),
+    }
+}
+
 /// The scene's cavities with the grains they hold.
 fn cavities_of(scene: &Scene, region: &[u32]) -> Vec<CavityLayout> {
     let mut layout = scene.cavity_layout();
@@ -182,21 +207,11 @@ impl Simulation {
         let cavities = cavities_of(&scene, &region);
         let frictional = scene.material.friction > 0.0;
         let s = scene.clone();
-        let engine: Box<dyn Stepper> = match (scene.contact.model, frictional) {
-            (ContactModel::Viscoelastic, true) => {
-                Box::new(Engine::<Viscoelastic, TangentialHistory, _>::new(
-                    s, constants, walls, state, region,
-                ))
-            }
-            (ContactModel::Viscoelastic, false) => Box::new(
-                Engine::<Viscoelastic, Frictionless, _>::new(s, constants, walls, state, region),
-            ),
-            (ContactModel::Hertz, true) => Box::new(Engine::<Hertz, TangentialHistory, _>::new(
-                s, constants, walls, state, region,
-            )),
-            (ContactModel::Hertz, false) => Box::new(Engine::<Hertz, Frictionless, _>::new(
-                s, constants, walls, state, region,
-            )),
+        // one engine per contact-law pair and wall kind: the box's planes stay as cheap as
+        // before meshes existed
+        let engine: Box<dyn Stepper> = match walls {
+            SceneWalls::Boxes(w) => engine_for(s, constants, w, state, region, frictional),
+            SceneWalls::Meshes(w) => engine_for(s, constants, *w, state, region, frictional),
         };
         Ok(Simulation {
             scene,
