@@ -120,6 +120,10 @@ fn read_all<T: GdampMessage>(
     for m in msgs {
         match m {
             Ok(m) => f(m),
+            // a damaged chunk is skipped and said; the rest is analysed
+            Err(e @ gdamp_record::Error::SkippedChunk { .. }) => {
+                warnings.push(format!("{}: {e}", T::TOPIC));
+            }
             Err(e) => {
                 warnings.push(format!("{}: reading stopped at damage: {e}", T::TOPIC));
                 break;

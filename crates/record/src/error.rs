@@ -29,6 +29,14 @@ pub enum Error {
         reason: String,
     },
 
+    /// A chunk that could not be read, skipped: reading goes on with the next one.
+    #[error("{source}; skipped it: the messages from t = {start} s to {end} s are lost")]
+    SkippedChunk {
+        source: Box<Error>,
+        start: f64,
+        end: f64,
+    },
+
     #[error("corrupt record at offset {offset} of {path}: {reason}")]
     CorruptRecord {
         path: PathBuf,

@@ -928,14 +928,16 @@ impl<T: GdampMessage> Iterator for Messages<'_, T> {
                 return Some(r);
             }
             let i = self.chunks.pop_front()?;
-            match self
-                .reader
-                .chunk_messages(&self.reader.chunks[i], self.channel, self.bounds)
-            {
+            let chunk = &self.reader.chunks[i];
+            match self.reader.chunk_messages(chunk, self.channel, self.bounds) {
                 Ok(msgs) => self.pending = msgs.into(),
+                // chunks are independent: say what this one held and go on with the next
                 Err(e) => {
-                    self.chunks.clear();
-                    return Some(Err(e));
+                    return Some(Err(Error::SkippedChunk {
+                        source: Box::new(e),
+                        start: chunk.start_ns as f64 * 1e-9,
+                        end: chunk.end_ns as f64 * 1e-9,
+                    }));
                 }
             }
         }

@@ -17,6 +17,11 @@ fn all<T: GdampMessage>(it: Messages<'_, T>) -> Vec<T> {
     it.collect::<Result<Vec<_>>>().expect("messages decode")
 }
 
+/// The messages that read, skipping the damaged chunks' errors.
+fn all_ok<T: GdampMessage>(it: Messages<'_, T>) -> Vec<T> {
+    it.filter_map(|r| r.ok()).collect()
+}
+
 /// A small log with many chunks, flushed once per period.
 fn small_log(name: &str) -> (PathBuf, Written, LogStats) {
     let path = tmp(name);
@@ -202,9 +207,29 @@ fn a_range_reads_only_the_chunks_it_overlaps() {
         .wall(..)
         .find_map(|r| r.err())
         .expect("damaged chunk is reported");
+    let (lost_from, lost_to) = match &err {
+        Error::SkippedChunk { start, end, .. } => (*start, *end),
+        _ => (0.0, 0.0),
+    };
     match err {
-        Error::CorruptChunk { offset, .. } => assert_eq!(offset, first.chunk_start_offset),
-        other => panic!("expected CorruptChunk, got {other}"),
+        Error::SkippedChunk { source, .. } => match *source {
+            Error::CorruptChunk { offset, .. } => assert_eq!(offset, first.chunk_start_offset),
+            other => panic!("expected CorruptChunk, got {other}"),
+        },
+        other => panic!("expected SkippedChunk, got {other}"),
+    }
+    // the other chunks are still read: every sample outside the damaged chunk's time span
+    let kept = all_ok(log.wall(..));
+    let outside: Vec<_> = w
+        .wall
+        .iter()
+        .filter(|s| s.time < lost_from || s.time > lost_to)
+        .cloned()
+        .collect();
+    assert!(!kept.is_empty());
+    assert!(kept.len() >= outside.len(), "{} read, {} outside the lost span", kept.len(), outside.len());
+    for s in &outside {
+        assert!(kept.contains(s), "a sample at t = {} outside the lost span is missing", s.time);
     }
     assert!(
         err_text(&damaged, |l| l.wall(..).find_map(|r| r.err())).contains(&format!(
