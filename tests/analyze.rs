@@ -486,22 +486,27 @@ fn a_default_step_run_analyses_every_period_exactly() {
 fn a_damaged_log_names_the_damage_and_analyses_the_rest() {
     let out = temp("to-damage.mcap");
     let o = out.to_str().unwrap();
-    ok(&["run", &scene_file("small-fast"), "--set", "time.periods=3", "-o", o]);
+    ok(&[
+        "run",
+        &scene_file("small-fast"),
+        "--set",
+        "time.periods=3",
+        "-o",
+        o,
+    ]);
     let bytes = std::fs::read(&out).unwrap();
     let cut = temp("cut.mcap");
     std::fs::write(&cut, &bytes[..5000]).unwrap();
     let err = fails_cleanly(&["analyze", cut.to_str().unwrap()]);
-    assert!(err.contains("incomplete log") && err.contains("ends inside the chunk"), "{err}");
-    // the chunks (MCAP records: opcode, u64 length, after the 8-byte magic)
-    let mut chunks = Vec::new();
-    let mut at = 8;
-    while at + 9 <= bytes.len() {
-        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
-        if bytes[at] == 0x06 {
-            chunks.push((at, len));
-        }
-        at += 9 + len;
-    }
+    assert!(
+        err.contains("incomplete log") && err.contains("ends inside the chunk"),
+        "{err}"
+    );
+    let chunks: Vec<(usize, usize)> = mcap_records(&bytes)
+        .into_iter()
+        .filter(|r| r.1 == MCAP_CHUNK)
+        .map(|(at, _, len)| (at, len))
+        .collect();
     assert!(chunks.len() >= 3, "{} chunks", chunks.len());
     let (start, len) = chunks[1];
     let mut flipped = bytes.clone();
@@ -513,7 +518,8 @@ fn a_damaged_log_names_the_damage_and_analyses_the_rest() {
     let a = analyze(bad.to_str().unwrap());
     let warnings = a["warnings"].to_string();
     assert!(
-        warnings.contains("corrupt chunk at offset") && warnings.contains("skipped it: the messages from t ="),
+        warnings.contains("corrupt chunk at offset")
+            && warnings.contains("skipped it: the messages from t ="),
         "{warnings}"
     );
     assert!(!a["periods"].as_array().unwrap().is_empty(), "{a}");

@@ -52,20 +52,27 @@ fn damaged_logs_give_errors_or_prefixes_never_panics() {
         log.to_str().unwrap(),
     ]);
     let bytes = std::fs::read(&log).unwrap();
-    // cut at every record boundary (chunks and the summary's records: MCAP records are an
-    // opcode and a u64 length after the 8-byte magic), a byte either side, and on a grid
-    let mut cuts: Vec<usize> = Vec::new();
-    let mut at = 8;
-    let mut chunks = 0;
-    while at + 9 <= bytes.len() {
-        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
-        chunks += usize::from(bytes[at] == 0x06);
-        cuts.extend([at, at + 1, at + 9, at - 1]);
-        at += 9 + len;
-    }
+    // cut at every record boundary (chunks and the summary's records), a byte either side of
+    // its start, after its header, and on a grid
+    let records = mcap_records(&bytes);
+    let chunks = records.iter().filter(|r| r.1 == MCAP_CHUNK).count();
+    let mut cuts: Vec<usize> = records
+        .iter()
+        .flat_map(|&(at, _, _)| [at, at + 1, at + 9, at - 1])
+        .collect();
     assert!(chunks >= 2, "{chunks} chunks");
     cuts.extend((0..bytes.len()).step_by(bytes.len() / 120 + 1));
-    cuts.extend([1, 7, 8, 9, 16, 17, bytes.len() - 1, bytes.len() - 8, bytes.len() - 9]);
+    cuts.extend([
+        1,
+        7,
+        8,
+        9,
+        16,
+        17,
+        bytes.len() - 1,
+        bytes.len() - 8,
+        bytes.len() - 9,
+    ]);
     let damaged = temp("damaged.mcap");
     let mut cases = 0;
     for &cut in &cuts {

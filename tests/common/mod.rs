@@ -82,3 +82,19 @@ pub fn temp(name: &str) -> PathBuf {
 pub fn json(text: &str) -> serde_json::Value {
     serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
 }
+
+/// An MCAP file's records after its 8-byte magic: (offset, opcode, body length). A record is
+/// an opcode byte and a u64 length, then the body.
+pub fn mcap_records(bytes: &[u8]) -> Vec<(usize, u8, usize)> {
+    let mut records = Vec::new();
+    let mut at = 8;
+    while at + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        records.push((at, bytes[at], len));
+        at += 9 + len;
+    }
+    records
+}
+
+/// The opcode of an MCAP chunk record.
+pub const MCAP_CHUNK: u8 = 0x06;

@@ -88,34 +88,25 @@ impl Lists {
     /// Grains of different regions never meet, however thin the wall between them: drop their
     /// pairs (they never touched, so they hold no history).
     fn keep_pairs_within_regions(&mut self, p: &Particles) {
-        let list = &mut self.pairs;
-        let mut kept = 0;
-        for k in 0..list.pairs.len() {
-            let [i, j] = list.pairs[k];
-            if p.region[i as usize] == p.region[j as usize] {
-                list.pairs[kept] = list.pairs[k];
-                list.history[kept] = list.history[k];
-                list.live[kept] = list.live[k];
-                kept += 1;
-            }
-        }
-        list.pairs.truncate(kept);
-        list.history.truncate(kept);
-        list.live.truncate(kept);
+        self.keep_pairs(|i, j| p.region[i] == p.region[j]);
     }
 
     /// Grains on opposite sides of a sheet never meet through it: drop their pairs (the sheet
     /// keeps them on their sides until the next build).
     fn drop_pairs_across_sheets<W: Walls>(&mut self, p: &Particles, walls: &W, centre: Vec3) {
+        self.keep_pairs(|i, j| {
+            let (a, b) = (p.positions[i] - centre, p.positions[j] - centre);
+            !walls.separates(p.region[i], &a, &b)
+        });
+    }
+
+    /// Keeps the listed pairs (i, j) for which `keep` holds, with their histories.
+    fn keep_pairs(&mut self, keep: impl Fn(usize, usize) -> bool) {
         let list = &mut self.pairs;
         let mut kept = 0;
         for k in 0..list.pairs.len() {
             let [i, j] = list.pairs[k];
-            let (a, b) = (
-                p.positions[i as usize] - centre,
-                p.positions[j as usize] - centre,
-            );
-            if !walls.separates(p.region[i as usize], &a, &b) {
+            if keep(i as usize, j as usize) {
                 list.pairs[kept] = list.pairs[k];
                 list.history[kept] = list.history[k];
                 list.live[kept] = list.live[k];

@@ -1,7 +1,7 @@
 //! The wall stage: each particle near a wall against the walls it overlaps, and the tangential
 //! histories of particle-wall contacts, kept by (particle, wall id).
 
-use super::contact::{Dissipative, Kernel, Tally, WallMotion};
+use super::contact::{ContactForce, Dissipative, Kernel, Tally, WallMotion};
 use super::state::{Accumulation, Kinematics};
 use crate::contact::{History, NormalLaw, TangentialLaw};
 use crate::walls::{Touch, Walls};
@@ -75,22 +75,22 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
     let (mut taken, mut found): (Vec<bool>, Vec<Option<usize>>) = (Vec::new(), Vec::new());
     let (listed, starts) = listed;
     for (k, &i) in near.iter().enumerate() {
+        while old < ids.len() && ids[old].0 < i {
+            release(&mut old, tally);
+        }
+        let iu = i as usize;
+        let rel = s.positions[iu] - motion.centre;
+        touches.clear();
         let mine = &listed[starts[k] as usize..starts[k + 1] as usize];
+        walls.within_listed(s.region[iu], &rel, kernel.radius, mine, |t| touches.push(t));
         if carries {
             // a particle's old contacts are ids[lo..hi]; a new contact takes its own history,
             // else that of an old one it has slid over from (a neighbouring feature)
-            while old < ids.len() && ids[old].0 < i {
-                release(&mut old, tally);
-            }
             let lo = old;
             while old < ids.len() && ids[old].0 == i {
                 old += 1;
             }
             let hi = old;
-            let iu = i as usize;
-            let rel = s.positions[iu] - motion.centre;
-            touches.clear();
-            walls.within_listed(s.region[iu], &rel, kernel.radius, mine, |t| touches.push(t));
             taken.clear();
             taken.resize(hi - lo, false);
             found.clear();
@@ -118,22 +118,10 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
                 let c = kernel.wall(iu, t, motion, s, Some(&mut h), tally);
                 next_ids.push((i, t.key));
                 next_history.push(h);
-                acc.torques[iu] += c.torque;
-                acc.mark(iu);
-                acc.forces[iu] += c.force;
-                out.per_wall[t.wall as usize] += c.force;
-                out.per_wall_contacts[t.wall as usize] += 1;
-                active.push(c.contact);
+                book(&c, iu, t, true, acc, out, active);
             }
             continue;
         }
-        while old < ids.len() && ids[old].0 < i {
-            release(&mut old, tally);
-        }
-        let iu = i as usize;
-        let rel = s.positions[iu] - motion.centre;
-        touches.clear();
-        walls.within_listed(s.region[iu], &rel, kernel.radius, mine, |t| touches.push(t));
         for t in touches.iter() {
             let mut h = History::default();
             if T::ENABLED {
@@ -149,13 +137,8 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
             if T::ENABLED {
                 next_ids.push((i, t.key));
                 next_history.push(h);
-                acc.torques[iu] += c.torque;
             }
-            acc.mark(iu);
-            acc.forces[iu] += c.force;
-            out.per_wall[t.wall as usize] += c.force;
-            out.per_wall_contacts[t.wall as usize] += 1;
-            active.push(c.contact);
+            book(&c, iu, t, T::ENABLED, acc, out, active);
         }
         while old < ids.len() && ids[old].0 == i {
             release(&mut old, tally);
@@ -166,4 +149,26 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
     }
     std::mem::swap(ids, next_ids);
     std::mem::swap(history, next_history);
+}
+
+/// Adds one wall contact's force (and torque, with friction) to particle `iu`, its wall's books
+/// and the step's dissipative records.
+#[inline(always)]
+fn book(
+    c: &ContactForce,
+    iu: usize,
+    t: &Touch,
+    torque: bool,
+    acc: &mut Accumulation,
+    out: &mut WallOutcome,
+    active: &mut Vec<Dissipative>,
+) {
+    if torque {
+        acc.torques[iu] += c.torque;
+    }
+    acc.mark(iu);
+    acc.forces[iu] += c.force;
+    out.per_wall[t.wall as usize] += c.force;
+    out.per_wall_contacts[t.wall as usize] += 1;
+    active.push(c.contact);
 }

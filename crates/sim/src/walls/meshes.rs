@@ -5,7 +5,7 @@
 use std::cell::RefCell;
 
 use super::planes::{BoxPlanes, FACES, NAMES};
-use super::surface::{Side, Surface};
+use super::surface::{bounds_of as point_bounds, Side, Surface};
 use super::triangle::{closest_point, crossing, segment_crosses, Feature};
 use super::{Cuboid, Outline, Touch, WallId, WallInfo, Walls};
 use crate::Vec3;
@@ -123,14 +123,7 @@ impl Grid {
         let dims = [d[0], d[1], d[2]];
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
         for (f, facet) in facets.iter().enumerate() {
-            let flo = facet
-                .corners
-                .iter()
-                .fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
-            let fhi = facet
-                .corners
-                .iter()
-                .fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+            let (flo, fhi) = point_bounds(&facet.corners);
             let index = |x: f64, k: usize| {
                 ((((x - origin[k]) / cell).floor()).max(0.0) as usize).min(dims[k] - 1)
             };
@@ -523,6 +516,13 @@ impl MeshWalls {
         self.enclosed(x)
     }
 
+    /// Whether facet `f` comes closer than `reach` to `x` (its plane first: cheap, and most fail).
+    fn facet_within(&self, f: u32, x: &Vec3, reach: f64) -> bool {
+        let facet = &self.facets[f as usize];
+        let [a, b, c] = &facet.corners;
+        (x - a).dot(&facet.normal).abs() < reach && (x - closest_point(x, a, b, c).0).norm() < reach
+    }
+
     fn feature(&self, key: u32) -> &FeatureInfo {
         &self.features[(key as usize) - self.plane_keys()]
     }
@@ -669,12 +669,10 @@ impl Walls for MeshWalls {
         if self.planes.is_some_and(|p| p.near(x, reach)) {
             return true;
         }
-        self.grid.near(x).iter().any(|&f| {
-            let facet = &self.facets[f as usize];
-            let [a, b, c] = &facet.corners;
-            (x - facet.corners[0]).dot(&facet.normal).abs() < reach
-                && (x - closest_point(x, a, b, c).0).norm() < reach
-        })
+        self.grid
+            .near(x)
+            .iter()
+            .any(|&f| self.facet_within(f, x, reach))
     }
 
     fn within(&self, region: u32, x: &Vec3, reach: f64, visit: impl FnMut(Touch)) {
@@ -683,12 +681,13 @@ impl Walls for MeshWalls {
 
     fn near_listing(&self, _region: u32, x: &Vec3, reach: f64, listed: &mut Vec<u32>) -> bool {
         let start = listed.len();
-        listed.extend(self.grid.near(x).iter().copied().filter(|&f| {
-            let facet = &self.facets[f as usize];
-            let [a, b, c] = &facet.corners;
-            (x - facet.corners[0]).dot(&facet.normal).abs() < reach
-                && (x - closest_point(x, a, b, c).0).norm() < reach
-        }));
+        listed.extend(
+            self.grid
+                .near(x)
+                .iter()
+                .copied()
+                .filter(|&f| self.facet_within(f, x, reach)),
+        );
         listed.len() > start || self.planes.is_some_and(|p| p.near(x, reach))
     }
 

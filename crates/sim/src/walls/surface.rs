@@ -126,7 +126,10 @@ impl Surface {
             }
             tris.push(ids);
         }
-        let extent = bounding_diagonal(&points);
+        let extent = {
+            let (lo, hi) = bounds_of(&points);
+            (hi - lo).norm()
+        };
         for (i, t) in tris.iter().enumerate() {
             let [a, b, c] = t.map(|v| points[v as usize]);
             let area2 = (b - a).cross(&(c - a)).norm();
@@ -422,26 +425,16 @@ impl Surface {
     }
 
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        let lo = self
-            .points
-            .iter()
-            .fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
-        let hi = self
-            .points
-            .iter()
-            .fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
-        (lo, hi)
+        bounds_of(&self.points)
     }
 }
 
-fn bounding_diagonal(points: &[Vec3]) -> f64 {
-    let lo = points
-        .iter()
-        .fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
-    let hi = points
-        .iter()
-        .fold(Vec3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
-    (hi - lo).norm()
+/// Corners of the axis-aligned box holding `points`.
+pub(crate) fn bounds_of<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> (Vec3, Vec3) {
+    points.into_iter().fold(
+        (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    )
 }
 
 #[cfg(test)]
