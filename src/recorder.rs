@@ -99,7 +99,8 @@ impl Observer for Recorder {
         // viewers draw the container from its outline
         let Outline { cuboids, triangles } = f.outline;
         if !self.mesh_drawn && !triangles.is_empty() {
-            let corners: Vec<[[f64; 3]; 3]> = triangles.iter().map(|t| t.map(|p| xyz(&p))).collect();
+            let corners: Vec<[[f64; 3]; 3]> =
+                triangles.iter().map(|t| t.map(|p| xyz(&p))).collect();
             self.writer.set_mesh(&corners);
             self.mesh_drawn = true;
         }

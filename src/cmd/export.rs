@@ -26,15 +26,24 @@ pub struct Args {
 
 /// The walls as the run had them: its meshes (from the files the log names, checked against
 /// their digests) or its boxes (from the log's cavities).
-fn container(meta: &std::collections::BTreeMap<String, String>, params: &RunParams) -> CliResult<(ContainerShape, Vec<String>)> {
+fn container(
+    meta: &std::collections::BTreeMap<String, String>,
+    params: &RunParams,
+) -> CliResult<(ContainerShape, Vec<String>)> {
     let mut notes = Vec::new();
     let boxes = |cavities: &[LoggedCavity]| {
-        ContainerShape::boxes(&cavities.iter().map(|c| (c.centre, c.size)).collect::<Vec<_>>())
+        ContainerShape::boxes(
+            &cavities
+                .iter()
+                .map(|c| (c.centre, c.size))
+                .collect::<Vec<_>>(),
+        )
     };
     let Some(logged) = meta.get("meshes") else {
         return Ok((boxes(&params.cavities), notes));
     };
-    let mut scene = gdamp_sim::Scene::from_toml(meta.get("scene").map(String::as_str).unwrap_or(""))?;
+    let mut scene =
+        gdamp_sim::Scene::from_toml(meta.get("scene").map(String::as_str).unwrap_or(""))?;
     if let Err(e) = crate::scene_args::load_meshes(&mut scene) {
         notes.push(format!("the container's meshes cannot be read ({e}): the container is drawn as its bounding box"));
         return Ok((boxes(&params.cavities), notes));
@@ -48,9 +57,12 @@ fn container(meta: &std::collections::BTreeMap<String, String>, params: &RunPara
             shape = boxes(&params.cavities);
         }
         for s in g.cavity.iter().chain(&g.obstacles) {
-            shape
-                .triangles
-                .extend(s.surface.facets.iter().map(|f| f.corners.map(|p| [p[0], p[1], p[2]])));
+            shape.triangles.extend(
+                s.surface
+                    .facets
+                    .iter()
+                    .map(|f| f.corners.map(|p| [p[0], p[1], p[2]])),
+            );
         }
         return Ok((shape, notes));
     }
@@ -66,10 +78,14 @@ pub fn main(args: Args) -> CliResult {
         .into());
     }
     let log = LogReader::open(&args.log)?;
-    let meta = log
-        .metadata()
-        .ok_or_else(|| format!("{} has no gdamp metadata record: it was not written by gdamp run", args.log.display()))?;
-    let params = RunParams::from_metadata(meta).map_err(|e| format!("{}: {e}", args.log.display()))?;
+    let meta = log.metadata().ok_or_else(|| {
+        format!(
+            "{} has no gdamp metadata record: it was not written by gdamp run",
+            args.log.display()
+        )
+    })?;
+    let params =
+        RunParams::from_metadata(meta).map_err(|e| format!("{}: {e}", args.log.display()))?;
     let (shape, notes) = container(meta, &params)?;
     for n in notes {
         eprintln!("warning: {n}");

@@ -113,11 +113,18 @@ fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
     crate::scene_args::load_meshes(&mut scene)?;
     if let Some(g) = &scene.container.geometry {
         // the log names its meshes by path: resuming with a changed file would be another run
-        let logged = reader.metadata().and_then(|m| m.get("meshes")).map(String::as_str);
+        let logged = reader
+            .metadata()
+            .and_then(|m| m.get("meshes"))
+            .map(String::as_str);
         let now = serde_json::to_string(&g.sources)?;
         let digests = |text: &str| -> Vec<String> {
             serde_json::from_str::<Vec<gdamp_sim::geometry::MeshSource>>(text)
-                .map(|v| v.into_iter().map(|s| format!("{} {}", s.path, s.digest)).collect())
+                .map(|v| {
+                    v.into_iter()
+                        .map(|s| format!("{} {}", s.path, s.digest))
+                        .collect()
+                })
                 .unwrap_or_default()
         };
         if logged.map(digests) != Some(digests(&now)) {

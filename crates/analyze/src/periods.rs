@@ -103,8 +103,14 @@ fn range_incl(steps: &[u64], a: u64, b: u64) -> (usize, usize) {
 }
 
 /// The engine's /period record of the stretch b0..b1, if the log has one.
-fn engine_record(rec: &Recording, b0: u64, b1: u64) -> Option<&gdamp_record::messages::PeriodSummary> {
-    rec.periods.iter().find(|q| q.step_start == b0 && q.step_end == b1)
+fn engine_record(
+    rec: &Recording,
+    b0: u64,
+    b1: u64,
+) -> Option<&gdamp_record::messages::PeriodSummary> {
+    rec.periods
+        .iter()
+        .find(|q| q.step_start == b0 && q.step_end == b1)
 }
 
 /// All whole periods the log covers.

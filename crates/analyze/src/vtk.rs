@@ -31,8 +31,12 @@ impl ContainerShape {
                         p[v] += b * h[v];
                         p
                     };
-                    let (p0, p1, p2, p3) =
-                        (corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0));
+                    let (p0, p1, p2, p3) = (
+                        corner(-1.0, -1.0),
+                        corner(1.0, -1.0),
+                        corner(1.0, 1.0),
+                        corner(-1.0, 1.0),
+                    );
                     triangles.push([p0, p1, p2]);
                     triangles.push([p0, p2, p3]);
                 }
@@ -66,16 +70,30 @@ impl VtkWriter {
     }
 
     /// One frame: its grains and the walls moved to where the frame's container is.
-    pub fn frame(&mut self, f: &ParticleFrame, cavity: &[u32], shape: &ContainerShape) -> Result<()> {
+    pub fn frame(
+        &mut self,
+        f: &ParticleFrame,
+        cavity: &[u32],
+        shape: &ContainerShape,
+    ) -> Result<()> {
         let k = self.entries.len();
-        let (grains, walls) = (format!("particles_{k:06}.vtu"), format!("container_{k:06}.vtu"));
+        let (grains, walls) = (
+            format!("particles_{k:06}.vtu"),
+            format!("container_{k:06}.vtu"),
+        );
         let n = f.positions().len();
         let mut s = String::new();
         header(&mut s, n, n);
         points(&mut s, f.positions().iter().map(|p| p.map(f64::from)));
         cells(&mut s, (0..n).map(|i| vec![i]), 1);
         s.push_str("<PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
-        array(&mut s, "radius", 1, "Float64", (0..n).map(|i| f.radius_of(i) as f64));
+        array(
+            &mut s,
+            "radius",
+            1,
+            "Float64",
+            (0..n).map(|i| f.radius_of(i) as f64),
+        );
         let rows = |v: &[[f32; 3]]| -> Vec<f64> {
             if v.len() == n {
                 v.iter().flat_map(|r| r.map(f64::from)).collect()
@@ -83,9 +101,27 @@ impl VtkWriter {
                 vec![0.0; 3 * n]
             }
         };
-        array(&mut s, "velocity", 3, "Float64", rows(f.velocities()).into_iter());
-        array(&mut s, "angular_velocity", 3, "Float64", rows(f.angular_velocities()).into_iter());
-        array(&mut s, "cavity", 1, "Int32", (0..n).map(|i| cavity.get(i).copied().unwrap_or(0) as f64));
+        array(
+            &mut s,
+            "velocity",
+            3,
+            "Float64",
+            rows(f.velocities()).into_iter(),
+        );
+        array(
+            &mut s,
+            "angular_velocity",
+            3,
+            "Float64",
+            rows(f.angular_velocities()).into_iter(),
+        );
+        array(
+            &mut s,
+            "cavity",
+            1,
+            "Int32",
+            (0..n).map(|i| cavity.get(i).copied().unwrap_or(0) as f64),
+        );
         s.push_str("</PointData>\n");
         footer(&mut s);
         let path = self.dir.join(&grains);
@@ -97,9 +133,15 @@ impl VtkWriter {
         header(&mut s, 3 * t.len(), t.len());
         points(
             &mut s,
-            t.iter().flatten().map(|p| [p[0] + centre[0], p[1] + centre[1], p[2] + centre[2]]),
+            t.iter()
+                .flatten()
+                .map(|p| [p[0] + centre[0], p[1] + centre[1], p[2] + centre[2]]),
         );
-        cells(&mut s, (0..t.len()).map(|i| vec![3 * i, 3 * i + 1, 3 * i + 2]), 5);
+        cells(
+            &mut s,
+            (0..t.len()).map(|i| vec![3 * i, 3 * i + 1, 3 * i + 2]),
+            5,
+        );
         footer(&mut s);
         let path = self.dir.join(&walls);
         std::fs::write(&path, s).map_err(|e| io(&path, e))?;
@@ -111,8 +153,14 @@ impl VtkWriter {
     pub fn finish(self) -> Result<(PathBuf, usize)> {
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, grains, walls) in &self.entries {
-            let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{grains}\"/>");
-            let _ = writeln!(s, "<DataSet timestep=\"{t:e}\" part=\"1\" file=\"{walls}\"/>");
+            let _ = writeln!(
+                s,
+                "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{grains}\"/>"
+            );
+            let _ = writeln!(
+                s,
+                "<DataSet timestep=\"{t:e}\" part=\"1\" file=\"{walls}\"/>"
+            );
         }
         s.push_str("</Collection>\n</VTKFile>\n");
         let path = self.dir.join("run.pvd");
@@ -148,13 +196,25 @@ fn cells(s: &mut String, cells: impl Iterator<Item = Vec<usize>>, kind: u8) {
         offsets.push(n);
     }
     s.push_str("<Cells>\n");
-    array(s, "connectivity", 1, "Int64", connectivity.iter().map(|&v| v as f64));
+    array(
+        s,
+        "connectivity",
+        1,
+        "Int64",
+        connectivity.iter().map(|&v| v as f64),
+    );
     array(s, "offsets", 1, "Int64", offsets.iter().map(|&v| v as f64));
     array(s, "types", 1, "UInt8", offsets.iter().map(|_| kind as f64));
     s.push_str("</Cells>\n");
 }
 
-fn array(s: &mut String, name: &str, components: usize, kind: &str, values: impl Iterator<Item = f64>) {
+fn array(
+    s: &mut String,
+    name: &str,
+    components: usize,
+    kind: &str,
+    values: impl Iterator<Item = f64>,
+) {
     let _ = write!(
         s,
         "<DataArray type=\"{kind}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"ascii\">\n"

@@ -13,8 +13,8 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use foxglove::schemas::{
-    line_primitive, Color, CubePrimitive, FrameTransform, LinePrimitive, Point3, TriangleListPrimitive, Pose, Quaternion,
-    SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+    line_primitive, Color, CubePrimitive, FrameTransform, LinePrimitive, Point3, Pose, Quaternion,
+    SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, TriangleListPrimitive, Vector3,
 };
 use foxglove::Encode as _;
 use prost::Message as _;

@@ -227,9 +227,18 @@ fn a_range_reads_only_the_chunks_it_overlaps() {
         .cloned()
         .collect();
     assert!(!kept.is_empty());
-    assert!(kept.len() >= outside.len(), "{} read, {} outside the lost span", kept.len(), outside.len());
+    assert!(
+        kept.len() >= outside.len(),
+        "{} read, {} outside the lost span",
+        kept.len(),
+        outside.len()
+    );
     for s in &outside {
-        assert!(kept.contains(s), "a sample at t = {} outside the lost span is missing", s.time);
+        assert!(
+            kept.contains(s),
+            "a sample at t = {} outside the lost span is missing",
+            s.time
+        );
     }
     assert!(
         err_text(&damaged, |l| l.wall(..).find_map(|r| r.err())).contains(&format!(

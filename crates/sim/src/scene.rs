@@ -705,16 +705,22 @@ impl Scene {
                 );
             }
         }
-        if self.container.mesh.is_some() && !(self.container.scale.is_finite() && self.container.scale > 0.0) {
+        if self.container.mesh.is_some()
+            && !(self.container.scale.is_finite() && self.container.scale > 0.0)
+        {
             return bad(
                 "container.scale",
-                format!("{} is not a positive number of m per mesh unit (0.001 for mm)", self.container.scale),
+                format!(
+                    "{} is not a positive number of m per mesh unit (0.001 for mm)",
+                    self.container.scale
+                ),
             );
         }
         if self.has_meshes() && !self.container.cavities.is_empty() {
             return bad(
                 "container.mesh",
-                "meshes go in a one-cavity container; give either container.cavities or meshes".into(),
+                "meshes go in a one-cavity container; give either container.cavities or meshes"
+                    .into(),
             );
         }
         positive("drive.frequency", self.drive.frequency)?;

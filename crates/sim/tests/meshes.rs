@@ -383,5 +383,8 @@ fn a_sheet_lying_on_the_box_floor_adds_no_second_contact() {
     let (e_plane, _) = rebound(&plane, start, v);
     let (e_doubled, n) = rebound(&doubled, start, v);
     assert_eq!(n, 1, "one contact for the two coincident walls");
-    assert!((e_doubled - e_plane).abs() < 1e-4 * e_plane, "{e_doubled} against {e_plane}");
+    assert!(
+        (e_doubled - e_plane).abs() < 1e-4 * e_plane,
+        "{e_doubled} against {e_plane}"
+    );
 }

@@ -110,7 +110,11 @@ pub struct Simulation {
 
 /// Each particle's cavity: the one holding it (one cavity: all). A state for several cavities
 /// lists their grains cavity by cavity, as insertion does, so each cavity's are a range.
-fn regions_of(walls: &SceneWalls, positions: &[Vec3], origin: Vec3) -> Result<Vec<u32>, SceneError> {
+fn regions_of(
+    walls: &SceneWalls,
+    positions: &[Vec3],
+    origin: Vec3,
+) -> Result<Vec<u32>, SceneError> {
     if walls.regions() == 1 {
         return Ok(vec![0; positions.len()]);
     }
@@ -153,12 +157,12 @@ fn engine_for<W: Walls>(
         (ContactModel::Viscoelastic, false) => Box::new(
             Engine::<Viscoelastic, Frictionless, W>::new(s, constants, walls, state, region),
         ),
-        (ContactModel::Hertz, true) => Box::new(
-            Engine::<Hertz, TangentialHistory, W>::new(s, constants, walls, state, region),
-        ),
-        (ContactModel::Hertz, false) => Box::new(
-            Engine::<Hertz, Frictionless, W>::new(s, constants, walls, state, region),
-        ),
+        (ContactModel::Hertz, true) => Box::new(Engine::<Hertz, TangentialHistory, W>::new(
+            s, constants, walls, state, region,
+        )),
+        (ContactModel::Hertz, false) => Box::new(Engine::<Hertz, Frictionless, W>::new(
+            s, constants, walls, state, region,
+        )),
     }
 }
 
