@@ -1,9 +1,55 @@
 //! A fixed corpus of damaged logs and scenes (truncated at every chunk boundary and on a grid of
 //! offsets, bytes flipped in headers, lengths, CRCs and compressed data) through the reader, the
-//! analysis and the scene parser: each gives an error or a recovered prefix, never a panic.
+//! analysis and the scene parser: each gives an error or a recovered prefix, never a panic, a
+//! hang, or an allocation larger than reading the intact log needs.
 
 mod common;
 use common::*;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
+
+/// The system allocator, noting the largest single allocation since [`reset_largest`].
+struct Largest;
+
+static LARGEST: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Largest {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        LARGEST.fetch_max(new_size, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Largest = Largest;
+
+/// Reads `path` as [`read_all`] does on a thread of its own; fails the test if it takes longer
+/// than a minute (a hang). Returns the largest single allocation it made.
+fn read_guarded(path: &std::path::Path, case: &str) -> usize {
+    LARGEST.store(0, Ordering::Relaxed);
+    let (done, wait) = std::sync::mpsc::channel();
+    let owned = path.to_path_buf();
+    std::thread::spawn(move || {
+        read_all(&owned);
+        let _ = done.send(());
+    });
+    match wait.recv_timeout(Duration::from_secs(60)) {
+        Ok(()) => LARGEST.load(Ordering::Relaxed),
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+            panic!("{case}: reading did not finish in 60 s")
+        }
+        Err(_) => panic!("{case}: the reader panicked"),
+    }
+}
 
 /// A deterministic stream of offsets (SplitMix64), so the corpus is the same on every run.
 fn offsets(n: usize, len: usize, seed: u64) -> Vec<usize> {
@@ -52,6 +98,18 @@ fn damaged_logs_give_errors_or_prefixes_never_panics() {
         log.to_str().unwrap(),
     ]);
     let bytes = std::fs::read(&log).unwrap();
+    // Damage may make the reader read less, never reserve more: a single allocation may be as
+    // large as reading the intact log makes it, and no larger.
+    let intact = read_guarded(&log, "the intact log");
+    let damaged = temp("damaged.mcap");
+    let check = |case: String| {
+        let largest = read_guarded(&damaged, &case);
+        assert!(
+            largest <= intact,
+            "{case}: one allocation of {largest} bytes, reading the intact log needs at most {intact} (file {} bytes)",
+            bytes.len()
+        );
+    };
     // cut at every record boundary (chunks and the summary's records), a byte either side of
     // its start, after its header, and on a grid
     let records = mcap_records(&bytes);
@@ -73,11 +131,10 @@ fn damaged_logs_give_errors_or_prefixes_never_panics() {
         bytes.len() - 8,
         bytes.len() - 9,
     ]);
-    let damaged = temp("damaged.mcap");
     let mut cases = 0;
     for &cut in &cuts {
         std::fs::write(&damaged, &bytes[..cut.min(bytes.len())]).unwrap();
-        read_all(&damaged);
+        check(format!("cut at byte {cut}"));
         cases += 1;
     }
     // flipped bytes: in the header and the first records, then anywhere (lengths, CRCs, zstd)
@@ -87,8 +144,25 @@ fn damaged_logs_give_errors_or_prefixes_never_panics() {
         let mut b = bytes.clone();
         b[at] ^= [0xff, 0x01, 0x80, 0x7f][k % 4];
         std::fs::write(&damaged, &b).unwrap();
-        read_all(&damaged);
+        check(format!("byte {at} flipped"));
         cases += 1;
+    }
+    // every byte of each chunk's header: the record length, start and end times, the
+    // uncompressed size and CRC, the compression name and the compressed size
+    // (of the first two chunks: the rest have the same layout)
+    for &(at, _, _) in records.iter().filter(|r| r.1 == MCAP_CHUNK).take(2) {
+        let name_len = u32::from_le_bytes(bytes[at + 37..at + 41].try_into().unwrap()) as usize;
+        for i in at + 1..at + 41 + name_len + 8 {
+            for bit in [0x01, 0x08, 0x80] {
+                let mut b = bytes.clone();
+                b[i] ^= bit;
+                std::fs::write(&damaged, &b).unwrap();
+                check(format!(
+                    "chunk header byte {i} (chunk at {at}) xor {bit:#04x}"
+                ));
+                cases += 1;
+            }
+        }
     }
     // a run of garbage over compressed data
     for &at in &offsets(20, bytes.len() - 64, 2) {
@@ -97,10 +171,10 @@ fn damaged_logs_give_errors_or_prefixes_never_panics() {
             *x = (i * 37 + at) as u8;
         }
         std::fs::write(&damaged, &b).unwrap();
-        read_all(&damaged);
+        check(format!("64 bytes of garbage from {at}"));
         cases += 1;
     }
-    assert!(cases > 250, "{cases} cases");
+    assert!(cases > 350, "{cases} cases");
 }
 
 #[test]

@@ -23,6 +23,7 @@
 //! # Ok(()) }
 //! ```
 
+mod bounds;
 pub mod error;
 pub mod info;
 pub mod messages;

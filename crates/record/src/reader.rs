@@ -241,7 +241,7 @@ impl LogReader {
             Err(Torn::Corrupt(reason)) => return Err(reader.corrupt_record(8, reason)),
             Err(Torn::Io(e)) => return Err(reader.io("read", e)),
         };
-        match mcap::parse_record(header.opcode, &header.body) {
+        match crate::bounds::parse_record(header.opcode, &header.body) {
             Ok(Record::Header(h)) => {
                 if h.profile != PROFILE {
                     return Err(Error::NotGdamp {
@@ -417,7 +417,7 @@ impl LogReader {
                     mi.offset
                 ))
             })?;
-            match mcap::parse_record(r.opcode, &r.body) {
+            match crate::bounds::parse_record(r.opcode, &r.body) {
                 Ok(Record::Metadata(m)) => metadata.push((m.name, m.metadata)),
                 _ => {
                     return Err(fail(format!(
@@ -482,7 +482,7 @@ impl LogReader {
                         break;
                     }
                 },
-                op::METADATA => match mcap::parse_record(record.opcode, &record.body) {
+                op::METADATA => match crate::bounds::parse_record(record.opcode, &record.body) {
                     Ok(Record::Metadata(m)) => self.metadata.push((m.name, m.metadata)),
                     _ => {
                         stop = Some(format!("the metadata record at offset {pos} is damaged"));
@@ -571,7 +571,8 @@ impl LogReader {
         record: &RawRecord,
         schemas: &mut BTreeMap<u16, (String, String)>,
     ) -> std::result::Result<(), String> {
-        let r = mcap::parse_record(record.opcode, &record.body).map_err(|e| e.to_string())?;
+        let r =
+            crate::bounds::parse_record(record.opcode, &record.body).map_err(|e| e.to_string())?;
         self.learn_record(r, schemas)
     }
 
@@ -830,7 +831,7 @@ impl LogReader {
 
 /// Decompresses a chunk record's body, checking its sizes and CRC before anything is parsed.
 fn decompress_chunk(record: &RawRecord) -> std::result::Result<Vec<u8>, String> {
-    let (header, data) = match mcap::parse_record(record.opcode, &record.body) {
+    let (header, data) = match crate::bounds::parse_record(record.opcode, &record.body) {
         Ok(Record::Chunk { header, data }) => (header, data),
         Ok(_) => return Err("not a chunk".into()),
         Err(e) => return Err(format!("unreadable chunk header: {e}")),
@@ -851,8 +852,7 @@ fn decompress_chunk(record: &RawRecord) -> std::result::Result<Vec<u8>, String> 
     let size = header.uncompressed_size as usize;
     let buf = match header.compression.as_str() {
         "" => data.into_owned(),
-        "zstd" => zstd::bulk::decompress(&data, size)
-            .map_err(|e| format!("zstd data does not decompress: {e}"))?,
+        "zstd" => zstd_bounded(&data, size)?,
         other => return Err(format!("unsupported compression '{other}'")),
     };
     if buf.len() != size {
@@ -873,6 +873,40 @@ fn decompress_chunk(record: &RawRecord) -> std::result::Result<Vec<u8>, String> 
     Ok(buf)
 }
 
+/// Decompresses zstd data that should give `size` bytes, allocating as output arrives rather
+/// than trusting `size` up front: a flipped byte in the header would otherwise reserve up to
+/// [`MAX_CHUNK_BYTES`] for a chunk of a few kilobytes.
+fn zstd_bounded(data: &[u8], size: usize) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read as _;
+    let fail = |e: std::io::Error| format!("zstd data does not decompress: {e}");
+    // The frame says how much it holds (gdamp's writer and most others write it): a header
+    // that disagrees is damaged, and nothing is reserved for it.
+    match zstd::zstd_safe::get_frame_content_size(data) {
+        Ok(Some(n)) if n != size as u64 => {
+            return Err(format!(
+                "its header says {size} uncompressed bytes, its zstd frame says {n}"
+            ))
+        }
+        Err(_) => return Err("zstd data does not start with a frame header".into()),
+        _ => {}
+    }
+    let mut decoder = zstd::stream::read::Decoder::with_buffer(data).map_err(fail)?;
+    // Start at the compressed size and grow with the output: what is reserved then depends on
+    // what the data holds, never on what a (possibly damaged) header claims.
+    let mut buf = Vec::with_capacity(size.min(data.len()));
+    (&mut decoder)
+        .take(size as u64)
+        .read_to_end(&mut buf)
+        .map_err(fail)?;
+    // One byte more tells a chunk that holds more than its header says.
+    if buf.len() == size && decoder.read(&mut [0u8; 1]).map_err(fail)? > 0 {
+        return Err(format!(
+            "chunk decompresses to more than the {size} bytes its header says"
+        ));
+    }
+    Ok(buf)
+}
+
 /// Calls `f` on each record of a decompressed chunk.
 fn walk_records<'a>(
     mut buf: &'a [u8],
@@ -889,7 +923,7 @@ fn walk_records<'a>(
             return Err(format!("record of {len} bytes overruns the chunk"));
         }
         let (body, next) = rest.split_at(len as usize);
-        let record = mcap::parse_record(opcode, body)
+        let record = crate::bounds::parse_record(opcode, body)
             .map_err(|e| format!("unreadable record {opcode:#04x} in chunk: {e}"))?;
         f(record)?;
         buf = next;
