@@ -95,8 +95,7 @@ pub fn main(args: Args) -> CliResult {
         cavity.extend(std::iter::repeat_n(c.index as u32, c.count));
     }
     let mut writer = VtkWriter::new(&args.vtk)?;
-    let mut seen = 0u64;
-    for frame in log.frames(..) {
+    for (seen, frame) in (0u64..).zip(log.frames(..)) {
         let frame = match frame {
             Ok(f) => f,
             Err(e) => {
@@ -107,7 +106,6 @@ pub fn main(args: Args) -> CliResult {
         if seen.is_multiple_of(args.every) {
             writer.frame(&frame, &cavity, &shape)?;
         }
-        seen += 1;
     }
     let (pvd, frames) = writer.finish()?;
     println!(

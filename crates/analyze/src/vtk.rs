@@ -215,9 +215,9 @@ fn array(
     kind: &str,
     values: impl Iterator<Item = f64>,
 ) {
-    let _ = write!(
+    let _ = writeln!(
         s,
-        "<DataArray type=\"{kind}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"ascii\">\n"
+        "<DataArray type=\"{kind}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"ascii\">"
     );
     let integer = !kind.starts_with("Float");
     for (i, v) in values.enumerate() {
