@@ -99,6 +99,44 @@ pub struct Chart {
     pub legend_top: bool,
 }
 
+/// How a chart's axis names a scene key: the quantity and unit a reader expects, and the
+/// factor from the scene's SI value to the axis's unit (amplitudes in mm, not m).
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyAxis {
+    pub label: String,
+    pub scale: f64,
+}
+
+/// The axis of a scene key; a key without a known quantity is named as it is written.
+pub fn key_axis(key: &str) -> KeyAxis {
+    let (label, scale) = match key {
+        "drive.amplitude" => ("amplitude A [mm]", 1e3),
+        "drive.frequency" => ("drive frequency f [Hz]", 1.0),
+        "drive.mass" => ("container mass M [kg]", 1.0),
+        "drive.damping_ratio" => ("container damping ratio", 1.0),
+        "drive.force" => ("forcing amplitude [N]", 1.0),
+        "drive.forcing_frequency" => ("forcing frequency [Hz]", 1.0),
+        "particles.count" => ("grains N", 1.0),
+        "particles.radius" => ("grain radius R [mm]", 1e3),
+        "particles.density" => ("grain density [kg/m^3]", 1.0),
+        "material.youngs_modulus" => ("Young's modulus E [GPa]", 1e-9),
+        "material.poisson_ratio" => ("Poisson's ratio", 1.0),
+        "material.restitution" => ("coefficient of restitution e", 1.0),
+        "material.friction" => ("friction coefficient mu", 1.0),
+        "contact.reference_velocity" => ("reference velocity [m/s]", 1.0),
+        "contact.skin" => ("neighbour skin [mm]", 1e3),
+        "container.wall_thickness" => ("wall thickness [mm]", 1e3),
+        "container.scale" => ("mesh scale", 1.0),
+        "time.dt" => ("time step dt [s]", 1.0),
+        "time.dt_fraction" => ("time step dt / tau_H", 1.0),
+        _ => return KeyAxis { label: key.to_string(), scale: 1.0 },
+    };
+    KeyAxis {
+        label: label.to_string(),
+        scale,
+    }
+}
+
 const SIZE: (u32, u32) = (900, 560);
 
 fn palette(i: usize) -> RGBColor {
@@ -279,6 +317,17 @@ pub fn write_chart(dir: &Path, name: &str, chart: &Chart) -> Result<Vec<PathBuf>
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn keys_become_quantities_with_units() {
+        let a = super::key_axis("drive.amplitude");
+        assert_eq!(a.label, "amplitude A [mm]");
+        assert_eq!(0.0128 * a.scale, 12.8);
+        assert_eq!(super::key_axis("material.youngs_modulus").scale, 1e-9);
+        // an unknown key is shown as written, unscaled
+        let other = super::key_axis("container.cavities");
+        assert_eq!((other.label.as_str(), other.scale), ("container.cavities", 1.0));
+    }
+
     use super::*;
 
     #[test]
