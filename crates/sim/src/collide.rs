@@ -283,7 +283,10 @@ pub fn collide(scene: &Scene, impact: &Impact, dt: f64) -> Result<CollisionRepor
     let v_star = pair.v_star(velocity);
     let restitution_model = match scene.contact.model {
         ContactModel::Viscoelastic => pade_3_6(v_star),
-        ContactModel::Hertz => scene.material.restitution,
+        ContactModel::Hertz => match target {
+            Target::Particle => scene.material.restitution,
+            Target::Wall => scene.material.wall_restitution(),
+        },
     };
     Ok(CollisionReport {
         model: scene.contact.model.name(),

@@ -59,7 +59,7 @@ impl Contacts {
         let shear_pp = m.youngs_modulus / (4.0 * (2.0 - nu) * (1.0 + nu));
         let v_ref = scene.reference_velocity();
         // the wall is of the particles' material, with infinite mass and radius
-        let pair = |mass: f64, radius: f64| {
+        let pair = |mass: f64, radius: f64, restitution: f64| {
             let rho_h = 4.0 / 3.0 * youngs_pp * radius.sqrt();
             let mut c = PairConstants {
                 mass,
@@ -68,15 +68,15 @@ impl Contacts {
                 shear: shear_pp,
                 rho_h,
                 dissipative_constant: 0.0,
-                damping_ratio: damping_ratio(m.restitution),
+                damping_ratio: damping_ratio(restitution),
                 friction: m.friction,
             };
-            c.dissipative_constant = dissipative_constant(m.restitution, v_ref, &c);
+            c.dissipative_constant = dissipative_constant(restitution, v_ref, &c);
             c
         };
         Contacts {
-            particle: pair(mass / 2.0, r / 2.0),
-            wall: pair(mass, r),
+            particle: pair(mass / 2.0, r / 2.0, m.restitution),
+            wall: pair(mass, r, m.wall_restitution()),
             model: scene.contact.model,
             reference_velocity: v_ref,
         }
@@ -145,5 +145,25 @@ mod tests {
         let mut wall_with_pp_a = c.wall;
         wall_with_pp_a.dissipative_constant = c.particle.dissipative_constant;
         assert!(pade_3_6(wall_with_pp_a.v_star(c.reference_velocity)) > 0.9);
+    }
+
+    #[test]
+    fn a_wall_restitution_of_its_own_changes_only_the_wall_contacts() {
+        let plain = Contacts::of(&Scene::default());
+        let s = Scene::seed_with(&["material.wall_restitution=0.8".into()]).unwrap();
+        let c = Contacts::of(&s);
+        assert_eq!(
+            c.particle.dissipative_constant,
+            plain.particle.dissipative_constant
+        );
+        assert!((pade_3_6(c.wall.v_star(c.reference_velocity)) - 0.8).abs() < 1e-9);
+        assert!((c.wall.damping_ratio - damping_ratio(0.8)).abs() < 1e-15);
+        assert!(Scene::seed_with(&["material.wall_restitution=1.2".into()])
+            .unwrap_err()
+            .to_string()
+            .contains("material.wall_restitution"));
+        // absent, it is not written: a scene without it reads and prints as before
+        assert!(!Scene::default().to_toml().contains("wall_restitution"));
+        assert_eq!(Scene::from_toml(&s.to_toml()).unwrap(), s);
     }
 }

@@ -205,6 +205,18 @@ pub struct Material {
     pub poisson_ratio: f64,
     pub restitution: f64,
     pub friction: f64,
+    /// Restitution of grain-wall contacts when it differs from grain pairs' (absent:
+    /// `restitution`): LIGGGHTS's `hertz/stiffness` damps a wall contact with the grain's mass,
+    /// a pair with half of it, so one gamman gives two restitutions (`gdamp import`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall_restitution: Option<f64>,
+}
+
+impl Material {
+    /// Restitution of grain-wall contacts.
+    pub fn wall_restitution(&self) -> f64 {
+        self.wall_restitution.unwrap_or(self.restitution)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -342,6 +354,7 @@ impl Default for Material {
             poisson_ratio: 0.3,
             restitution: 0.9,
             friction: 0.1,
+            wall_restitution: None,
         }
     }
 }
@@ -408,6 +421,7 @@ const OPTIONAL_KEYS: &[&str] = &[
     "drive.forcing_frequency",
     "drive.kind",
     "drive.mass",
+    "material.wall_restitution",
     "time.dt",
     "time.dt_fraction",
 ];
@@ -753,15 +767,21 @@ impl Scene {
                 format!("{nu} is outside (-1, 0.5)"),
             );
         }
-        let e = self.material.restitution;
-        if !(e > 0.0 && e <= 1.0) {
-            return bad("material.restitution", format!("{e} is outside (0, 1]"));
-        }
-        if self.contact.model == ContactModel::Viscoelastic && e < 0.05 {
-            return bad(
-                "material.restitution",
-                format!("{e} is below 0.05, where the viscoelastic inversion is not defined; use contact.model = \"hertz\""),
-            );
+        let restitutions = [
+            ("material.restitution", Some(self.material.restitution)),
+            ("material.wall_restitution", self.material.wall_restitution),
+        ];
+        for (key, e) in restitutions {
+            let Some(e) = e else { continue };
+            if !(e > 0.0 && e <= 1.0) {
+                return bad(key, format!("{e} is outside (0, 1]"));
+            }
+            if self.contact.model == ContactModel::Viscoelastic && e < 0.05 {
+                return bad(
+                    key,
+                    format!("{e} is below 0.05, where the viscoelastic inversion is not defined; use contact.model = \"hertz\""),
+                );
+            }
         }
         let mu = self.material.friction;
         if !(mu.is_finite() && mu >= 0.0) {
