@@ -45,6 +45,8 @@ enum Command {
     Mesh(cmd::mesh::Args),
     /// Write a log's frames for other tools: VTK files and a .pvd time index for ParaView.
     Export(cmd::export::Args),
+    /// Translate a LIGGGHTS input script into a gdamp scene, listing by line what does not map.
+    Import(cmd::import::Args),
 }
 
 /// A reader that stops early (`gdamp scene | head`) closes stdout; `println!` then fails. That
@@ -81,6 +83,7 @@ fn main() {
         Command::Converge(a) => cmd::converge::main(a),
         Command::Mesh(a) => cmd::mesh::main(a),
         Command::Export(a) => cmd::export::main(a),
+        Command::Import(a) => cmd::import::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod collide;
 pub mod converge;
 pub mod export;
+pub mod import;
 pub mod info;
 pub mod mesh;
 pub mod predict;

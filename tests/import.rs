@@ -1,0 +1,390 @@
+//! `gdamp import`: LIGGGHTS scripts (the thesis's appendix A as printed, bench/liggghts/seed.in)
+//! become scenes that load, run, and give LIGGGHTS's eta; bad scripts fail by line, no panic.
+
+mod common;
+
+use common::{fails_cleanly, ok, ok_output, root, temp};
+
+fn script(rel: &str) -> String {
+    root().join(rel).display().to_string()
+}
+
+/// Imports to a file; returns the scene text and the notes as (line, kind) with their text.
+fn import(
+    rel: &str,
+    extra: &[&str],
+    name: &str,
+) -> (
+    std::path::PathBuf,
+    toml::Table,
+    Vec<(usize, String, String)>,
+) {
+    let out = temp(name);
+    let s = script(rel);
+    let mut args = vec!["import", s.as_str(), "-o", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    ok_output(&args);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let notes = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("# line "))
+        .map(|l| {
+            let (line, rest) = l.split_once(' ').unwrap();
+            let kind = rest[1..rest.find(']').unwrap()].to_string();
+            (line.parse().unwrap(), kind, rest.to_string())
+        })
+        .collect();
+    (out, toml::from_str(&text).unwrap(), notes)
+}
+
+fn get(t: &toml::Table, key: &str) -> toml::Value {
+    let mut v = toml::Value::Table(t.clone());
+    for part in key.split('.') {
+        v = v.get(part).unwrap_or_else(|| panic!("no {key}")).clone();
+    }
+    v
+}
+
+fn num(t: &toml::Table, key: &str) -> f64 {
+    let v = get(t, key);
+    v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap()
+}
+
+fn has(notes: &[(usize, String, String)], line: usize, kind: &str, text: &str) -> bool {
+    notes
+        .iter()
+        .any(|(l, k, t)| *l == line && k == kind && t.contains(text))
+}
+
+#[test]
+fn appendix_a_as_printed_imports_with_its_flaws_named_by_line() {
+    let (out, t, notes) = import("fixtures/liggghts/appendix-a.in", &[], "appendix-a.toml");
+    // what maps
+    assert_eq!(num(&t, "particles.count"), 507.0);
+    assert_eq!(num(&t, "particles.radius"), 0.002);
+    assert_eq!(num(&t, "particles.density"), 7800.0);
+    assert_eq!(
+        get(&t, "container.size")
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect::<Vec<_>>(),
+        [0.05; 3]
+    );
+    assert!(
+        get(&t, "container").get("mesh").is_none(),
+        "the table-3.1 box is written as gdamp's box"
+    );
+    assert_eq!(get(&t, "drive.axis").as_str(), Some("x"));
+    assert_eq!(num(&t, "drive.amplitude"), 0.013);
+    assert_eq!(num(&t, "drive.frequency"), 5.0);
+    assert_eq!(get(&t, "contact.model").as_str(), Some("viscoelastic"));
+    // kn, kt are Hertz's for E = 230 GPa, nu = 0.3 (neither the script's 20.3 GPa nor table 3.1's 203)
+    assert!((num(&t, "material.youngs_modulus") / 230e9 - 1.0).abs() < 1e-9);
+    assert!((num(&t, "material.poisson_ratio") - 0.3).abs() < 1e-9);
+    // gamman: e = 0.9 for two grains at 2 A w, 0.8345 for a grain on a wall (m* = m)
+    assert!((num(&t, "material.restitution") - 0.9).abs() < 1e-3);
+    assert!((num(&t, "material.wall_restitution") - 0.8345).abs() < 1e-3);
+    assert!(
+        (num(&t, "contact.reference_velocity") - 2.0 * 0.013 * 10.0 * std::f64::consts::PI).abs()
+            < 1e-9
+    );
+    assert_eq!(num(&t, "material.friction"), 0.1);
+    assert_eq!(num(&t, "time.dt"), 1e-7);
+    assert_eq!(
+        num(&t, "time.periods"),
+        15.0,
+        "run 20000000 + upto 30000000 + run 1 at 1e-7 s"
+    );
+    assert_eq!(num(&t, "seed"), 100000.0);
+    // what does not, and what is doubted, by line
+    for (line, kind, text) in [
+        (3, "unmapped", "boundary m m m"),
+        (10, "unmapped", "neighbor"),
+        (13, "doubt", "younghModulus"),
+        (15, "doubt", "not read by hertz/stiffness"),
+        (17, "doubt", "E = 2.3000e11 Pa"),
+        (19, "changed", "wall_restitution"),
+        (25, "changed", "is the box 50 x 50 x 50 mm"),
+        (28, "changed", "insertion region"),
+        (31, "repaired", "prime"),
+        (32, "repaired", "end of line 31"),
+        (33, "repaired", "prime"),
+        (35, "repaired", "prime"),
+        (41, "repaired", "end of line 40"),
+        (56, "repaired", "comment"),
+        (59, "unmapped", "fix Dissipation"),
+        (61, "repaired", "comment"),
+        (62, "unmapped", "gdamp export"),
+        (63, "unmapped", "gdamp export"),
+        (65, "unmapped", "--resume"),
+    ] {
+        assert!(
+            has(&notes, line, kind, text),
+            "no [{kind}] note on line {line} with '{text}': {notes:#?}"
+        );
+    }
+    // mapped lines carry no note
+    for line in [6, 14, 16, 22, 23, 24, 37, 39, 43, 49, 64] {
+        assert!(
+            !notes.iter().any(|n| n.0 == line),
+            "line {line}: {notes:#?}"
+        );
+    }
+    // the scene is gdamp's: `gdamp scene` reads it back as written
+    let resolved = ok(&["scene", out.to_str().unwrap()]);
+    assert!(resolved.contains("wall_restitution"), "{resolved}");
+}
+
+#[test]
+fn a_box_mesh_can_stay_a_mesh() {
+    let (out, t, notes) = import(
+        "fixtures/liggghts/appendix-a.in",
+        &["--keep-mesh"],
+        "appendix-a-mesh.toml",
+    );
+    let mesh = get(&t, "container.mesh");
+    let mesh = out.parent().unwrap().join(mesh.as_str().unwrap());
+    assert!(
+        mesh.ends_with("box.stl") || mesh.ends_with("Rectangle.stl"),
+        "{mesh:?}"
+    );
+    assert!(mesh.exists(), "{mesh:?}");
+    assert_eq!(num(&t, "container.scale"), 0.001);
+    assert!(!has(&notes, 25, "changed", "is the box"));
+    ok(&["scene", out.to_str().unwrap()]);
+}
+
+#[test]
+fn seed_in_takes_var_values_as_liggghts_minus_var() {
+    let vars = [
+        "--var",
+        "dt=2e-6",
+        "--var",
+        "nsteps=2400000",
+        "--var",
+        "diss=1",
+    ];
+    let (_, t, notes) = import("bench/liggghts/seed.in", &vars, "seed.toml");
+    assert_eq!(get(&t, "contact.model").as_str(), Some("hertz"));
+    assert_eq!(num(&t, "material.youngs_modulus"), 203e9);
+    assert_eq!(num(&t, "material.restitution"), 0.9);
+    assert!(get(&t, "material").get("wall_restitution").is_none());
+    assert_eq!(num(&t, "drive.amplitude"), 0.0128);
+    assert_eq!(
+        num(&t, "drive.frequency"),
+        5.0,
+        "period ${{T}} = 1.0/v_freq"
+    );
+    assert_eq!(num(&t, "time.dt"), 2e-6);
+    assert_eq!(
+        num(&t, "time.periods"),
+        25.0,
+        "1 period at dttr, 2.4 M steps at dt"
+    );
+    assert_eq!(num(&t, "seed"), 100003.0);
+    // `if "${diss} == 1"` ran its fix
+    assert!(has(&notes, 107, "unmapped", "fix diss"), "{notes:#?}");
+    assert!(
+        notes.iter().all(|n| n.1 != "doubt" && n.1 != "repaired"),
+        "{notes:#?}"
+    );
+    // the script's defaults: 1 period at 2e-6 s, then 100 000 steps at 1e-7 s
+    let (_, t, notes) = import("bench/liggghts/seed.in", &[], "seed-defaults.toml");
+    assert_eq!(num(&t, "time.dt"), 2e-6);
+    assert_eq!(num(&t, "time.periods"), 2.0);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.1 == "changed" && n.2.contains("the time step changes")),
+        "{notes:#?}"
+    );
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.1 == "changed" && n.2.contains("1.05")),
+        "{notes:#?}"
+    );
+    assert!(!notes.iter().any(|n| n.2.contains("fix diss")));
+}
+
+/// eta per period (period, eta) of a LIGGGHTS table written by bench/liggghts/efficiency.py.
+fn liggghts_eta(rel: &str) -> Vec<(usize, f64)> {
+    std::fs::read_to_string(root().join(rel))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("eta_mean"))
+        .map(|l| {
+            let c: Vec<&str> = l.split_whitespace().collect();
+            (c[0].parse().unwrap(), c[3].parse().unwrap())
+        })
+        .collect()
+}
+
+fn mean_sd(x: &[f64]) -> (f64, f64) {
+    let m = x.iter().sum::<f64>() / x.len() as f64;
+    let v = x.iter().map(|e| (e - m).powi(2)).sum::<f64>() / (x.len() - 1) as f64;
+    (m, v.sqrt())
+}
+
+/// Runs the imported scene and checks its eta over periods 1.. against LIGGGHTS's: the means
+/// agree within three standard errors of their difference (each side's own period noise).
+fn runs_like_liggghts(scene: &std::path::Path, set: &[&str], periods: usize, reference: &str) {
+    let log = temp(&format!(
+        "{}.mcap",
+        scene.file_stem().unwrap().to_string_lossy()
+    ));
+    let p = periods.to_string();
+    let mut args = vec![
+        "run",
+        scene.to_str().unwrap(),
+        "--periods",
+        &p,
+        "-o",
+        log.to_str().unwrap(),
+    ];
+    let quiet = [
+        "--set",
+        "output.frames_per_period=2",
+        "--set",
+        "output.energy_per_period=10",
+        "--set",
+        "output.wall_per_period=200",
+    ];
+    args.extend_from_slice(&quiet);
+    args.extend_from_slice(set);
+    let stdout = ok(&args);
+    let ours: Vec<f64> = stdout
+        .lines()
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split_whitespace().collect();
+            let k: usize = c.first()?.parse().ok()?;
+            (c.len() == 5 && k >= 1).then(|| c[4].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(ours.len(), periods - 1, "{stdout}");
+    let theirs: Vec<f64> = liggghts_eta(reference)
+        .into_iter()
+        .filter(|p| p.0 >= 1)
+        .map(|p| p.1)
+        .collect();
+    let ((m1, s1), (m2, s2)) = (mean_sd(&ours), mean_sd(&theirs));
+    let se = (s1 * s1 / ours.len() as f64 + s2 * s2 / theirs.len() as f64).sqrt();
+    assert!(
+        (m1 - m2).abs() < 3.0 * se,
+        "gdamp eta {m1:.4} (sd {s1:.4}, {} periods) against LIGGGHTS {m2:.4} (sd {s2:.4}, {} periods): {:.4} apart, 3 se = {:.4}",
+        ours.len(),
+        theirs.len(),
+        (m1 - m2).abs(),
+        3.0 * se
+    );
+    // both sides' period noise is what docs/import.md says
+    assert!(
+        s1 > 0.003 && s1 < 0.03 && s2 > 0.003 && s2 < 0.03,
+        "{s1} {s2}"
+    );
+}
+
+#[test]
+fn appendix_a_gives_liggghts_eta() {
+    let (out, _, _) = import(
+        "fixtures/liggghts/appendix-a.in",
+        &[],
+        "appendix-a-run.toml",
+    );
+    // LIGGGHTS was run at 1e-6 s (appendix-a.eta.txt); so is this
+    runs_like_liggghts(
+        &out,
+        &["--set", "time.dt=1e-6"],
+        9,
+        "fixtures/liggghts/appendix-a.eta.txt",
+    );
+}
+
+#[test]
+fn seed_in_gives_liggghts_eta() {
+    let vars = [
+        "--var",
+        "dt=2e-6",
+        "--var",
+        "nsteps=2400000",
+        "--var",
+        "diss=1",
+    ];
+    let (out, _, _) = import("bench/liggghts/seed.in", &vars, "seed-run.toml");
+    runs_like_liggghts(
+        &out,
+        &[],
+        9,
+        "bench/liggghts/results/eta_dt2e-6_skin0.005.txt",
+    );
+}
+
+#[test]
+fn bad_scripts_fail_with_the_line() {
+    let dir = temp("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let appendix = std::fs::read_to_string(root().join("fixtures/liggghts/appendix-a.in")).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    // an unknown variable
+    let p = write(
+        "unknown-var.in",
+        &appendix.replace("timestep 1e-7", "timestep ${dt}"),
+    );
+    let err = fails_cleanly(&["import", &p]);
+    assert!(
+        err.contains("unknown-var.in:24:")
+            && err.contains("unknown variable 'dt'")
+            && err.contains("--var dt="),
+        "{err}"
+    );
+    // the STL is not there (the appendix's directory holds none)
+    let p = write("appendix-a.in", &appendix);
+    let err = fails_cleanly(&["import", &p]);
+    assert!(
+        err.contains("appendix-a.in:25:") && err.contains("Rectangle.stl"),
+        "{err}"
+    );
+    // malformed commands
+    let base = std::fs::read_to_string(root().join("bench/liggghts/seed.in")).unwrap();
+    let cases = [
+        (
+            "density constant 7800",
+            "density constant steel",
+            "density constant needs a number, got 'steel'",
+        ),
+        (
+            "timestep        ${dttr}",
+            "timestep",
+            "timestep takes one value",
+        ),
+        ("run ${ntr}", "run lots", "whole number of steps"),
+        (
+            "create_box      1 domain",
+            "create_box      1 domain\n\nbogus 1 2",
+            "unknown command 'bogus'",
+        ),
+        (
+            "variable A     equal 0.0128",
+            "variable A     equal 0.0128*(2",
+            "not closed",
+        ),
+    ];
+    for (i, (from, to, message)) in cases.iter().enumerate() {
+        assert!(base.contains(from), "{from}");
+        let p = write(&format!("bad{i}.in"), &base.replace(from, to));
+        std::fs::copy(root().join("bench/liggghts/box.stl"), dir.join("box.stl")).unwrap();
+        let err = fails_cleanly(&["import", &p]);
+        assert!(
+            err.contains(&format!("bad{i}.in:")) && err.contains(message),
+            "{to}: {err}"
+        );
+    }
+    let err = fails_cleanly(&["import", &script("bench/liggghts/seed.in"), "--var", "dt"]);
+    assert!(err.contains("NAME=VALUE"), "{err}");
+}
