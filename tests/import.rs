@@ -102,7 +102,8 @@ fn appendix_a_as_printed_imports_with_its_flaws_named_by_line() {
     for (line, kind, text) in [
         (3, "unmapped", "boundary m m m"),
         (10, "unmapped", "neighbor"),
-        (13, "doubt", "younghModulus"),
+        (13, "doubt", "younghModulus (2.0300e10)"),
+        (13, "doubt", "not a modulus of steel"),
         (15, "doubt", "not read by hertz/stiffness"),
         (17, "doubt", "E = 2.3000e11 Pa"),
         (19, "changed", "wall_restitution"),
@@ -115,6 +116,7 @@ fn appendix_a_as_printed_imports_with_its_flaws_named_by_line() {
         (41, "repaired", "end of line 40"),
         (56, "repaired", "comment"),
         (59, "unmapped", "fix Dissipation"),
+        (59, "doubt", "${dissipation}"),
         (61, "repaired", "comment"),
         (62, "unmapped", "gdamp export"),
         (63, "unmapped", "gdamp export"),

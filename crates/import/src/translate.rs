@@ -86,6 +86,7 @@ struct Mesh {
 
 #[derive(Clone, Debug)]
 struct Wiggle {
+    id: String,
     line: usize,
     command: String,
     mesh: String,
@@ -107,6 +108,7 @@ struct Gran {
 
 #[derive(Clone, Debug)]
 struct Walls {
+    id: String,
     gran: Gran,
     meshes: Vec<String>,
     /// Primitive planes: (axis, position).
@@ -441,17 +443,15 @@ impl State {
             "fix" => return self.fix(args, options),
             "unfix" => {
                 let id = args.first().ok_or("unfix needs a fix ID")?;
-                let mut removed = self.meshes.remove(id).is_some();
-                removed |= self.templates.remove(id).is_some();
-                self.wiggles.retain(|m| {
-                    let keep = m.command.split_whitespace().nth(1) != Some(id.as_str());
-                    removed |= !keep;
-                    keep
-                });
-                if !removed {
+                let taken = self.meshes.contains_key(id)
+                    || self.templates.contains_key(id)
+                    || self.wiggles.iter().any(|m| m.id == *id)
+                    || self.walls.iter().any(|w| w.id == *id);
+                if taken {
+                    self.note(NoteKind::Changed, "the scene keeps this fix for the whole run: gdamp's container, grains and drive do not change mid-run");
+                } else {
                     return unmapped(self, "removes a fix the scene did not take");
                 }
-                self.note(NoteKind::Changed, "the fix is dropped from the scene; gdamp cannot remove a part mid-run");
             }
             "thermo" | "thermo_style" | "thermo_modify" | "compute_modify" | "print" => {
                 return unmapped(self, "gdamp prints eta per period and records its own log (gdamp analyze reads it)")
@@ -542,13 +542,7 @@ impl State {
     }
 
     fn if_command(&mut self, a: &[String], options: &Options) -> Result<bool, String> {
-        let cond = a.first().ok_or("if needs a condition")?;
-        let cond = {
-            let me: &State = self;
-            let mut value = |n: &str| me.value_text(n);
-            let mut formula = |f: &str| expr::evaluate(f, me).map(|x| x.to_string());
-            script::substitute(cond, &mut value, &mut formula)?
-        };
+        let cond = a.first().ok_or("if needs a condition")?.clone();
         let mut branches: Vec<(Option<String>, Vec<String>)> = Vec::new();
         let mut i = 1;
         if a.get(i).map(String::as_str) != Some("then") {
@@ -580,7 +574,14 @@ impl State {
         for (cond, commands) in branches {
             let taken = match cond {
                 None => true,
-                Some(c) => expr::evaluate(&c, &*self).map_err(|e| format!("if: {e}"))? != 0.0,
+                Some(c) => {
+                    // quoted, so substituted here, as LIGGGHTS's `if` does
+                    let me: &State = self;
+                    let mut value = |n: &str| me.value_text(n);
+                    let mut formula = |f: &str| expr::evaluate(f, me).map(|x| x.to_string());
+                    let c = script::substitute(&c, &mut value, &mut formula)?;
+                    expr::evaluate(&c, me).map_err(|e| format!("if: {e}"))? != 0.0
+                }
             };
             if taken {
                 for c in commands {
@@ -853,6 +854,7 @@ impl State {
                     return Err(format!("wiggle period {period} must be positive"));
                 }
                 self.wiggles.push(Wiggle {
+                    id: id.clone(),
                     line: self.line,
                     command: self.command.clone(),
                     mesh,
@@ -864,6 +866,7 @@ impl State {
             "wall/gran" => {
                 let gran = self.gran(rest)?;
                 let mut walls = Walls {
+                    id: id.clone(),
                     gran,
                     meshes: Vec::new(),
                     planes: Vec::new(),
@@ -926,6 +929,9 @@ impl State {
             "nve/sphere" => {}
             "print" | "ave/time" | "ave/atom" | "ave/spatial" | "ave/histo" | "ave/correlate"
             | "ave/euler" => {
+                if style == "print" {
+                    self.one_letter_variables(rest);
+                }
                 self.note(NoteKind::Unmapped, "gdamp records the wall power and work, and prints eta per period (gdamp analyze LOG for more)");
             }
             "check/timestep/gran" => {
@@ -936,6 +942,23 @@ impl State {
             }
         }
         Ok(true)
+    }
+
+    /// `"$name"` in text that LIGGGHTS substitutes later (fix print) reads the one-letter
+    /// variable `$n` followed by "ame": the thesis's `"$dissipation"`.
+    fn one_letter_variables(&mut self, words: &[String]) {
+        for w in words {
+            let b = w.as_bytes();
+            for (i, _) in w.match_indices('$') {
+                let name: String = w[i + 1..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                if name.len() > 1 && b.get(i + 1) != Some(&b'{') {
+                    self.note(NoteKind::Doubt, format!("\"${name}\" is the one-letter variable ${} followed by \"{}\": LIGGGHTS needs ${{{name}}} for the variable {name}", &name[..1], &name[1..]));
+                }
+            }
+        }
     }
 
     fn check_seed(&mut self, seed: &str) -> Result<(), String> {
@@ -1395,7 +1418,7 @@ impl State {
         for (name, p) in unknown {
             let near = KNOWN.iter().find(|k| edit_distance(k, &name) <= 2);
             let text = match near {
-                Some(k) => format!("no contact law reads a property named {name}: a misspelt {k}? LIGGGHTS defines it and never uses it (the import does not take it as {k} either)"),
+                Some(k) => format!("no contact law reads a property named {name} ({}): a misspelt {k}? LIGGGHTS defines it and never uses it (the import does not take it as {k} either)", p.values.iter().map(|v| g(*v)).collect::<Vec<_>>().join(" ")),
                 None => format!("no contact law gdamp maps reads {name}"),
             };
             self.note_at(
@@ -1491,10 +1514,19 @@ impl State {
         scene.material.youngs_modulus = e;
         scene.material.poisson_ratio = nu;
         let density = scene.particles.density;
+        // the modulus the script gives, under its name or a misspelt one (appendix A's younghModulus)
         let given_e = self
             .properties
-            .get("youngsModulus")
-            .map(|p| (p.line, p.values.first().copied()));
+            .iter()
+            .filter(|(k, _)| edit_distance(k, "youngsModulus") <= 2)
+            .min_by_key(|(k, _)| edit_distance(k, "youngsModulus"))
+            .map(|(k, p)| {
+                (
+                    p.line,
+                    p.values.first().copied(),
+                    format!("property/global {k}"),
+                )
+            });
         let given_nu = self
             .properties
             .get("poissonsRatio")
@@ -1504,16 +1536,16 @@ impl State {
             g(e)
         );
         let versus = match given_e {
-            Some((_, Some(ge))) => format!(
-                "{what}; youngsModulus says {} Pa, which hertz/stiffness does not read",
+            Some((_, Some(ge), _)) => format!(
+                "{what}; the script's modulus says {} Pa, which hertz/stiffness does not read",
                 g(ge)
             ),
             _ => what,
         };
         self.note_at(kn_line, "property/global kn, kt", NoteKind::Doubt, versus);
-        if let Some((line, Some(ge))) = given_e {
-            self.note_at(line, "property/global youngsModulus", NoteKind::Doubt, format!("not read by hertz/stiffness (kn, kt set the stiffness); {} Pa is {:.3} times the {} Pa that kn and kt stand for", g(ge), ge / e, g(e)));
-            self.modulus_doubt(line, "property/global youngsModulus", ge, density);
+        if let Some((line, Some(ge), label)) = given_e {
+            self.note_at(line, &label, NoteKind::Doubt, format!("not read by hertz/stiffness (kn, kt set the stiffness); {} Pa is {:.3} times the {} Pa that kn and kt stand for", g(ge), ge / e, g(e)));
+            self.modulus_doubt(line, &label, ge, density);
         }
         self.modulus_doubt(kn_line, "property/global kn, kt", e, density);
         if let Some(gnu) = given_nu {
