@@ -376,6 +376,21 @@ fn bad_scripts_fail_with_the_line() {
             "variable A     equal 0.0128*(2",
             "not closed",
         ),
+        (
+            "atom_type 1 density",
+            "atom_type 0 density",
+            "type number >= 1",
+        ),
+        (
+            "n_meshes 1 meshes cad",
+            "n_meshes 0 meshes cad",
+            "names no mesh",
+        ),
+        (
+            "gran model hertz tangential history limitForce",
+            "gran model hooke tangential history limitForce",
+            "model hooke",
+        ),
     ];
     for (i, (from, to, message)) in cases.iter().enumerate() {
         assert!(base.contains(from), "{from}");

@@ -16,6 +16,7 @@ pub fn evaluate(text: &str, ctx: &dyn Context) -> Result<f64, String> {
     let mut p = Parser {
         tokens: &tokens,
         at: 0,
+        depth: 0,
         ctx,
     };
     let v = p.or()?;
@@ -114,6 +115,8 @@ fn tokenize(text: &str) -> Result<Vec<Token>, String> {
 struct Parser<'a> {
     tokens: &'a [Token],
     at: usize,
+    /// Open parentheses: bounded, so a formula cannot overflow the stack.
+    depth: usize,
     ctx: &'a dyn Context,
 }
 
@@ -191,17 +194,17 @@ impl Parser<'_> {
         self.binary(&["^"], Self::unary, |_, a, b| a.powf(b))
     }
     fn unary(&mut self) -> Result<f64, String> {
-        match self.peek_op(&["-", "!"]) {
-            Some("-") => {
-                self.at += 1;
-                Ok(-self.unary()?)
-            }
-            Some(_) => {
-                self.at += 1;
-                Ok(truth(self.unary()? == 0.0))
-            }
-            None => self.atom(),
+        // a loop, not recursion: a long run of signs cannot overflow the stack
+        let mut ops = Vec::new();
+        while let Some(op) = self.peek_op(&["-", "!"]) {
+            self.at += 1;
+            ops.push(op);
         }
+        let mut v = self.atom()?;
+        for op in ops.iter().rev() {
+            v = if *op == "-" { -v } else { truth(v == 0.0) };
+        }
+        Ok(v)
     }
     fn atom(&mut self) -> Result<f64, String> {
         let token = self
@@ -213,7 +216,12 @@ impl Parser<'_> {
         match token {
             Token::Number(x) => Ok(x),
             Token::Open => {
+                self.depth += 1;
+                if self.depth > 200 {
+                    return Err("a formula nests parentheses more than 200 deep".into());
+                }
                 let v = self.or()?;
+                self.depth -= 1;
                 self.expect_close()?;
                 Ok(v)
             }
@@ -354,5 +362,8 @@ mod tests {
         assert!(evaluate("v_nope", &Vars).unwrap_err().contains("nope"));
         assert!(evaluate("(1+2", &Vars).is_err());
         assert!(evaluate("1 2", &Vars).is_err());
+        let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert!(evaluate(&deep, &Vars).unwrap_err().contains("deep"));
+        assert!(evaluate(&"-".repeat(100_000), &Vars).is_err());
     }
 }

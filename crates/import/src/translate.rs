@@ -677,7 +677,11 @@ impl State {
                 let atom_type = after(rest, "atom_type", 1)?
                     .map(|v| {
                         v[0].parse::<usize>()
-                            .map_err(|_| format!("atom_type needs a whole number, got '{}'", v[0]))
+                            .ok()
+                            .filter(|t| *t >= 1)
+                            .ok_or_else(|| {
+                                format!("atom_type needs a type number >= 1, got '{}'", v[0])
+                            })
                     })
                     .transpose()?
                     .unwrap_or(1);
@@ -792,7 +796,9 @@ impl State {
                 let atom_type = after(rest, "type", 1)?
                     .map(|v| {
                         v[0].parse::<usize>()
-                            .map_err(|_| format!("type needs a whole number, got '{}'", v[0]))
+                            .ok()
+                            .filter(|t| *t >= 1)
+                            .ok_or_else(|| format!("type needs a type number >= 1, got '{}'", v[0]))
                     })
                     .transpose()?
                     .ok_or("mesh/surface needs `type T` (the wall's atom type)")?;
@@ -890,7 +896,9 @@ impl State {
                         walls.meshes.push(m.clone());
                     }
                 } else if rest.iter().any(|x| x == "primitive") {
-                    walls.primitive_type = after(rest, "type", 1)?.and_then(|v| v[0].parse().ok());
+                    walls.primitive_type = after(rest, "type", 1)?
+                        .and_then(|v| v[0].parse().ok())
+                        .filter(|t| *t >= 1);
                     for (axis, key) in ["xplane", "yplane", "zplane"].iter().enumerate() {
                         for (i, _) in rest.iter().enumerate().filter(|(_, x)| x == key) {
                             let v = rest.get(i + 1).ok_or(format!("{key} needs a position"))?;
@@ -1343,7 +1351,14 @@ impl State {
                     let n = *p.values.first().ok_or((
                         Some(p.line),
                         format!("{name}: peratomtypepair needs the number of types"),
-                    ))? as usize;
+                    ))?;
+                    if !((1.0..=1000.0).contains(&n) && n.fract() == 0.0) {
+                        return Self::fail(
+                            p.line,
+                            format!("{name}: peratomtypepair {n} is not a number of atom types"),
+                        );
+                    }
+                    let n = n as usize;
                     if p.values.len() != 1 + n * n {
                         return Self::fail(
                             p.line,
@@ -1705,7 +1720,10 @@ impl State {
             return Ok(());
         }
         let [cavity, obstacles @ ..] = mesh_ids.as_slice() else {
-            unreachable!("walls without planes name meshes")
+            return Err((
+                Some(walls[0].gran.line),
+                "wall/gran names no mesh (n_meshes 0?): gdamp needs the container's walls".into(),
+            ));
         };
         if !obstacles.is_empty() {
             self.note_at(
