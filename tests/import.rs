@@ -386,6 +386,17 @@ fn bad_scripts_fail_with_the_line() {
             "n_meshes 0 meshes cad",
             "names no mesh",
         ),
+        // the scene parser's complaint, at the line behind the key
+        (
+            "coefficientRestitution peratomtypepair 1 0.9",
+            "coefficientRestitution peratomtypepair 1 1.9",
+            ".in:60: the imported scene does not run in gdamp: scene value material.restitution",
+        ),
+        (
+            "radius constant 0.002",
+            "radius constant 0.02",
+            ".in:80: the imported scene does not run in gdamp: cannot insert the particles",
+        ),
         (
             "gran model hertz tangential history limitForce",
             "gran model hooke tangential history limitForce",

@@ -148,6 +148,8 @@ struct State {
     walls: Vec<Walls>,
     gravity: Option<(usize, [f64; 3])>,
     units_seen: bool,
+    /// Scene key prefix -> the script line that set it, for errors of the scene parser.
+    origins: Vec<(&'static str, usize)>,
     hard_particles: bool,
 }
 
@@ -1101,28 +1103,31 @@ pub fn translate(
     }
     text.push('\n');
     text.push_str(&scene.to_toml());
-    // the one parser decides whether this is a scene
-    let scene_dir = options.scene_dir.clone().unwrap_or_default();
-    let mut checked = Scene::from_toml(&text).map_err(|e| {
+    // the one parser decides whether this is a scene; its complaint goes to the line behind the key
+    let blame = |e: gdamp_sim::SceneError| {
+        let key = match &e {
+            gdamp_sim::SceneError::Invalid { key, .. }
+            | gdamp_sim::SceneError::UnknownKey { key, .. } => key.clone(),
+            gdamp_sim::SceneError::Insertion(_) => "particles.count".into(),
+            _ => String::new(),
+        };
+        let line = s
+            .origins
+            .iter()
+            .filter(|(prefix, _)| key.starts_with(prefix))
+            .max_by_key(|(prefix, _)| prefix.len())
+            .map(|o| o.1);
         (
-            None,
-            format!("the imported scene does not load in gdamp: {e}"),
+            line,
+            format!("the imported scene does not run in gdamp: {e}"),
         )
-    })?;
+    };
+    let scene_dir = options.scene_dir.clone().unwrap_or_default();
+    let mut checked = Scene::from_toml(&text).map_err(blame)?;
     checked
         .load_meshes(&mut |p| std::fs::read(scene_dir.join(p)).map_err(|e| e.to_string()))
-        .map_err(|e| {
-            (
-                None,
-                format!("the imported scene does not load in gdamp: {e}"),
-            )
-        })?;
-    Simulation::new(&checked).map_err(|e| {
-        (
-            None,
-            format!("the imported scene does not start in gdamp: {e}"),
-        )
-    })?;
+        .map_err(blame)?;
+    Simulation::new(&checked).map_err(blame)?;
     Ok(Import {
         scene: checked,
         text,
@@ -1164,6 +1169,11 @@ impl State {
             template = Some(t);
         }
         let t = template.expect("a distribution names a template");
+        self.origins.extend([
+            ("particles", t.line),
+            ("particles.count", ins.line),
+            ("seed", ins.line),
+        ]);
         scene.particles.radius = t.radius;
         scene.particles.density = t.density;
         let mass = t.density * 4.0 / 3.0 * std::f64::consts::PI * t.radius.powi(3);
@@ -1255,6 +1265,8 @@ impl State {
             }
         }
         let friction = self.pair_value("coefficientFriction", gt, wt)?;
+        self.origins
+            .extend([("material", pair.line), ("contact", pair.line)]);
         scene.material.friction = match pair.tangential.as_str() {
             "history" => friction.ok_or((Some(pair.line), "tangential history needs fix property/global coefficientFriction".to_string()))?,
             "no_history" | "off" => {
@@ -1284,7 +1296,7 @@ impl State {
         // time
         if let Some((line, gv)) = self.gravity {
             scene.time.gravity = gv;
-            let _ = line;
+            self.origins.push(("time.gravity", line));
         }
         let total: f64 = self.runs.iter().map(|r| r.1 as f64 * r.2).sum();
         if self.runs.is_empty() {
@@ -1309,6 +1321,7 @@ impl State {
             .max(1.0);
             scene.time.periods = whole as u32;
             let last = self.runs.last().expect("runs").0;
+            self.origins.push(("time", last));
             let last_cmd = self.run_commands.last().cloned().unwrap_or_default();
             if (whole - periods).abs() > 1e-6 {
                 self.note_at(last, &last_cmd, NoteKind::Changed, format!("the runs simulate {total} s = {periods:.6} periods: gdamp runs whole periods, {whole}"));
@@ -1323,6 +1336,9 @@ impl State {
             }
             by_dt.sort_by(|a, b| b.1.total_cmp(&a.1));
             scene.time.dt = Some(by_dt[0].0);
+            if let Some(t) = self.timesteps.last() {
+                self.origins.push(("time.dt", t.0));
+            }
             if by_dt.len() > 1 {
                 let others: Vec<String> = by_dt[1..]
                     .iter()
@@ -1490,6 +1506,13 @@ impl State {
         scene.material.youngs_modulus = e;
         scene.material.poisson_ratio = nu;
         scene.material.restitution = rest;
+        for (key, name) in [
+            ("material.youngs_modulus", "youngsModulus"),
+            ("material.poisson_ratio", "poissonsRatio"),
+            ("material.restitution", "coefficientRestitution"),
+        ] {
+            self.origins.push((key, self.properties[name].line));
+        }
         if pair.tangential_damping {
             // gdamp's hertz damps sticking contacts as LIGGGHTS does
         } else {
@@ -1525,6 +1548,13 @@ impl State {
         let gamman = get(self, "gamman")?;
         let gammat = get(self, "gammat")?;
         let kn_line = self.properties["kn"].line;
+        let gamman_line = self.properties["gamman"].line;
+        self.origins.extend([
+            ("material.youngs_modulus", kn_line),
+            ("material.poisson_ratio", kn_line),
+            ("material.restitution", gamman_line),
+            ("material.wall_restitution", gamman_line),
+        ]);
         let (e, nu) = stiffness_material(kn, kt).map_err(|m| (Some(kn_line), m))?;
         scene.material.youngs_modulus = e;
         scene.material.poisson_ratio = nu;
@@ -1646,6 +1676,11 @@ impl State {
             return Err((None, "the script has no fix wall/gran: gdamp needs the container's walls (a mesh or six planes)".into()));
         }
         let mesh_ids: Vec<String> = walls.iter().flat_map(|w| w.meshes.clone()).collect();
+        let wall_line = mesh_ids
+            .first()
+            .map(|m| self.meshes[m].line)
+            .unwrap_or(walls[0].gran.line);
+        self.origins.push(("container", wall_line));
         let planes: Vec<(usize, f64)> = walls.iter().flat_map(|w| w.planes.clone()).collect();
         for id in self.mesh_order.clone() {
             if !mesh_ids.contains(&id) {
@@ -1669,6 +1704,7 @@ impl State {
             }
             wiggles => {
                 let w = wiggles[0].clone();
+                self.origins.push(("drive", w.line));
                 for other in &wiggles[1..] {
                     if other.amplitude != w.amplitude || other.period != w.period {
                         return Self::fail(other.line, "the meshes move differently: gdamp moves its container as one rigid body");
