@@ -15,7 +15,7 @@ impl Cursor<'_> {
         let left = (self.body.len() - self.at) as u64;
         if n > left {
             return Err(format!(
-                "its {what} claims {n} bytes but the record has {left} left"
+                "its {what} needs {n} bytes but the record has {left} left"
             ));
         }
         self.at += n as usize;
@@ -99,7 +99,10 @@ fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
             c.prefixed("name")?;
             c.prefixed("media type")?;
             let n = c.u64("data length")?;
-            c.skip(n, "data")
+            c.skip(n, "data")?;
+            // mcap 0.26 slices the CRC off the end before checking it is there (a panic found
+            // by fuzzing: fuzz/findings/)
+            c.skip(4, "CRC")
         }
         // Fixed layouts, or (message) a payload that is the rest of the record.
         _ => Ok(()),
@@ -124,7 +127,7 @@ mod tests {
         let mut bad = header.clone();
         bad[3] = 0xff; // profile length 4 GiB
         let err = parse_record(op::HEADER, &bad).unwrap_err();
-        assert!(err.contains("profile claims"), "{err}");
+        assert!(err.contains("profile needs"), "{err}");
 
         let mut metadata = string("gdamp");
         let mut map = string("key");
@@ -137,6 +140,6 @@ mod tests {
         bad[at + 2] = 0x40;
         assert!(parse_record(op::METADATA, &bad)
             .unwrap_err()
-            .contains("metadata claims"));
+            .contains("metadata needs"));
     }
 }

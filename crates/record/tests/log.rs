@@ -617,3 +617,27 @@ fn invalid_times_and_options_are_refused() {
         0
     );
 }
+
+/// Every input the log-reader fuzz target found a panic with (fuzz/findings/, fixed since) now
+/// gives a clear error or a readable log.
+#[test]
+fn fuzz_findings_read_without_panics() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/findings");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).expect("fuzz/findings") {
+        let path = entry.unwrap().path();
+        if !path.file_name().unwrap().to_string_lossy().starts_with("log_reader-") {
+            continue;
+        }
+        match LogReader::open(&path) {
+            Ok(log) => {
+                let _ = log.info();
+                let _ = log.wall(..).count();
+                let _ = log.last_snapshot();
+            }
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+        seen += 1;
+    }
+    assert!(seen >= 1, "no findings in {}", dir.display());
+}
