@@ -2,9 +2,7 @@
 //! crates and prints.
 
 mod cmd;
-mod recorder;
 mod scene_args;
-mod sweep;
 
 use clap::{Parser, Subcommand};
 

@@ -11,8 +11,8 @@ use gdamp_sim::observer::{Frame, NoObserver, ObserverError, PeriodSummary, WallS
 use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::{Observer, Sampling, Scene, Simulation};
 
-use crate::recorder::{metadata, Recorder};
 use crate::scene_args::{CliResult, SceneArgs};
+use gdamp_run::recorder::{metadata, Recorder};
 
 #[derive(clap::Args)]
 pub struct Args {

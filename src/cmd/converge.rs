@@ -3,14 +3,15 @@
 //! restitution of single collisions; the energy books), and where each method breaks down.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use gdamp_analyze::fit::fit_line;
 use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, Marks, ResultColumn};
+use gdamp_run::local::{job_count, parallel_map};
+use gdamp_run::record::run_plan;
+use gdamp_run::Plan;
 use gdamp_sim::collide::{Impact, Target};
 use gdamp_sim::material::Contacts;
-use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
+use gdamp_sim::observer::{NoObserver, Sampling};
 use gdamp_sim::scene::ContactModel;
 use gdamp_sim::timestep::{
     collision_checks, collision_errors, impact_speed, rebound, CollisionCheck, ENTRY_PHASES,
@@ -43,17 +44,6 @@ pub struct Args {
     /// Runs at once (default: the available cores).
     #[arg(long)]
     jobs: Option<usize>,
-}
-
-/// Keeps the per-period efficiencies and nothing else.
-#[derive(Default)]
-struct Periods(Vec<PeriodSummary>);
-
-impl Observer for Periods {
-    fn period(&mut self, p: &PeriodSummary) -> Result<(), ObserverError> {
-        self.0.push(*p);
-        Ok(())
-    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -131,12 +121,17 @@ fn run_point(scene: &Scene, checks: &[CollisionCheck], periods: u32) -> Point {
     }
     let started = std::time::Instant::now();
     let cpu_started = super::thread_cpu_time();
-    let mut obs = Periods::default();
+    let mut eff = Vec::new();
     let outcome = Simulation::new(scene)
         .map_err(|e| e.to_string())
         .and_then(|mut sim| {
-            let sampling = Sampling::default();
-            let r = sim.run_periods(periods as u64, &sampling, &mut obs);
+            let r;
+            (eff, r) = run_plan(
+                &mut sim,
+                &Plan::Periods(periods),
+                &Sampling::default(),
+                &mut NoObserver,
+            );
             p.steps = sim.step_index();
             let e = sim.energy();
             p.energy_error = Some(e.balance_error() / e.wall_work.abs().max(f64::MIN_POSITIVE));
@@ -163,14 +158,13 @@ fn run_point(scene: &Scene, checks: &[CollisionCheck], periods: u32) -> Point {
     } else {
         (f64::NAN, f64::NAN)
     };
-    p.periods = obs.0.len() as u32;
+    p.periods = eff.len() as u32;
     if let Err(e) = outcome {
         if p.status == "ok" {
             p.status = "blows-up".into();
         }
         p.error = Some(e);
     }
-    let eff: Vec<f64> = obs.0.iter().map(|q| q.efficiency).collect();
     if let Some(s) = gdamp_analyze::steady::detect(&eff) {
         p.eta_mean = Some(s.mean);
         p.eta_stderr = Some(s.stderr);
@@ -268,7 +262,7 @@ pub fn main(args: Args) -> CliResult {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("converge-{}", base.name)));
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let threads = super::job_count(args.jobs, scenes.len());
+    let threads = job_count(args.jobs, scenes.len());
     eprintln!(
         "{}: {} time steps x 2 models, {periods} periods each, {threads} jobs -> {}",
         base.name,
@@ -281,37 +275,28 @@ pub fn main(args: Args) -> CliResult {
         let f = |i: usize| scenes[i].0.time.dt_fraction.unwrap_or(0.0);
         f(a).total_cmp(&f(b))
     });
-    let next = AtomicUsize::new(0);
-    let done = Mutex::new(vec![None; scenes.len()]);
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&i) = order.get(k) else { break };
-                let (scene, model) = &scenes[i];
-                let p = run_point(scene, &checks[*model], periods);
-                eprintln!(
-                    "{} dt = tau_H/{:.0}: {} ({:.2} s per period, {:.2} of CPU)",
-                    p.model,
-                    1.0 / p.fraction,
-                    if p.finished() {
-                        "finished"
-                    } else {
-                        p.status.as_str()
-                    },
-                    p.cost,
-                    p.cpu_cost
-                );
-                done.lock().expect("no worker panics")[i] = Some(p);
-            });
-        }
+    let ran = parallel_map(threads, &order, |i| {
+        let (scene, model) = &scenes[i];
+        let p = run_point(scene, &checks[*model], periods);
+        eprintln!(
+            "{} dt = tau_H/{:.0}: {} ({:.2} s per period, {:.2} of CPU)",
+            p.model,
+            1.0 / p.fraction,
+            if p.finished() {
+                "finished"
+            } else {
+                p.status.as_str()
+            },
+            p.cost,
+            p.cpu_cost
+        );
+        p
     });
-    let mut points: Vec<Point> = done
-        .into_inner()
-        .expect("no worker panics")
-        .into_iter()
-        .flatten()
-        .collect();
+    // back in the order of the scenes: each model's ladder as given
+    let mut points = vec![Point::default(); scenes.len()];
+    for (&i, p) in order.iter().zip(ran) {
+        points[i] = p;
+    }
     grade(&mut points);
     let mut written = write_results(&dir, "converge", &columns(&points))?;
     written.extend(write_chart(&dir, "converge", &chart(&base.name, &points))?);

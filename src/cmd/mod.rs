@@ -12,19 +12,6 @@ pub mod run;
 pub mod scene;
 pub mod sweep;
 
-/// Worker threads for `work` independent runs: `requested` or the machine's cores, at least
-/// one and never more than there is work.
-pub fn job_count(requested: Option<usize>, work: usize) -> usize {
-    requested
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1)
-        .min(work.max(1))
-}
-
 /// CPU time of the calling thread, s (Linux: /proc/thread-self/schedstat, in ns): a cost that
 /// other load on a shared machine does not inflate, unlike wall time.
 pub fn thread_cpu_time() -> Option<f64> {

@@ -3,10 +3,12 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use gdamp_record::{LogReader, LogWriter, WriterOptions};
+use gdamp_record::LogReader;
+use gdamp_run::recorder::snapshot_from_message;
+use gdamp_run::{record, Plan, Watch};
+use gdamp_sim::observer::PeriodSummary;
 use gdamp_sim::{Scene, Simulation};
 
-use crate::recorder::{metadata, snapshot_from_message, Recorder};
 use crate::scene_args::{CliResult, SceneArgs};
 
 #[derive(clap::Args)]
@@ -45,15 +47,6 @@ pub fn main(args: Args) -> CliResult {
         )
         .into());
     }
-    let writer = LogWriter::create(&output, WriterOptions::default())?;
-    let sampling = sim.sampling();
-    let mut recorder = Recorder::new(writer, &sampling);
-    recorder.progress = progress_bar(&sim, periods);
-    // without a progress bar (stderr not a terminal), a line per period flushed to the log
-    recorder.report_periods = recorder.progress.is_none();
-    recorder
-        .writer
-        .write_metadata(&metadata(&sim, resumed_from.as_deref()))?;
     let c = sim.constants();
     eprintln!(
         "{}: {} particles, {} model, dt = {:.3e} s (dt/tau_H = {:.4}), {periods} periods -> {}",
@@ -64,29 +57,59 @@ pub fn main(args: Args) -> CliResult {
         c.dt_over_hertz_time,
         output.display()
     );
-    let started = std::time::Instant::now();
-    let outcome = sim.run_periods(periods as u64, &sampling, &mut recorder);
-    if let Some(bar) = recorder.progress.take() {
+    let mut watch = Progress {
+        bar: progress_bar(&sim, periods),
+    };
+    let recording = record(
+        &mut sim,
+        &Plan::Periods(periods),
+        &output,
+        resumed_from.as_deref(),
+        &mut watch,
+    )?;
+    if let Some(bar) = watch.bar.take() {
         bar.finish_and_clear();
     }
-    let Recorder {
-        writer,
-        periods: done,
-        ..
-    } = recorder;
-    // keep what was recorded even when the run failed
-    let stats = writer.finish()?;
-    let wall = started.elapsed().as_secs_f64();
-    print_periods(&done);
+    print_periods(&recording.periods);
     println!(
         "log {} ({:.1} MB), {:.1} s wall, {:.2} us/step",
         output.display(),
-        stats.bytes as f64 / 1e6,
-        wall,
-        wall * 1e6 / (sim.step_index().max(1)) as f64
+        recording.log_bytes as f64 / 1e6,
+        recording.wall_time,
+        recording.wall_time * 1e6 / (recording.steps.max(1)) as f64
     );
-    outcome?;
+    if let Some(e) = recording.failure {
+        return Err(e.into());
+    }
     Ok(())
+}
+
+/// A progress bar on a terminal; else a line per period flushed to the log.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Watch for Progress {
+    fn steps(&mut self, step: u64, end: u64) {
+        if let Some(bar) = &self.bar {
+            bar.set_length(end);
+            bar.set_position(step);
+        }
+    }
+
+    fn period(&mut self, p: &PeriodSummary) {
+        if self.bar.is_none() {
+            // stderr may be gone (a closed pipe): the run goes on regardless
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr(),
+                "period {} ends at t = {} s: eta {:.4} (flushed to the log)",
+                p.index,
+                p.t_end,
+                p.efficiency
+            );
+        }
+    }
 }
 
 fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
@@ -181,7 +204,7 @@ fn progress_bar(sim: &Simulation, periods: u32) -> Option<indicatif::ProgressBar
     Some(bar)
 }
 
-fn print_periods(periods: &[gdamp_sim::observer::PeriodSummary]) {
+fn print_periods(periods: &[PeriodSummary]) {
     if periods.is_empty() {
         return;
     }

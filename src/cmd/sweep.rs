@@ -4,16 +4,16 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
-use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, ResultColumn};
-use gdamp_record::{LogWriter, WriterOptions};
-use gdamp_sim::{Scene, Simulation};
+use gdamp_analyze::study::{write_chart, Chart, Curve};
+use gdamp_run::plan::{self as sweep, Combo, Plan, VaryGroup};
+use gdamp_run::record::{Unwatched, Watch};
+use gdamp_run::sweep::{Point, SweepWatch};
+use gdamp_run::{Local, RunResult};
+use gdamp_sim::observer::PeriodSummary;
+use gdamp_sim::Simulation;
 
-use crate::recorder::{metadata, Recorder};
 use crate::scene_args::{CliResult, SceneArgs};
-use crate::sweep::{self, Combo, Plan, RunResult, VaryGroup};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -61,13 +61,6 @@ pub struct Args {
     dry_run: bool,
 }
 
-struct Job {
-    combo: Combo,
-    name: String,
-    scene: Scene,
-    fingerprint: String,
-}
-
 pub fn main(mut args: Args) -> CliResult {
     if let Some(path) = args.study.clone() {
         apply_study(&mut args, &path)?;
@@ -104,121 +97,46 @@ pub fn main(mut args: Args) -> CliResult {
         return Err("a sweep run needs at least one period".into());
     }
     // every scene is resolved before anything runs: a bad value stops the sweep at once
-    let mut jobs = Vec::new();
+    let mut points = Vec::new();
     for combo in sweep::expand(&varies) {
         let scene = args
             .scene
             .load_with(&sweep::overrides(&combo))
             .map_err(|e| format!("sweep point {}: {e}", sweep::overrides(&combo).join(" ")))?;
-        let name = sweep::run_name(&combo);
-        let mut resolved = scene.to_toml();
-        if let Some(g) = &scene.container.geometry {
-            // a mesh is part of the run: an edited file makes its results stale
-            for m in &g.sources {
-                resolved += &format!("# mesh {} {}\n", m.path, m.digest);
-            }
-        }
-        let fingerprint = sweep::fingerprint(&resolved, &plan);
-        jobs.push(Job {
+        points.push(Point::new(
+            sweep::run_name(&combo),
             combo,
-            name,
             scene,
-            fingerprint,
-        });
+            plan.clone(),
+        ));
     }
     let dir = args
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", base.name)));
-    let runs = dir.join("runs");
-
-    // the model is the scene's, not the run's: a finished run's is taken afresh, so a table
-    // reflects the model as it is now
-    let mut results: Vec<Option<RunResult>> = jobs
-        .iter()
-        .map(|j| {
-            sweep::finished(&runs, &j.name, &j.fingerprint).map(|mut r| {
-                r.eta_quasi_particle = prediction(&j.scene);
-                r
-            })
-        })
-        .collect();
-    let todo: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
-    let reused = jobs.len() - todo.len();
     if args.dry_run {
-        let product: Vec<String> = varies
-            .iter()
-            .map(|g| match g.members.len() {
-                1 => format!("{} ({})", g.keys(), g.count()),
-                _ => format!("{} ({} together)", g.keys(), g.count()),
-            })
-            .collect();
-        println!("varied: {}", product.join(" x "));
-        for (j, r) in jobs.iter().zip(&results) {
-            let c = Simulation::constants_of(&j.scene);
-            println!(
-                "{}\t{}\tdt = {:.3e} s\t{:.0} steps per period",
-                if r.is_some() { "finished" } else { "to run" },
-                j.name,
-                c.dt,
-                c.steps_per_period
-            );
-        }
-        println!(
-            "{} runs ({} to run, {reused} finished), {:?}",
-            jobs.len(),
-            todo.len(),
-            plan
-        );
-        return Ok(());
+        return dry_run(&varies, &points, &dir, &plan);
     }
-    std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))?;
-    let threads = super::job_count(args.jobs, todo.len());
+    let local = Local::new(args.jobs);
+    let finished = gdamp_run::SweepDir::at(&dir).results(&points);
+    let todo = finished.iter().filter(|r| r.is_none()).count();
     eprintln!(
-        "sweep of {} runs ({} to run, {reused} already finished) with {threads} jobs -> {}",
-        jobs.len(),
-        todo.len(),
+        "sweep of {} runs ({todo} to run, {} already finished) with {} jobs -> {}",
+        points.len(),
+        points.len() - todo,
+        local.threads(todo),
         dir.display()
     );
-    let bar = progress_bar(todo.len() as u64 * plan.max_periods() as u64);
     let started = std::time::Instant::now();
-    let next = AtomicUsize::new(0);
-    let done = Mutex::new(Vec::new());
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&i) = todo.get(k) else { break };
-                let r = run_one(&jobs[i], &plan, &runs, bar.as_ref());
-                if let Err(e) = sweep::save(&runs, &r) {
-                    eprintln!("warning: cannot write the result of {}: {e}", r.name);
-                }
-                let line = match &r.error {
-                    None => format!(
-                        "done {}: eta {} in {} periods, {:.1} s",
-                        r.name,
-                        opt(r.eta_mean, 4),
-                        r.periods,
-                        r.wall_time
-                    ),
-                    Some(e) => format!("failed {}: {e}", r.name),
-                };
-                match &bar {
-                    Some(b) => b.println(line),
-                    None => eprintln!("{line}"),
-                }
-                done.lock().expect("no worker panics").push((i, r));
-            });
-        }
-    });
-    if let Some(b) = &bar {
+    let watch = Lines {
+        bar: progress_bar(todo as u64 * plan.max_periods() as u64),
+    };
+    let outcome = gdamp_run::sweep::run(&dir, &points, &local, &watch)?;
+    if let Some(b) = &watch.bar {
         b.finish_and_clear();
     }
-    for (i, r) in done.into_inner().expect("no worker panics") {
-        results[i] = Some(r);
-    }
-    let results: Vec<RunResult> = results.into_iter().flatten().collect();
-    let mut written = write_results(&dir, "results", &columns(&varies, &results))?;
+    let results = outcome.finished();
+    let mut written = gdamp_run::SweepDir::at(&dir).write_table(&results)?;
     match chart(&args.scene, &varies, &results) {
         Some(c) => written.extend(write_chart(&dir, "eta", &c)?),
         None => eprintln!(
@@ -228,13 +146,52 @@ pub fn main(mut args: Args) -> CliResult {
     }
     print_table(&varies, &results);
     println!(
-        "ran {} runs, reused {reused} finished runs, {:.1} s wall",
-        todo.len(),
+        "ran {} runs, reused {} finished runs, {:.1} s wall",
+        outcome.started,
+        outcome.reused,
         started.elapsed().as_secs_f64()
     );
     for w in written {
         eprintln!("wrote {}", w.display());
     }
+    let missing = outcome.results.iter().filter(|r| r.is_none()).count();
+    if missing > 0 {
+        return Err(format!(
+            "{missing} runs have no result (see the messages above); rerun the command to retry them"
+        )
+        .into());
+    }
+    Ok(())
+}
+
+/// Lists the runs, finished or to run, and runs nothing.
+fn dry_run(varies: &[VaryGroup], points: &[Point], dir: &Path, plan: &Plan) -> CliResult {
+    let finished = gdamp_run::SweepDir::at(dir).results(points);
+    let product: Vec<String> = varies
+        .iter()
+        .map(|g| match g.members.len() {
+            1 => format!("{} ({})", g.keys(), g.count()),
+            _ => format!("{} ({} together)", g.keys(), g.count()),
+        })
+        .collect();
+    println!("varied: {}", product.join(" x "));
+    for (p, r) in points.iter().zip(&finished) {
+        let c = Simulation::constants_of(&p.scene);
+        println!(
+            "{}\t{}\tdt = {:.3e} s\t{:.0} steps per period",
+            if r.is_some() { "finished" } else { "to run" },
+            p.name,
+            c.dt,
+            c.steps_per_period
+        );
+    }
+    let reused = finished.iter().flatten().count();
+    println!(
+        "{} runs ({} to run, {reused} finished), {:?}",
+        points.len(),
+        points.len() - reused,
+        plan
+    );
     Ok(())
 }
 
@@ -288,144 +245,55 @@ fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
     Some(bar)
 }
 
-/// Runs and records one combination; a failure is a result, not an error.
-fn run_one(job: &Job, plan: &Plan, runs: &Path, bar: Option<&indicatif::ProgressBar>) -> RunResult {
-    let log = sweep::log_path(runs, &job.name);
-    let mut r = RunResult {
-        name: job.name.clone(),
-        values: job.combo.clone(),
-        fingerprint: job.fingerprint.clone(),
-        status: "ok".into(),
-        log: log
-            .strip_prefix(runs.parent().unwrap_or(runs))
-            .unwrap_or(&log)
-            .display()
-            .to_string(),
-        ..RunResult::default()
-    };
-    let started = std::time::Instant::now();
-    let mut eff = Vec::new();
-    let outcome = record(job, plan, &log, bar, &mut r, &mut eff);
-    r.wall_time = started.elapsed().as_secs_f64();
-    if let Some(b) = bar {
-        // a run that stopped early gives back the periods it did not need
-        b.inc(plan.max_periods().saturating_sub(r.periods) as u64);
+/// The sweep's progress: one bar over every period to run (on a terminal) and a line per run.
+struct Lines {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+/// Moves the overall bar a period at a time.
+struct Periods<'a> {
+    bar: &'a indicatif::ProgressBar,
+}
+
+impl Watch for Periods<'_> {
+    fn period(&mut self, _: &PeriodSummary) {
+        self.bar.inc(1);
     }
-    if let Err(e) = outcome {
-        r.status = "failed".into();
-        r.error = Some(e.to_string());
-        if let Some(se) = e.downcast_ref::<gdamp_sim::SimError>() {
-            r.error_kind = Some(se.kind().into());
-            r.suggested_dt = se.suggested_dt();
+}
+
+impl SweepWatch for Lines {
+    fn started(&self, _: &Point) -> Box<dyn Watch + '_> {
+        match &self.bar {
+            Some(bar) => Box::new(Periods { bar }),
+            None => Box::new(Unwatched),
         }
     }
-    // eta from the engine's exact per-period values (the log's analysis can miss the last
-    // period when its end falls between /wall samples), steady part as `gdamp analyze` finds it
-    if let Some(s) = gdamp_analyze::steady::detect(&eff) {
-        r.eta_mean = Some(s.mean);
-        r.eta_std = Some(s.std);
-        r.eta_stderr = Some(s.stderr);
-        r.steady_from = Some(s.start as u32);
-    }
-    if r.periods > 0 {
-        match gdamp_analyze::analyse_log(&log) {
-            Ok((_, a)) => {
-                r.regime = Some(a.regime.clone());
-                r.regime_confidence = Some(a.regime_confidence);
-                r.eta_model_measured_gap = a.quasi_particle.eta_model;
+
+    fn finished(&self, point: &Point, result: &Result<RunResult, String>) {
+        let line = match result {
+            Ok(r) => {
+                if let Some(b) = &self.bar {
+                    // a run that stopped early gives back the periods it did not need
+                    b.inc(point.plan.max_periods().saturating_sub(r.periods) as u64);
+                }
+                match &r.error {
+                    None => format!(
+                        "done {}: eta {} in {} periods, {:.1} s",
+                        r.name,
+                        opt(r.eta_mean, 4),
+                        r.periods,
+                        r.wall_time
+                    ),
+                    Some(e) => format!("failed {}: {e}", r.name),
+                }
             }
-            Err(e) => {
-                r.error.get_or_insert_with(|| format!("analysis: {e}"));
-            }
+            Err(e) => format!("lost {}: {e}", point.name),
+        };
+        match &self.bar {
+            Some(b) => b.println(line),
+            None => eprintln!("{line}"),
         }
     }
-    r.eta_quasi_particle = prediction(&job.scene);
-    r
-}
-
-fn record(
-    job: &Job,
-    plan: &Plan,
-    log: &Path,
-    bar: Option<&indicatif::ProgressBar>,
-    r: &mut RunResult,
-    eff: &mut Vec<f64>,
-) -> Result<(), Box<dyn std::error::Error>> {
-    let mut sim = Simulation::new(&job.scene)?;
-    r.dt = sim.dt();
-    // a log without a result is a killed run's: it is redone from the start
-    let writer = LogWriter::create(log, WriterOptions::default())?;
-    let sampling = sim.sampling();
-    let mut recorder = Recorder::new(writer, &sampling);
-    recorder.writer.write_metadata(&metadata(&sim, None))?;
-    let mut outcome = Ok(());
-    while !plan.done(eff) {
-        if let Err(e) = sim.run_periods(1, &sampling, &mut recorder) {
-            outcome = Err(e);
-            break;
-        }
-        eff.extend(recorder.periods.last().map(|p| p.efficiency));
-        if let Some(b) = bar {
-            b.inc(1);
-        }
-    }
-    r.periods = eff.len() as u32;
-    r.steps = sim.step_index();
-    let Recorder { writer, .. } = recorder;
-    writer.finish()?;
-    Ok(outcome?)
-}
-
-/// The quasi-particle model's eta for the scene alone (as `gdamp predict`; a multicomponent
-/// damper's combines its cavities'), if it applies.
-fn prediction(scene: &Scene) -> Option<f64> {
-    super::predict::model(scene, gdamp_analyze::quasi::DEFAULT_PACKING)
-        .ok()?
-        .eta()
-}
-
-fn columns(varies: &[VaryGroup], results: &[RunResult]) -> Vec<ResultColumn> {
-    let mut cols = Vec::new();
-    for (k, v) in sweep::all_keys(varies).into_iter().enumerate() {
-        let vals: Vec<&str> = results.iter().map(|r| r.values[k].1.as_str()).collect();
-        let nums: Option<Vec<f64>> = vals.iter().map(|s| s.parse().ok()).collect();
-        cols.push(match nums {
-            Some(n) => ResultColumn::F64(v.key.clone(), n.into_iter().map(Some).collect()),
-            None => ResultColumn::Str(
-                v.key.clone(),
-                vals.iter().map(|s| Some(s.to_string())).collect(),
-            ),
-        });
-    }
-    let f = |name: &str, g: fn(&RunResult) -> Option<f64>| {
-        ResultColumn::F64(name.into(), results.iter().map(g).collect())
-    };
-    let s = |name: &str, g: fn(&RunResult) -> Option<String>| {
-        ResultColumn::Str(name.into(), results.iter().map(g).collect())
-    };
-    let u = |name: &str, g: fn(&RunResult) -> Option<u64>| {
-        ResultColumn::U64(name.into(), results.iter().map(g).collect())
-    };
-    cols.extend([
-        s("status", |r| Some(r.status.clone())),
-        f("eta_mean", |r| r.eta_mean),
-        f("eta_std", |r| r.eta_std),
-        f("eta_stderr", |r| r.eta_stderr),
-        u("steady_from", |r| r.steady_from.map(u64::from)),
-        s("regime", |r| r.regime.clone()),
-        f("regime_confidence", |r| r.regime_confidence),
-        f("eta_quasi_particle", |r| r.eta_quasi_particle),
-        f("eta_model_measured_gap", |r| r.eta_model_measured_gap),
-        u("periods", |r| Some(r.periods.into())),
-        u("steps", |r| Some(r.steps)),
-        f("wall_time_s", |r| Some(r.wall_time)),
-        f("dt", |r| Some(r.dt)),
-        s("error_kind", |r| r.error_kind.clone()),
-        f("suggested_dt", |r| r.suggested_dt),
-        s("error", |r| r.error.clone()),
-        s("log", |r| Some(r.log.clone())),
-    ]);
-    cols
 }
 
 /// Eta against the first key, one curve per value of the other groups, with the
@@ -495,7 +363,7 @@ fn chart(scene: &SceneArgs, varies: &[VaryGroup], results: &[RunResult]) -> Opti
                     let mut o = sweep::overrides(rest);
                     o.push(format!("{key}={}", sweep::number_text(x)));
                     let s = scene.load_with(&o).ok()?;
-                    Some((x, prediction(&s)?, None))
+                    Some((x, gdamp_run::predict::eta(&s)?, None))
                 })
                 .collect()
         };
@@ -564,7 +432,7 @@ fn print_table(varies: &[VaryGroup], results: &[RunResult]) {
             format!("{:.1}", r.wall_time),
             match &r.error_kind {
                 Some(k) => format!("failed ({k})"),
-                None => r.status.clone(),
+                None => r.status.name().into(),
             },
         ]);
         println!("{}", row.join("\t"));

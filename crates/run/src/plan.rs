@@ -1,8 +1,5 @@
-//! The bookkeeping of a parameter sweep, apart from the engine: parsing `--vary`, expanding the
-//! combinations, naming each run, and the per-run result files that let a restarted sweep skip
-//! the runs it already finished.
-
-use std::path::{Path, PathBuf};
+//! What a sweep runs, apart from the engine: parsing `--vary`, expanding the combinations,
+//! naming each run, how long each run goes ([`Plan`]), and study files.
 
 use serde::{Deserialize, Serialize};
 
@@ -332,75 +329,6 @@ pub fn steady_stderr(efficiencies: &[f64]) -> f64 {
     }
 }
 
-/// What one run gave: written to `runs/NAME.json` once its log is finished.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct RunResult {
-    pub name: String,
-    pub values: Vec<(String, String)>,
-    /// The resolved scene and the plan: a result for anything else is stale and rerun.
-    pub fingerprint: String,
-    /// "ok" or "failed".
-    pub status: String,
-    pub error: Option<String>,
-    pub error_kind: Option<String>,
-    pub suggested_dt: Option<f64>,
-    pub eta_mean: Option<f64>,
-    pub eta_std: Option<f64>,
-    pub eta_stderr: Option<f64>,
-    pub steady_from: Option<u32>,
-    pub regime: Option<String>,
-    pub regime_confidence: Option<f64>,
-    /// The quasi-particle model with the gap measured in the run (null where not applicable).
-    pub eta_model_measured_gap: Option<f64>,
-    /// The quasi-particle model from the scene alone (`gdamp predict`, packing 0.60).
-    pub eta_quasi_particle: Option<f64>,
-    pub wall_time: f64,
-    pub steps: u64,
-    pub periods: u32,
-    pub dt: f64,
-    pub log: String,
-}
-
-/// The fingerprint of a run: its resolved scene and its plan.
-pub fn fingerprint(scene_toml: &str, plan: &Plan) -> String {
-    format!(
-        "{}\n# plan: {}",
-        scene_toml,
-        serde_json::to_string(plan).expect("a plan serialises")
-    )
-}
-
-pub fn result_path(runs: &Path, name: &str) -> PathBuf {
-    runs.join(format!("{name}.json"))
-}
-
-pub fn log_path(runs: &Path, name: &str) -> PathBuf {
-    runs.join(format!("{name}.mcap"))
-}
-
-/// The finished result of this run, if one was written for the same scene and plan.
-pub fn finished(runs: &Path, name: &str, fingerprint: &str) -> Option<RunResult> {
-    let text = std::fs::read_to_string(result_path(runs, name)).ok()?;
-    let r: RunResult = serde_json::from_str(&text).ok()?;
-    (r.fingerprint == fingerprint).then_some(r)
-}
-
-/// Writes `bytes` to `path` through a temporary file and a rename: the file is whole or absent.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write as _;
-    let tmp = path.with_extension("json.tmp");
-    let mut f = std::fs::File::create(&tmp)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    drop(f);
-    std::fs::rename(&tmp, path)
-}
-
-pub fn save(runs: &Path, r: &RunResult) -> std::io::Result<()> {
-    let text = serde_json::to_string_pretty(r).expect("a result serialises");
-    write_atomic(&result_path(runs, &r.name), text.as_bytes())
-}
-
 /// A sweep file (`fixtures/studies/*.toml`): a base scene, overrides and the `--vary` lists.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -438,7 +366,7 @@ mod tests {
 
     #[test]
     fn the_shipped_studies_parse() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/studies");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/studies");
         let mut n = 0;
         for e in std::fs::read_dir(dir).unwrap() {
             let path = e.unwrap().path();
@@ -593,26 +521,5 @@ mod tests {
         assert!(p.done(&[0.1, 0.9, 0.1, 0.9, 0.1, 0.9, 0.1, 0.9, 0.1, 0.9]));
         assert!(Plan::Periods(2).done(&[0.1, 0.2]));
         assert!(!Plan::Periods(2).done(&[0.1]));
-    }
-
-    #[test]
-    fn results_resume_only_for_the_same_run() {
-        let dir = std::env::temp_dir().join(format!("gdamp-sweep-unit-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let fp = fingerprint("name = 'x'", &Plan::Periods(2));
-        let r = RunResult {
-            name: "a=1".into(),
-            fingerprint: fp.clone(),
-            status: "ok".into(),
-            ..RunResult::default()
-        };
-        save(&dir, &r).unwrap();
-        assert_eq!(finished(&dir, "a=1", &fp), Some(r));
-        assert_eq!(
-            finished(&dir, "a=1", &fingerprint("name = 'x'", &Plan::Periods(3))),
-            None
-        );
-        assert_eq!(finished(&dir, "a=2", &fp), None);
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

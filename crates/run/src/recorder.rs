@@ -1,7 +1,6 @@
 //! The bridge between the engine's observer calls and the MCAP log: sim types in, log messages out.
 
 use std::collections::BTreeMap;
-use std::io::Write as _;
 
 use gdamp_record::{messages as msg, BoxShape, LogWriter};
 use gdamp_sim::energy::{Accumulators, EnergySample};
@@ -10,14 +9,17 @@ use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::walls::Outline;
 use gdamp_sim::{Simulation, Vec3};
 
+use crate::record::{Unwatched, Watch};
+
 /// Writes everything the engine reports to a log; flushes at every period end (after the
 /// period's snapshot, if one is due) so a kill loses at most one period.
-pub struct Recorder {
+pub struct Recorder<'w> {
     pub writer: LogWriter,
     pub periods: Vec<PeriodSummary>,
-    pub progress: Option<indicatif::ProgressBar>,
-    /// Print a line on stderr once a period is flushed to the log (runs without a progress bar).
-    pub report_periods: bool,
+    /// Told of the steps done and of every period once it is flushed to the log.
+    pub watch: Box<dyn Watch + 'w>,
+    /// The step the run is planned to end at, when it goes a period at a time (progress).
+    pub planned_end: u64,
     snapshot_every_periods: u32,
     /// A period whose snapshot is due: flushed and reported with it.
     unflushed: Option<PeriodSummary>,
@@ -25,14 +27,14 @@ pub struct Recorder {
     mesh_drawn: bool,
 }
 
-impl Recorder {
+impl<'w> Recorder<'w> {
     /// Records to `writer` what the engine reports on `sampling`'s grid.
-    pub fn new(writer: LogWriter, sampling: &Sampling) -> Recorder {
+    pub fn new(writer: LogWriter, sampling: &Sampling) -> Recorder<'w> {
         Recorder {
             writer,
             periods: Vec::new(),
-            progress: None,
-            report_periods: false,
+            watch: Box::new(Unwatched),
+            planned_end: 0,
             snapshot_every_periods: sampling.snapshot_every_periods,
             unflushed: None,
             mesh_drawn: false,
@@ -42,16 +44,7 @@ impl Recorder {
     /// Ends the current chunk: everything so far survives a kill. Then says so.
     fn flush(&mut self, p: &PeriodSummary) -> Result<(), ObserverError> {
         self.writer.flush()?;
-        if self.report_periods {
-            // stderr may be gone (a closed pipe): the run goes on regardless
-            let _ = writeln!(
-                std::io::stderr(),
-                "period {} ends at t = {} s: eta {:.4} (flushed to the log)",
-                p.index,
-                p.t_end,
-                p.efficiency
-            );
-        }
+        self.watch.period(p);
         Ok(())
     }
 }
@@ -60,7 +53,7 @@ fn xyz(v: &Vec3) -> [f64; 3] {
     [v[0], v[1], v[2]]
 }
 
-impl Observer for Recorder {
+impl Observer for Recorder<'_> {
     fn wall(&mut self, s: &WallSample) -> Result<(), ObserverError> {
         self.writer.write_wall(&msg::WallSample {
             time: s.time,
@@ -152,10 +145,7 @@ impl Observer for Recorder {
     }
 
     fn progress(&mut self, step: u64, end: u64) {
-        if let Some(bar) = &self.progress {
-            bar.set_length(end);
-            bar.set_position(step);
-        }
+        self.watch.steps(step, end.max(self.planned_end));
     }
 }
 

@@ -1,0 +1,36 @@
+//! Running gdamp scenes: one run recorded to a log ([`record`]), and sweeps of many runs in one
+//! directory, resumable, on an [`Executor`]: threads here ([`Local`]) or a Slurm job array.
+//!
+//! A sweep in one call: build the [`Point`]s (a name, the values that tell them apart, a
+//! resolved scene and a [`Plan`]) and give them to [`sweep::run`]:
+//!
+//! ```no_run
+//! use gdamp_run::{sweep, Local, Plan, Point};
+//! let scene = gdamp_sim::Scene::from_toml_with("", &["drive.amplitude=0.02".into()]).unwrap();
+//! let points = vec![Point::new(
+//!     "a=0.02".into(),
+//!     vec![("drive.amplitude".into(), "0.02".into())],
+//!     scene,
+//!     Plan::Periods(4),
+//! )];
+//! let outcome = sweep::run("sweep-dir".as_ref(), &points, &Local::new(None), &sweep::Quiet).unwrap();
+//! assert!(outcome.complete());
+//! for r in outcome.finished() {
+//!     println!("{}: eta {:?}", r.name, r.eta_mean);
+//! }
+//! ```
+
+pub mod local;
+pub mod plan;
+pub mod predict;
+pub mod record;
+pub mod recorder;
+pub mod sweep;
+
+pub use local::Local;
+pub use plan::Plan;
+pub use record::{record, Recording, Watch};
+pub use sweep::{Executor, Outcome, Point, RunResult, RunStatus, SweepDir};
+
+/// Errors carry their message to the user; a simulation's failure is a [`gdamp_sim::SimError`].
+pub type Error = Box<dyn std::error::Error>;

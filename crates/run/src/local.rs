@@ -1,0 +1,98 @@
+//! Running on this machine: a pool of threads, and the sweep executor built on it.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use crate::sweep::{run_point, Execution, Executor, Point, SweepDir, SweepWatch};
+use crate::Error;
+
+/// Worker threads for `work` independent runs: `requested` or the machine's cores, at least
+/// one and never more than there is work.
+pub fn job_count(requested: Option<usize>, work: usize) -> usize {
+    requested
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1)
+        .min(work.max(1))
+}
+
+/// `f` of every item of `order`, on `threads` threads, each taking the next item when it is
+/// free (so the items first in `order` start first); the values in the order of `order`.
+pub fn parallel_map<T: Send>(
+    threads: usize,
+    order: &[usize],
+    f: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
+    let next = AtomicUsize::new(0);
+    let done: Mutex<Vec<(usize, T)>> = Mutex::new(Vec::with_capacity(order.len()));
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&i) = order.get(k) else { break };
+                let value = f(i);
+                done.lock().expect("no worker panics").push((k, value));
+            });
+        }
+    });
+    let mut done = done.into_inner().expect("no worker panics");
+    done.sort_by_key(|(k, _)| *k);
+    done.into_iter().map(|(_, v)| v).collect()
+}
+
+/// Runs a sweep's points on threads of this machine.
+#[derive(Clone, Copy, Debug)]
+pub struct Local {
+    /// Runs at once (None: the available cores).
+    pub jobs: Option<usize>,
+}
+
+impl Local {
+    pub fn new(jobs: Option<usize>) -> Local {
+        Local { jobs }
+    }
+
+    /// The threads it runs `work` points on.
+    pub fn threads(&self, work: usize) -> usize {
+        job_count(self.jobs, work)
+    }
+}
+
+impl Executor for Local {
+    fn execute(
+        &self,
+        dir: &SweepDir,
+        points: &[Point],
+        todo: &[usize],
+        watch: &dyn SweepWatch,
+    ) -> Result<Execution, Error> {
+        parallel_map(self.threads(todo.len()), todo, |i| {
+            let point = &points[i];
+            let mut run = watch.started(point);
+            let result = run_point(dir, point, &mut *run).map_err(|e| e.to_string());
+            drop(run);
+            watch.finished(point, &result);
+        });
+        Ok(Execution::Ran)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pool_maps_every_item_once_in_order() {
+        let order: Vec<usize> = (0..50).rev().collect();
+        for threads in [1, 3, 8] {
+            let got = parallel_map(threads, &order, |i| i * 2);
+            assert_eq!(got, order.iter().map(|i| i * 2).collect::<Vec<_>>());
+        }
+        assert!(parallel_map(4, &[], |i| i).is_empty());
+        assert_eq!(job_count(Some(0), 5), 1);
+        assert_eq!(job_count(Some(8), 3), 3);
+    }
+}

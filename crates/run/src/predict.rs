@@ -1,0 +1,47 @@
+//! The quasi-particle model's eta for a scene, without simulating (`gdamp predict`).
+
+use gdamp_analyze::params::LoggedCavity;
+use gdamp_analyze::quasi::{predict, predict_cavities, CavitiesPrediction, Prediction};
+use gdamp_analyze::SceneParams;
+use gdamp_sim::Scene;
+
+use crate::Error;
+
+/// The model for a plain box, or for each cavity and the damper.
+pub enum Model {
+    Box(Prediction),
+    Cavities(CavitiesPrediction),
+}
+
+impl Model {
+    /// The damper's model eta, if the model applies.
+    pub fn eta(&self) -> Option<f64> {
+        match self {
+            Model::Box(p) => p.eta_model,
+            Model::Cavities(p) => p.eta_model,
+        }
+    }
+}
+
+/// The quasi-particle model of a scene, from the same resolved TOML a log carries.
+pub fn model(scene: &Scene, packing: f64) -> Result<Model, Error> {
+    let mut params = SceneParams::from_toml(&scene.to_toml())?;
+    // the cavities as the engine lays them out, as a log's metadata would carry them
+    let layout: Vec<LoggedCavity> =
+        serde_json::from_value(serde_json::to_value(scene.cavity_layout())?)?;
+    if scene.container.cavities.is_empty() {
+        params.mesh = layout.first().and_then(|c| c.mesh.clone());
+        return Ok(Model::Box(predict(&params, packing)?));
+    }
+    Ok(Model::Cavities(predict_cavities(
+        &params, &layout, packing,
+    )?))
+}
+
+/// The model's eta for the scene at the default packing (a multicomponent damper's combines its
+/// cavities'), if the model applies.
+pub fn eta(scene: &Scene) -> Option<f64> {
+    model(scene, gdamp_analyze::quasi::DEFAULT_PACKING)
+        .ok()?
+        .eta()
+}

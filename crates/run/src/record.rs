@@ -1,0 +1,140 @@
+//! Run and record: a simulation in, a finished log and what the run did out.
+
+use std::path::Path;
+
+use gdamp_record::{LogWriter, WriterOptions};
+use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
+use gdamp_sim::snapshot::Snapshot;
+use gdamp_sim::{SimError, Simulation};
+
+use crate::plan::Plan;
+use crate::recorder::{metadata, Recorder};
+use crate::Error;
+
+/// What a run tells whoever watches it (progress bars, lines on stderr); by default nothing.
+pub trait Watch {
+    /// Every check interval: the run's step and the step it is planned to end at.
+    fn steps(&mut self, _step: u64, _end: u64) {}
+    /// A period ended (and, when recorded, is flushed to the log: a kill no longer loses it).
+    fn period(&mut self, _period: &PeriodSummary) {}
+}
+
+/// Watches nothing.
+pub struct Unwatched;
+impl Watch for Unwatched {}
+
+/// What a recorded run did.
+#[derive(Debug)]
+pub struct Recording {
+    /// Every period it finished, in order.
+    pub periods: Vec<PeriodSummary>,
+    /// The simulation's step when it stopped.
+    pub steps: u64,
+    /// The log's size, bytes.
+    pub log_bytes: u64,
+    /// Wall time of the run and of finishing its log, s.
+    pub wall_time: f64,
+    /// Why the run stopped before its plan was done; the log keeps what was recorded.
+    pub failure: Option<SimError>,
+}
+
+impl Recording {
+    /// The efficiency of every period.
+    pub fn efficiencies(&self) -> Vec<f64> {
+        self.periods.iter().map(|p| p.efficiency).collect()
+    }
+}
+
+/// Runs `sim` until `plan` is done and records it as a new log at `log` (replacing any file
+/// there): metadata first (`resumed_from` names the log a resumed run continues), then what the
+/// engine reports on its own sampling grid, flushed each period. A failure of the simulation is
+/// part of the recording; an error is returned only when the log cannot be written.
+pub fn record(
+    sim: &mut Simulation,
+    plan: &Plan,
+    log: &Path,
+    resumed_from: Option<&str>,
+    watch: &mut dyn Watch,
+) -> Result<Recording, Error> {
+    let started = std::time::Instant::now();
+    let writer = LogWriter::create(log, WriterOptions::default())?;
+    let sampling = sim.sampling();
+    let mut recorder = Recorder::new(writer, &sampling);
+    recorder.watch = Box::new(watch);
+    recorder.planned_end =
+        sim.step_index() + (plan.max_periods() as f64 * sim.constants().steps_per_period) as u64;
+    recorder
+        .writer
+        .write_metadata(&metadata(sim, resumed_from))?;
+    let failure = run_plan(sim, plan, &sampling, &mut recorder).1.err();
+    let Recorder {
+        writer, periods, ..
+    } = recorder;
+    // keep what was recorded even when the run failed
+    let stats = writer.finish()?;
+    Ok(Recording {
+        periods,
+        steps: sim.step_index(),
+        log_bytes: stats.bytes,
+        wall_time: started.elapsed().as_secs_f64(),
+        failure,
+    })
+}
+
+impl<W: Watch + ?Sized> Watch for &mut W {
+    fn steps(&mut self, step: u64, end: u64) {
+        (**self).steps(step, end)
+    }
+    fn period(&mut self, period: &PeriodSummary) {
+        (**self).period(period)
+    }
+}
+
+/// Runs `sim` a period at a time until `plan` is done or the simulation fails, reporting to
+/// `observer` on `sampling`'s grid; the efficiency of every period it finished, and how it
+/// ended. The engine's calls are those of one long run: going a period at a time changes no
+/// sample, it only lets the plan look at every period's efficiency.
+pub fn run_plan(
+    sim: &mut Simulation,
+    plan: &Plan,
+    sampling: &Sampling,
+    observer: &mut dyn Observer,
+) -> (Vec<f64>, Result<(), SimError>) {
+    let mut tally = Tally {
+        inner: observer,
+        efficiencies: Vec::new(),
+    };
+    let mut outcome = Ok(());
+    while outcome.is_ok() && !plan.done(&tally.efficiencies) {
+        outcome = sim.run_periods(1, sampling, &mut tally);
+    }
+    (tally.efficiencies, outcome)
+}
+
+/// Passes everything on and keeps each period's efficiency.
+struct Tally<'a> {
+    inner: &'a mut dyn Observer,
+    efficiencies: Vec<f64>,
+}
+
+impl Observer for Tally<'_> {
+    fn wall(&mut self, s: &gdamp_sim::observer::WallSample) -> Result<(), ObserverError> {
+        self.inner.wall(s)
+    }
+    fn frame(&mut self, f: &gdamp_sim::observer::Frame<'_>) -> Result<(), ObserverError> {
+        self.inner.frame(f)
+    }
+    fn energy(&mut self, e: &gdamp_sim::energy::EnergySample) -> Result<(), ObserverError> {
+        self.inner.energy(e)
+    }
+    fn period(&mut self, p: &PeriodSummary) -> Result<(), ObserverError> {
+        self.efficiencies.push(p.efficiency);
+        self.inner.period(p)
+    }
+    fn snapshot(&mut self, s: &Snapshot) -> Result<(), ObserverError> {
+        self.inner.snapshot(s)
+    }
+    fn progress(&mut self, step: u64, end: u64) {
+        self.inner.progress(step, end)
+    }
+}

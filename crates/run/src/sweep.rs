@@ -1,0 +1,550 @@
+//! A sweep: points (a named scene with its plan each) run and recorded in one directory, each
+//! into its own log and result file, resumable, on an [`Executor`].
+//!
+//! The directory is the only state: `sweep.json` lists the points (their resolved scenes, so a
+//! task on another machine runs exactly them), `runs/NAME.mcap` is a point's log and
+//! `runs/NAME.json` its [`RunResult`], written atomically once the log is finished. A result is
+//! reused only for the same scene and plan (its fingerprint); a log without a result is a
+//! killed run's, redone from the start.
+
+use std::path::{Path, PathBuf};
+
+use gdamp_analyze::study::ResultColumn;
+use gdamp_sim::{Scene, SimError, Simulation};
+use serde::{Deserialize, Serialize};
+
+use crate::plan::Plan;
+use crate::record::{record, Unwatched, Watch};
+use crate::Error;
+
+/// One run of a sweep: a scene, how long it goes, and the name of its files.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// Its files are `runs/NAME.mcap` and `runs/NAME.json`: unique in a sweep, a file name.
+    pub name: String,
+    /// What distinguishes it, (key, value) pairs: the leading columns of the results table.
+    pub values: Vec<(String, String)>,
+    pub scene: Scene,
+    pub plan: Plan,
+    fingerprint: String,
+}
+
+impl Point {
+    pub fn new(name: String, values: Vec<(String, String)>, scene: Scene, plan: Plan) -> Point {
+        let fingerprint = fingerprint(&scene, &plan);
+        Point {
+            name,
+            values,
+            scene,
+            plan,
+            fingerprint,
+        }
+    }
+
+    /// The resolved scene (with its meshes' digests) and the plan: a result for anything else
+    /// is stale.
+    pub fn fingerprint(&self) -> &str {
+        &self.fingerprint
+    }
+}
+
+/// The fingerprint of a run: its resolved scene, the digest of every mesh it reads, its plan.
+fn fingerprint(scene: &Scene, plan: &Plan) -> String {
+    let mut resolved = scene.to_toml();
+    if let Some(g) = &scene.container.geometry {
+        // a mesh is part of the run: an edited file makes its results stale
+        for m in &g.sources {
+            resolved += &format!("# mesh {} {}\n", m.path, m.digest);
+        }
+    }
+    format!(
+        "{}\n# plan: {}",
+        resolved,
+        serde_json::to_string(plan).expect("a plan serialises")
+    )
+}
+
+/// Whether a run went to the end of its plan.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    #[default]
+    Ok,
+    /// The simulation stopped with an error (see `error_kind`); what it ran is in the log.
+    Failed,
+}
+
+impl RunStatus {
+    pub fn name(self) -> &'static str {
+        match self {
+            RunStatus::Ok => "ok",
+            RunStatus::Failed => "failed",
+        }
+    }
+}
+
+/// What one run gave: written to `runs/NAME.json` once its log is finished.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub name: String,
+    pub values: Vec<(String, String)>,
+    /// The resolved scene and the plan: a result for anything else is stale and rerun.
+    pub fingerprint: String,
+    pub status: RunStatus,
+    pub error: Option<String>,
+    pub error_kind: Option<String>,
+    pub suggested_dt: Option<f64>,
+    pub eta_mean: Option<f64>,
+    pub eta_std: Option<f64>,
+    pub eta_stderr: Option<f64>,
+    pub steady_from: Option<u32>,
+    pub regime: Option<String>,
+    pub regime_confidence: Option<f64>,
+    /// The quasi-particle model with the gap measured in the run (null where not applicable).
+    pub eta_model_measured_gap: Option<f64>,
+    /// The quasi-particle model from the scene alone (`gdamp predict`, packing 0.60).
+    pub eta_quasi_particle: Option<f64>,
+    pub wall_time: f64,
+    pub steps: u64,
+    pub periods: u32,
+    pub dt: f64,
+    /// The log, relative to the sweep directory.
+    pub log: String,
+}
+
+/// A sweep directory: where its points' logs and results are.
+#[derive(Clone, Debug)]
+pub struct SweepDir {
+    root: PathBuf,
+}
+
+/// `sweep.json`: the points of the sweep, as a task elsewhere reads them.
+#[derive(Serialize, Deserialize)]
+struct SweepFile {
+    /// Relative mesh paths in the scenes are relative to this directory.
+    paths_from: PathBuf,
+    points: Vec<StoredPoint>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct StoredPoint {
+    name: String,
+    values: Vec<(String, String)>,
+    /// The resolved scene, TOML.
+    scene: String,
+    plan: Plan,
+    fingerprint: String,
+}
+
+impl SweepDir {
+    /// The sweep in `root` (nothing is read or written).
+    pub fn at(root: impl Into<PathBuf>) -> SweepDir {
+        SweepDir { root: root.into() }
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    pub fn runs(&self) -> PathBuf {
+        self.root.join("runs")
+    }
+
+    pub fn log_path(&self, name: &str) -> PathBuf {
+        self.runs().join(format!("{name}.mcap"))
+    }
+
+    pub fn result_path(&self, name: &str) -> PathBuf {
+        self.runs().join(format!("{name}.json"))
+    }
+
+    fn points_path(&self) -> PathBuf {
+        self.root.join("sweep.json")
+    }
+
+    /// Creates the directory and writes the points into it (replacing the list there).
+    pub fn create(root: impl Into<PathBuf>, points: &[Point]) -> Result<SweepDir, Error> {
+        let dir = SweepDir::at(root);
+        check_names(points)?;
+        std::fs::create_dir_all(dir.runs())
+            .map_err(|e| format!("cannot create {}: {e}", dir.runs().display()))?;
+        let file = SweepFile {
+            paths_from: std::env::current_dir()?,
+            points: points
+                .iter()
+                .map(|p| StoredPoint {
+                    name: p.name.clone(),
+                    values: p.values.clone(),
+                    scene: p.scene.to_toml(),
+                    plan: p.plan.clone(),
+                    fingerprint: p.fingerprint.clone(),
+                })
+                .collect(),
+        };
+        let text = serde_json::to_string_pretty(&file).expect("points serialise");
+        write_atomic(&dir.points_path(), text.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", dir.points_path().display()))?;
+        Ok(dir)
+    }
+
+    /// The points written by [`SweepDir::create`], their scenes resolved again (meshes read and
+    /// checked against the digests they were planned with).
+    pub fn points(&self) -> Result<Vec<Point>, Error> {
+        let path = self.points_path();
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            format!(
+                "cannot read {}: {e}; is {} a sweep directory?",
+                path.display(),
+                self.root.display()
+            )
+        })?;
+        let file: SweepFile = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: not a sweep's point list: {e}", path.display()))?;
+        file.points
+            .into_iter()
+            .map(|s| {
+                let mut scene = Scene::from_toml(&s.scene)
+                    .map_err(|e| format!("{}: point {}: {e}", path.display(), s.name))?;
+                scene
+                    .load_meshes(&mut |p| {
+                        std::fs::read(file.paths_from.join(p)).map_err(|e| e.to_string())
+                    })
+                    .map_err(|e| format!("{}: point {}: {e}", path.display(), s.name))?;
+                let point = Point::new(s.name, s.values, scene, s.plan);
+                if point.fingerprint != s.fingerprint {
+                    return Err(format!(
+                        "{}: point {} is no longer the run that was planned (a mesh file changed?); \
+                         run the sweep command again to plan it afresh",
+                        path.display(),
+                        point.name
+                    )
+                    .into());
+                }
+                Ok(point)
+            })
+            .collect()
+    }
+
+    /// The finished result of `point`, if one was written for the same scene and plan. The
+    /// model's eta is the scene's, not the run's: it is taken afresh, so a table reflects the
+    /// model as it is now.
+    pub fn finished(&self, point: &Point) -> Option<RunResult> {
+        let text = std::fs::read_to_string(self.result_path(&point.name)).ok()?;
+        let mut r: RunResult = serde_json::from_str(&text).ok()?;
+        (r.fingerprint == point.fingerprint).then(|| {
+            r.eta_quasi_particle = crate::predict::eta(&point.scene);
+            r
+        })
+    }
+
+    /// The finished result of every point, in order (None: not run, or stale).
+    pub fn results(&self, points: &[Point]) -> Vec<Option<RunResult>> {
+        points.iter().map(|p| self.finished(p)).collect()
+    }
+
+    fn save(&self, r: &RunResult) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(r).expect("a result serialises");
+        write_atomic(&self.result_path(&r.name), text.as_bytes())
+    }
+
+    /// Writes `results.csv` and `results.parquet`: the points' values, then every result column.
+    pub fn write_table(&self, results: &[RunResult]) -> Result<Vec<PathBuf>, Error> {
+        Ok(gdamp_analyze::study::write_results(
+            &self.root,
+            "results",
+            &columns(results),
+        )?)
+    }
+}
+
+/// Names must be distinct file names: two points with one name would share their files.
+fn check_names(points: &[Point]) -> Result<(), Error> {
+    let mut seen = std::collections::BTreeSet::new();
+    for p in points {
+        if p.name.is_empty() || p.name.contains(['/', '\\']) || p.name.starts_with('.') {
+            return Err(format!("sweep point name '{}' is not a file name", p.name).into());
+        }
+        if !seen.insert(p.name.as_str()) {
+            return Err(format!("two sweep points are both named '{}'", p.name).into());
+        }
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` through a temporary file of this process and a rename: the file is
+/// whole or absent, whoever else writes beside it.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".{}.tmp", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    drop(f);
+    std::fs::rename(&tmp, path)
+}
+
+/// Runs and records one point into `dir` and saves its result (atomically); a failure of the
+/// simulation is a result, not an error. The error is that the result could not be saved.
+pub fn run_point(dir: &SweepDir, point: &Point, watch: &mut dyn Watch) -> Result<RunResult, Error> {
+    let log = dir.log_path(&point.name);
+    let mut r = RunResult {
+        name: point.name.clone(),
+        values: point.values.clone(),
+        fingerprint: point.fingerprint.clone(),
+        log: log
+            .strip_prefix(dir.root())
+            .unwrap_or(&log)
+            .display()
+            .to_string(),
+        ..RunResult::default()
+    };
+    let started = std::time::Instant::now();
+    let mut efficiencies = Vec::new();
+    let outcome: Result<(), Error> = (|| {
+        let mut sim = Simulation::new(&point.scene)?;
+        r.dt = sim.dt();
+        let rec = record(&mut sim, &point.plan, &log, None, watch)?;
+        efficiencies = rec.efficiencies();
+        r.periods = rec.periods.len() as u32;
+        r.steps = rec.steps;
+        match rec.failure {
+            Some(e) => Err(e.into()),
+            None => Ok(()),
+        }
+    })();
+    r.wall_time = started.elapsed().as_secs_f64();
+    if let Err(e) = outcome {
+        r.status = RunStatus::Failed;
+        r.error = Some(e.to_string());
+        if let Some(se) = e.downcast_ref::<SimError>() {
+            r.error_kind = Some(se.kind().into());
+            r.suggested_dt = se.suggested_dt();
+        }
+    }
+    // eta from the engine's exact per-period values (the log's analysis can miss the last
+    // period when its end falls between /wall samples), steady part as `gdamp analyze` finds it
+    if let Some(s) = gdamp_analyze::steady::detect(&efficiencies) {
+        r.eta_mean = Some(s.mean);
+        r.eta_std = Some(s.std);
+        r.eta_stderr = Some(s.stderr);
+        r.steady_from = Some(s.start as u32);
+    }
+    if r.periods > 0 {
+        match gdamp_analyze::analyse_log(&log) {
+            Ok((_, a)) => {
+                r.regime = Some(a.regime.clone());
+                r.regime_confidence = Some(a.regime_confidence);
+                r.eta_model_measured_gap = a.quasi_particle.eta_model;
+            }
+            Err(e) => {
+                r.error.get_or_insert_with(|| format!("analysis: {e}"));
+            }
+        }
+    }
+    r.eta_quasi_particle = crate::predict::eta(&point.scene);
+    dir.save(&r)
+        .map_err(|e| format!("cannot write the result of {}: {e}", r.name))?;
+    Ok(r)
+}
+
+/// What a sweep tells whoever watches it; called from the threads that run the points.
+pub trait SweepWatch: Sync {
+    /// A point starts running here; what its run reports goes to the watcher returned.
+    fn started(&self, _point: &Point) -> Box<dyn Watch + '_> {
+        Box::new(Unwatched)
+    }
+    /// A point ended: its saved result, or why there is none.
+    fn finished(&self, _point: &Point, _result: &Result<RunResult, String>) {}
+}
+
+/// Watches nothing.
+pub struct Quiet;
+impl SweepWatch for Quiet {}
+
+/// Where the points of a sweep run.
+pub trait Executor {
+    /// Runs the points `todo` (indices into `points`) of the sweep in `dir`, each with
+    /// [`run_point`], or hands them to a scheduler that will.
+    fn execute(
+        &self,
+        dir: &SweepDir,
+        points: &[Point],
+        todo: &[usize],
+        watch: &dyn SweepWatch,
+    ) -> Result<Execution, Error>;
+}
+
+/// What an executor did with the points it was given.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Execution {
+    /// They ran here; their results are in the directory.
+    Ran,
+}
+
+/// A sweep after [`run`]: the result of every point that has one, and what happened.
+#[derive(Debug)]
+pub struct Outcome {
+    /// By point, in order: None where the point has no finished result (yet).
+    pub results: Vec<Option<RunResult>>,
+    /// Points whose result was there before and was reused.
+    pub reused: usize,
+    /// Points given to the executor.
+    pub started: usize,
+    pub execution: Execution,
+}
+
+impl Outcome {
+    /// Whether every point has its result.
+    pub fn complete(&self) -> bool {
+        self.results.iter().all(Option::is_some)
+    }
+
+    /// The results there are, in the order of the points.
+    pub fn finished(&self) -> Vec<RunResult> {
+        self.results.iter().flatten().cloned().collect()
+    }
+}
+
+/// Runs `points` in the sweep directory `dir` on `executor`: writes the point list, reuses
+/// every finished result of the same scene and plan, gives the rest to the executor, and
+/// returns every point's result there is (all of them, after a local executor).
+pub fn run(
+    dir: &Path,
+    points: &[Point],
+    executor: &dyn Executor,
+    watch: &dyn SweepWatch,
+) -> Result<Outcome, Error> {
+    let sweep = SweepDir::create(dir, points)?;
+    let before = sweep.results(points);
+    let todo: Vec<usize> = (0..points.len()).filter(|&i| before[i].is_none()).collect();
+    let execution = executor.execute(&sweep, points, &todo, watch)?;
+    Ok(Outcome {
+        results: sweep.results(points),
+        reused: points.len() - todo.len(),
+        started: todo.len(),
+        execution,
+    })
+}
+
+/// The results table: a column per point key (numbers where every value is one), in order of
+/// first appearance, then every result column.
+pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
+    let mut keys: Vec<&str> = Vec::new();
+    for (k, _) in results.iter().flat_map(|r| &r.values) {
+        if !keys.contains(&k.as_str()) {
+            keys.push(k);
+        }
+    }
+    let mut cols = Vec::new();
+    for key in keys {
+        let vals: Vec<Option<&str>> = results
+            .iter()
+            .map(|r| {
+                r.values
+                    .iter()
+                    .find(|(k, _)| k == key)
+                    .map(|(_, v)| v.as_str())
+            })
+            .collect();
+        let nums: Option<Vec<Option<f64>>> = vals
+            .iter()
+            .map(|v| match v {
+                Some(s) => s.parse().ok().map(Some),
+                None => Some(None),
+            })
+            .collect();
+        cols.push(match nums {
+            Some(n) => ResultColumn::F64(key.into(), n),
+            None => ResultColumn::Str(
+                key.into(),
+                vals.iter().map(|s| s.map(String::from)).collect(),
+            ),
+        });
+    }
+    let f = |name: &str, g: fn(&RunResult) -> Option<f64>| {
+        ResultColumn::F64(name.into(), results.iter().map(g).collect())
+    };
+    let s = |name: &str, g: fn(&RunResult) -> Option<String>| {
+        ResultColumn::Str(name.into(), results.iter().map(g).collect())
+    };
+    let u = |name: &str, g: fn(&RunResult) -> Option<u64>| {
+        ResultColumn::U64(name.into(), results.iter().map(g).collect())
+    };
+    cols.extend([
+        s("status", |r| Some(r.status.name().into())),
+        f("eta_mean", |r| r.eta_mean),
+        f("eta_std", |r| r.eta_std),
+        f("eta_stderr", |r| r.eta_stderr),
+        u("steady_from", |r| r.steady_from.map(u64::from)),
+        s("regime", |r| r.regime.clone()),
+        f("regime_confidence", |r| r.regime_confidence),
+        f("eta_quasi_particle", |r| r.eta_quasi_particle),
+        f("eta_model_measured_gap", |r| r.eta_model_measured_gap),
+        u("periods", |r| Some(r.periods.into())),
+        u("steps", |r| Some(r.steps)),
+        f("wall_time_s", |r| Some(r.wall_time)),
+        f("dt", |r| Some(r.dt)),
+        s("error_kind", |r| r.error_kind.clone()),
+        f("suggested_dt", |r| r.suggested_dt),
+        s("error", |r| r.error.clone()),
+        s("log", |r| Some(r.log.clone())),
+    ]);
+    cols
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_resume_only_for_the_same_run() {
+        let dir = std::env::temp_dir().join(format!("gdamp-sweep-unit-{}", std::process::id()));
+        let scene = Scene::from_toml("name = 'x'").unwrap();
+        let a = Point::new("a=1".into(), vec![], scene.clone(), Plan::Periods(2));
+        let sweep = SweepDir::create(&dir, std::slice::from_ref(&a)).unwrap();
+        let r = RunResult {
+            name: "a=1".into(),
+            fingerprint: a.fingerprint().into(),
+            eta_mean: Some(0.1 + 0.2),
+            ..RunResult::default()
+        };
+        sweep.save(&r).unwrap();
+        let back = sweep.finished(&a).unwrap();
+        assert_eq!(back.eta_mean, r.eta_mean);
+        assert_eq!(back.eta_quasi_particle, crate::predict::eta(&scene));
+        let longer = Point::new("a=1".into(), vec![], scene.clone(), Plan::Periods(3));
+        assert_eq!(sweep.finished(&longer), None);
+        let other = Point::new("a=2".into(), vec![], scene.clone(), Plan::Periods(2));
+        assert_eq!(sweep.finished(&other), None);
+        // the point list reads back as the same runs
+        let points = sweep.points().unwrap();
+        assert_eq!(points.len(), 1);
+        assert_eq!(points[0].fingerprint(), a.fingerprint());
+        assert!(SweepDir::create(&dir, &[a.clone(), a]).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_table_has_a_column_per_key_in_order() {
+        let r = |values: &[(&str, &str)]| RunResult {
+            values: values
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect(),
+            ..RunResult::default()
+        };
+        let cols = columns(&[r(&[("a", "1"), ("b", "x")]), r(&[("a", "2"), ("c", "3")])]);
+        let name = |c: &ResultColumn| match c {
+            ResultColumn::F64(n, _) | ResultColumn::U64(n, _) | ResultColumn::Str(n, _) => {
+                n.clone()
+            }
+        };
+        let names: Vec<String> = cols.iter().take(4).map(name).collect();
+        assert_eq!(names, ["a", "b", "c", "status"]);
+        assert!(matches!(&cols[0], ResultColumn::F64(_, v) if v == &[Some(1.0), Some(2.0)]));
+        assert!(matches!(&cols[1], ResultColumn::Str(_, v) if v[1].is_none()));
+        assert!(matches!(&cols[2], ResultColumn::F64(_, v) if v == &[None, Some(3.0)]));
+    }
+}
