@@ -498,3 +498,49 @@ fn a_multicomponent_sweep_tables_the_combined_model() {
     assert!((tabled - combined).abs() < 1e-9, "{tabled} vs {combined}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn collect_counts_a_local_sweep_and_bad_slurm_input_gets_a_clear_error() {
+    let dir = temp("collect");
+    let d = dir.display().to_string();
+    let s = scene();
+    let base = [
+        "sweep",
+        s.as_str(),
+        "--vary",
+        "drive.amplitude=0.008,0.0128",
+        "--periods",
+        "1",
+        "-o",
+        d.as_str(),
+    ];
+    // not a sweep directory yet
+    let err = common::fails_cleanly(&["sweep", &d, "--collect"]);
+    assert!(
+        err.contains("sweep.json") && err.contains("a sweep directory"),
+        "{err}"
+    );
+    let err = common::fails_cleanly(&["sweep", "--collect"]);
+    assert!(err.contains("give the sweep directory"), "{err}");
+    ok(&base);
+    // a run lost: --collect counts it and runs nothing here
+    std::fs::remove_file(dir.join("runs/drive.amplitude=0.008.json")).unwrap();
+    let out = ok(&["sweep", &d, "--collect"]);
+    assert!(
+        out.contains("1 runs have no result: rerun the sweep command"),
+        "{out}"
+    );
+    assert!(!dir.join("runs/drive.amplitude=0.008.json").exists());
+    assert_eq!(rows(&dir).len(), 1);
+    // the table and chart of --collect are those of the sweep command
+    assert!(dir.join("eta.svg").exists());
+    let err = common::fails_cleanly(&["sweep", &d, "--task", "0:0"]);
+    assert!(err.contains("there is no task 0:0"), "{err}");
+    let err = common::fails(&["sweep", &d, "--task", "7"]);
+    assert!(err.contains("SUBMISSION:INDEX"), "{err}");
+    let mut slurm = base.to_vec();
+    slurm.extend(["--slurm", "--slurm-arg=--array=0-9"]);
+    let err = common::fails_cleanly(&slurm);
+    assert!(err.contains("gdamp sets the array"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -8,10 +8,12 @@ use std::path::{Path, PathBuf};
 use gdamp_analyze::study::{write_chart, Chart, Curve};
 use gdamp_run::plan::{self as sweep, Combo, Plan, VaryGroup};
 use gdamp_run::record::{Unwatched, Watch};
-use gdamp_run::sweep::{Point, SweepWatch};
-use gdamp_run::{Local, RunResult};
+use gdamp_run::slurm::{self, TaskId};
+use gdamp_run::sweep::{Execution, Outcome, Point, Quiet, RunState, SweepWatch};
+use gdamp_run::{Executor, Local, RunResult, Slurm, SweepDir};
 use gdamp_sim::observer::PeriodSummary;
 use gdamp_sim::Simulation;
+use serde::{Deserialize, Serialize};
 
 use crate::scene_args::{CliResult, SceneArgs};
 
@@ -31,7 +33,7 @@ pub struct Args {
     #[arg(
         long = "vary",
         value_name = "KEY=VALUES[ & KEY=VALUES...]",
-        required_unless_present = "study"
+        required_unless_present_any = ["study", "collect", "task"]
     )]
     vary: Vec<String>,
     /// A sweep file (fixtures/studies/): base scene, overrides, vary lists and run lengths;
@@ -39,7 +41,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE", conflicts_with = "scene")]
     study: Option<PathBuf>,
     /// Runs at once (default: the available cores).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "slurm")]
     jobs: Option<usize>,
     /// Directory for the logs, the results table and the chart (default: sweep-SCENE).
     #[arg(short = 'o', long = "output")]
@@ -59,9 +61,62 @@ pub struct Args {
     /// Resolve every scene and list the runs (finished or to run), run nothing.
     #[arg(long)]
     dry_run: bool,
+    /// Submit the runs to Slurm as one job array (sbatch --array) and return; run the same
+    /// command again, or `gdamp sweep DIR --collect`, to gather the results and resubmit
+    /// what failed.
+    #[arg(long)]
+    slurm: bool,
+    /// An option for sbatch, as it is (repeat for more): --slurm-arg=--partition=short
+    /// --slurm-arg=--time=02:00:00 --slurm-arg=--account=proj.
+    #[arg(long, value_name = "ARG", allow_hyphen_values = true)]
+    slurm_arg: Vec<String>,
+    /// Runs per Slurm array task (default: one, or as many as keep the array within the
+    /// cluster's MaxArraySize); a task runs its runs one after another.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    runs_per_task: Option<u32>,
+    /// `gdamp sweep DIR --collect`: gather the results of the sweep in DIR, count its runs by
+    /// state (done, running, pending, failed) and resubmit to Slurm what failed or is missing.
+    #[arg(long, conflicts_with_all = ["vary", "study", "set", "dry_run"])]
+    collect: bool,
+    /// `gdamp sweep DIR --task K:I`: run array task I of Slurm submission K of the sweep in
+    /// DIR (what the job array's tasks call).
+    #[arg(long, value_name = "K:I", conflicts_with_all = ["vary", "study", "set", "dry_run", "collect", "slurm"])]
+    task: Option<TaskId>,
+}
+
+/// `DIR/command.json`: the sweep's scene and varied keys, for the chart of `--collect`.
+#[derive(Serialize, Deserialize)]
+struct SweepCommand {
+    scene: Option<PathBuf>,
+    set: Vec<String>,
+    mesh_base: Option<PathBuf>,
+    vary: Vec<String>,
+}
+
+impl SweepCommand {
+    fn scene_args(&self) -> SceneArgs {
+        SceneArgs {
+            scene: self.scene.clone(),
+            set: self.set.clone(),
+            mesh_base: self.mesh_base.clone(),
+        }
+    }
 }
 
 pub fn main(mut args: Args) -> CliResult {
+    if args.collect || args.task.is_some() {
+        // the positional argument is the sweep directory here, not a scene
+        let dir = args
+            .scene
+            .scene
+            .take()
+            .or(args.output.take())
+            .ok_or("give the sweep directory: gdamp sweep DIR --collect (or --task K:I)")?;
+        if let Some(task) = args.task {
+            return run_task(&dir, task);
+        }
+        return collect(&args, &dir);
+    }
     if let Some(path) = args.study.clone() {
         apply_study(&mut args, &path)?;
     }
@@ -117,56 +172,198 @@ pub fn main(mut args: Args) -> CliResult {
     if args.dry_run {
         return dry_run(&varies, &points, &dir, &plan);
     }
-    let local = Local::new(args.jobs);
-    let finished = gdamp_run::SweepDir::at(&dir).results(&points);
-    let todo = finished.iter().filter(|r| r.is_none()).count();
-    eprintln!(
-        "sweep of {} runs ({todo} to run, {} already finished) with {} jobs -> {}",
-        points.len(),
-        points.len() - todo,
-        local.threads(todo),
-        dir.display()
-    );
-    let started = std::time::Instant::now();
+    let command = SweepCommand {
+        scene: args.scene.scene.as_ref().map(absolute),
+        set: args.scene.set.clone(),
+        mesh_base: args.scene.mesh_base.as_ref().map(absolute),
+        vary: args.vary.clone(),
+    };
+    let found = SweepDir::at(&dir).results(&points);
+    let todo = found.iter().filter(|r| r.is_none()).count();
+    let executor: Box<dyn Executor> = if args.slurm {
+        let slurm = slurm_executor(&args, &SweepDir::at(&dir))?;
+        eprintln!(
+            "sweep of {} runs ({todo} without a result, {} finished) on Slurm -> {}",
+            points.len(),
+            points.len() - todo,
+            dir.display()
+        );
+        Box::new(slurm)
+    } else {
+        let local = Local::new(args.jobs);
+        eprintln!(
+            "sweep of {} runs ({todo} to run, {} already finished) with {} jobs -> {}",
+            points.len(),
+            points.len() - todo,
+            local.threads(todo),
+            dir.display()
+        );
+        Box::new(local)
+    };
     let watch = Lines {
         bar: progress_bar(todo as u64 * plan.max_periods() as u64),
     };
-    let outcome = gdamp_run::sweep::run(&dir, &points, &local, &watch)?;
+    let started = std::time::Instant::now();
+    let outcome = gdamp_run::sweep::run(&dir, &points, executor.as_ref(), &watch)?;
     if let Some(b) = &watch.bar {
         b.finish_and_clear();
     }
+    let text = serde_json::to_string_pretty(&command)?;
+    gdamp_run::sweep::write_atomic(&dir.join("command.json"), text.as_bytes())?;
+    report(&dir, &outcome, Some(&command), started)
+}
+
+fn absolute(p: &PathBuf) -> PathBuf {
+    std::path::absolute(p).unwrap_or_else(|_| p.clone())
+}
+
+/// The Slurm executor: this gdamp runs the tasks; sbatch options from the command line, else
+/// those of the sweep's last submission.
+fn slurm_executor(args: &Args, dir: &SweepDir) -> CliResult<Slurm> {
+    let sbatch_args = if args.slurm_arg.is_empty() {
+        slurm::submissions(dir)?
+            .last()
+            .map(|s| s.sbatch_args.clone())
+            .unwrap_or_default()
+    } else {
+        args.slurm_arg.clone()
+    };
+    let program = std::env::current_exe()
+        .map_err(|e| format!("cannot tell where this gdamp is, for the tasks: {e}"))?;
+    Slurm::new(program, sbatch_args, args.runs_per_task.map(|n| n as usize))
+}
+
+/// `--collect`: the points as planned in DIR; resubmitted to Slurm where they failed, if the
+/// sweep went there.
+fn collect(args: &Args, dir: &Path) -> CliResult {
+    let sweep = SweepDir::at(dir);
+    let points = sweep.points()?;
+    let command: Option<SweepCommand> = std::fs::read_to_string(dir.join("command.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let started = std::time::Instant::now();
+    let outcome = if args.slurm || !slurm::submissions(&sweep)?.is_empty() {
+        gdamp_run::sweep::run(dir, &points, &slurm_executor(args, &sweep)?, &Quiet)?
+    } else {
+        // a local sweep: count, run nothing
+        Outcome {
+            results: sweep.results(&points),
+            found: gdamp_run::sweep::states(&sweep, &points)?,
+            started: 0,
+            execution: Execution::Ran,
+        }
+    };
+    report(dir, &outcome, command.as_ref(), started)
+}
+
+/// `--task K:I`, in a Slurm job: the task's runs, a line each on stderr (the task's output).
+fn run_task(dir: &Path, task: TaskId) -> CliResult {
+    let watch = Lines { bar: None };
+    let ran = slurm::run_task(dir, task, &watch)?;
+    eprintln!("task {task} of {}: ran {ran} runs", dir.display());
+    Ok(())
+}
+
+/// Counts by state, the table and chart of what finished, and what is left to do.
+fn report(
+    dir: &Path,
+    outcome: &Outcome,
+    command: Option<&SweepCommand>,
+    started: std::time::Instant,
+) -> CliResult {
     let results = outcome.finished();
-    let mut written = gdamp_run::SweepDir::at(&dir).write_table(&results)?;
-    match chart(&args.scene, &varies, &results) {
-        Some(c) => written.extend(write_chart(&dir, "eta", &c)?),
-        None => eprintln!(
-            "no chart: the first varied key ({}) does not take numbers",
-            varies[0].first().key
+    let on_slurm = !matches!(outcome.execution, Execution::Ran)
+        || outcome
+            .found
+            .iter()
+            .any(|(s, _)| !matches!(s, RunState::Done | RunState::Missing));
+    let mut written = Vec::new();
+    if !results.is_empty() {
+        written = SweepDir::at(dir).write_table(&results)?;
+        let varies: Option<Vec<VaryGroup>> =
+            command.and_then(|c| c.vary.iter().map(|s| sweep::parse_group(s).ok()).collect());
+        match (&varies, command) {
+            (Some(v), Some(c)) => match chart(&c.scene_args(), v, &results) {
+                Some(ch) => written.extend(write_chart(dir, "eta", &ch)?),
+                None => eprintln!(
+                    "no chart: the first varied key ({}) does not take numbers",
+                    v[0].first().key
+                ),
+            },
+            _ => eprintln!("no chart: {} has no command.json", dir.display()),
+        }
+        print_table(&results);
+    }
+    if on_slurm {
+        let counts: Vec<String> = RunState::ALL
+            .iter()
+            .filter(|&&s| s != RunState::Unknown || outcome.count(s) > 0)
+            .map(|&s| format!("{} {}", outcome.count(s), s.name()))
+            .collect();
+        println!("runs: {}", counts.join(", "));
+        for ((state, why), r) in outcome.found.iter().zip(&outcome.results) {
+            if let (RunState::Failed, Some(why), None) = (state, why, r) {
+                eprintln!("failed: {why}");
+            }
+        }
+    }
+    match &outcome.execution {
+        Execution::Submitted(Some(s)) => println!(
+            "submitted job {} ({} array tasks for {} runs); gdamp sweep {} --collect when it ends",
+            s.job_id,
+            s.tasks,
+            s.runs,
+            dir.display()
+        ),
+        Execution::Submitted(None) => {}
+        Execution::Ran => println!(
+            "ran {} runs, reused {} finished runs, {:.1} s wall",
+            outcome.started,
+            outcome.reused(),
+            started.elapsed().as_secs_f64()
         ),
     }
-    print_table(&varies, &results);
-    println!(
-        "ran {} runs, reused {} finished runs, {:.1} s wall",
-        outcome.started,
-        outcome.reused,
-        started.elapsed().as_secs_f64()
-    );
     for w in written {
         eprintln!("wrote {}", w.display());
     }
-    let missing = outcome.results.iter().filter(|r| r.is_none()).count();
-    if missing > 0 {
-        return Err(format!(
+    let missing = outcome
+        .results
+        .iter()
+        .zip(&outcome.found)
+        .filter(|(r, _)| r.is_none())
+        .count();
+    match &outcome.execution {
+        Execution::Ran if missing > 0 && outcome.started > 0 => Err(format!(
             "{missing} runs have no result (see the messages above); rerun the command to retry them"
         )
-        .into());
+        .into()),
+        Execution::Ran if missing > 0 => {
+            if !on_slurm {
+                println!(
+                    "{missing} runs have no result: rerun the sweep command to run them here, or add --slurm"
+                );
+            }
+            Ok(())
+        }
+        _ if missing > 0 => {
+            println!(
+                "{missing} runs to go: gdamp sweep {} --collect to gather them",
+                dir.display()
+            );
+            Ok(())
+        }
+        _ => {
+            if on_slurm {
+                println!("all {} runs done", outcome.results.len());
+            }
+            Ok(())
+        }
     }
-    Ok(())
 }
 
 /// Lists the runs, finished or to run, and runs nothing.
 fn dry_run(varies: &[VaryGroup], points: &[Point], dir: &Path, plan: &Plan) -> CliResult {
-    let finished = gdamp_run::SweepDir::at(dir).results(points);
+    let finished = SweepDir::at(dir).results(points);
     let product: Vec<String> = varies
         .iter()
         .map(|g| match g.members.len() {
@@ -409,11 +606,11 @@ fn chart(scene: &SceneArgs, varies: &[VaryGroup], results: &[RunResult]) -> Opti
     })
 }
 
-fn print_table(varies: &[VaryGroup], results: &[RunResult]) {
-    let mut head: Vec<String> = sweep::all_keys(varies)
-        .iter()
-        .map(|v| v.key.clone())
-        .collect();
+fn print_table(results: &[RunResult]) {
+    let mut head: Vec<String> = results
+        .first()
+        .map(|r| r.values.iter().map(|(k, _)| k.clone()).collect())
+        .unwrap_or_default();
     head.extend(
         [
             "eta_mean", "eta_std", "regime", "eta_qp", "periods", "wall_s", "status",

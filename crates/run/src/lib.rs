@@ -25,12 +25,14 @@ pub mod plan;
 pub mod predict;
 pub mod record;
 pub mod recorder;
+pub mod slurm;
 pub mod sweep;
 
 pub use local::Local;
 pub use plan::Plan;
 pub use record::{record, Recording, Watch};
-pub use sweep::{Executor, Outcome, Point, RunResult, RunStatus, SweepDir};
+pub use slurm::Slurm;
+pub use sweep::{Executor, Outcome, Point, RunResult, RunState, RunStatus, SweepDir};
 
 /// Errors carry their message to the user; a simulation's failure is a [`gdamp_sim::SimError`].
 pub type Error = Box<dyn std::error::Error>;

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::plan::Plan;
 use crate::record::{record, Unwatched, Watch};
+use crate::slurm::{Queued, Submitted};
 use crate::Error;
 
 /// One run of a sweep: a scene, how long it goes, and the name of its files.
@@ -162,12 +163,41 @@ impl SweepDir {
         self.root.join("sweep.json")
     }
 
-    /// Creates the directory and writes the points into it (replacing the list there).
+    /// The names and fingerprints of the points written there (None: none were).
+    fn planned(&self) -> Result<Option<Vec<(String, String)>>, Error> {
+        let path = self.points_path();
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(format!("cannot read {}: {e}", path.display()).into()),
+        };
+        let file: SweepFile = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: not a sweep's point list: {e}", path.display()))?;
+        Ok(Some(
+            file.points
+                .into_iter()
+                .map(|p| (p.name, p.fingerprint))
+                .collect(),
+        ))
+    }
+
+    /// Creates the directory and writes the points into it, replacing a list of other points
+    /// (the same points keep their list, and the directory their mesh paths are relative to).
     pub fn create(root: impl Into<PathBuf>, points: &[Point]) -> Result<SweepDir, Error> {
         let dir = SweepDir::at(root);
         check_names(points)?;
         std::fs::create_dir_all(dir.runs())
             .map_err(|e| format!("cannot create {}: {e}", dir.runs().display()))?;
+        let same = dir.planned()?.is_some_and(|old| {
+            old.len() == points.len()
+                && old
+                    .iter()
+                    .zip(points)
+                    .all(|(o, p)| o.0 == p.name && o.1 == p.fingerprint)
+        });
+        if same {
+            return Ok(dir);
+        }
         let file = SweepFile {
             paths_from: std::env::current_dir()?,
             points: points
@@ -381,6 +411,72 @@ pub trait Executor {
 pub enum Execution {
     /// They ran here; their results are in the directory.
     Ran,
+    /// They were handed to Slurm as a job array (None: there was nothing to submit).
+    Submitted(Option<Submitted>),
+}
+
+/// Where a point of a sweep stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum RunState {
+    /// Its result is in the directory (the run may have failed: see its status).
+    Done,
+    /// Submitted to Slurm, its task runs.
+    Running,
+    /// Submitted to Slurm, waiting to start.
+    Pending,
+    /// Submitted, its task ended without a result (killed, timed out, node lost, ...).
+    Failed,
+    /// No result and nothing on its way to one: never run, or its local run was lost.
+    Missing,
+    /// Submitted, and Slurm cannot be asked here.
+    Unknown,
+}
+
+impl RunState {
+    pub const ALL: [RunState; 6] = [
+        RunState::Done,
+        RunState::Running,
+        RunState::Pending,
+        RunState::Failed,
+        RunState::Missing,
+        RunState::Unknown,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RunState::Done => "done",
+            RunState::Running => "running",
+            RunState::Pending => "pending",
+            RunState::Failed => "failed",
+            RunState::Missing => "missing",
+            RunState::Unknown => "unknown",
+        }
+    }
+
+    /// Whether the point is to be (re)run: nothing is on its way to a result.
+    pub fn to_run(self) -> bool {
+        matches!(self, RunState::Failed | RunState::Missing)
+    }
+}
+
+/// Where each point stands (an entry per point, in order), from its result file and what Slurm
+/// says of the task it was last submitted in; for a failed task, Slurm's word for why.
+pub fn states(dir: &SweepDir, points: &[Point]) -> Result<Vec<(RunState, Option<String>)>, Error> {
+    let results = dir.results(points);
+    let names: Vec<&str> = points.iter().map(|p| p.name.as_str()).collect();
+    let queued = crate::slurm::queue_states(dir, &names)?;
+    Ok(results
+        .iter()
+        .zip(queued)
+        .map(|(r, q)| match (r, q) {
+            (Some(_), _) => (RunState::Done, None),
+            (None, None) => (RunState::Missing, None),
+            (None, Some(Queued::Pending)) => (RunState::Pending, None),
+            (None, Some(Queued::Running)) => (RunState::Running, None),
+            (None, Some(Queued::Failed { why })) => (RunState::Failed, Some(why)),
+            (None, Some(Queued::Unknown)) => (RunState::Unknown, None),
+        })
+        .collect())
 }
 
 /// A sweep after [`run`]: the result of every point that has one, and what happened.
@@ -388,9 +484,10 @@ pub enum Execution {
 pub struct Outcome {
     /// By point, in order: None where the point has no finished result (yet).
     pub results: Vec<Option<RunResult>>,
-    /// Points whose result was there before and was reused.
-    pub reused: usize,
-    /// Points given to the executor.
+    /// By point: where it stood before the executor was given the points to run, and (for a
+    /// failed Slurm task) Slurm's word for why.
+    pub found: Vec<(RunState, Option<String>)>,
+    /// Points given to the executor: those failed or missing.
     pub started: usize,
     pub execution: Execution,
 }
@@ -405,24 +502,62 @@ impl Outcome {
     pub fn finished(&self) -> Vec<RunResult> {
         self.results.iter().flatten().cloned().collect()
     }
+
+    /// Points whose result was there before and was reused.
+    pub fn reused(&self) -> usize {
+        self.count(RunState::Done)
+    }
+
+    /// How many points were found in `state`.
+    pub fn count(&self, state: RunState) -> usize {
+        self.found.iter().filter(|(s, _)| *s == state).count()
+    }
 }
 
 /// Runs `points` in the sweep directory `dir` on `executor`: writes the point list, reuses
-/// every finished result of the same scene and plan, gives the rest to the executor, and
-/// returns every point's result there is (all of them, after a local executor).
+/// every finished result of the same scene and plan, leaves alone what Slurm still has queued
+/// or running, gives the rest (missing, or failed on Slurm) to the executor, and returns every
+/// point's result there is (all of them, after a local executor).
+///
+/// A directory whose previous point list differs and still has runs queued or running on
+/// Slurm is an error: its tasks would run points that are no longer theirs.
 pub fn run(
     dir: &Path,
     points: &[Point],
     executor: &dyn Executor,
     watch: &dyn SweepWatch,
 ) -> Result<Outcome, Error> {
+    let sweep = SweepDir::at(dir);
+    if let Some(old) = sweep.planned()? {
+        let same = old.len() == points.len()
+            && old
+                .iter()
+                .zip(points)
+                .all(|(o, p)| o.0 == p.name && o.1 == p.fingerprint);
+        if !same {
+            let names: Vec<&str> = old.iter().map(|(n, _)| n.as_str()).collect();
+            let busy = crate::slurm::queue_states(&sweep, &names)?
+                .iter()
+                .filter(|q| matches!(q, Some(Queued::Pending | Queued::Running)))
+                .count();
+            if busy > 0 {
+                return Err(format!(
+                    "{} holds another sweep with {busy} runs still queued or running on Slurm; \
+                     wait for them (gdamp sweep {} --collect), scancel them, or choose another -o",
+                    dir.display(),
+                    dir.display()
+                )
+                .into());
+            }
+        }
+    }
     let sweep = SweepDir::create(dir, points)?;
-    let before = sweep.results(points);
-    let todo: Vec<usize> = (0..points.len()).filter(|&i| before[i].is_none()).collect();
+    let found = states(&sweep, points)?;
+    let todo: Vec<usize> = (0..points.len()).filter(|&i| found[i].0.to_run()).collect();
     let execution = executor.execute(&sweep, points, &todo, watch)?;
     Ok(Outcome {
         results: sweep.results(points),
-        reused: points.len() - todo.len(),
+        found,
         started: todo.len(),
         execution,
     })
