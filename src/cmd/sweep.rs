@@ -200,13 +200,18 @@ pub fn main(mut args: Args) -> CliResult {
         );
         Box::new(local)
     };
-    let watch = Lines {
-        bar: progress_bar(todo as u64 * plan.max_periods() as u64),
+    let watch = if args.slurm {
+        Lines {
+            bars: None,
+            per_period: false,
+        }
+    } else {
+        Lines::for_terminal(todo as u64 * plan.max_periods() as u64)
     };
     let started = std::time::Instant::now();
     let outcome = gdamp_run::sweep::run(&dir, &points, executor.as_ref(), &watch)?;
-    if let Some(b) = &watch.bar {
-        b.finish_and_clear();
+    if let Some(b) = &watch.bars {
+        b.overall.finish_and_clear();
     }
     let text = serde_json::to_string_pretty(&command)?;
     gdamp_run::sweep::write_atomic(&dir.join("command.json"), text.as_bytes())?;
@@ -258,7 +263,10 @@ fn collect(args: &Args, dir: &Path) -> CliResult {
 
 /// `--task K:I`, in a Slurm job: the task's runs, a line each on stderr (the task's output).
 fn run_task(dir: &Path, task: TaskId) -> CliResult {
-    let watch = Lines { bar: None };
+    let watch = Lines {
+        bars: None,
+        per_period: true,
+    };
     let ran = slurm::run_task(dir, task, &watch)?;
     eprintln!("task {task} of {}: ran {ran} runs", dir.display());
     Ok(())
@@ -429,49 +437,137 @@ fn opt(x: Option<f64>, digits: usize) -> String {
         .unwrap_or_else(|| "-".into())
 }
 
-fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() || len == 0 {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(len);
-    let style = indicatif::ProgressStyle::with_template(
-        "{bar:30} {pos}/{len} periods | {elapsed} | ETA {eta}",
-    )
-    .expect("static template");
-    bar.set_style(style);
-    Some(bar)
-}
-
-/// The sweep's progress: one bar over every period to run (on a terminal) and a line per run.
+/// The sweep's progress on a terminal: a bar per running run above one over every period to
+/// run; a line per finished run either way (and, in a Slurm task, per period).
 struct Lines {
-    bar: Option<indicatif::ProgressBar>,
+    bars: Option<Bars>,
+    /// A line per period too: a Slurm task's output, where no one watches a bar.
+    per_period: bool,
 }
 
-/// Moves the overall bar a period at a time.
-struct Periods<'a> {
-    bar: &'a indicatif::ProgressBar,
+struct Bars {
+    multi: indicatif::MultiProgress,
+    overall: indicatif::ProgressBar,
 }
 
-impl Watch for Periods<'_> {
-    fn period(&mut self, _: &PeriodSummary) {
-        self.bar.inc(1);
+impl Lines {
+    /// Bars when stderr is a terminal and there are `periods` to run.
+    fn for_terminal(periods: u64) -> Lines {
+        let bars = (std::io::stderr().is_terminal() && periods > 0).then(|| {
+            let multi = indicatif::MultiProgress::new();
+            let overall = multi.add(indicatif::ProgressBar::new(periods));
+            overall.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix:>24.bold} {bar:20} {pos}/{len} periods, {elapsed}, ETA {eta}",
+                )
+                .expect("static template"),
+            );
+            overall.set_prefix("sweep");
+            Bars { multi, overall }
+        });
+        Lines {
+            bars,
+            per_period: false,
+        }
+    }
+
+    fn line(&self, text: String) {
+        match &self.bars {
+            Some(b) => {
+                let _ = b.multi.println(text);
+            }
+            None => eprintln!("{text}"),
+        }
+    }
+}
+
+/// A run's values (its name where it has none) in at most 24 characters: the end, which
+/// tells runs apart.
+fn short_name(point: &Point) -> String {
+    let text = if point.values.is_empty() {
+        point.name.clone()
+    } else {
+        let v: Vec<&str> = point.values.iter().map(|(_, v)| v.as_str()).collect();
+        v.join(" ")
+    };
+    let n = text.chars().count();
+    if n <= 24 {
+        return text;
+    }
+    let tail: String = text.chars().skip(n - 23).collect();
+    format!("…{tail}")
+}
+
+/// One run's bar (steps), and the overall bar moved a period at a time; the run's bar goes
+/// when the run ends.
+struct RunBar<'a> {
+    bars: &'a Bars,
+    bar: indicatif::ProgressBar,
+}
+
+impl Watch for RunBar<'_> {
+    fn steps(&mut self, step: u64, end: u64) {
+        self.bar.set_length(end);
+        self.bar.set_position(step);
+    }
+
+    fn period(&mut self, p: &PeriodSummary) {
+        self.bars.overall.inc(1);
+        self.bar
+            .set_message(format!("period {} eta {:.4}", p.index + 1, p.efficiency));
+    }
+}
+
+impl Drop for RunBar<'_> {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+        self.bars.multi.remove(&self.bar);
+    }
+}
+
+/// A line per period flushed to the log.
+struct PeriodLines<'a> {
+    name: &'a str,
+}
+
+impl Watch for PeriodLines<'_> {
+    fn period(&mut self, p: &PeriodSummary) {
+        eprintln!(
+            "{}: period {} ends at t = {} s: eta {:.4} (flushed to the log)",
+            self.name, p.index, p.t_end, p.efficiency
+        );
     }
 }
 
 impl SweepWatch for Lines {
-    fn started(&self, _: &Point) -> Box<dyn Watch + '_> {
-        match &self.bar {
-            Some(bar) => Box::new(Periods { bar }),
-            None => Box::new(Unwatched),
+    fn started<'a>(&'a self, point: &'a Point) -> Box<dyn Watch + 'a> {
+        if let Some(bars) = &self.bars {
+            let bar = bars
+                .multi
+                .insert_before(&bars.overall, indicatif::ProgressBar::new(1));
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix:>24} {bar:20} {percent:>3}% {msg} ETA {eta}",
+                )
+                .expect("static template"),
+            );
+            bar.set_prefix(short_name(point));
+            return Box::new(RunBar { bars, bar });
         }
+        if self.per_period {
+            eprintln!("start {}", point.name);
+            return Box::new(PeriodLines { name: &point.name });
+        }
+        Box::new(Unwatched)
     }
 
     fn finished(&self, point: &Point, result: &Result<RunResult, String>) {
         let line = match result {
             Ok(r) => {
-                if let Some(b) = &self.bar {
+                if let Some(b) = &self.bars {
                     // a run that stopped early gives back the periods it did not need
-                    b.inc(point.plan.max_periods().saturating_sub(r.periods) as u64);
+                    b.overall
+                        .inc(point.plan.max_periods().saturating_sub(r.periods) as u64);
                 }
                 match &r.error {
                     None => format!(
@@ -486,10 +582,7 @@ impl SweepWatch for Lines {
             }
             Err(e) => format!("lost {}: {e}", point.name),
         };
-        match &self.bar {
-            Some(b) => b.println(line),
-            None => eprintln!("{line}"),
-        }
+        self.line(line);
     }
 }
 

@@ -382,7 +382,7 @@ pub fn run_point(dir: &SweepDir, point: &Point, watch: &mut dyn Watch) -> Result
 /// What a sweep tells whoever watches it; called from the threads that run the points.
 pub trait SweepWatch: Sync {
     /// A point starts running here; what its run reports goes to the watcher returned.
-    fn started(&self, _point: &Point) -> Box<dyn Watch + '_> {
+    fn started<'a>(&'a self, _point: &'a Point) -> Box<dyn Watch + 'a> {
         Box::new(Unwatched)
     }
     /// A point ended: its saved result, or why there is none.
