@@ -178,10 +178,11 @@ fn a_task_killed_mid_run_is_resubmitted_alone_by_collect() {
 
     // once the others end: one failed, resubmitted alone
     let started = Instant::now();
-    let out = loop {
-        let out = ok(&["sweep", &d, "--collect"]);
+    let (out, err) = loop {
+        let o = common::ok_output(&["sweep", &d, "--collect"]);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
         if out.contains("submitted job") {
-            break out;
+            break (out, String::from_utf8_lossy(&o.stderr).into_owned());
         }
         assert!(
             started.elapsed() < Duration::from_secs(300),
@@ -190,6 +191,13 @@ fn a_task_killed_mid_run_is_resubmitted_alone_by_collect() {
         std::thread::sleep(Duration::from_millis(500));
     };
     assert!(out.contains("1 failed"), "{out}");
+    // why, and where the task's output is
+    assert!(
+        err.contains(&format!(
+            "failed {victim}: CANCELLED (job {job}, task 1; its output: "
+        )) && err.contains("slurm/0_1.out"),
+        "{err}"
+    );
     assert!(out.contains("(1 array tasks for 1 runs)"), "{out}");
     assert_ne!(job_id(&out), job);
     let resubmitted: serde_json::Value =

@@ -215,7 +215,7 @@ pub fn main(mut args: Args) -> CliResult {
     }
     let text = serde_json::to_string_pretty(&command)?;
     gdamp_run::sweep::write_atomic(&dir.join("command.json"), text.as_bytes())?;
-    report(&dir, &outcome, Some(&command), started)
+    report(&dir, &points, &outcome, Some(&command), started)
 }
 
 fn absolute(p: &PathBuf) -> PathBuf {
@@ -258,7 +258,7 @@ fn collect(args: &Args, dir: &Path) -> CliResult {
             execution: Execution::Ran,
         }
     };
-    report(dir, &outcome, command.as_ref(), started)
+    report(dir, &points, &outcome, command.as_ref(), started)
 }
 
 /// `--task K:I`, in a Slurm job: the task's runs, a line each on stderr (the task's output).
@@ -275,6 +275,7 @@ fn run_task(dir: &Path, task: TaskId) -> CliResult {
 /// Counts by state, the table and chart of what finished, and what is left to do.
 fn report(
     dir: &Path,
+    points: &[Point],
     outcome: &Outcome,
     command: Option<&SweepCommand>,
     started: std::time::Instant,
@@ -309,9 +310,9 @@ fn report(
             .map(|&s| format!("{} {}", outcome.count(s), s.name()))
             .collect();
         println!("runs: {}", counts.join(", "));
-        for ((state, why), r) in outcome.found.iter().zip(&outcome.results) {
-            if let (RunState::Failed, Some(why), None) = (state, why, r) {
-                eprintln!("failed: {why}");
+        for (p, (state, why)) in points.iter().zip(&outcome.found) {
+            if let (RunState::Failed, Some(why)) = (state, why) {
+                eprintln!("failed {}: {why}", p.name);
             }
         }
     }
@@ -334,39 +335,35 @@ fn report(
     for w in written {
         eprintln!("wrote {}", w.display());
     }
-    let missing = outcome
+    let without = outcome.results.iter().filter(|r| r.is_none()).count();
+    // runs given to this machine's threads that still have no result were lost here
+    let lost = outcome
         .results
         .iter()
         .zip(&outcome.found)
-        .filter(|(r, _)| r.is_none())
+        .filter(|(r, (state, _))| r.is_none() && state.to_run())
         .count();
-    match &outcome.execution {
-        Execution::Ran if missing > 0 && outcome.started > 0 => Err(format!(
-            "{missing} runs have no result (see the messages above); rerun the command to retry them"
+    if matches!(outcome.execution, Execution::Ran) && outcome.started > 0 && lost > 0 {
+        return Err(format!(
+            "{lost} runs have no result (see the messages above); rerun the command to retry them"
         )
-        .into()),
-        Execution::Ran if missing > 0 => {
-            if !on_slurm {
-                println!(
-                    "{missing} runs have no result: rerun the sweep command to run them here, or add --slurm"
-                );
-            }
-            Ok(())
-        }
-        _ if missing > 0 => {
-            println!(
-                "{missing} runs to go: gdamp sweep {} --collect to gather them",
-                dir.display()
-            );
-            Ok(())
-        }
-        _ => {
-            if on_slurm {
-                println!("all {} runs done", outcome.results.len());
-            }
-            Ok(())
-        }
+        .into());
     }
+    if without == 0 {
+        if on_slurm {
+            println!("all {} runs done", outcome.results.len());
+        }
+    } else if on_slurm {
+        println!(
+            "{without} runs to go: gdamp sweep {} --collect to gather them",
+            dir.display()
+        );
+    } else {
+        println!(
+            "{without} runs have no result: rerun the sweep command to run them here, or add --slurm"
+        );
+    }
+    Ok(())
 }
 
 /// Lists the runs, finished or to run, and runs nothing.

@@ -261,15 +261,22 @@ pub fn queue_states(dir: &SweepDir, names: &[&str]) -> Result<Vec<Option<Queued>
                     why: "never reached Slurm (sbatch failed)".into(),
                 });
             };
-            Some(
-                match states.iter().find(|((j, x), _)| j == job && *x == i) {
-                    Some((_, state)) => queued(state),
-                    // neither knows it: it ended long ago
-                    None => Queued::Failed {
-                        why: "ended (forgotten by Slurm)".into(),
-                    },
+            let state = match states.iter().find(|((j, x), _)| j == job && *x == i) {
+                Some((_, state)) => queued(state),
+                // neither knows it: it ended long ago
+                None => Queued::Failed {
+                    why: "ended, forgotten by Slurm".into(),
                 },
-            )
+            };
+            Some(match state {
+                Queued::Failed { why } => Queued::Failed {
+                    why: format!(
+                        "{why} (job {job}, task {i}; its output: {})",
+                        slurm_dir(dir).join(format!("{k}_{i}.out")).display()
+                    ),
+                },
+                other => other,
+            })
         })
         .collect())
 }

@@ -462,7 +462,15 @@ impl RunState {
 /// Where each point stands (an entry per point, in order), from its result file and what Slurm
 /// says of the task it was last submitted in; for a failed task, Slurm's word for why.
 pub fn states(dir: &SweepDir, points: &[Point]) -> Result<Vec<(RunState, Option<String>)>, Error> {
-    let results = dir.results(points);
+    standing(dir, points, &dir.results(points))
+}
+
+/// [`states`] with the results already read.
+fn standing(
+    dir: &SweepDir,
+    points: &[Point],
+    results: &[Option<RunResult>],
+) -> Result<Vec<(RunState, Option<String>)>, Error> {
     let names: Vec<&str> = points.iter().map(|p| p.name.as_str()).collect();
     let queued = crate::slurm::queue_states(dir, &names)?;
     Ok(results
@@ -552,11 +560,17 @@ pub fn run(
         }
     }
     let sweep = SweepDir::create(dir, points)?;
-    let found = states(&sweep, points)?;
+    let before = sweep.results(points);
+    let found = standing(&sweep, points, &before)?;
     let todo: Vec<usize> = (0..points.len()).filter(|&i| found[i].0.to_run()).collect();
     let execution = executor.execute(&sweep, points, &todo, watch)?;
+    // what ran here is read back; what went to Slurm is as found, so counts and results agree
+    let results = match execution {
+        Execution::Ran => sweep.results(points),
+        Execution::Submitted(_) => before,
+    };
     Ok(Outcome {
-        results: sweep.results(points),
+        results,
         found,
         started: todo.len(),
         execution,
