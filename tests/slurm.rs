@@ -109,6 +109,23 @@ fn a_sweep_on_slurm_tables_the_same_bits_as_the_same_sweep_here() {
         args.extend_from_slice(extra);
         ok(&args)
     };
+    // sbatch's refusal is the error, and leaves no record of a submission
+    let d = on_slurm.display().to_string();
+    let err = common::fails(&[
+        "sweep",
+        scene.as_str(),
+        "--vary",
+        "drive.amplitude=0.008",
+        "-o",
+        d.as_str(),
+        "--slurm",
+        "--slurm-arg=--partition=no-such-partition",
+    ]);
+    assert!(
+        err.contains("error: sbatch refused the job array: ") && err.contains("no-such-partition"),
+        "{err}"
+    );
+    assert!(!on_slurm.join("slurm/submit-0.json").exists());
     // two runs per array task: a task runs its runs one after another
     let out = sweep(&on_slurm, &["--slurm", "--runs-per-task", "2"]);
     assert!(out.contains("(2 array tasks for 4 runs)"), "{out}");

@@ -345,12 +345,36 @@ impl Executor for Slurm {
         );
         write_atomic(&script, text.as_bytes())
             .map_err(|e| format!("cannot write {}: {e}", script.display()))?;
+        let submitted = self.sbatch(&root, k, submission.tasks.len(), &script);
+        let id = match submitted {
+            Ok(id) => id,
+            Err(e) => {
+                // nothing was queued: no record of it either
+                let _ = std::fs::remove_file(submission_path(dir, k));
+                let _ = std::fs::remove_file(&script);
+                return Err(e);
+            }
+        };
+        submission.job_id = Some(id.clone());
+        save_submission(dir, k, &submission)?;
+        Ok(Execution::Submitted(Some(Submitted {
+            job_id: id,
+            tasks: submission.tasks.len(),
+            runs: todo.len(),
+        })))
+    }
+}
+
+impl Slurm {
+    /// Submits `script` as an array of `tasks` tasks for submission `k` of the sweep in `root`;
+    /// Slurm's job id.
+    fn sbatch(&self, root: &Path, k: usize, tasks: usize, script: &Path) -> Result<String, Error> {
         let name = root
             .file_name()
             .map_or("sweep".into(), |n| n.to_string_lossy().into_owned());
         let out = Command::new("sbatch")
             .arg("--parsable")
-            .arg(format!("--array=0-{}", submission.tasks.len() - 1))
+            .arg(format!("--array=0-{}", tasks - 1))
             .arg(format!("--job-name=gdamp-{name}"))
             .arg(format!(
                 "--output={}",
@@ -358,7 +382,7 @@ impl Executor for Slurm {
             ))
             .arg(format!("--chdir={}", std::env::current_dir()?.display()))
             .args(&self.sbatch_args)
-            .arg(&script)
+            .arg(script)
             .output()
             .map_err(|e| format!("cannot run sbatch: {e}; is Slurm installed here?"))?;
         if !out.status.success() {
@@ -374,13 +398,7 @@ impl Executor for Slurm {
         if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
             return Err(format!("sbatch answered '{}', not a job id", answer.trim()).into());
         }
-        submission.job_id = Some(id.clone());
-        save_submission(dir, k, &submission)?;
-        Ok(Execution::Submitted(Some(Submitted {
-            job_id: id,
-            tasks: submission.tasks.len(),
-            runs: todo.len(),
-        })))
+        Ok(id)
     }
 }
 
