@@ -38,7 +38,9 @@ fn need_slurm(test: &str) -> bool {
     if std::env::var("GDAMP_REQUIRE_SLURM").is_ok_and(|v| v == "1") {
         panic!("{test}: GDAMP_REQUIRE_SLURM=1 but {why}");
     }
-    eprintln!("skipping {test}: {why}");
+    // past the test harness's capture, so a skip is seen
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "skipping {test}: {why}");
     false
 }
 

@@ -129,7 +129,12 @@ pub fn key_axis(key: &str) -> KeyAxis {
         "container.scale" => ("mesh scale", 1.0),
         "time.dt" => ("time step dt [s]", 1.0),
         "time.dt_fraction" => ("time step dt / tau_H", 1.0),
-        _ => return KeyAxis { label: key.to_string(), scale: 1.0 },
+        _ => {
+            return KeyAxis {
+                label: key.to_string(),
+                scale: 1.0,
+            }
+        }
     };
     KeyAxis {
         label: label.to_string(),
@@ -325,7 +330,10 @@ mod tests {
         assert_eq!(super::key_axis("material.youngs_modulus").scale, 1e-9);
         // an unknown key is shown as written, unscaled
         let other = super::key_axis("container.cavities");
-        assert_eq!((other.label.as_str(), other.scale), ("container.cavities", 1.0));
+        assert_eq!(
+            (other.label.as_str(), other.scale),
+            ("container.cavities", 1.0)
+        );
     }
 
     use super::*;

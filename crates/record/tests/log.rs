@@ -626,7 +626,12 @@ fn fuzz_findings_read_without_panics() {
     let mut seen = 0;
     for entry in std::fs::read_dir(&dir).expect("fuzz/findings") {
         let path = entry.unwrap().path();
-        if !path.file_name().unwrap().to_string_lossy().starts_with("log_reader-") {
+        if !path
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .starts_with("log_reader-")
+        {
             continue;
         }
         match LogReader::open(&path) {
