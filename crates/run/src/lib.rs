@@ -19,6 +19,11 @@
 //!     println!("{}: eta {:?}", r.name, r.eta_mean);
 //! }
 //! ```
+//!
+//! The same call with a [`Slurm`] executor submits the points without a result as one job array
+//! and returns at once (`outcome.execution` is `Execution::Submitted`, `outcome.found` says
+//! where each point stands); calling it again later gathers what finished and resubmits what
+//! failed. Its tasks run `gdamp sweep DIR --task K:I`, which needs nothing but the directory.
 
 pub mod local;
 pub mod plan;
