@@ -1,4 +1,4 @@
-//! Running gdamp scenes: one run recorded to a log ([`record`]), and sweeps of many runs in one
+//! Running gdamp scenes: one run recorded to a log ([`record()`]), and sweeps of many runs in one
 //! directory, resumable, on an [`Executor`]: threads here ([`Local`]) or a Slurm job array.
 //!
 //! A sweep in one call: build the [`Point`]s (a name, the values that tell them apart, a
