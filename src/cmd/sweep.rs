@@ -4,16 +4,18 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
-use gdamp_analyze::study::{write_chart, write_results, Chart, Curve, ResultColumn};
-use gdamp_record::{LogWriter, WriterOptions};
-use gdamp_sim::{Scene, Simulation};
+use gdamp_analyze::study::{write_chart, Chart, Curve};
+use gdamp_run::plan::{self as sweep, Combo, Plan, VaryGroup};
+use gdamp_run::record::{Unwatched, Watch};
+use gdamp_run::slurm::{self, TaskId};
+use gdamp_run::sweep::{Execution, Outcome, Point, Quiet, RunState, SweepWatch};
+use gdamp_run::{Executor, Local, RunResult, Slurm, SweepDir};
+use gdamp_sim::observer::PeriodSummary;
+use gdamp_sim::Simulation;
+use serde::{Deserialize, Serialize};
 
-use crate::recorder::{metadata, Recorder};
 use crate::scene_args::{CliResult, SceneArgs};
-use crate::sweep::{self, Combo, Plan, RunResult, VaryGroup};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -31,7 +33,7 @@ pub struct Args {
     #[arg(
         long = "vary",
         value_name = "KEY=VALUES[ & KEY=VALUES...]",
-        required_unless_present = "study"
+        required_unless_present_any = ["study", "collect", "task"]
     )]
     vary: Vec<String>,
     /// A sweep file (fixtures/studies/): base scene, overrides, vary lists and run lengths;
@@ -39,7 +41,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE", conflicts_with = "scene")]
     study: Option<PathBuf>,
     /// Runs at once (default: the available cores).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "slurm")]
     jobs: Option<usize>,
     /// Directory for the logs, the results table and the chart (default: sweep-SCENE).
     #[arg(short = 'o', long = "output")]
@@ -59,16 +61,62 @@ pub struct Args {
     /// Resolve every scene and list the runs (finished or to run), run nothing.
     #[arg(long)]
     dry_run: bool,
+    /// Submit the runs to Slurm as one job array (sbatch --array) and return; run the same
+    /// command again, or `gdamp sweep DIR --collect`, to gather the results and resubmit
+    /// what failed.
+    #[arg(long)]
+    slurm: bool,
+    /// An option for sbatch, as it is (repeat for more): --slurm-arg=--partition=short
+    /// --slurm-arg=--time=02:00:00 --slurm-arg=--account=proj.
+    #[arg(long, value_name = "ARG", allow_hyphen_values = true)]
+    slurm_arg: Vec<String>,
+    /// Runs per Slurm array task (default: one, or as many as keep the array within the
+    /// cluster's MaxArraySize); a task runs its runs one after another.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    runs_per_task: Option<u32>,
+    /// `gdamp sweep DIR --collect`: gather the results of the sweep in DIR, count its runs by
+    /// state (done, running, pending, failed) and resubmit to Slurm what failed or is missing.
+    #[arg(long, conflicts_with_all = ["vary", "study", "set", "dry_run"])]
+    collect: bool,
+    /// `gdamp sweep DIR --task K:I`: run array task I of Slurm submission K of the sweep in
+    /// DIR (what the job array's tasks call).
+    #[arg(long, value_name = "K:I", conflicts_with_all = ["vary", "study", "set", "dry_run", "collect", "slurm"])]
+    task: Option<TaskId>,
 }
 
-struct Job {
-    combo: Combo,
-    name: String,
-    scene: Scene,
-    fingerprint: String,
+/// `DIR/command.json`: the sweep's scene and varied keys, for the chart of `--collect`.
+#[derive(Serialize, Deserialize)]
+struct SweepCommand {
+    scene: Option<PathBuf>,
+    set: Vec<String>,
+    mesh_base: Option<PathBuf>,
+    vary: Vec<String>,
+}
+
+impl SweepCommand {
+    fn scene_args(&self) -> SceneArgs {
+        SceneArgs {
+            scene: self.scene.clone(),
+            set: self.set.clone(),
+            mesh_base: self.mesh_base.clone(),
+        }
+    }
 }
 
 pub fn main(mut args: Args) -> CliResult {
+    if args.collect || args.task.is_some() {
+        // the positional argument is the sweep directory here, not a scene
+        let dir = args
+            .scene
+            .scene
+            .take()
+            .or(args.output.take())
+            .ok_or("give the sweep directory: gdamp sweep DIR --collect (or --task K:I)")?;
+        if let Some(task) = args.task {
+            return run_task(&dir, task);
+        }
+        return collect(&args, &dir);
+    }
     if let Some(path) = args.study.clone() {
         apply_study(&mut args, &path)?;
     }
@@ -104,137 +152,248 @@ pub fn main(mut args: Args) -> CliResult {
         return Err("a sweep run needs at least one period".into());
     }
     // every scene is resolved before anything runs: a bad value stops the sweep at once
-    let mut jobs = Vec::new();
+    let mut points = Vec::new();
     for combo in sweep::expand(&varies) {
         let scene = args
             .scene
             .load_with(&sweep::overrides(&combo))
             .map_err(|e| format!("sweep point {}: {e}", sweep::overrides(&combo).join(" ")))?;
-        let name = sweep::run_name(&combo);
-        let mut resolved = scene.to_toml();
-        if let Some(g) = &scene.container.geometry {
-            // a mesh is part of the run: an edited file makes its results stale
-            for m in &g.sources {
-                resolved += &format!("# mesh {} {}\n", m.path, m.digest);
-            }
-        }
-        let fingerprint = sweep::fingerprint(&resolved, &plan);
-        jobs.push(Job {
+        points.push(Point::new(
+            sweep::run_name(&combo),
             combo,
-            name,
             scene,
-            fingerprint,
-        });
+            plan.clone(),
+        ));
     }
     let dir = args
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("sweep-{}", base.name)));
-    let runs = dir.join("runs");
-
-    // the model is the scene's, not the run's: a finished run's is taken afresh, so a table
-    // reflects the model as it is now
-    let mut results: Vec<Option<RunResult>> = jobs
-        .iter()
-        .map(|j| {
-            sweep::finished(&runs, &j.name, &j.fingerprint).map(|mut r| {
-                r.eta_quasi_particle = prediction(&j.scene);
-                r
-            })
-        })
-        .collect();
-    let todo: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
-    let reused = jobs.len() - todo.len();
     if args.dry_run {
-        let product: Vec<String> = varies
-            .iter()
-            .map(|g| match g.members.len() {
-                1 => format!("{} ({})", g.keys(), g.count()),
-                _ => format!("{} ({} together)", g.keys(), g.count()),
-            })
-            .collect();
-        println!("varied: {}", product.join(" x "));
-        for (j, r) in jobs.iter().zip(&results) {
-            let c = Simulation::constants_of(&j.scene);
-            println!(
-                "{}\t{}\tdt = {:.3e} s\t{:.0} steps per period",
-                if r.is_some() { "finished" } else { "to run" },
-                j.name,
-                c.dt,
-                c.steps_per_period
-            );
-        }
-        println!(
-            "{} runs ({} to run, {reused} finished), {:?}",
-            jobs.len(),
-            todo.len(),
-            plan
+        return dry_run(&varies, &points, &dir, &plan);
+    }
+    let command = SweepCommand {
+        scene: args.scene.scene.as_ref().map(absolute),
+        set: args.scene.set.clone(),
+        mesh_base: args.scene.mesh_base.as_ref().map(absolute),
+        vary: args.vary.clone(),
+    };
+    let found = SweepDir::at(&dir).results(&points);
+    let todo = found.iter().filter(|r| r.is_none()).count();
+    let executor: Box<dyn Executor> = if args.slurm {
+        let slurm = slurm_executor(&args, &SweepDir::at(&dir))?;
+        eprintln!(
+            "sweep of {} runs ({todo} without a result, {} finished) on Slurm -> {}",
+            points.len(),
+            points.len() - todo,
+            dir.display()
         );
-        return Ok(());
-    }
-    std::fs::create_dir_all(&runs).map_err(|e| format!("cannot create {}: {e}", runs.display()))?;
-    let threads = super::job_count(args.jobs, todo.len());
-    eprintln!(
-        "sweep of {} runs ({} to run, {reused} already finished) with {threads} jobs -> {}",
-        jobs.len(),
-        todo.len(),
-        dir.display()
-    );
-    let bar = progress_bar(todo.len() as u64 * plan.max_periods() as u64);
-    let started = std::time::Instant::now();
-    let next = AtomicUsize::new(0);
-    let done = Mutex::new(Vec::new());
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&i) = todo.get(k) else { break };
-                let r = run_one(&jobs[i], &plan, &runs, bar.as_ref());
-                if let Err(e) = sweep::save(&runs, &r) {
-                    eprintln!("warning: cannot write the result of {}: {e}", r.name);
-                }
-                let line = match &r.error {
-                    None => format!(
-                        "done {}: eta {} in {} periods, {:.1} s",
-                        r.name,
-                        opt(r.eta_mean, 4),
-                        r.periods,
-                        r.wall_time
-                    ),
-                    Some(e) => format!("failed {}: {e}", r.name),
-                };
-                match &bar {
-                    Some(b) => b.println(line),
-                    None => eprintln!("{line}"),
-                }
-                done.lock().expect("no worker panics").push((i, r));
-            });
+        Box::new(slurm)
+    } else {
+        let local = Local::new(args.jobs);
+        eprintln!(
+            "sweep of {} runs ({todo} to run, {} already finished) with {} jobs -> {}",
+            points.len(),
+            points.len() - todo,
+            local.threads(todo),
+            dir.display()
+        );
+        Box::new(local)
+    };
+    let watch = if args.slurm {
+        Lines {
+            bars: None,
+            per_period: false,
         }
-    });
-    if let Some(b) = &bar {
-        b.finish_and_clear();
+    } else {
+        Lines::for_terminal(todo as u64 * plan.max_periods() as u64)
+    };
+    let started = std::time::Instant::now();
+    let outcome = gdamp_run::sweep::run(&dir, &points, executor.as_ref(), &watch)?;
+    if let Some(b) = &watch.bars {
+        b.overall.finish_and_clear();
     }
-    for (i, r) in done.into_inner().expect("no worker panics") {
-        results[i] = Some(r);
+    let text = serde_json::to_string_pretty(&command)?;
+    gdamp_run::sweep::write_atomic(&dir.join("command.json"), text.as_bytes())?;
+    report(&dir, &points, &outcome, Some(&command), started)
+}
+
+fn absolute(p: &PathBuf) -> PathBuf {
+    std::path::absolute(p).unwrap_or_else(|_| p.clone())
+}
+
+/// The Slurm executor: this gdamp runs the tasks; sbatch options from the command line, else
+/// those of the sweep's last submission.
+fn slurm_executor(args: &Args, dir: &SweepDir) -> CliResult<Slurm> {
+    let sbatch_args = if args.slurm_arg.is_empty() {
+        slurm::submissions(dir)?
+            .last()
+            .map(|s| s.sbatch_args.clone())
+            .unwrap_or_default()
+    } else {
+        args.slurm_arg.clone()
+    };
+    let program = std::env::current_exe()
+        .map_err(|e| format!("cannot tell where this gdamp is, for the tasks: {e}"))?;
+    Slurm::new(program, sbatch_args, args.runs_per_task.map(|n| n as usize))
+}
+
+/// `--collect`: the points as planned in DIR; resubmitted to Slurm where they failed, if the
+/// sweep went there.
+fn collect(args: &Args, dir: &Path) -> CliResult {
+    let sweep = SweepDir::at(dir);
+    let points = sweep.points()?;
+    let command: Option<SweepCommand> = std::fs::read_to_string(dir.join("command.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let started = std::time::Instant::now();
+    let outcome = if args.slurm || !slurm::submissions(&sweep)?.is_empty() {
+        gdamp_run::sweep::run(dir, &points, &slurm_executor(args, &sweep)?, &Quiet)?
+    } else {
+        // a local sweep: count, run nothing
+        Outcome {
+            results: sweep.results(&points),
+            found: gdamp_run::sweep::states(&sweep, &points)?,
+            started: 0,
+            execution: Execution::Ran,
+        }
+    };
+    report(dir, &points, &outcome, command.as_ref(), started)
+}
+
+/// `--task K:I`, in a Slurm job: the task's runs, a line each on stderr (the task's output).
+fn run_task(dir: &Path, task: TaskId) -> CliResult {
+    let watch = Lines {
+        bars: None,
+        per_period: true,
+    };
+    let ran = slurm::run_task(dir, task, &watch)?;
+    eprintln!("task {task} of {}: ran {ran} runs", dir.display());
+    Ok(())
+}
+
+/// Counts by state, the table and chart of what finished, and what is left to do.
+fn report(
+    dir: &Path,
+    points: &[Point],
+    outcome: &Outcome,
+    command: Option<&SweepCommand>,
+    started: std::time::Instant,
+) -> CliResult {
+    let results = outcome.finished();
+    let on_slurm = !matches!(outcome.execution, Execution::Ran)
+        || outcome
+            .found
+            .iter()
+            .any(|(s, _)| !matches!(s, RunState::Done | RunState::Missing));
+    let mut written = Vec::new();
+    if !results.is_empty() {
+        written = SweepDir::at(dir).write_table(&results)?;
+        let varies: Option<Vec<VaryGroup>> =
+            command.and_then(|c| c.vary.iter().map(|s| sweep::parse_group(s).ok()).collect());
+        match (&varies, command) {
+            (Some(v), Some(c)) => match chart(&c.scene_args(), v, &results) {
+                Some(ch) => written.extend(write_chart(dir, "eta", &ch)?),
+                None => eprintln!(
+                    "no chart: the first varied key ({}) does not take numbers",
+                    v[0].first().key
+                ),
+            },
+            _ => eprintln!("no chart: {} has no command.json", dir.display()),
+        }
+        print_table(&results);
     }
-    let results: Vec<RunResult> = results.into_iter().flatten().collect();
-    let mut written = write_results(&dir, "results", &columns(&varies, &results))?;
-    match chart(&args.scene, &varies, &results) {
-        Some(c) => written.extend(write_chart(&dir, "eta", &c)?),
-        None => eprintln!(
-            "no chart: the first varied key ({}) does not take numbers",
-            varies[0].first().key
+    if on_slurm {
+        let counts: Vec<String> = RunState::ALL
+            .iter()
+            .filter(|&&s| s != RunState::Unknown || outcome.count(s) > 0)
+            .map(|&s| format!("{} {}", outcome.count(s), s.name()))
+            .collect();
+        println!("runs: {}", counts.join(", "));
+        for (p, (state, why)) in points.iter().zip(&outcome.found) {
+            if let (RunState::Failed, Some(why)) = (state, why) {
+                eprintln!("failed {}: {why}", p.name);
+            }
+        }
+    }
+    match &outcome.execution {
+        Execution::Submitted(Some(s)) => println!(
+            "submitted job {} ({} array tasks for {} runs); gdamp sweep {} --collect when it ends",
+            s.job_id,
+            s.tasks,
+            s.runs,
+            dir.display()
+        ),
+        Execution::Submitted(None) => {}
+        Execution::Ran => println!(
+            "ran {} runs, reused {} finished runs, {:.1} s wall",
+            outcome.started,
+            outcome.reused(),
+            started.elapsed().as_secs_f64()
         ),
     }
-    print_table(&varies, &results);
-    println!(
-        "ran {} runs, reused {reused} finished runs, {:.1} s wall",
-        todo.len(),
-        started.elapsed().as_secs_f64()
-    );
     for w in written {
         eprintln!("wrote {}", w.display());
     }
+    let without = outcome.results.iter().filter(|r| r.is_none()).count();
+    // runs given to this machine's threads that still have no result were lost here
+    let lost = outcome
+        .results
+        .iter()
+        .zip(&outcome.found)
+        .filter(|(r, (state, _))| r.is_none() && state.to_run())
+        .count();
+    if matches!(outcome.execution, Execution::Ran) && outcome.started > 0 && lost > 0 {
+        return Err(format!(
+            "{lost} runs have no result (see the messages above); rerun the command to retry them"
+        )
+        .into());
+    }
+    if without == 0 {
+        if on_slurm {
+            println!("all {} runs done", outcome.results.len());
+        }
+    } else if on_slurm {
+        println!(
+            "{without} runs to go: gdamp sweep {} --collect to gather them",
+            dir.display()
+        );
+    } else {
+        println!(
+            "{without} runs have no result: rerun the sweep command to run them here, or add --slurm"
+        );
+    }
+    Ok(())
+}
+
+/// Lists the runs, finished or to run, and runs nothing.
+fn dry_run(varies: &[VaryGroup], points: &[Point], dir: &Path, plan: &Plan) -> CliResult {
+    let finished = SweepDir::at(dir).results(points);
+    let product: Vec<String> = varies
+        .iter()
+        .map(|g| match g.members.len() {
+            1 => format!("{} ({})", g.keys(), g.count()),
+            _ => format!("{} ({} together)", g.keys(), g.count()),
+        })
+        .collect();
+    println!("varied: {}", product.join(" x "));
+    for (p, r) in points.iter().zip(&finished) {
+        let c = Simulation::constants_of(&p.scene);
+        println!(
+            "{}\t{}\tdt = {:.3e} s\t{:.0} steps per period",
+            if r.is_some() { "finished" } else { "to run" },
+            p.name,
+            c.dt,
+            c.steps_per_period
+        );
+    }
+    let reused = finished.iter().flatten().count();
+    println!(
+        "{} runs ({} to run, {reused} finished), {:?}",
+        points.len(),
+        points.len() - reused,
+        plan
+    );
     Ok(())
 }
 
@@ -275,157 +434,153 @@ fn opt(x: Option<f64>, digits: usize) -> String {
         .unwrap_or_else(|| "-".into())
 }
 
-fn progress_bar(len: u64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() || len == 0 {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(len);
-    let style = indicatif::ProgressStyle::with_template(
-        "{bar:30} {pos}/{len} periods | {elapsed} | ETA {eta}",
-    )
-    .expect("static template");
-    bar.set_style(style);
-    Some(bar)
+/// The sweep's progress on a terminal: a bar per running run above one over every period to
+/// run; a line per finished run either way (and, in a Slurm task, per period).
+struct Lines {
+    bars: Option<Bars>,
+    /// A line per period too: a Slurm task's output, where no one watches a bar.
+    per_period: bool,
 }
 
-/// Runs and records one combination; a failure is a result, not an error.
-fn run_one(job: &Job, plan: &Plan, runs: &Path, bar: Option<&indicatif::ProgressBar>) -> RunResult {
-    let log = sweep::log_path(runs, &job.name);
-    let mut r = RunResult {
-        name: job.name.clone(),
-        values: job.combo.clone(),
-        fingerprint: job.fingerprint.clone(),
-        status: "ok".into(),
-        log: log
-            .strip_prefix(runs.parent().unwrap_or(runs))
-            .unwrap_or(&log)
-            .display()
-            .to_string(),
-        ..RunResult::default()
-    };
-    let started = std::time::Instant::now();
-    let mut eff = Vec::new();
-    let outcome = record(job, plan, &log, bar, &mut r, &mut eff);
-    r.wall_time = started.elapsed().as_secs_f64();
-    if let Some(b) = bar {
-        // a run that stopped early gives back the periods it did not need
-        b.inc(plan.max_periods().saturating_sub(r.periods) as u64);
-    }
-    if let Err(e) = outcome {
-        r.status = "failed".into();
-        r.error = Some(e.to_string());
-        if let Some(se) = e.downcast_ref::<gdamp_sim::SimError>() {
-            r.error_kind = Some(se.kind().into());
-            r.suggested_dt = se.suggested_dt();
-        }
-    }
-    // eta from the engine's exact per-period values (the log's analysis can miss the last
-    // period when its end falls between /wall samples), steady part as `gdamp analyze` finds it
-    if let Some(s) = gdamp_analyze::steady::detect(&eff) {
-        r.eta_mean = Some(s.mean);
-        r.eta_std = Some(s.std);
-        r.eta_stderr = Some(s.stderr);
-        r.steady_from = Some(s.start as u32);
-    }
-    if r.periods > 0 {
-        match gdamp_analyze::analyse_log(&log) {
-            Ok((_, a)) => {
-                r.regime = Some(a.regime.clone());
-                r.regime_confidence = Some(a.regime_confidence);
-                r.eta_model_measured_gap = a.quasi_particle.eta_model;
-            }
-            Err(e) => {
-                r.error.get_or_insert_with(|| format!("analysis: {e}"));
-            }
-        }
-    }
-    r.eta_quasi_particle = prediction(&job.scene);
-    r
+struct Bars {
+    multi: indicatif::MultiProgress,
+    overall: indicatif::ProgressBar,
 }
 
-fn record(
-    job: &Job,
-    plan: &Plan,
-    log: &Path,
-    bar: Option<&indicatif::ProgressBar>,
-    r: &mut RunResult,
-    eff: &mut Vec<f64>,
-) -> Result<(), Box<dyn std::error::Error>> {
-    let mut sim = Simulation::new(&job.scene)?;
-    r.dt = sim.dt();
-    // a log without a result is a killed run's: it is redone from the start
-    let writer = LogWriter::create(log, WriterOptions::default())?;
-    let sampling = sim.sampling();
-    let mut recorder = Recorder::new(writer, &sampling);
-    recorder.writer.write_metadata(&metadata(&sim, None))?;
-    let mut outcome = Ok(());
-    while !plan.done(eff) {
-        if let Err(e) = sim.run_periods(1, &sampling, &mut recorder) {
-            outcome = Err(e);
-            break;
-        }
-        eff.extend(recorder.periods.last().map(|p| p.efficiency));
-        if let Some(b) = bar {
-            b.inc(1);
-        }
-    }
-    r.periods = eff.len() as u32;
-    r.steps = sim.step_index();
-    let Recorder { writer, .. } = recorder;
-    writer.finish()?;
-    Ok(outcome?)
-}
-
-/// The quasi-particle model's eta for the scene alone (as `gdamp predict`; a multicomponent
-/// damper's combines its cavities'), if it applies.
-fn prediction(scene: &Scene) -> Option<f64> {
-    super::predict::model(scene, gdamp_analyze::quasi::DEFAULT_PACKING)
-        .ok()?
-        .eta()
-}
-
-fn columns(varies: &[VaryGroup], results: &[RunResult]) -> Vec<ResultColumn> {
-    let mut cols = Vec::new();
-    for (k, v) in sweep::all_keys(varies).into_iter().enumerate() {
-        let vals: Vec<&str> = results.iter().map(|r| r.values[k].1.as_str()).collect();
-        let nums: Option<Vec<f64>> = vals.iter().map(|s| s.parse().ok()).collect();
-        cols.push(match nums {
-            Some(n) => ResultColumn::F64(v.key.clone(), n.into_iter().map(Some).collect()),
-            None => ResultColumn::Str(
-                v.key.clone(),
-                vals.iter().map(|s| Some(s.to_string())).collect(),
-            ),
+impl Lines {
+    /// Bars when stderr is a terminal and there are `periods` to run.
+    fn for_terminal(periods: u64) -> Lines {
+        let bars = (std::io::stderr().is_terminal() && periods > 0).then(|| {
+            let multi = indicatif::MultiProgress::new();
+            let overall = multi.add(indicatif::ProgressBar::new(periods));
+            overall.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix:>24.bold} {bar:20} {pos}/{len} periods, {elapsed}, ETA {eta}",
+                )
+                .expect("static template"),
+            );
+            overall.set_prefix("sweep");
+            Bars { multi, overall }
         });
+        Lines {
+            bars,
+            per_period: false,
+        }
     }
-    let f = |name: &str, g: fn(&RunResult) -> Option<f64>| {
-        ResultColumn::F64(name.into(), results.iter().map(g).collect())
+
+    fn line(&self, text: String) {
+        match &self.bars {
+            Some(b) => {
+                let _ = b.multi.println(text);
+            }
+            None => eprintln!("{text}"),
+        }
+    }
+}
+
+/// A run's values (its name where it has none) in at most 24 characters: the end, which
+/// tells runs apart.
+fn short_name(point: &Point) -> String {
+    let text = if point.values.is_empty() {
+        point.name.clone()
+    } else {
+        let v: Vec<&str> = point.values.iter().map(|(_, v)| v.as_str()).collect();
+        v.join(" ")
     };
-    let s = |name: &str, g: fn(&RunResult) -> Option<String>| {
-        ResultColumn::Str(name.into(), results.iter().map(g).collect())
-    };
-    let u = |name: &str, g: fn(&RunResult) -> Option<u64>| {
-        ResultColumn::U64(name.into(), results.iter().map(g).collect())
-    };
-    cols.extend([
-        s("status", |r| Some(r.status.clone())),
-        f("eta_mean", |r| r.eta_mean),
-        f("eta_std", |r| r.eta_std),
-        f("eta_stderr", |r| r.eta_stderr),
-        u("steady_from", |r| r.steady_from.map(u64::from)),
-        s("regime", |r| r.regime.clone()),
-        f("regime_confidence", |r| r.regime_confidence),
-        f("eta_quasi_particle", |r| r.eta_quasi_particle),
-        f("eta_model_measured_gap", |r| r.eta_model_measured_gap),
-        u("periods", |r| Some(r.periods.into())),
-        u("steps", |r| Some(r.steps)),
-        f("wall_time_s", |r| Some(r.wall_time)),
-        f("dt", |r| Some(r.dt)),
-        s("error_kind", |r| r.error_kind.clone()),
-        f("suggested_dt", |r| r.suggested_dt),
-        s("error", |r| r.error.clone()),
-        s("log", |r| Some(r.log.clone())),
-    ]);
-    cols
+    let n = text.chars().count();
+    if n <= 24 {
+        return text;
+    }
+    let tail: String = text.chars().skip(n - 23).collect();
+    format!("…{tail}")
+}
+
+/// One run's bar (steps), and the overall bar moved a period at a time; the run's bar goes
+/// when the run ends.
+struct RunBar<'a> {
+    bars: &'a Bars,
+    bar: indicatif::ProgressBar,
+}
+
+impl Watch for RunBar<'_> {
+    fn steps(&mut self, step: u64, end: u64) {
+        self.bar.set_length(end);
+        self.bar.set_position(step);
+    }
+
+    fn period(&mut self, p: &PeriodSummary) {
+        self.bars.overall.inc(1);
+        self.bar
+            .set_message(format!("period {} eta {:.4}", p.index + 1, p.efficiency));
+    }
+}
+
+impl Drop for RunBar<'_> {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+        self.bars.multi.remove(&self.bar);
+    }
+}
+
+/// A line per period flushed to the log.
+struct PeriodLines<'a> {
+    name: &'a str,
+}
+
+impl Watch for PeriodLines<'_> {
+    fn period(&mut self, p: &PeriodSummary) {
+        eprintln!(
+            "{}: period {} ends at t = {} s: eta {:.4} (flushed to the log)",
+            self.name, p.index, p.t_end, p.efficiency
+        );
+    }
+}
+
+impl SweepWatch for Lines {
+    fn started<'a>(&'a self, point: &'a Point) -> Box<dyn Watch + 'a> {
+        if let Some(bars) = &self.bars {
+            let bar = bars
+                .multi
+                .insert_before(&bars.overall, indicatif::ProgressBar::new(1));
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix:>24} {bar:20} {percent:>3}% {msg} ETA {eta}",
+                )
+                .expect("static template"),
+            );
+            bar.set_prefix(short_name(point));
+            return Box::new(RunBar { bars, bar });
+        }
+        if self.per_period {
+            eprintln!("start {}", point.name);
+            return Box::new(PeriodLines { name: &point.name });
+        }
+        Box::new(Unwatched)
+    }
+
+    fn finished(&self, point: &Point, result: &Result<RunResult, String>) {
+        let line = match result {
+            Ok(r) => {
+                if let Some(b) = &self.bars {
+                    // a run that stopped early gives back the periods it did not need
+                    b.overall
+                        .inc(point.plan.max_periods().saturating_sub(r.periods) as u64);
+                }
+                match &r.error {
+                    None => format!(
+                        "done {}: eta {} in {} periods, {:.1} s",
+                        r.name,
+                        opt(r.eta_mean, 4),
+                        r.periods,
+                        r.wall_time
+                    ),
+                    Some(e) => format!("failed {}: {e}", r.name),
+                }
+            }
+            Err(e) => format!("lost {}: {e}", point.name),
+        };
+        self.line(line);
+    }
 }
 
 /// Eta against the first key, one curve per value of the other groups, with the
@@ -495,7 +650,7 @@ fn chart(scene: &SceneArgs, varies: &[VaryGroup], results: &[RunResult]) -> Opti
                     let mut o = sweep::overrides(rest);
                     o.push(format!("{key}={}", sweep::number_text(x)));
                     let s = scene.load_with(&o).ok()?;
-                    Some((x, prediction(&s)?, None))
+                    Some((x, gdamp_run::predict::eta(&s)?, None))
                 })
                 .collect()
         };
@@ -541,11 +696,11 @@ fn chart(scene: &SceneArgs, varies: &[VaryGroup], results: &[RunResult]) -> Opti
     })
 }
 
-fn print_table(varies: &[VaryGroup], results: &[RunResult]) {
-    let mut head: Vec<String> = sweep::all_keys(varies)
-        .iter()
-        .map(|v| v.key.clone())
-        .collect();
+fn print_table(results: &[RunResult]) {
+    let mut head: Vec<String> = results
+        .first()
+        .map(|r| r.values.iter().map(|(k, _)| k.clone()).collect())
+        .unwrap_or_default();
     head.extend(
         [
             "eta_mean", "eta_std", "regime", "eta_qp", "periods", "wall_s", "status",
@@ -564,7 +719,7 @@ fn print_table(varies: &[VaryGroup], results: &[RunResult]) {
             format!("{:.1}", r.wall_time),
             match &r.error_kind {
                 Some(k) => format!("failed ({k})"),
-                None => r.status.clone(),
+                None => r.status.name().into(),
             },
         ]);
         println!("{}", row.join("\t"));
