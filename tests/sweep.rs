@@ -74,6 +74,13 @@ fn a_two_by_two_sweep_tables_every_run_and_resumes_without_rerunning() {
     for f in ["results.parquet", "eta.svg", "eta.png"] {
         assert!(dir.join(f).exists(), "{f}");
     }
+    // the amplitude axis in mm, as a reader expects, not the scene key in metres
+    let svg = std::fs::read_to_string(dir.join("eta.svg")).unwrap();
+    assert!(svg.contains("amplitude A [mm]"), "x axis label");
+    assert!(
+        svg.lines().any(|l| l.trim() == "10.0" || l.trim() == "10"),
+        "ticks in mm"
+    );
     let info = ok(&["info", dir.join(&r[0]["log"]).to_str().unwrap()]);
     assert!(
         info.contains("complete") && !info.contains("incomplete"),

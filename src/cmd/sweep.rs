@@ -680,13 +680,20 @@ fn chart(scene: &SceneArgs, varies: &[VaryGroup], results: &[RunResult]) -> Opti
         .iter()
         .map(|v| v.key.as_str())
         .collect();
+    // the axis in the unit a reader expects (amplitude in mm), the scene's SI values scaled
+    let axis = gdamp_analyze::study::key_axis(key);
+    for c in &mut curves {
+        for p in &mut c.points {
+            p.0 *= axis.scale;
+        }
+    }
     Some(Chart {
         title: if with.is_empty() {
             format!("eta against {key}")
         } else {
             format!("eta against {key} (with {})", with.join(", "))
         },
-        x_label: key.clone(),
+        x_label: axis.label,
         y_label: "eta (steady mean)".into(),
         log_x: xv.log,
         log_y: false,
