@@ -43,6 +43,9 @@ enum Command {
     /// Write the thesis's chapter-4.2 cavities (cube, hour-glass, sphere, hexagon, obstacle) at
     /// the seed cube's volume as STL meshes.
     Mesh(cmd::mesh::Args),
+    /// The damper (cavities and their grains) whose worst eta over a band of amplitudes is
+    /// highest, from a cached table of simulated cavities; the winner simulated whole.
+    Design(cmd::design::Args),
     /// Write a log's frames for other tools: VTK files and a .pvd time index for ParaView.
     Export(cmd::export::Args),
 }
@@ -81,6 +84,7 @@ fn main() {
         Command::Converge(a) => cmd::converge::main(a),
         Command::Mesh(a) => cmd::mesh::main(a),
         Command::Export(a) => cmd::export::main(a),
+        Command::Design(a) => cmd::design::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

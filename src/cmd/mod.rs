@@ -4,6 +4,7 @@ pub mod analyze;
 pub mod bench;
 pub mod collide;
 pub mod converge;
+pub mod design;
 pub mod export;
 pub mod info;
 pub mod mesh;

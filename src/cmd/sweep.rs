@@ -61,11 +61,37 @@ pub struct Args {
     dry_run: bool,
 }
 
-struct Job {
+pub(crate) struct Job {
     combo: Combo,
     name: String,
     scene: Scene,
     fingerprint: String,
+}
+
+impl Job {
+    /// A run of `scene` (the base with `combo`'s overrides) under `plan`, named by `combo`.
+    pub(crate) fn new(combo: Combo, scene: Scene, plan: &Plan) -> Job {
+        let name = sweep::run_name(&combo);
+        let mut resolved = scene.to_toml();
+        if let Some(g) = &scene.container.geometry {
+            // a mesh is part of the run: an edited file makes its results stale
+            for m in &g.sources {
+                resolved += &format!("# mesh {} {}\n", m.path, m.digest);
+            }
+        }
+        let fingerprint = sweep::fingerprint(&resolved, plan);
+        Job {
+            combo,
+            name,
+            scene,
+            fingerprint,
+        }
+    }
+
+    /// Its result in `runs`, if finished for the same scene and plan.
+    pub(crate) fn finished(&self, runs: &Path) -> Option<RunResult> {
+        sweep::finished(runs, &self.name, &self.fingerprint)
+    }
 }
 
 pub fn main(mut args: Args) -> CliResult {
@@ -110,21 +136,7 @@ pub fn main(mut args: Args) -> CliResult {
             .scene
             .load_with(&sweep::overrides(&combo))
             .map_err(|e| format!("sweep point {}: {e}", sweep::overrides(&combo).join(" ")))?;
-        let name = sweep::run_name(&combo);
-        let mut resolved = scene.to_toml();
-        if let Some(g) = &scene.container.geometry {
-            // a mesh is part of the run: an edited file makes its results stale
-            for m in &g.sources {
-                resolved += &format!("# mesh {} {}\n", m.path, m.digest);
-            }
-        }
-        let fingerprint = sweep::fingerprint(&resolved, &plan);
-        jobs.push(Job {
-            combo,
-            name,
-            scene,
-            fingerprint,
-        });
+        jobs.push(Job::new(combo, scene, &plan));
     }
     let dir = args
         .output
@@ -137,7 +149,7 @@ pub fn main(mut args: Args) -> CliResult {
     let mut results: Vec<Option<RunResult>> = jobs
         .iter()
         .map(|j| {
-            sweep::finished(&runs, &j.name, &j.fingerprint).map(|mut r| {
+            j.finished(&runs).map(|mut r| {
                 r.eta_quasi_particle = prediction(&j.scene);
                 r
             })
@@ -180,8 +192,41 @@ pub fn main(mut args: Args) -> CliResult {
         todo.len(),
         dir.display()
     );
-    let bar = progress_bar(todo.len() as u64 * plan.max_periods() as u64);
     let started = std::time::Instant::now();
+    for (i, r) in run_pool(&jobs, &todo, &plan, &runs, threads) {
+        results[i] = Some(r);
+    }
+    let results: Vec<RunResult> = results.into_iter().flatten().collect();
+    let mut written = write_results(&dir, "results", &columns(&varies, &results))?;
+    match chart(&args.scene, &varies, &results) {
+        Some(c) => written.extend(write_chart(&dir, "eta", &c)?),
+        None => eprintln!(
+            "no chart: the first varied key ({}) does not take numbers",
+            varies[0].first().key
+        ),
+    }
+    print_table(&varies, &results);
+    println!(
+        "ran {} runs, reused {reused} finished runs, {:.1} s wall",
+        todo.len(),
+        started.elapsed().as_secs_f64()
+    );
+    for w in written {
+        eprintln!("wrote {}", w.display());
+    }
+    Ok(())
+}
+
+/// Runs `jobs[todo]` on `threads` workers, each result saved in `runs` as it finishes (so a
+/// killed pool resumes); returns (index into `jobs`, result).
+pub(crate) fn run_pool(
+    jobs: &[Job],
+    todo: &[usize],
+    plan: &Plan,
+    runs: &Path,
+    threads: usize,
+) -> Vec<(usize, RunResult)> {
+    let bar = progress_bar(todo.len() as u64 * plan.max_periods() as u64);
     let next = AtomicUsize::new(0);
     let done = Mutex::new(Vec::new());
     std::thread::scope(|s| {
@@ -214,28 +259,7 @@ pub fn main(mut args: Args) -> CliResult {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    for (i, r) in done.into_inner().expect("no worker panics") {
-        results[i] = Some(r);
-    }
-    let results: Vec<RunResult> = results.into_iter().flatten().collect();
-    let mut written = write_results(&dir, "results", &columns(&varies, &results))?;
-    match chart(&args.scene, &varies, &results) {
-        Some(c) => written.extend(write_chart(&dir, "eta", &c)?),
-        None => eprintln!(
-            "no chart: the first varied key ({}) does not take numbers",
-            varies[0].first().key
-        ),
-    }
-    print_table(&varies, &results);
-    println!(
-        "ran {} runs, reused {reused} finished runs, {:.1} s wall",
-        todo.len(),
-        started.elapsed().as_secs_f64()
-    );
-    for w in written {
-        eprintln!("wrote {}", w.display());
-    }
-    Ok(())
+    done.into_inner().expect("no worker panics")
 }
 
 /// Fills what the command line leaves open from a study file.

@@ -8,6 +8,7 @@
 //! - [`regime`]: collect-and-collide, gaseous or clumped, from measured features;
 //! - [`quasi`]: the quasi-particle model (also without a log: [`quasi::predict`]);
 //! - [`decay`]: a container on a spring: its decay cycle by cycle, a forced run's response;
+//! - [`design`]: a damper for a band of amplitudes: the per-cavity table, its interpolation, the search;
 //! - [`analysis`]: all of it for one log; [`report`] as text;
 //! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts;
 //! - [`study`]: results tables and charts of many runs (sweeps, convergence studies).
@@ -21,6 +22,7 @@
 
 pub mod analysis;
 pub mod decay;
+pub mod design;
 pub mod error;
 pub mod fit;
 pub mod load;
