@@ -225,7 +225,7 @@ fn bad_flags_say_what_is_wrong() {
                 "--simulate-points",
                 "0",
             ],
-            "inside the table",
+            "lies outside",
         ),
     ] {
         let mut args = vec!["design"];

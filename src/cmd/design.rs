@@ -521,6 +521,19 @@ pub fn main(args: Args) -> CliResult {
                 .map_err(|e| format!("cannot read the design table {}: {e}", path.display()))?;
             let t =
                 Table::from_csv(p.cell, &text).map_err(|e| format!("{}: {e}", path.display()))?;
+            let (lo, hi) = t.amplitude_range();
+            if p.band.min < lo * (1.0 - 1e-9) || p.band.max > hi * (1.0 + 1e-9) {
+                return Err(format!(
+                    "{} covers amplitudes {:.1}-{:.1} mm; the band {:.1}-{:.1} mm lies outside \
+                     it: give a band inside it, or build a table for this band (without --table)",
+                    path.display(),
+                    lo * 1e3,
+                    hi * 1e3,
+                    p.band.min * 1e3,
+                    p.band.max * 1e3
+                )
+                .into());
+            }
             (
                 t,
                 Runs {

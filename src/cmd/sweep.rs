@@ -234,8 +234,8 @@ pub(crate) fn run_pool(
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&i) = todo.get(k) else { break };
-                let r = run_one(&jobs[i], &plan, &runs, bar.as_ref());
-                if let Err(e) = sweep::save(&runs, &r) {
+                let r = run_one(&jobs[i], plan, runs, bar.as_ref());
+                if let Err(e) = sweep::save(runs, &r) {
                     eprintln!("warning: cannot write the result of {}: {e}", r.name);
                 }
                 let line = match &r.error {

@@ -230,13 +230,16 @@ pub fn check_points(cell: &Cell, cover: &Coverage) -> Vec<GridPoint> {
     out
 }
 
+/// One count's curves: (count, [(amplitude, [(x, eta)] ascending in x)] ascending in amplitude).
+type CountLevel = (usize, Vec<(f64, Vec<(f64, f64)>)>);
+
 /// The simulated table, ready to interpolate.
 #[derive(Clone, Debug)]
 pub struct Table {
     pub cell: Cell,
     pub points: Vec<TablePoint>,
     /// count level -> amplitude level -> curve (x ascending, eta)
-    levels: Vec<(usize, Vec<(f64, Vec<(f64, f64)>)>)>,
+    levels: Vec<CountLevel>,
 }
 
 fn same(a: f64, b: f64) -> bool {
@@ -259,7 +262,7 @@ fn bracket(levels: &[f64], v: f64) -> Option<(usize, f64)> {
 
 /// The quasi-particle model's eta at x = A / L_g (None below A_0, x < 1/pi).
 pub fn model_at(x: f64) -> Option<f64> {
-    if !(x > 0.0) || x < 1.0 / std::f64::consts::PI {
+    if x.is_nan() || x < 1.0 / std::f64::consts::PI {
         return None;
     }
     collision_phase(1.0 / x).map(eta_of_phase)
@@ -320,7 +323,7 @@ impl Table {
     /// The table of these points (the grid ones are interpolated; check points are kept to be
     /// compared). Points with the same count and amplitude form one curve in x.
     pub fn new(cell: Cell, points: Vec<TablePoint>) -> Table {
-        let mut levels: Vec<(usize, Vec<(f64, Vec<(f64, f64)>)>)> = Vec::new();
+        let mut levels: Vec<CountLevel> = Vec::new();
         for p in points.iter().filter(|p| p.role == Role::Grid) {
             let gap = cell.gap(p.length, p.count as f64);
             if !(gap > 0.0 && p.eta.is_finite()) {
@@ -384,7 +387,7 @@ impl Table {
     /// `amplitude`; None outside the table.
     pub fn eta(&self, count: f64, length: f64, amplitude: f64) -> Option<f64> {
         let gap = self.cell.gap(length, count);
-        if !(gap > 0.0) {
+        if gap.is_nan() || gap <= 0.0 {
             return None;
         }
         let x = amplitude / gap;
@@ -704,13 +707,15 @@ pub fn evaluate(
 }
 
 impl Table {
-    fn count_range(&self) -> (usize, usize) {
+    /// The smallest and largest count level.
+    pub fn count_range(&self) -> (usize, usize) {
         (
             self.levels.first().map(|l| l.0).unwrap_or(0),
             self.levels.last().map(|l| l.0).unwrap_or(0),
         )
     }
-    fn amplitude_range(&self) -> (f64, f64) {
+    /// The smallest and largest amplitude level, m.
+    pub fn amplitude_range(&self) -> (f64, f64) {
         let a = self.levels.iter().flat_map(|l| l.1.iter().map(|c| c.0));
         a.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
@@ -831,7 +836,6 @@ pub fn search(table: &Table, spec: &Search, thresholds: &[f64]) -> Result<Found,
     fn walk(
         cands: &[Candidate],
         spec: &Search,
-        parts: usize,
         most: usize,
         start: usize,
         parts_left: usize,
@@ -894,7 +898,6 @@ pub fn search(table: &Table, spec: &Search, thresholds: &[f64]) -> Result<Found,
             walk(
                 cands,
                 spec,
-                parts,
                 most,
                 i,
                 parts_left - c.parts,
@@ -913,7 +916,6 @@ pub fn search(table: &Table, spec: &Search, thresholds: &[f64]) -> Result<Found,
     walk(
         &cands,
         spec,
-        parts,
         most,
         0,
         parts,
