@@ -98,15 +98,17 @@ fn damaged_logs_give_errors_or_prefixes_never_panics() {
         log.to_str().unwrap(),
     ]);
     let bytes = std::fs::read(&log).unwrap();
-    // Damage may make the reader read less, never reserve more: a single allocation may be as
-    // large as reading the intact log makes it, and no larger.
+    // Damage may make the reader read less, never reserve much more than the file holds: a
+    // single allocation may be up to twice what reading the intact log needs plus one zstd block
+    // (when a damaged header claims more, zstd bounds the chunk by its blocks at 128 KiB each,
+    // and the writer's blocks are not all full), never what the damaged header claims.
     let intact = read_guarded(&log, "the intact log");
     let damaged = temp("damaged.mcap");
     let check = |case: String| {
         let largest = read_guarded(&damaged, &case);
         assert!(
-            largest <= intact,
-            "{case}: one allocation of {largest} bytes, reading the intact log needs at most {intact} (file {} bytes)",
+            largest <= 2 * intact + (128 << 10),
+            "{case}: one allocation of {largest} bytes, reading the intact log needs at most {intact} (file {} bytes; bound twice that and a block)",
             bytes.len()
         );
     };

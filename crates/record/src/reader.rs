@@ -873,38 +873,20 @@ fn decompress_chunk(record: &RawRecord) -> std::result::Result<Vec<u8>, String> 
     Ok(buf)
 }
 
-/// Decompresses zstd data that should give `size` bytes, allocating as output arrives rather
-/// than trusting `size` up front: a flipped byte in the header would otherwise reserve up to
-/// [`MAX_CHUNK_BYTES`] for a chunk of a few kilobytes.
+/// Decompresses zstd data that should give `size` bytes without trusting `size` alone for the
+/// allocation: a flipped byte in the header would otherwise reserve up to [`MAX_CHUNK_BYTES`]
+/// for a chunk of a few kilobytes.
 fn zstd_bounded(data: &[u8], size: usize) -> std::result::Result<Vec<u8>, String> {
-    use std::io::Read as _;
-    let fail = |e: std::io::Error| format!("zstd data does not decompress: {e}");
-    // The frame says how much it holds (gdamp's writer and most others write it): a header
-    // that disagrees is damaged, and nothing is reserved for it.
-    match zstd::zstd_safe::get_frame_content_size(data) {
-        Ok(Some(n)) if n != size as u64 => {
-            return Err(format!(
-                "its header says {size} uncompressed bytes, its zstd frame says {n}"
-            ))
-        }
-        Err(_) => return Err("zstd data does not start with a frame header".into()),
-        _ => {}
-    }
-    let mut decoder = zstd::stream::read::Decoder::with_buffer(data).map_err(fail)?;
-    // Start at the compressed size and grow with the output: what is reserved then depends on
-    // what the data holds, never on what a (possibly damaged) header claims.
-    let mut buf = Vec::with_capacity(size.min(data.len()));
-    (&mut decoder)
-        .take(size as u64)
-        .read_to_end(&mut buf)
-        .map_err(fail)?;
-    // One byte more tells a chunk that holds more than its header says.
-    if buf.len() == size && decoder.read(&mut [0u8; 1]).map_err(fail)? > 0 {
-        return Err(format!(
-            "chunk decompresses to more than the {size} bytes its header says"
-        ));
-    }
-    Ok(buf)
+    // zstd bounds what its frames can hold from the frames themselves (their stated size, or
+    // their blocks at 128 KiB each): a header claiming more than that reserves only the bound,
+    // so damage costs at most one block more than the intact chunk, and the chunk decodes in
+    // one call into one allocation.
+    let bound = zstd::zstd_safe::decompress_bound(data)
+        .map_err(|_| "zstd data is not a whole zstd frame".to_string())?;
+    let capacity = (size as u64).min(bound) as usize;
+    zstd::bulk::decompress(data, capacity).map_err(|e| {
+        format!("zstd data does not decompress to the {size} bytes its header says: {e}")
+    })
 }
 
 /// Calls `f` on each record of a decompressed chunk.
