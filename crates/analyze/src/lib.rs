@@ -23,6 +23,7 @@
 pub mod analysis;
 pub mod decay;
 pub mod design;
+pub mod design_charts;
 pub mod error;
 pub mod fit;
 pub mod load;
