@@ -126,6 +126,9 @@ fn the_committed_seed_table_gives_the_documented_design_without_simulating() {
     let t = table.display().to_string();
     let cache = common::temp("no-cache");
     let c = cache.display().to_string();
+    let plots = common::temp("plots");
+    std::fs::create_dir_all(&plots).unwrap();
+    let plot = plots.join("design.png").display().to_string();
     let out = ok_output(&[
         "design",
         "--band",
@@ -137,9 +140,19 @@ fn the_committed_seed_table_gives_the_documented_design_without_simulating() {
         "--cache",
         &c,
         "--json",
+        "--plot",
+        &plot,
     ]);
     let v = json(&String::from_utf8_lossy(&out.stdout));
     assert!(!cache.exists());
+    // the candidates' chart and the table's two, on the amplitude axis in mm
+    for chart in ["candidates", "table-amplitudes", "table-counts"] {
+        let svg = std::fs::read_to_string(plots.join(format!("design-{chart}.svg")))
+            .unwrap_or_else(|e| panic!("design-{chart}.svg: {e}"));
+        assert!(svg.contains("eta"), "{chart}");
+    }
+    let candidates = std::fs::read_to_string(plots.join("design-candidates.svg")).unwrap();
+    assert!(candidates.contains("amplitude A [mm]"));
     let designs = v["designs"].as_array().unwrap();
     let role = |r: &str| designs.iter().find(|d| d["role"] == r).unwrap();
     let winner = role("winner");

@@ -26,7 +26,7 @@ pub fn design_charts(band: Band, max_length: f64, reports: &[DesignReport]) -> (
     };
     let frame = |title: String, curves: Vec<Curve>, marks: Vec<Marks>| Chart {
         title,
-        x_label: "amplitude A (mm)".into(),
+        x_label: "amplitude A [mm]".into(),
         y_label: "eta".into(),
         log_x: false,
         log_y: false,
