@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -40,6 +41,23 @@ pub(crate) type DrawResult = std::result::Result<(), String>;
 
 pub(crate) fn e2s<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
+}
+
+/// Draws the legend in `corner` of a chart and presents the drawing: how every chart here ends.
+pub(crate) fn finish<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    root: &DrawingArea<DB, Shift>,
+    corner: SeriesLabelPosition,
+) -> DrawResult {
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(corner)
+        .draw()
+        .map_err(e2s)?;
+    root.present().map_err(e2s)
 }
 
 pub(crate) fn pad(lo: f64, hi: f64) -> (f64, f64) {
@@ -124,15 +142,7 @@ fn draw_eta<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysis) -> D
             .label(format!("quasi-particle model {m:.4}"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(e2s)?;
-    root.present().map_err(e2s)
+    finish(&mut chart, &root, SeriesLabelPosition::LowerRight)
 }
 
 fn draw_com<DB: DrawingBackend>(
@@ -207,15 +217,7 @@ fn draw_com<DB: DrawingBackend>(
         .map_err(e2s)?
         .label("granulate centre of mass")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e2s)?;
-    root.present().map_err(e2s)
+    finish(&mut chart, &root, SeriesLabelPosition::UpperRight)
 }
 
 fn draw_force<DB: DrawingBackend>(
@@ -335,15 +337,7 @@ fn draw_model<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysis) ->
             ))
             .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e2s)?;
-    root.present().map_err(e2s)
+    finish(&mut chart, &root, SeriesLabelPosition::UpperRight)
 }
 
 /// Draws one chart into `dir/name.svg` and `dir/name.png`.

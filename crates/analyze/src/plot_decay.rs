@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use crate::decay::Decay;
 use crate::error::{Error, Result};
 use crate::load::Recording;
-use crate::plot::{both, e2s, min_max, pad, register_embedded_font, DrawResult, FAMILY};
+use crate::plot::{both, e2s, finish, min_max, pad, register_embedded_font, DrawResult, FAMILY};
 
 /// Samples of x(t) drawn at most (the log holds thousands per cycle).
 const TRACE_POINTS: usize = 20_000;
@@ -62,15 +62,7 @@ fn draw_trace<DB: DrawingBackend>(
         .map_err(e2s)?
         .label("turning points (envelope)")
         .legend(|(x, y)| Circle::new((x + 10, y), 3, RED.filled()));
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e2s)?;
-    root.present().map_err(e2s)
+    finish(&mut chart, &root, SeriesLabelPosition::UpperRight)
 }
 
 fn draw_eta_amplitude<DB: DrawingBackend>(
@@ -173,15 +165,7 @@ fn draw_eta_amplitude<DB: DrawingBackend>(
             )
             .map_err(e2s)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e2s)?;
-    root.present().map_err(e2s)
+    finish(&mut chart, &root, SeriesLabelPosition::UpperRight)
 }
 
 /// Writes `decay.svg/png` (x(t) and its envelope) and `eta_amplitude.svg/png` into `dir`.
