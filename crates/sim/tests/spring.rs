@@ -38,6 +38,20 @@ fn container_imbalance(sim: &Simulation) -> (f64, f64) {
     )
 }
 
+/// With grains: the container's books close to rounding (its staggering matches the walls'
+/// work), and the system's (grains + container) as the grains' do under a prescribed drive.
+fn books_close(sim: &Simulation) {
+    let (error, scale) = container_imbalance(sim);
+    assert!(error.abs() < 1e-10 * scale, "{error} of {scale}");
+    let e = sim.energy();
+    assert!(
+        e.balance_error().abs() < 1e-3 * e.scale(),
+        "{} of {}",
+        e.balance_error(),
+        e.scale()
+    );
+}
+
 #[test]
 fn an_empty_container_swings_at_its_natural_frequency_and_keeps_its_energy() {
     let s = scene(&["drive.mass=2.0", "drive.amplitude=0.01"]);
@@ -152,16 +166,7 @@ fn the_grains_push_the_container_and_the_books_of_both_close() {
     let e = sim.energy();
     // the grains took energy from the container
     assert!(e.wall_work > 0.0 && e.dissipated() > 0.0, "{e:?}");
-    // the container's books close to rounding: its staggering matches the walls' work
-    let (error, scale) = container_imbalance(&sim);
-    assert!(error.abs() < 1e-10 * scale, "{error} of {scale}");
-    // the system's books (grains + container) close as the grains' do under a prescribed drive
-    assert!(
-        e.balance_error().abs() < 1e-3 * e.scale(),
-        "{} of {}",
-        e.balance_error(),
-        e.scale()
-    );
+    books_close(&sim);
     let c = e.container.unwrap();
     assert!(c.stored() < c.initial_energy, "{c:?}");
 }
@@ -201,14 +206,7 @@ fn a_two_cavity_container_moves_as_one_body_and_its_books_close() {
     sim.check_health().unwrap();
     let e = sim.energy();
     assert!(e.wall_work > 0.0, "{e:?}");
-    let (error, scale) = container_imbalance(&sim);
-    assert!(error.abs() < 1e-10 * scale, "{error} of {scale}");
-    assert!(
-        e.balance_error().abs() < 1e-3 * e.scale(),
-        "{} of {}",
-        e.balance_error(),
-        e.scale()
-    );
+    books_close(&sim);
     // every wall moved with the container: each cavity's walls did work on its grains
     let walls = sim.walls();
     let work = sim.wall_sample().wall_work;
