@@ -45,11 +45,11 @@ impl Cursor<'_> {
     /// A `map<string, string>`: its byte length, then key and value strings within it.
     fn string_map(&mut self, what: &str) -> Result<(), String> {
         let n = self.u32(what)?;
-        let end = self.at as u64 + n;
+        let start = self.at;
         self.skip(n, what)?;
         let mut inner = Cursor {
-            body: &self.body[..end as usize],
-            at: self.at - n as usize,
+            body: &self.body[start..self.at],
+            at: 0,
         };
         while inner.at < inner.body.len() {
             inner.prefixed(what)?;
