@@ -88,3 +88,24 @@ fn resolve(path: &str, base: &std::path::Path) -> String {
 pub fn load_meshes(scene: &mut Scene) -> Result<(), gdamp_sim::SceneError> {
     scene.load_meshes(&mut |path| std::fs::read(path).map_err(|e| e.to_string()))
 }
+
+/// How long a run may take: every command that runs scenes checks its estimate against it.
+#[derive(clap::Args, Clone, Debug)]
+pub struct CostArgs {
+    /// Refuse a run estimated to take longer than this (90s, 30min, 12h, 2d).
+    #[arg(long, value_name = "DURATION", default_value = "1d", value_parser = gdamp_run::estimate::parse_duration)]
+    pub max_time: f64,
+    /// Run however long the estimate says it takes.
+    #[arg(long)]
+    pub allow_long: bool,
+}
+
+impl CostArgs {
+    pub fn limit(&self) -> gdamp_run::estimate::TimeLimit {
+        if self.allow_long {
+            gdamp_run::estimate::TimeLimit::None
+        } else {
+            gdamp_run::estimate::TimeLimit::Seconds(self.max_time)
+        }
+    }
+}

@@ -9,7 +9,9 @@ use gdamp_run::{record, Plan, Watch};
 use gdamp_sim::observer::PeriodSummary;
 use gdamp_sim::{Scene, Simulation};
 
-use crate::scene_args::{CliResult, SceneArgs};
+use gdamp_run::estimate::{preflight, render, Estimating as _};
+
+use crate::scene_args::{CliResult, CostArgs, SceneArgs};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -27,14 +29,18 @@ pub struct Args {
     /// Overwrite the output log if it exists.
     #[arg(long)]
     force: bool,
+    #[command(flatten)]
+    cost: CostArgs,
 }
 
 pub fn main(args: Args) -> CliResult {
-    let (mut sim, resumed_from) = match &args.resume {
-        Some(log) => (resume(&args, log)?, Some(log.display().to_string())),
-        None => (Simulation::new(&args.scene.load()?)?, None),
+    let (scene, resumed) = match &args.resume {
+        Some(log) => {
+            let (scene, snapshot) = resume_point(&args, log)?;
+            (scene, Some((log, snapshot)))
+        }
+        None => (args.scene.load()?, None),
     };
-    let scene = sim.scene().clone();
     let periods = args.periods.unwrap_or(scene.time.periods);
     let output = args
         .output
@@ -47,6 +53,16 @@ pub fn main(args: Args) -> CliResult {
         )
         .into());
     }
+    // known before anything is allocated: a run the machine cannot hold is refused here
+    let estimate = preflight(&scene, periods, Some(&output), args.cost.limit())?;
+    eprint!("{}", render(&estimate, &estimate.drivers(&scene)));
+    let (mut sim, resumed_from) = match resumed {
+        Some((log, snapshot)) => (
+            Simulation::resume(&scene, &snapshot)?,
+            Some(log.display().to_string()),
+        ),
+        None => (Simulation::new(&scene)?, None),
+    };
     let c = sim.constants();
     eprintln!(
         "{}: {} particles, {} model, dt = {:.3e} s (dt/tau_H = {:.4}), {periods} periods -> {}",
@@ -112,7 +128,8 @@ impl Watch for Progress {
     }
 }
 
-fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
+/// The scene a log recorded and its last snapshot, checked against the mesh files as they are now.
+fn resume_point(args: &Args, log: &PathBuf) -> CliResult<(Scene, gdamp_sim::snapshot::Snapshot)> {
     if args.scene.scene.is_some() || !args.scene.set.is_empty() {
         return Err("--resume takes the scene from the log; leave out SCENE and --set".into());
     }
@@ -167,7 +184,7 @@ fn resume(args: &Args, log: &PathBuf) -> CliResult<Simulation> {
     })?;
     let snapshot =
         snapshot_from_message(&snapshot).map_err(|e| format!("{}: {e}", log.display()))?;
-    Ok(Simulation::resume(&scene, &snapshot)?)
+    Ok((scene, snapshot))
 }
 
 fn default_output(scene: &Scene, resumed: Option<&PathBuf>) -> PathBuf {

@@ -145,6 +145,57 @@ pub struct Analysis {
     /// A container on a spring: its decay cycle by cycle (and a forced run's response).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub decay: Option<crate::decay::Decay>,
+    /// What the run was estimated to cost against what it took.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost: Option<CostReport>,
+}
+
+/// A run's estimated cost against its actual one; each ratio is actual / estimated.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CostReport {
+    pub estimate: gdamp_record::cost::Estimate,
+    /// None when the run did not finish its log (killed): only its size is known.
+    pub actual: Option<gdamp_record::cost::RunCost>,
+    pub log_bytes: u64,
+    /// Actual over estimated: wall time per period, log bytes per period, steps per period.
+    pub wall_time_ratio: Option<f64>,
+    pub log_bytes_ratio: Option<f64>,
+    pub steps_ratio: Option<f64>,
+}
+
+impl CostReport {
+    pub fn new(
+        estimate: gdamp_record::cost::Estimate,
+        actual: Option<gdamp_record::cost::RunCost>,
+        log_bytes: u64,
+    ) -> CostReport {
+        // per period: a run stopped early (a plan met, a failure) is compared for what it ran
+        let per = |x: f64, periods: u32| x / periods.max(1) as f64;
+        let planned = estimate.periods;
+        let ratio = |a: f64, e: f64| (e > 0.0).then(|| a / e);
+        let wall_time_ratio = actual.and_then(|c| {
+            ratio(
+                per(c.wall_seconds, c.periods),
+                per(estimate.wall_seconds, planned),
+            )
+        });
+        let steps_ratio = actual
+            .and_then(|c| ratio(per(c.steps as f64, c.periods), per(estimate.steps, planned)));
+        let log_bytes_ratio = actual.and_then(|c| {
+            ratio(
+                per(log_bytes as f64, c.periods),
+                per(estimate.log_bytes, planned),
+            )
+        });
+        CostReport {
+            estimate,
+            actual,
+            log_bytes,
+            wall_time_ratio,
+            log_bytes_ratio,
+            steps_ratio,
+        }
+    }
 }
 
 /// One cavity of a multicomponent damper, analysed as a damper of its own.
@@ -226,6 +277,7 @@ fn mean(x: impl Iterator<Item = f64>) -> Option<f64> {
 pub fn analyse(rec: &Recording) -> Analysis {
     let mut whole = analyse_one(rec);
     whole.decay = crate::decay::decay(rec);
+    whole.cost = rec.cost.clone();
     if rec.cavities.is_empty() {
         whole.cavities = vec![CavityReport::of(0, &whole)];
         return whole;
@@ -483,5 +535,6 @@ fn analyse_one(rec: &Recording) -> Analysis {
         periods,
         cavities: Vec::new(),
         decay: None,
+        cost: None,
     }
 }

@@ -109,6 +109,9 @@ pub struct Recording {
     /// With several cavities, each as a recording of its own: its walls' samples, its grains'
     /// frames, its geometry and mass (no /energy or engine periods); empty for one box.
     pub cavities: Vec<Recording>,
+    /// The run's cost: estimated before it started, and as it ran (None in logs written
+    /// before estimates, or for a cavity's part).
+    pub cost: Option<crate::analysis::CostReport>,
 }
 
 /// Reads every message of one channel; a damaged channel keeps what came before the damage.
@@ -326,8 +329,10 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             complete,
             warnings: Vec::new(),
             cavities: Vec::new(),
+            cost: None,
         })
         .collect();
+    let cost = cost_report(&log, meta, &mut warnings);
     Ok(Recording {
         path,
         params,
@@ -338,7 +343,38 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
         complete,
         warnings,
         cavities,
+        cost,
     })
+}
+
+/// The estimate the log's metadata carries beside what the run took (its `gdamp.cost` record,
+/// absent when the run was killed, and the file's size).
+fn cost_report(
+    log: &LogReader,
+    meta: &std::collections::BTreeMap<String, String>,
+    warnings: &mut Vec<String>,
+) -> Option<crate::analysis::CostReport> {
+    let estimate = match gdamp_record::cost::Estimate::from_metadata(meta)? {
+        Ok(e) => e,
+        Err(e) => {
+            warnings.push(e);
+            return None;
+        }
+    };
+    let cost = log
+        .metadata_records()
+        .iter()
+        .find(|(name, _)| name == gdamp_record::COST_METADATA_NAME)
+        .and_then(
+            |(_, m)| match gdamp_record::cost::RunCost::from_metadata(m) {
+                Ok(c) => Some(c),
+                Err(e) => {
+                    warnings.push(e);
+                    None
+                }
+            },
+        );
+    Some(crate::analysis::CostReport::new(estimate, cost, log.size()))
 }
 
 /// Centre of mass and densest-slab thickness of grains `grains` of one frame (None if it has

@@ -231,10 +231,44 @@ pub fn render_text(a: &Analysis) -> String {
     if let Some(d) = &a.decay {
         s.push_str(&render_decay(d));
     }
+    if let Some(c) = &a.cost {
+        s.push_str(&render_cost(c));
+    }
     for w in &a.warnings {
         let _ = writeln!(s, "warning: {w}");
     }
     s
+}
+
+/// The run's estimated cost against what it took, per period.
+fn render_cost(c: &crate::analysis::CostReport) -> String {
+    let e = &c.estimate;
+    let per = |x: f64| x / e.periods.max(1) as f64;
+    let ratio = |r: Option<f64>| opt(r, |v| format!(" (actual {v:.2}x the estimate)"));
+    match &c.actual {
+        Some(a) => {
+            let per_run = |x: f64| x / a.periods.max(1) as f64;
+            format!(
+                "cost per period: wall {:.3} s estimated, {:.3} s taken{}; log {:.2} MB estimated, {:.2} MB written{}; \
+                 steps {:.0} estimated, {:.0} taken ({} periods run of {} estimated)\n",
+                per(e.wall_seconds),
+                per_run(a.wall_seconds),
+                ratio(c.wall_time_ratio),
+                per(e.log_bytes) / 1e6,
+                per_run(c.log_bytes as f64) / 1e6,
+                ratio(c.log_bytes_ratio),
+                per(e.steps),
+                per_run(a.steps as f64),
+                a.periods,
+                e.periods
+            )
+        }
+        None => format!(
+            "cost: estimated {:.3} s and {:.2} MB per period; the run did not finish its log, so what it took is not recorded\n",
+            per(e.wall_seconds),
+            per(e.log_bytes) / 1e6
+        ),
+    }
 }
 
 /// The decay of a container on a spring, cycle by cycle, and a forced run's response.

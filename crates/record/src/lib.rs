@@ -24,6 +24,7 @@
 //! ```
 
 mod bounds;
+pub mod cost;
 pub mod error;
 pub mod info;
 pub mod messages;
@@ -35,7 +36,7 @@ pub use error::{Error, Result};
 pub use info::{info, render_text, ChannelInfo, LastValues, LogInfo};
 pub use messages::{
     topic, DoubleArray, EnergySample, GdampMessage, ParticleFrame, PeriodSummary, Snapshot,
-    UintArray, WallSample, METADATA_NAME,
+    UintArray, WallSample, COST_METADATA_NAME, METADATA_NAME,
 };
 pub use reader::{LogReader, Messages, Recovery};
 pub use writer::{BoxShape, Compression, LogStats, LogWriter, WriterOptions, PROFILE};

@@ -16,6 +16,8 @@ pub mod topic {
 
 /// Name of the MCAP metadata record that describes the run.
 pub const METADATA_NAME: &str = "gdamp";
+/// The metadata record a finished run writes last: what it cost (steps, wall time).
+pub const COST_METADATA_NAME: &str = "gdamp.cost";
 
 /// A message type of the gdamp schema, with the topic it is written on.
 pub trait GdampMessage: prost::Message + Default + Sized {

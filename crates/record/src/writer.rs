@@ -312,8 +312,17 @@ impl LogWriter {
     /// Writes the run's description as the MCAP metadata record `gdamp` (program version,
     /// scene TOML, seed, dt, model, derived constants: whatever the caller puts in).
     pub fn write_metadata(&mut self, metadata: &BTreeMap<String, String>) -> Result<()> {
+        self.write_metadata_named(METADATA_NAME, metadata)
+    }
+
+    /// Writes a metadata record of another name (`COST_METADATA_NAME` at a run's end).
+    pub fn write_metadata_named(
+        &mut self,
+        name: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<()> {
         let record = mcap::records::Metadata {
-            name: METADATA_NAME.to_string(),
+            name: name.to_string(),
             metadata: metadata.clone(),
         };
         let r = self.mcap().write_metadata(&record);

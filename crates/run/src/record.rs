@@ -2,11 +2,12 @@
 
 use std::path::Path;
 
-use gdamp_record::{LogWriter, WriterOptions};
+use gdamp_record::{LogWriter, WriterOptions, COST_METADATA_NAME};
 use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
 use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::{SimError, Simulation};
 
+use crate::estimate::{Estimate, Estimating, RunCost};
 use crate::plan::Plan;
 use crate::recorder::{metadata, Recorder};
 use crate::Error;
@@ -63,13 +64,24 @@ pub fn record(
     recorder.watch = Box::new(watch);
     recorder.planned_end =
         sim.step_index() + (plan.max_periods() as f64 * sim.constants().steps_per_period) as u64;
-    recorder
-        .writer
-        .write_metadata(&metadata(sim, resumed_from))?;
+    let first_step = sim.step_index();
+    let estimate = Estimate::at_step(sim.scene(), sim.dt(), plan.max_periods());
+    let mut meta = metadata(sim, resumed_from);
+    meta.insert(gdamp_record::cost::ESTIMATE_KEY.into(), estimate.to_json());
+    recorder.writer.write_metadata(&meta)?;
     let failure = run_plan(sim, plan, &sampling, &mut recorder).1.err();
     let Recorder {
-        writer, periods, ..
+        mut writer,
+        periods,
+        ..
     } = recorder;
+    // what the run cost, beside what it was estimated to cost
+    let cost = RunCost {
+        steps: sim.step_index() - first_step,
+        periods: periods.len() as u32,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    };
+    writer.write_metadata_named(COST_METADATA_NAME, &cost.to_metadata())?;
     // keep what was recorded even when the run failed
     let stats = writer.finish()?;
     Ok(Recording {

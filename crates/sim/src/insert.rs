@@ -121,14 +121,12 @@ fn in_box(
             100.0 * MAX_INSERTION_FRACTION
         )));
     }
-    // a grid of cells one diameter wide: overlaps can only be with the 27 cells around
-    let cell = 2.0 * r;
+    // a grid of cells at least one diameter wide: overlaps can only be with the 27 cells
+    // around; wider cells where small grains in a large box would make too many
+    let (cell, dims) = insertion_grid(size, r, n);
+    let diameter = 2.0 * r;
     let lo: Vec<f64> = size.iter().map(|s| -0.5 * s + r).collect();
     let span: Vec<f64> = size.iter().map(|s| s - 2.0 * r).collect();
-    let dims: Vec<usize> = size
-        .iter()
-        .map(|s| ((s / cell).ceil() as usize).max(1))
-        .collect();
     let mut grid: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
     let cell_of = |p: &Vec3| -> [usize; 3] {
         let mut c = [0; 3];
@@ -154,7 +152,7 @@ fn in_box(
             let free = neighbours(c, &dims).all(|idx| {
                 grid[idx]
                     .iter()
-                    .all(|&j| (placed[j as usize] - p).norm_squared() >= cell * cell)
+                    .all(|&j| (placed[j as usize] - p).norm_squared() >= diameter * diameter)
             });
             if free {
                 grid[(c[2] * dims[1] + c[1]) * dims[0] + c[0]].push(placed.len() as u32);
@@ -179,6 +177,31 @@ fn in_box(
     };
     placed.sort_by_key(key);
     Ok(placed)
+}
+
+/// The insertion grid's cell width and cells per axis: one diameter, or wider where small
+/// grains in a large box would make more cells than `neighbor::max_cells`.
+fn insertion_grid(size: [f64; 3], r: f64, n: usize) -> (f64, Vec<usize>) {
+    let dims_of = |cell: f64| -> Vec<usize> {
+        size.iter()
+            .map(|s| ((s / cell).ceil() as usize).max(1))
+            .collect()
+    };
+    let cells = |d: &[usize]| d.iter().fold(1usize, |a, &b| a.saturating_mul(b));
+    let mut cell = 2.0 * r;
+    while cells(&dims_of(cell)) > crate::neighbor::max_cells(n) {
+        cell *= 1.25;
+    }
+    (cell, dims_of(cell))
+}
+
+/// Cells of the grid that places `n` grains of radius `r` in a box of `size`.
+pub fn grid_cells(size: [f64; 3], r: f64, n: usize) -> f64 {
+    insertion_grid(size, r, n)
+        .1
+        .iter()
+        .map(|&d| d as f64)
+        .product()
 }
 
 fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {

@@ -8,6 +8,7 @@ pub mod drive;
 pub mod energy;
 pub mod engine;
 pub mod error;
+pub mod footprint;
 pub mod geometry;
 pub mod insert;
 pub mod material;

@@ -107,6 +107,71 @@ pub fn impact_speed(scene: &Scene, contacts: &Contacts) -> f64 {
     contacts.reference_velocity.max(scene.top_wall_speed())
 }
 
+/// How many times `limits.max_overlap` an elastic Hertz impact at the scene's fastest speed may
+/// reach before the scene is refused: the run's own check stops what goes beyond the limit
+/// itself; past this margin no step can make the contact a Hertz one.
+pub const IMPACT_OVERLAP_MARGIN: f64 = 3.0;
+/// The scaled impact speed v* up to which the viscoelastic law's restitution is inverted (its
+/// [3/6] approximant decreases monotonically on [0, 10]; restitution there is about 0.001).
+pub const MAX_V_STAR: f64 = 10.0;
+
+/// Refuses a scene whose fastest impact would press grains into each other (or a wall) by more
+/// than `IMPACT_OVERLAP_MARGIN` times `limits.max_overlap` of a radius: the elastic Hertz peak
+/// overlap xi = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), at the impact speed (the reference
+/// speed or the box's 2 A w) and at the speed of a fall across the box under gravity.
+pub fn check_impacts(scene: &Scene) -> Result<(), crate::SceneError> {
+    let contacts = Contacts::of(scene);
+    let g = nalgebra::Vector3::from(scene.time.gravity).norm();
+    let longest = scene.container.size.iter().copied().fold(0.0, f64::max);
+    let fall = (2.0 * g * longest).sqrt();
+    let (v, key) = if fall > impact_speed(scene, &contacts) {
+        (fall, "time.gravity")
+    } else if contacts.reference_velocity > scene.top_wall_speed() {
+        (contacts.reference_velocity, "contact.reference_velocity")
+    } else if scene.drive.frequency / 5.0 > scene.drive.amplitude / 0.0128 {
+        (scene.top_wall_speed(), "drive.frequency")
+    } else {
+        (scene.top_wall_speed(), "drive.amplitude")
+    };
+    if scene.contact.model == ContactModel::Viscoelastic {
+        // the law's damping is fixed at the reference speed; far below the impact speed it
+        // makes every impact overdamped (v* beyond the [3/6] inversion's range)
+        let v_star = contacts.particle.v_star(v).max(contacts.wall.v_star(v));
+        if !(v_star <= MAX_V_STAR) {
+            return Err(crate::SceneError::Invalid {
+                key: "contact.reference_velocity".into(),
+                why: format!(
+                    "restitution {} at {:.3e} m/s makes impacts at {v:.3e} m/s overdamped (v* = {v_star:.3e}, \
+                     beyond {MAX_V_STAR}: the grains stick instead of rebounding); give a reference speed nearer the \
+                     impacts, or leave it out (the box's top speed 2 A w)",
+                    scene.material.restitution, contacts.reference_velocity
+                ),
+            });
+        }
+    }
+    let r = scene.particles.radius;
+    let peak = |c: &PairConstants| {
+        (15.0 * c.mass * v * v / (16.0 * c.youngs * c.radius.sqrt())).powf(0.4) / r
+    };
+    let overlap = peak(&contacts.particle).max(peak(&contacts.wall));
+    let limit = IMPACT_OVERLAP_MARGIN * scene.limits.max_overlap;
+    if overlap.is_nan() || overlap > limit {
+        return Err(crate::SceneError::Invalid {
+            key: key.into(),
+            why: format!(
+                "grains meeting at {v:.3e} m/s would overlap by {:.3}% of their radius (limits.max_overlap \
+                 is {}%; beyond {}x that no contact law or step holds them apart): lower the speed \
+                 (drive.amplitude x drive.frequency, contact.reference_velocity, time.gravity) or use stiffer \
+                 grains (material.youngs_modulus)",
+                100.0 * overlap,
+                100.0 * scene.limits.max_overlap,
+                IMPACT_OVERLAP_MARGIN
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// The Hertz time that time-step fractions are of: the shortest contact's, at the impact speed.
 pub fn step_hertz_time(scene: &Scene, contacts: &Contacts) -> f64 {
     contacts.shortest_hertz_time(impact_speed(scene, contacts))

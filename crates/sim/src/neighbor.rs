@@ -81,8 +81,7 @@ impl PairList {
     /// order by a counting sort on i; every buffer is kept for the next rebuild.
     pub fn rebuild(&mut self, positions: &[Vec3], lo: &Vec3, size: &Vec3) {
         let n = positions.len();
-        let cell = self.cutoff;
-        let dims: [usize; 3] = std::array::from_fn(|k| ((size[k] / cell).floor() as usize).max(1));
+        let dims = grid_dims(size, self.cutoff, n);
         // the cell is (floor(f).max(0) as usize).min(dims - 1) of the fraction f of the way
         // across; a float-to-int `as` truncates (the floor, for f >= 0) and saturates (0 below
         // zero and for NaN), so the cast alone gives the same cell without a call to floor
@@ -319,6 +318,33 @@ impl Candidates<'_> {
             k += LANES;
         }
     }
+}
+
+/// Most cells a grid of `n` particles gets: a sparse gas of small grains in a large box is
+/// listed on coarser cells rather than allocating cells for empty space.
+pub fn max_cells(n: usize) -> usize {
+    (8 * n).max(1 << 15)
+}
+
+/// Cells per axis over `size`: at least `cutoff` wide (a pair closer than the cutoff is then
+/// in neighbouring cells), and wider where that many cells would exceed `max_cells(n)`. A
+/// scene whose grid fits keeps the cutoff-wide grid and its bits.
+pub fn grid_dims(size: &Vec3, cutoff: f64, n: usize) -> [usize; 3] {
+    let per_axis = |cell: f64| -> [usize; 3] {
+        // a float-to-int `as` saturates: NaN and negative sizes give one cell
+        std::array::from_fn(|k| ((size[k] / cell).floor() as usize).max(1))
+    };
+    let cells = |d: &[usize; 3]| d.iter().fold(1usize, |a, &b| a.saturating_mul(b));
+    let mut dims = per_axis(cutoff);
+    if cells(&dims) <= max_cells(n) {
+        return dims;
+    }
+    let mut cell = cutoff * (cells(&dims) as f64 / max_cells(n) as f64).cbrt();
+    while cells(&dims) > max_cells(n) {
+        dims = per_axis(cell);
+        cell *= 1.05;
+    }
+    dims
 }
 
 /// Running sum in place (counts at `c + 1` become the start of `c`), kept in a register

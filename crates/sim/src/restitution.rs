@@ -57,7 +57,9 @@ pub fn exact_collision(v_star: f64) -> ExactCollision {
     };
     let h = 2e-5;
     let (mut x, mut v, mut t) = (0.0_f64, 1.0_f64, 0.0_f64);
-    loop {
+    // an overdamped contact creeps to rest without ever letting go: after a hundred contact
+    // times it has stuck (restitution 0)
+    while t < 100.0 * HERTZ_TIME {
         let (k1x, k1v) = (v, accel(x, v));
         let (k2x, k2v) = (
             v + 0.5 * h * k1v,
@@ -92,6 +94,10 @@ pub fn exact_collision(v_star: f64) -> ExactCollision {
         x = nx;
         v = nv;
         t += h;
+    }
+    ExactCollision {
+        restitution: 0.0,
+        duration: t,
     }
 }
 

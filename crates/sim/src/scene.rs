@@ -730,6 +730,26 @@ impl Scene {
                 ),
             );
         }
+        if self.container.mesh.is_none() {
+            let unused = if self.container.scale != 1.0 {
+                Some("container.scale")
+            } else if self.container.offset != [0.0; 3] {
+                Some("container.offset")
+            } else {
+                None
+            };
+            if let Some(key) = unused {
+                return bad(
+                    key,
+                    "places container.mesh, and the scene has none; give the mesh or leave the key out".into(),
+                );
+            }
+        } else if self.container.offset.iter().any(|x| !x.is_finite()) {
+            return bad(
+                "container.offset",
+                "components must be finite numbers in m".into(),
+            );
+        }
         if self.has_meshes() && !self.container.cavities.is_empty() {
             return bad(
                 "container.mesh",
@@ -758,8 +778,36 @@ impl Scene {
             );
         }
         positive("particles.radius", self.particles.radius)?;
+        within("particles.radius", self.particles.radius, RADIUS_RANGE, "m",
+            "grains below 10 um are cohesive powders (van der Waals forces outweigh their weight and \
+             inertia), which gdamp's dry contact laws do not model; a radius above a metre is a boulder, not a grain")?;
+        for (i, s) in self.container.size.iter().enumerate() {
+            if *s > MAX_SIZE_IN_RADII * self.particles.radius {
+                return bad(
+                    "container.size",
+                    format!(
+                        "component {i} ({s} m) is more than {MAX_SIZE_IN_RADII:e} grain radii: positions that far apart \
+                         keep too few digits to resolve a contact; shrink the container or enlarge particles.radius"
+                    ),
+                );
+            }
+        }
         positive("particles.density", self.particles.density)?;
+        within(
+            "particles.density",
+            self.particles.density,
+            DENSITY_RANGE,
+            "kg/m^3",
+            "solids lie between the lightest foams (about 10 kg/m^3) and osmium (22 590 kg/m^3)",
+        )?;
         positive("material.youngs_modulus", self.material.youngs_modulus)?;
+        within(
+            "material.youngs_modulus",
+            self.material.youngs_modulus,
+            YOUNGS_RANGE,
+            "Pa",
+            "solids lie between soft gels (about 1 kPa) and diamond (1.2 TPa)",
+        )?;
         let nu = self.material.poisson_ratio;
         if !(nu > -1.0 && nu < 0.5) {
             return bad(
@@ -788,6 +836,13 @@ impl Scene {
             return bad(
                 "material.friction",
                 format!("{mu} is not a coefficient >= 0"),
+            );
+        }
+        if mu > MAX_FRICTION {
+            return bad(
+                "material.friction",
+                format!("{mu:e} is above {MAX_FRICTION}: no impact a damper sees slides at that friction, \
+                    so {MAX_FRICTION} already means no sliding; measured coefficients lie below 2"),
             );
         }
         if let Some(v) = self.contact.reference_velocity {
@@ -913,6 +968,34 @@ impl Scene {
             }
         }
         Ok(())
+    }
+}
+
+/// Grain radii gdamp's dry, non-cohesive contact laws describe, m.
+pub const RADIUS_RANGE: (f64, f64) = (1e-5, 1.0);
+/// Densities of solids, kg/m^3.
+pub const DENSITY_RANGE: (f64, f64) = (10.0, 3e4);
+/// Young's moduli of solids, Pa.
+pub const YOUNGS_RANGE: (f64, f64) = (1e3, 2e12);
+/// A friction coefficient above which no impact slides.
+pub const MAX_FRICTION: f64 = 10.0;
+/// The container's largest extent in grain radii that positions resolve a contact at.
+pub const MAX_SIZE_IN_RADII: f64 = 1e7;
+
+fn within(
+    key: &str,
+    v: f64,
+    (lo, hi): (f64, f64),
+    unit: &str,
+    why: &str,
+) -> Result<(), SceneError> {
+    if v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(SceneError::Invalid {
+            key: key.into(),
+            why: format!("{v:e} {unit} is outside [{lo:e}, {hi:e}] {unit}: {why}"),
+        })
     }
 }
 

@@ -5,7 +5,7 @@
 use crate::engine::{Constants, Simulation, State};
 use crate::error::SceneError;
 use crate::insert::random_positions;
-use crate::material::{time_step, Contacts};
+use crate::material::{check_impacts, time_step, Contacts};
 use crate::scene::Scene;
 use crate::snapshot::Snapshot;
 use crate::timestep::default_time_step;
@@ -16,9 +16,40 @@ pub fn time_step_of(scene: &Scene) -> f64 {
     time_step(scene, &contacts).unwrap_or_else(|| default_time_step(scene, &contacts))
 }
 
+/// Fewest steps a drive period is resolved with.
+pub const MIN_STEPS_PER_PERIOD: f64 = 20.0;
+
+/// Refuses a step that does not resolve the drive: fewer than `MIN_STEPS_PER_PERIOD` a period.
+pub fn check_step(scene: &Scene, dt: f64) -> Result<(), SceneError> {
+    let steps = scene.period() / dt;
+    if steps >= MIN_STEPS_PER_PERIOD {
+        return Ok(());
+    }
+    let (key, why) = match (scene.time.dt, scene.time.dt_fraction) {
+        (Some(_), _) => ("time.dt", "give a shorter step".to_string()),
+        (None, Some(_)) => ("time.dt_fraction", "give a smaller fraction of the contact time".to_string()),
+        (None, None) => (
+            if scene.contact.reference_velocity.is_some() { "contact.reference_velocity" } else { "drive.amplitude" },
+            "the default step follows the Hertz contact time at the impact speed, and impacts this slow \
+             last longer than the drive's period: raise the speed (drive.amplitude, contact.reference_velocity) \
+             or give time.dt"
+                .to_string(),
+        ),
+    };
+    Err(SceneError::Invalid {
+        key: key.into(),
+        why: format!(
+            "the step {dt:.3e} s gives {steps:.3e} steps per drive period ({:.3e} s), fewer than \
+             {MIN_STEPS_PER_PERIOD}: the drive is not resolved; {why}",
+            scene.period()
+        ),
+    })
+}
+
 impl Simulation {
     /// The scene's particles inserted at random, at rest, in the container where it starts.
     pub fn new(scene: &Scene) -> Result<Simulation, SceneError> {
+        check_impacts(scene)?;
         let mut positions = random_positions(scene)?;
         if scene.spring().is_some() {
             let origin = crate::Vec3::from(scene.initial_centre());
@@ -35,12 +66,18 @@ impl Simulation {
 
     /// The scene with particles placed by the caller.
     pub fn with_state(scene: &Scene, state: State) -> Result<Simulation, SceneError> {
-        Simulation::start(scene, time_step_of(scene), state)
+        check_impacts(scene)?;
+        let dt = time_step_of(scene);
+        check_step(scene, dt)?;
+        Simulation::start(scene, dt, state)
     }
 
     /// Continues from a snapshot of a run of the same scene.
     pub fn resume(scene: &Scene, snapshot: &Snapshot) -> Result<Simulation, SceneError> {
-        Simulation::resume_at(scene, time_step_of(scene), snapshot)
+        check_impacts(scene)?;
+        let dt = time_step_of(scene);
+        check_step(scene, dt)?;
+        Simulation::resume_at(scene, dt, snapshot)
     }
 
     /// The scene's constants at the step it runs at.

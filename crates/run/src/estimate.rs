@@ -1,0 +1,602 @@
+//! What a run will cost, known before it starts: steps, particle-steps, memory, log size and
+//! wall time, each with the scene key that drives it; and the refusal of a run this machine
+//! cannot hold or that would take longer than its user allowed.
+
+use std::path::Path;
+
+use gdamp_sim::footprint::Footprint;
+use gdamp_sim::setup::time_step_of;
+use gdamp_sim::Scene;
+use serde::{Deserialize, Serialize};
+
+/// Calibration of the log size: compressed bytes per message part, fitted on logs of the seed
+/// and of `fixtures/scenes/small-fast.toml` (BENCHMARKS.md, "The cost estimate").
+pub mod log_bytes {
+    /// A particle frame, per grain (the gdamp frame and Foxglove's picture of it).
+    pub const PER_GRAIN_FRAME: f64 = 40.0;
+    /// A snapshot, per grain (positions, velocities, spins, forces, torques, histories).
+    pub const PER_GRAIN_SNAPSHOT: f64 = 160.0;
+    /// A wall sample: its fixed part and each wall's force, work, impulse and contacts.
+    pub const PER_WALL_SAMPLE: f64 = 60.0;
+    pub const PER_WALL_IN_SAMPLE: f64 = 40.0;
+    /// An energy sample.
+    pub const PER_ENERGY_SAMPLE: f64 = 80.0;
+}
+
+/// Calibration of the wall time, on this project's machines (2-core AMD EPYC, one thread):
+/// a step's fixed cost, each grain's integration and each contact's force (BENCHMARKS.md).
+pub mod step_cost {
+    /// Seconds per step, whatever the scene (wall stage set-up, checks, schedule).
+    pub const PER_STEP: f64 = 0.3e-6;
+    /// Seconds per grain-step of a grain in flight (kick, drift, list checks).
+    pub const PER_GRAIN: f64 = 1.5e-9;
+    /// Seconds per contact-step (normal and tangential law, books, wall or pair).
+    pub const PER_CONTACT: f64 = 75e-9;
+    /// Seconds per grain per recorded frame (encoding and compression).
+    pub const PER_GRAIN_FRAME: f64 = 60e-9;
+}
+
+/// Contacts per grain in a settled bed (900 seed grains at rest under gravity: 3.9).
+const BED_CONTACTS_PER_GRAIN: f64 = 3.9;
+/// Solid fraction from which grains are in contact everywhere (a jammed fill).
+const JAMMED_FRACTION: f64 = 0.55;
+
+pub use gdamp_record::cost::{Estimate, Memory, RunCost};
+
+/// Which figure of an estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Figure {
+    Steps,
+    Memory,
+    LogBytes,
+    WallTime,
+}
+
+impl Figure {
+    pub const ALL: [Figure; 4] = [
+        Figure::Steps,
+        Figure::Memory,
+        Figure::LogBytes,
+        Figure::WallTime,
+    ];
+
+    fn of(self, e: &Estimate) -> f64 {
+        match self {
+            Figure::Steps => e.steps,
+            Figure::Memory => e.memory.total(),
+            Figure::LogBytes => e.log_bytes,
+            Figure::WallTime => e.wall_seconds,
+        }
+    }
+
+    /// The key that sets this figure in a scene at its defaults.
+    fn default_driver(self) -> &'static str {
+        match self {
+            Figure::Steps => "time.periods",
+            Figure::Memory => "particles.count",
+            Figure::LogBytes => "output.frames_per_period",
+            Figure::WallTime => "particles.count",
+        }
+    }
+}
+
+/// The scene key that drives a figure: the figure is `factor` times what it is with that key
+/// at its default (1 where no key departs from the default: the key that scales it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Driver {
+    pub figure: Figure,
+    pub key: String,
+    pub value: String,
+    pub factor: f64,
+}
+
+/// An estimate's figures and the keys that drive them.
+pub trait Estimating: Sized {
+    fn of(scene: &Scene, periods: u32) -> Self;
+    fn at_step(scene: &Scene, dt: f64, periods: u32) -> Self;
+    fn figure(&self, f: Figure) -> f64;
+    fn drivers(&self, scene: &Scene) -> Vec<Driver>;
+}
+
+impl Estimating for Estimate {
+    /// The cost of `periods` periods of `scene`, at the step it runs at.
+    fn of(scene: &Scene, periods: u32) -> Estimate {
+        Estimate::at_step(scene, time_step_of(scene), periods)
+    }
+
+    /// The cost of `periods` periods of `scene` at step `dt`.
+    fn at_step(scene: &Scene, dt: f64, periods: u32) -> Estimate {
+        let n = scene.particles.count as f64;
+        let steps_per_period = scene.period() / dt;
+        let steps = periods as f64 * steps_per_period;
+        let o = &scene.output;
+        // a rate above one a step records every step
+        let per_period = |rate: u32| (rate as f64).min(steps_per_period.max(1.0));
+        let walls = (6 * scene.cavity_layout().len()) as f64
+            + scene
+                .container
+                .geometry
+                .as_ref()
+                .map_or(0.0, |g| g.sources.len() as f64);
+        let frames = per_period(o.frames_per_period);
+        let log_per_period = frames * n * log_bytes::PER_GRAIN_FRAME
+            + per_period(o.wall_per_period)
+                * (log_bytes::PER_WALL_SAMPLE + walls * log_bytes::PER_WALL_IN_SAMPLE)
+            + per_period(o.energy_per_period) * log_bytes::PER_ENERGY_SAMPLE
+            + (o.snapshots_per_period.min(1) as f64) * n * log_bytes::PER_GRAIN_SNAPSHOT;
+        let contacts = contacts_per_grain(scene);
+        let step_seconds =
+            step_cost::PER_STEP + n * (step_cost::PER_GRAIN + contacts * step_cost::PER_CONTACT);
+        let wall_seconds =
+            steps * step_seconds + periods as f64 * frames * n * step_cost::PER_GRAIN_FRAME;
+        let chunk = gdamp_record::WriterOptions::DEFAULT_CHUNK_SIZE as f64;
+        let engine = Footprint::of(scene);
+        Estimate {
+            periods,
+            dt,
+            steps,
+            particle_steps: steps * n,
+            memory: Memory {
+                grains: engine.grains,
+                grid: engine.grid,
+                pairs: engine.pairs,
+                walls: engine.walls,
+                log_buffers: 3.0 * chunk + n * 2.0 * log_bytes::PER_GRAIN_SNAPSHOT,
+            },
+            log_bytes: periods as f64 * log_per_period + 64e3,
+            wall_seconds,
+            contacts_per_grain: contacts,
+        }
+    }
+
+    fn figure(&self, f: Figure) -> f64 {
+        f.of(self)
+    }
+
+    /// For each figure, the scene key that drives it: of the keys that depart from the seed's
+    /// defaults, the one whose return to its default (or removal, for a key the seed leaves
+    /// out) lowers the figure most, each such scene estimated whole with its own step; else
+    /// the key that scales it.
+    fn drivers(&self, scene: &Scene) -> Vec<Driver> {
+        let defaults = flat(&Scene::default().to_toml());
+        let mine = flat(&scene.to_toml());
+        let table: toml::Table = toml::from_str(&scene.to_toml()).unwrap_or_default();
+        let value_of = |key: &str| {
+            mine.iter()
+                .find(|(k, _)| k == key)
+                .map_or(String::new(), |(_, v)| v.clone())
+        };
+        let mut best: Vec<Driver> = Figure::ALL
+            .iter()
+            .map(|&f| Driver {
+                figure: f,
+                key: f.default_driver().into(),
+                value: value_of(f.default_driver()),
+                factor: 1.0,
+            })
+            .collect();
+        for (key, value) in &mine {
+            let default = defaults.iter().find(|(k, _)| k == key).map(|(_, v)| v);
+            if default == Some(value) || key == "name" {
+                continue;
+            }
+            let mut other = table.clone();
+            set_leaf(&mut other, key, default);
+            let Ok(mut other) = Scene::from_toml(&other.to_string()) else {
+                continue;
+            };
+            other.container.geometry = scene.container.geometry.clone();
+            if gdamp_sim::material::check_impacts(&other).is_err() {
+                continue;
+            }
+            let e = Estimate::of(&other, self.periods);
+            for d in &mut best {
+                let factor = self.figure(d.figure) / e.figure(d.figure).max(f64::MIN_POSITIVE);
+                if factor > d.factor * 1.01 {
+                    *d = Driver {
+                        figure: d.figure,
+                        key: key.clone(),
+                        value: value_text(value),
+                        factor,
+                    };
+                }
+            }
+        }
+        best
+    }
+}
+
+/// A TOML value as a reader wants it: numbers far from 1 with an exponent.
+fn value_text(v: &str) -> String {
+    match v.parse::<f64>() {
+        Ok(x) if x != 0.0 && (x.abs() >= 1e6 || x.abs() < 1e-3) => format!("{x:e}"),
+        _ => v.to_string(),
+    }
+}
+
+/// Sets the dotted `key` of `table` to the TOML `value`, or removes it.
+fn set_leaf(table: &mut toml::Table, key: &str, value: Option<&String>) {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().unwrap_or_default();
+    let mut node = table;
+    for part in parts {
+        match node.get_mut(part).and_then(|v| v.as_table_mut()) {
+            Some(t) => node = t,
+            None => return,
+        }
+    }
+    match value.and_then(|v| toml::from_str::<toml::Table>(&format!("v = {v}")).ok()) {
+        Some(mut t) => {
+            if let Some(v) = t.remove("v") {
+                node.insert(last.to_string(), v);
+            }
+        }
+        None => {
+            node.remove(last);
+        }
+    }
+}
+
+/// Contacts per grain over a run: a settled bed under gravity the drive cannot lift; else
+/// rising with the solid fraction from the seed's gas-and-lump to a jammed fill.
+fn contacts_per_grain(scene: &Scene) -> f64 {
+    let volume: f64 = scene
+        .cavity_layout()
+        .iter()
+        .map(|c| {
+            c.mesh
+                .as_ref()
+                .map_or(c.size.iter().product(), |m| m.volume)
+        })
+        .sum();
+    let r = scene.particles.radius;
+    let solid = scene.particles.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+        / volume.max(f64::MIN_POSITIVE);
+    let g = nalgebra::Vector3::from(scene.time.gravity).norm();
+    let lift = scene.drive.amplitude * scene.omega() * scene.omega();
+    let jammed = (solid / JAMMED_FRACTION).clamp(0.0, 1.0);
+    if g > 0.0 && lift < g {
+        return BED_CONTACTS_PER_GRAIN;
+    }
+    // the seed (13.6%): grains mostly in flight, a loose lump twice a period
+    BED_CONTACTS_PER_GRAIN * jammed * jammed
+}
+
+/// Every leaf key of a scene's TOML text with its value as TOML.
+fn flat(text: &str) -> Vec<(String, String)> {
+    fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<(String, String)>) {
+        for (k, v) in t {
+            let path = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(sub) => walk(sub, &path, out),
+                v => out.push((path, v.to_string())),
+            }
+        }
+    }
+    let table: toml::Table = toml::from_str(text).unwrap_or_default();
+    let mut out = Vec::new();
+    walk(&table, "", &mut out);
+    out
+}
+
+/// What a run may use: memory and disk as this machine has them now, and the wall time its
+/// user allows (None: any).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    pub memory: Option<f64>,
+    pub disk: Option<f64>,
+    pub max_seconds: Option<f64>,
+}
+
+/// The default time a run may take before it asks for `--allow-long`: a day.
+pub const DEFAULT_MAX_SECONDS: f64 = 86_400.0;
+
+impl Budget {
+    /// This machine's free memory (the least of what the kernel has available, this process's
+    /// address-space limit and its control group's) and the free disk where `log` goes.
+    pub fn of_machine(log: Option<&Path>, max_seconds: Option<f64>) -> Budget {
+        Budget {
+            memory: available_memory(),
+            disk: log.and_then(free_disk),
+            max_seconds,
+        }
+    }
+}
+
+/// Why a run is refused before it starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refusal {
+    pub figure: Figure,
+    pub needed: f64,
+    pub available: f64,
+    /// The run's steps, for a refusal of its time.
+    pub steps: f64,
+    pub driver: Driver,
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let d = &self.driver;
+        let because = if d.factor > 1.0 {
+            format!(
+                "mostly {} = {} ({} at its default)",
+                d.key,
+                d.value,
+                factor_text(d.factor)
+            )
+        } else {
+            format!("set by {} = {}", d.key, d.value)
+        };
+        match self.figure {
+            Figure::Memory => write!(
+                f,
+                "the run needs about {} of memory and this machine has {} free; {because}: \
+                 lower it, or run where there is more memory",
+                bytes_text(self.needed),
+                bytes_text(self.available)
+            ),
+            Figure::LogBytes => write!(
+                f,
+                "the log needs about {} and its disk has {} free; {because}: lower it (or \
+                 output.frames_per_period), or write the log (-o) to a disk with room",
+                bytes_text(self.needed),
+                bytes_text(self.available)
+            ),
+            Figure::WallTime | Figure::Steps => write!(
+                f,
+                "the run would take about {} ({} steps), over the {} allowed; {because}: fix \
+                 it, or pass --allow-long to run it anyway (--max-time raises the limit)",
+                duration_text(self.needed),
+                count_text(self.steps),
+                duration_text(self.available)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Refusal {}
+
+/// Refuses a run whose memory, log or time exceeds `budget`, naming the key that drives it.
+pub fn check(scene: &Scene, estimate: &Estimate, budget: &Budget) -> Result<(), Refusal> {
+    let over = [
+        (Figure::Memory, estimate.memory.total(), budget.memory),
+        (Figure::LogBytes, estimate.log_bytes, budget.disk),
+        (Figure::WallTime, estimate.wall_seconds, budget.max_seconds),
+    ]
+    .into_iter()
+    .find_map(|(f, needed, available)| match available {
+        Some(a) if needed > a => Some((f, needed, a)),
+        _ => None,
+    });
+    let Some((figure, needed, available)) = over else {
+        return Ok(());
+    };
+    let driver = estimate
+        .drivers(scene)
+        .into_iter()
+        .find(|d| d.figure == figure)
+        .expect("every figure has a driver");
+    Err(Refusal {
+        figure,
+        needed,
+        available,
+        steps: estimate.steps,
+        driver,
+    })
+}
+
+fn available_memory() -> Option<f64> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kib = |name: &str| {
+        meminfo
+            .lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse::<f64>().ok())
+            .map(|v| v * 1024.0)
+    };
+    let mut free = kib("MemAvailable:")?;
+    // an address-space limit (ulimit -v) counts what this process has mapped already
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit writes the struct it is given and reads nothing else
+    if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } == 0
+        && limit.rlim_cur != libc::RLIM_INFINITY
+    {
+        let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+        let mapped = status
+            .lines()
+            .find(|l| l.starts_with("VmSize:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse::<f64>().ok())
+            .map_or(0.0, |v| v * 1024.0);
+        free = free.min((limit.rlim_cur as f64 - mapped).max(0.0));
+    }
+    let cgroup = |name: &str| {
+        std::fs::read_to_string(format!("/sys/fs/cgroup/{name}"))
+            .ok()
+            .and_then(|v| v.trim().parse::<f64>().ok())
+    };
+    if let (Some(max), Some(current)) = (cgroup("memory.max"), cgroup("memory.current")) {
+        free = free.min((max - current).max(0.0));
+    }
+    Some(free)
+}
+
+/// Free bytes on the file system that holds `log` (its folder, which must exist).
+fn free_disk(log: &Path) -> Option<f64> {
+    use std::os::unix::ffi::OsStrExt as _;
+    let dir = match log.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let c = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+    // SAFETY: statvfs fills the zeroed struct it is given from a NUL-terminated path
+    let mut s: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(c.as_ptr(), &mut s) } != 0 {
+        return None;
+    }
+    Some(s.f_bavail as f64 * s.f_frsize as f64)
+}
+
+pub fn bytes_text(b: f64) -> String {
+    let units = [("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)];
+    for (u, s) in units {
+        if b >= s {
+            return format!("{} {u}", sig(b / s));
+        }
+    }
+    format!("{b:.0} B")
+}
+
+pub fn duration_text(s: f64) -> String {
+    let units = [
+        ("years", 3.156e7),
+        ("days", 86_400.0),
+        ("h", 3600.0),
+        ("min", 60.0),
+    ];
+    for (u, d) in units {
+        if s >= d {
+            return format!("{} {u}", sig(s / d));
+        }
+    }
+    format!("{} s", sig(s))
+}
+
+pub fn count_text(n: f64) -> String {
+    if n < 1e6 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.2e}")
+    }
+}
+
+fn factor_text(f: f64) -> String {
+    if f < 1e4 {
+        format!("{}x what it is", sig(f))
+    } else {
+        format!("{f:.1e}x what it is")
+    }
+}
+
+/// Three significant figures, without an exponent below 1e6.
+fn sig(x: f64) -> String {
+    if x >= 1e6 {
+        format!("{x:.2e}")
+    } else if x >= 100.0 {
+        format!("{x:.0}")
+    } else if x >= 10.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+/// How long a run may take before it is refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeLimit {
+    /// Refuse a run estimated to take longer than this many seconds.
+    Seconds(f64),
+    /// Run whatever it takes (`--allow-long`).
+    None,
+}
+
+impl TimeLimit {
+    fn seconds(self) -> Option<f64> {
+        match self {
+            TimeLimit::Seconds(s) => Some(s),
+            TimeLimit::None => None,
+        }
+    }
+}
+
+/// Parses a duration as a user types it: a number of seconds, or one with a unit
+/// (`90s`, `30min`, `12h`, `2d`).
+pub fn parse_duration(text: &str) -> Result<f64, String> {
+    let t = text.trim();
+    let split = t.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(t.len());
+    let (number, unit) = t.split_at(split);
+    let scale = match unit.trim() {
+        "" | "s" => 1.0,
+        "min" | "m" => 60.0,
+        "h" => 3600.0,
+        "d" => 86_400.0,
+        other => {
+            return Err(format!(
+                "'{text}': unit '{other}' is not one of s, min, h, d (e.g. 12h)"
+            ))
+        }
+    };
+    match number.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v * scale),
+        _ => Err(format!(
+            "'{text}' is not a positive duration (e.g. 90s, 30min, 12h, 2d)"
+        )),
+    }
+}
+
+/// Everything a run is checked for before anything is allocated: the scene's impacts, then its
+/// estimate against this machine's memory, the free disk where its log goes and `limit`.
+pub fn preflight(
+    scene: &Scene,
+    periods: u32,
+    log: Option<&Path>,
+    limit: TimeLimit,
+) -> Result<Estimate, crate::Error> {
+    gdamp_sim::material::check_impacts(scene)?;
+    let estimate = Estimate::of(scene, periods);
+    gdamp_sim::setup::check_step(scene, estimate.dt)?;
+    check(scene, &estimate, &Budget::of_machine(log, limit.seconds()))?;
+    Ok(estimate)
+}
+
+/// The estimate as lines of text, each figure with the key that drives it.
+pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
+    let by = |f: Figure| {
+        drivers
+            .iter()
+            .find(|d| d.figure == f)
+            .map(|d| {
+                if d.factor > 1.0 {
+                    format!("  ({} = {}: {})", d.key, d.value, factor_text(d.factor))
+                } else {
+                    format!("  (scales with {})", d.key)
+                }
+            })
+            .unwrap_or_default()
+    };
+    let m = &e.memory;
+    format!(
+            "estimate for {} periods at dt = {:.4e} s:\n\
+             \x20 steps          {}{}\n\
+             \x20 particle-steps {}\n\
+             \x20 memory         {} (grains {}, grid {}, pair list at its densest {}, walls {}, log buffers {}){}\n\
+             \x20 log on disk    {}{}\n\
+             \x20 wall time      {} on one thread ({:.1} contacts per grain assumed){}\n",
+            e.periods,
+            e.dt,
+            count_text(e.steps),
+            by(Figure::Steps),
+            count_text(e.particle_steps),
+            bytes_text(m.total()),
+            bytes_text(m.grains),
+            bytes_text(m.grid),
+            bytes_text(m.pairs),
+            bytes_text(m.walls),
+            bytes_text(m.log_buffers),
+            by(Figure::Memory),
+            bytes_text(e.log_bytes),
+            by(Figure::LogBytes),
+            duration_text(e.wall_seconds),
+            e.contacts_per_grain,
+            by(Figure::WallTime),
+        )
+}
