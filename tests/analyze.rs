@@ -495,18 +495,19 @@ fn a_damaged_log_names_the_damage_and_analyses_the_rest() {
         o,
     ]);
     let bytes = std::fs::read(&out).unwrap();
-    let cut = temp("cut.mcap");
-    std::fs::write(&cut, &bytes[..5000]).unwrap();
-    let err = fails_cleanly(&["analyze", cut.to_str().unwrap()]);
-    assert!(
-        err.contains("incomplete log") && err.contains("ends inside the chunk"),
-        "{err}"
-    );
     let chunks: Vec<(usize, usize)> = mcap_records(&bytes)
         .into_iter()
         .filter(|r| r.1 == MCAP_CHUNK)
         .map(|(at, _, len)| (at, len))
         .collect();
+    // cut in the middle of the first chunk (the metadata before it is kept whole)
+    let cut = temp("cut.mcap");
+    std::fs::write(&cut, &bytes[..chunks[0].0 + chunks[0].1 / 2]).unwrap();
+    let err = fails_cleanly(&["analyze", cut.to_str().unwrap()]);
+    assert!(
+        err.contains("incomplete log") && err.contains("ends inside the chunk"),
+        "{err}"
+    );
     assert!(chunks.len() >= 3, "{} chunks", chunks.len());
     let (start, len) = chunks[1];
     let mut flipped = bytes.clone();

@@ -256,3 +256,57 @@ fn no_value_a_user_can_type_aborts_panics_or_hangs() {
         "{runs} runs, {refused} refusals"
     );
 }
+
+/// The six values the issue met, one exponent or one unit off on the seed scene: each is
+/// answered within seconds by an error that names the key to change.
+#[test]
+fn the_mistyped_values_of_the_seed_are_refused_in_seconds_naming_their_key() {
+    let dir = common::temp("six");
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("six.mcap").display().to_string();
+    for (set, key) in [
+        (vec!["drive.frequency=1e9"], "drive.frequency"),
+        (vec!["particles.radius=1e-7"], "particles.radius"),
+        (
+            vec!["particles.count=100000000", "container.size=[5.0,5.0,5.0]"],
+            "particles.count",
+        ),
+        (vec!["material.friction=1e30"], "material.friction"),
+        (vec!["particles.density=1e-30"], "particles.density"),
+        (vec!["time.dt=1e-15"], "time.dt"),
+    ] {
+        let mut args = vec!["run", "--periods", "1", "-o", log.as_str()];
+        for s in &set {
+            args.extend(["--set", s]);
+        }
+        let started = Instant::now();
+        let err = common::fails_cleanly(&args);
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "{set:?} took {:?}",
+            started.elapsed()
+        );
+        assert!(err.contains(key), "{set:?}: {err}");
+        assert!(!std::path::Path::new(&log).exists(), "{set:?} wrote a log");
+    }
+}
+
+/// The estimate says which key drives each figure, and a run long past its limit runs when
+/// the user says so.
+#[test]
+fn the_estimate_names_the_key_that_drives_it_and_a_long_run_needs_allow_long() {
+    let out = common::ok(&["scene", "--set", "time.dt=1e-9", "--periods", "2"]);
+    let steps = out.lines().find(|l| l.contains("steps  ")).unwrap();
+    assert!(
+        steps.contains("time.dt = 1e-9") && steps.contains("635x"),
+        "{out}"
+    );
+    assert!(out.contains("# estimate for 2 periods"), "{out}");
+    let err = common::fails_cleanly(&["run", "--set", "time.dt=1e-9", "--max-time", "30s"]);
+    assert!(
+        err.contains("--allow-long") && err.contains("time.dt"),
+        "{err}"
+    );
+    let err = common::fails(&["run", "--max-time", "soon"]);
+    assert!(err.contains("soon"), "{err}");
+}

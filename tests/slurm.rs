@@ -132,6 +132,26 @@ fn a_sweep_on_slurm_tables_the_same_bits_as_the_same_sweep_here() {
     let out = sweep(&on_slurm, &["--slurm", "--runs-per-task", "2"]);
     assert!(out.contains("(2 array tasks for 4 runs)"), "{out}");
     let _ = job_id(&out);
+    // each task asked for the time and memory its runs' estimates give, with a margin
+    let submission: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(on_slurm.join("slurm/submit-0.json")).unwrap(),
+    )
+    .unwrap();
+    let resources: Vec<&str> = submission["resources"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let value = |prefix: &str| -> u64 {
+        let r = resources
+            .iter()
+            .find_map(|r| r.strip_prefix(prefix))
+            .unwrap();
+        r.trim_end_matches('M').parse().unwrap()
+    };
+    assert!((5..60).contains(&value("--time=")), "{resources:?}");
+    assert!((200..2000).contains(&value("--mem=")), "{resources:?}");
     let out = collect_until_done(&on_slurm, Duration::from_secs(300));
     assert!(
         out.contains("runs: 4 done, 0 running, 0 pending, 0 failed, 0 missing"),

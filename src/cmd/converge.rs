@@ -19,7 +19,7 @@ use gdamp_sim::timestep::{
 };
 use gdamp_sim::{Scene, Simulation};
 
-use crate::scene_args::{CliResult, SceneArgs};
+use crate::scene_args::{CliResult, CostArgs, SceneArgs};
 
 /// The default ladder of dt / tau_H: tau_H/3 (past the stability edge) to tau_H/200, the first
 /// twelve steps of the ladder the default step is chosen from.
@@ -32,6 +32,8 @@ pub const ACCURACY: f64 = 0.01;
 pub struct Args {
     #[command(flatten)]
     scene: SceneArgs,
+    #[command(flatten)]
+    cost: CostArgs,
     /// Directory for converge.csv/.parquet and the chart (default: converge-SCENE).
     #[arg(short = 'o', long = "output")]
     output: Option<PathBuf>,
@@ -247,6 +249,7 @@ pub fn main(args: Args) -> CliResult {
             .into());
         }
     }
+    gdamp_sim::material::check_impacts(&base)?;
     let mut scenes = Vec::new();
     // the converged rebounds the collision errors are measured against, once per model
     let mut checks = Vec::new();
@@ -261,6 +264,29 @@ pub fn main(args: Args) -> CliResult {
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("converge-{}", base.name)));
+    let names: Vec<String> = scenes
+        .iter()
+        .map(|(s, _)| {
+            format!(
+                "{} at dt = tau_H x {}",
+                s.contact.model.name(),
+                s.time.dt_fraction.unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    let runs = names
+        .iter()
+        .zip(&scenes)
+        .map(|(n, (s, _))| (n.as_str(), s, periods));
+    let estimate = gdamp_run::estimate::preflight_sweep(
+        runs,
+        job_count(args.jobs, scenes.len()),
+        &dir,
+        args.cost.limit(),
+        false,
+        false,
+    )?;
+    eprint!("{}", estimate.render(job_count(args.jobs, scenes.len())));
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let threads = job_count(args.jobs, scenes.len());
     eprintln!(

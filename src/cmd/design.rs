@@ -15,7 +15,7 @@ use gdamp_analyze::study::write_chart;
 use gdamp_sim::Scene;
 use serde::Serialize;
 
-use crate::scene_args::{CliResult, SceneArgs};
+use crate::scene_args::{CliResult, CostArgs, SceneArgs};
 use gdamp_run::plan::{self as sweep, Combo, Plan};
 use gdamp_run::{Local, RunResult};
 
@@ -25,6 +25,8 @@ pub struct Args {
     /// gives the cross-section unless --cross-section does.
     #[command(flatten)]
     scene: SceneArgs,
+    #[command(flatten)]
+    cost: CostArgs,
     /// The band of amplitudes to cover, m: A_MIN..A_MAX (e.g. 0.01..0.07).
     #[arg(long, value_name = "A_MIN..A_MAX")]
     band: String,
@@ -375,6 +377,7 @@ fn simulate(
     plan: &Plan,
     dir: &Path,
     jobs: Option<usize>,
+    limit: gdamp_run::estimate::TimeLimit,
 ) -> CliResult<(Vec<RunResult>, usize, usize)> {
     if points.is_empty() {
         return Ok((Vec::new(), 0, 0)); // nothing to run: leave the cache untouched
@@ -403,7 +406,21 @@ fn simulate(
             plan.clone(),
         ));
     }
-    let outcome = gdamp_run::sweep::run(dir, &all, &Local::new(jobs), &gdamp_run::sweep::Quiet)?;
+    let local = Local::new(jobs);
+    let found = gdamp_run::SweepDir::at(dir).results(&all);
+    let to_run: Vec<_> = all
+        .iter()
+        .zip(&found)
+        .filter(|(_, r)| r.is_none())
+        .map(|(p, _)| (p.name.as_str(), &p.scene, p.plan.max_periods()))
+        .collect();
+    if !to_run.is_empty() {
+        let threads = local.threads(to_run.len());
+        let estimate =
+            gdamp_run::estimate::preflight_sweep(to_run, threads, dir, limit, false, true)?;
+        eprint!("{}", estimate.render(threads));
+    }
+    let outcome = gdamp_run::sweep::run(dir, &all, &local, &gdamp_run::sweep::Quiet)?;
     if outcome.started > 0 {
         eprintln!(
             "simulated {} runs ({} already finished) -> {}",
@@ -549,7 +566,14 @@ pub fn main(args: Args) -> CliResult {
             want.extend(design::check_points(&p.cell, &cover));
             let combos: Vec<(Combo, Combo)> =
                 want.iter().map(|g| cavity_combo(&p, &base, g)).collect();
-            let (results, ran, reused) = simulate(&args.scene, &combos, &plan, &dir, args.jobs)?;
+            let (results, ran, reused) = simulate(
+                &args.scene,
+                &combos,
+                &plan,
+                &dir,
+                args.jobs,
+                args.cost.limit(),
+            )?;
             let points: Vec<TablePoint> = want
                 .iter()
                 .zip(&results)
@@ -673,7 +697,14 @@ pub fn main(args: Args) -> CliResult {
             combos.push(design_combo(&p, &base, &chosen[i].1.cavities, a));
         }
     }
-    let (sims, ran, reused) = simulate(&args.scene, &combos, &plan, &dir, args.jobs)?;
+    let (sims, ran, reused) = simulate(
+        &args.scene,
+        &combos,
+        &plan,
+        &dir,
+        args.jobs,
+        args.cost.limit(),
+    )?;
     let design_runs = Runs {
         simulated: ran,
         reused,

@@ -15,7 +15,8 @@ use gdamp_sim::observer::PeriodSummary;
 use gdamp_sim::Simulation;
 use serde::{Deserialize, Serialize};
 
-use crate::scene_args::{CliResult, SceneArgs};
+use crate::scene_args::{CliResult, CostArgs, SceneArgs};
+use gdamp_run::estimate::preflight_sweep;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -82,6 +83,8 @@ pub struct Args {
     /// DIR (what the job array's tasks call).
     #[arg(long, value_name = "K:I", conflicts_with_all = ["vary", "study", "set", "dry_run", "collect", "slurm"])]
     task: Option<TaskId>,
+    #[command(flatten)]
+    cost: CostArgs,
 }
 
 /// `DIR/command.json`: the sweep's scene and varied keys, for the chart of `--collect`.
@@ -180,8 +183,24 @@ pub fn main(mut args: Args) -> CliResult {
     };
     let found = SweepDir::at(&dir).results(&points);
     let todo = found.iter().filter(|r| r.is_none()).count();
-    let executor: Box<dyn Executor> = if args.slurm {
-        let slurm = slurm_executor(&args, &SweepDir::at(&dir))?;
+    let jobs = if args.slurm {
+        1
+    } else {
+        Local::new(args.jobs).threads(todo)
+    };
+    let to_run = points
+        .iter()
+        .zip(&found)
+        .filter(|(_, r)| r.is_none())
+        .map(|(p, _)| (p.name.as_str(), &p.scene, p.plan.max_periods()));
+    let slurm = if args.slurm {
+        Some(slurm_executor(&args, &SweepDir::at(&dir))?)
+    } else {
+        None
+    };
+    let estimate = preflight_sweep(to_run, jobs, &dir, args.cost.limit(), args.slurm, true)?;
+    eprint!("{}", estimate.render(jobs));
+    let executor: Box<dyn Executor> = if let Some(slurm) = slurm {
         eprintln!(
             "sweep of {} runs ({todo} without a result, {} finished) on Slurm -> {}",
             points.len(),

@@ -35,7 +35,10 @@ if [ -e "$conf" ] && ! head -1 "$conf" | grep -q "^$marker"; then
 fi
 host="$(hostname -s)"
 mkdir -p /etc/slurm "$state/ctld" "$state/d"
-sed -e "s|@HOST@|$host|g" -e "s|@CPUS@|$(nproc)|g" -e "s|@STATE@|$state|g" \
+# the node's memory as slurmd will find it (a little under, so it is never drained for less):
+# gdamp asks each task for the memory its estimate gives (--mem)
+memory_mb=$(awk '/^MemTotal:/ { print int($2 / 1024 * 0.9) }' /proc/meminfo)
+sed -e "s|@HOST@|$host|g" -e "s|@CPUS@|$(nproc)|g" -e "s|@MEMORY_MB@|$memory_mb|g" -e "s|@STATE@|$state|g" \
   "$here/slurm.conf.in" > "$conf.new"
 if ! cmp -s "$conf.new" "$conf"; then
   mv "$conf.new" "$conf"

@@ -143,11 +143,15 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     if let Some(r) = log.recovery() {
         warnings.push(format!("{}: {r}; analysing what it holds", path.display()));
     }
-    let meta = log.metadata().ok_or_else(|| {
-        Error::Scene(format!(
+    let meta = log.metadata().ok_or_else(|| match log.recovery() {
+        Some(r) => Error::Scene(format!(
+            "{} is damaged before its gdamp metadata record, which says what was run: {r}",
+            path.display()
+        )),
+        None => Error::Scene(format!(
             "{} has no gdamp metadata record: it was not written by gdamp run",
             path.display()
-        ))
+        )),
     })?;
     let params = RunParams::from_metadata(meta)
         .map_err(|e| Error::Scene(format!("{}: {e}", path.display())))?;

@@ -76,7 +76,8 @@ impl RunCost {
             ("periods".to_string(), self.periods.to_string()),
             (
                 "wall_seconds".to_string(),
-                format!("{:e}", self.wall_seconds),
+                // fixed width: a run's log has the same size whatever its wall time
+                format!("{:020.9}", self.wall_seconds),
             ),
         ]
         .into_iter()

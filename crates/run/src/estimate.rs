@@ -9,37 +9,60 @@ use gdamp_sim::setup::time_step_of;
 use gdamp_sim::Scene;
 use serde::{Deserialize, Serialize};
 
-/// Calibration of the log size: compressed bytes per message part, fitted on logs of the seed
-/// and of `fixtures/scenes/small-fast.toml` (BENCHMARKS.md, "The cost estimate").
+/// Calibration of the log size: compressed bytes per message part, measured on the seed scene
+/// by switching each output off in turn (BENCHMARKS.md, "The cost estimate").
 pub mod log_bytes {
-    /// A particle frame, per grain (the gdamp frame and Foxglove's picture of it).
-    pub const PER_GRAIN_FRAME: f64 = 40.0;
+    /// A particle frame, per grain (the gdamp frame, Foxglove's picture of it and its transform).
+    pub const PER_GRAIN_FRAME: f64 = 33.2;
     /// A snapshot, per grain (positions, velocities, spins, forces, torques, histories).
-    pub const PER_GRAIN_SNAPSHOT: f64 = 160.0;
+    pub const PER_GRAIN_SNAPSHOT: f64 = 98.0;
     /// A wall sample: its fixed part and each wall's force, work, impulse and contacts.
-    pub const PER_WALL_SAMPLE: f64 = 60.0;
-    pub const PER_WALL_IN_SAMPLE: f64 = 40.0;
+    pub const PER_WALL_SAMPLE: f64 = 22.0;
+    pub const PER_WALL_IN_SAMPLE: f64 = 18.0;
     /// An energy sample.
-    pub const PER_ENERGY_SAMPLE: f64 = 80.0;
+    pub const PER_ENERGY_SAMPLE: f64 = 107.0;
+    /// Schemas, metadata, summary and index.
+    pub const FIXED: f64 = 20e3;
 }
 
-/// Calibration of the wall time, on this project's machines (2-core AMD EPYC, one thread):
-/// a step's fixed cost, each grain's integration and each contact's force (BENCHMARKS.md).
+/// Calibration of the wall time on one thread of this project's machines (2-core AMD EPYC):
+/// a step's fixed cost, each grain's share and each contact's force, fitted on the seed box at
+/// 507 and 1000 grains, the two-cavity damper and the settled 900-grain bed (BENCHMARKS.md).
 pub mod step_cost {
-    /// Seconds per step, whatever the scene (wall stage set-up, checks, schedule).
-    pub const PER_STEP: f64 = 0.3e-6;
-    /// Seconds per grain-step of a grain in flight (kick, drift, list checks).
-    pub const PER_GRAIN: f64 = 1.5e-9;
-    /// Seconds per contact-step (normal and tangential law, books, wall or pair).
-    pub const PER_CONTACT: f64 = 75e-9;
-    /// Seconds per grain per recorded frame (encoding and compression).
-    pub const PER_GRAIN_FRAME: f64 = 60e-9;
+    /// Seconds per step, whatever the scene (the walls' set-up, checks, schedule).
+    pub const PER_STEP: f64 = 0.35e-6;
+    /// Seconds per grain-step (grains in flight are cheap: only touched ones are kicked).
+    pub const PER_GRAIN: f64 = 0.27e-9;
+    /// Seconds per contact-step of a grain (normal and tangential law, books; a pair counts
+    /// for both of its grains): the settled bed's 144.5 us a step over its 3.9 x 900.
+    pub const PER_CONTACT: f64 = 40e-9;
+    /// Seconds per grain per recorded frame (encoding, Foxglove's picture, compression, and
+    /// the wall and energy samples between frames): `gdamp bench --record` on the seed.
+    pub const PER_GRAIN_FRAME: f64 = 1.5e-6;
 }
 
 /// Contacts per grain in a settled bed (900 seed grains at rest under gravity: 3.9).
 const BED_CONTACTS_PER_GRAIN: f64 = 3.9;
-/// Solid fraction from which grains are in contact everywhere (a jammed fill).
-const JAMMED_FRACTION: f64 = 0.55;
+/// A driven fill's mean contacts per grain (as the contact stage costs them) against its solid
+/// fraction at the seed's restitution, interpolated linearly: measured on the two-cavity damper
+/// (4.5%), the seed (13.6%) and the seed box with 1000 grains (27%); from there to a jammed fill
+/// (55%) unmeasured (a fill that dense cannot be placed yet) and taken to rise to the bed's.
+const DRIVEN_CONTACTS: [(f64, f64); 5] = [
+    (0.0, 0.0),
+    (0.045, 0.0),
+    (0.136, 0.053),
+    (0.27, 0.102),
+    (0.55, BED_CONTACTS_PER_GRAIN),
+];
+/// Inelastic grains stay in their lump longer: contacts scale with 1 - e, from the seed's
+/// e = 0.9 (measured: e = 0.3 has 7x the seed's), within these bounds.
+const SEED_INELASTICITY: f64 = 0.1;
+const INELASTICITY_FACTOR: (f64, f64) = (0.3, 10.0);
+/// Under gravity, contacts against Gamma = A w^2 / g: a bed the drive cannot lift (Gamma <= 1)
+/// is settled, the seed box with 900 grains at Gamma = 1.29 measured 0.42, and from Gamma = 3 the
+/// fill is driven as without gravity.
+const LIFTED_CONTACTS: (f64, f64) = (1.29, 0.42);
+const FLUIDISED_GAMMA: f64 = 3.0;
 
 pub use gdamp_record::cost::{Estimate, Memory, RunCost};
 
@@ -144,7 +167,7 @@ impl Estimating for Estimate {
                 walls: engine.walls,
                 log_buffers: 3.0 * chunk + n * 2.0 * log_bytes::PER_GRAIN_SNAPSHOT,
             },
-            log_bytes: periods as f64 * log_per_period + 64e3,
+            log_bytes: periods as f64 * log_per_period + log_bytes::FIXED,
             wall_seconds,
             contacts_per_grain: contacts,
         }
@@ -238,8 +261,9 @@ fn set_leaf(table: &mut toml::Table, key: &str, value: Option<&String>) {
     }
 }
 
-/// Contacts per grain over a run: a settled bed under gravity the drive cannot lift; else
-/// rising with the solid fraction from the seed's gas-and-lump to a jammed fill.
+/// Contacts per grain over a run: rising with the solid fraction from the seed's gas-and-lump
+/// to a jammed fill, with the grains' inelasticity, and under gravity with how little the drive
+/// lifts them (a settled bed where it cannot).
 fn contacts_per_grain(scene: &Scene) -> f64 {
     let volume: f64 = scene
         .cavity_layout()
@@ -255,12 +279,33 @@ fn contacts_per_grain(scene: &Scene) -> f64 {
         / volume.max(f64::MIN_POSITIVE);
     let g = nalgebra::Vector3::from(scene.time.gravity).norm();
     let lift = scene.drive.amplitude * scene.omega() * scene.omega();
-    let jammed = (solid / JAMMED_FRACTION).clamp(0.0, 1.0);
-    if g > 0.0 && lift < g {
-        return BED_CONTACTS_PER_GRAIN;
+    let phi = solid.clamp(0.0, DRIVEN_CONTACTS[DRIVEN_CONTACTS.len() - 1].0);
+    let driven =
+        DRIVEN_CONTACTS
+            .windows(2)
+            .find(|w| phi <= w[1].0)
+            .map_or(BED_CONTACTS_PER_GRAIN, |w| {
+                let (a, b) = (w[0], w[1]);
+                a.1 + (b.1 - a.1) * (phi - a.0) / (b.0 - a.0)
+            });
+    let inelastic = ((1.0 - scene.material.restitution) / SEED_INELASTICITY)
+        .clamp(INELASTICITY_FACTOR.0, INELASTICITY_FACTOR.1);
+    let driven = (driven * inelastic).min(BED_CONTACTS_PER_GRAIN);
+    if g <= 0.0 {
+        return driven;
     }
-    // the seed (13.6%): grains mostly in flight, a loose lump twice a period
-    BED_CONTACTS_PER_GRAIN * jammed * jammed
+    let gamma = lift / g;
+    let (g1, z1) = LIFTED_CONTACTS;
+    let lifted = if gamma <= 1.0 {
+        BED_CONTACTS_PER_GRAIN
+    } else if gamma <= g1 {
+        BED_CONTACTS_PER_GRAIN + (z1 - BED_CONTACTS_PER_GRAIN) * (gamma - 1.0) / (g1 - 1.0)
+    } else if gamma <= FLUIDISED_GAMMA {
+        z1 + (driven - z1) * (gamma - g1) / (FLUIDISED_GAMMA - g1)
+    } else {
+        driven
+    };
+    lifted.max(driven)
 }
 
 /// Every leaf key of a scene's TOML text with its value as TOML.
@@ -430,13 +475,15 @@ fn available_memory() -> Option<f64> {
     Some(free)
 }
 
-/// Free bytes on the file system that holds `log` (its folder, which must exist).
+/// Free bytes on the file system that will hold `log` (its nearest folder that exists).
 fn free_disk(log: &Path) -> Option<f64> {
     use std::os::unix::ffi::OsStrExt as _;
-    let dir = match log.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let dir = log
+        .ancestors()
+        .skip(1)
+        .find(|p| p.as_os_str().is_empty() || p.is_dir())
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let c = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
     // SAFETY: statvfs fills the zeroed struct it is given from a NUL-terminated path
     let mut s: libc::statvfs = unsafe { std::mem::zeroed() };
@@ -580,7 +627,7 @@ pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
              \x20 particle-steps {}\n\
              \x20 memory         {} (grains {}, grid {}, pair list at its densest {}, walls {}, log buffers {}){}\n\
              \x20 log on disk    {}{}\n\
-             \x20 wall time      {} on one thread ({:.1} contacts per grain assumed){}\n",
+             \x20 wall time      {} on one thread ({:.3} contacts per grain assumed){}\n",
             e.periods,
             e.dt,
             count_text(e.steps),
@@ -599,4 +646,117 @@ pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
             e.contacts_per_grain,
             by(Figure::WallTime),
         )
+}
+
+/// A sweep's cost: the runs it has left to do, `jobs` at a time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepEstimate {
+    pub runs: usize,
+    /// Wall time with `jobs` runs at once (the runs' times shared evenly), s.
+    pub wall_seconds: f64,
+    pub cpu_seconds: f64,
+    /// Memory of the `jobs` largest runs at once, bytes.
+    pub memory: f64,
+    pub log_bytes: f64,
+    pub longest_run_seconds: f64,
+}
+
+/// Checks every run of a sweep as `preflight` checks one, then the sweep as a whole: `jobs` of
+/// its largest runs in memory at once, all of its logs (when it `records`) on the disk of `dir`,
+/// and its wall time (`queued`: its longest run's, a queue's tasks get their own limits)
+/// against `limit`. A refusal names the run.
+pub fn preflight_sweep<'a>(
+    runs: impl IntoIterator<Item = (&'a str, &'a Scene, u32)>,
+    jobs: usize,
+    dir: &Path,
+    limit: TimeLimit,
+    queued: bool,
+    records: bool,
+) -> Result<SweepEstimate, crate::Error> {
+    let log = dir.join("runs").join("x.mcap");
+    let budget = Budget::of_machine(records.then_some(log.as_path()), None);
+    let mut all = Vec::new();
+    for (name, scene, periods) in runs {
+        let one = preflight(scene, periods, None, TimeLimit::None)
+            .map_err(|e| format!("sweep run {name}: {e}"))?;
+        all.push((name, scene, one));
+    }
+    let jobs = jobs.max(1);
+    let mut memories: Vec<f64> = all.iter().map(|(_, _, e)| e.memory.total()).collect();
+    memories.sort_by(|a, b| b.total_cmp(a));
+    let cpu: f64 = all.iter().map(|(_, _, e)| e.wall_seconds).sum();
+    let longest = all
+        .iter()
+        .max_by(|a, b| a.2.wall_seconds.total_cmp(&b.2.wall_seconds));
+    let sweep = SweepEstimate {
+        runs: all.len(),
+        wall_seconds: (cpu / jobs.min(all.len().max(1)) as f64)
+            .max(longest.map_or(0.0, |l| l.2.wall_seconds)),
+        cpu_seconds: cpu,
+        memory: memories.iter().take(jobs).sum(),
+        log_bytes: if records {
+            all.iter().map(|(_, _, e)| e.log_bytes).sum()
+        } else {
+            0.0
+        },
+        longest_run_seconds: longest.map_or(0.0, |l| l.2.wall_seconds),
+    };
+    if let Some(free) = budget.memory.filter(|m| sweep.memory > *m) {
+        return Err(format!(
+            "the sweep's {jobs} runs at once need about {} of memory and this machine has {} free: \
+             run fewer at once (--jobs) or make the largest runs smaller",
+            bytes_text(sweep.memory),
+            bytes_text(free)
+        )
+        .into());
+    }
+    if let Some(free) = budget.disk.filter(|d| sweep.log_bytes > *d) {
+        return Err(format!(
+            "the sweep's logs need about {} and the disk of {} has {} free: lower \
+             output.frames_per_period, sweep fewer runs, or write it (-o) to a disk with room",
+            bytes_text(sweep.log_bytes),
+            dir.display(),
+            bytes_text(free)
+        )
+        .into());
+    }
+    let (taking, what) = if queued {
+        (sweep.longest_run_seconds, "its longest run")
+    } else {
+        (sweep.wall_seconds, "the sweep")
+    };
+    if let (Some(max), Some((name, scene, e))) = (limit.seconds(), longest) {
+        if taking > max {
+            let driver = e
+                .drivers(scene)
+                .into_iter()
+                .find(|d| d.figure == Figure::WallTime)
+                .expect("every figure has a driver");
+            return Err(format!(
+                "{what} would take about {} (longest run {name}: {}, driven by {} = {}), over the {} \
+                 allowed: pass --allow-long to run it anyway (--max-time raises the limit)",
+                duration_text(taking),
+                duration_text(e.wall_seconds),
+                driver.key,
+                driver.value,
+                duration_text(max)
+            )
+            .into());
+        }
+    }
+    Ok(sweep)
+}
+
+impl SweepEstimate {
+    pub fn render(&self, jobs: usize) -> String {
+        format!(
+            "estimate: {} runs, {} of CPU, about {} with {jobs} at once (longest run {}), memory {} at once, logs {}\n",
+            self.runs,
+            duration_text(self.cpu_seconds),
+            duration_text(self.wall_seconds),
+            duration_text(self.longest_run_seconds),
+            bytes_text(self.memory),
+            bytes_text(self.log_bytes)
+        )
+    }
 }

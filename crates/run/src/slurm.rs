@@ -12,6 +12,7 @@ use std::process::Command;
 
 use serde::{Deserialize, Serialize};
 
+use crate::estimate::{Estimate, Estimating as _};
 use crate::sweep::{run_point, write_atomic, Execution, Executor, Point, SweepDir, SweepWatch};
 use crate::Error;
 
@@ -87,6 +88,10 @@ pub struct Submission {
     pub tasks: Vec<Vec<String>>,
     /// The options given to sbatch, kept for the resubmissions of `--collect`.
     pub sbatch_args: Vec<String>,
+    /// The time and memory gdamp asked for each task, from the runs' cost estimates (empty
+    /// where the user gave them, and in submissions made before estimates).
+    #[serde(default)]
+    pub resources: Vec<String>,
     /// Seconds since the Unix epoch.
     pub submitted: u64,
 }
@@ -281,6 +286,15 @@ pub fn queue_states(dir: &SweepDir, names: &[&str]) -> Result<Vec<Option<Queued>
         .collect())
 }
 
+/// A task's time limit: its runs' estimated wall time times this, plus `TIME_SLACK_MINUTES`
+/// (the estimate is calibrated on one machine; a cluster's cores differ, and a node is shared).
+const TIME_MARGIN: f64 = 3.0;
+const TIME_SLACK_MINUTES: u64 = 5;
+/// A task's memory: its largest run's estimated memory times this, plus what the program itself
+/// holds (code, thread pool, allocator), MB.
+const MEMORY_MARGIN: f64 = 1.5;
+const PROCESS_MB: u64 = 200;
+
 /// Most tasks an array may have here: the cluster's MaxArraySize less one (1000 by default).
 fn max_array_tasks() -> usize {
     Command::new("scontrol")
@@ -323,10 +337,12 @@ impl Executor for Slurm {
         std::fs::create_dir_all(slurm_dir(dir))
             .map_err(|e| format!("cannot create {}: {e}", slurm_dir(dir).display()))?;
         let k = submissions(dir)?.len();
+        let resources = self.resources(points, todo, per_task);
         let mut submission = Submission {
             job_id: None,
             tasks,
             sbatch_args: self.sbatch_args.clone(),
+            resources: resources.clone(),
             submitted: std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0, |d| d.as_secs()),
@@ -345,7 +361,7 @@ impl Executor for Slurm {
         );
         write_atomic(&script, text.as_bytes())
             .map_err(|e| format!("cannot write {}: {e}", script.display()))?;
-        let submitted = self.sbatch(&root, k, submission.tasks.len(), &script);
+        let submitted = self.sbatch(&root, k, submission.tasks.len(), &script, &resources);
         let id = match submitted {
             Ok(id) => id,
             Err(e) => {
@@ -368,7 +384,49 @@ impl Executor for Slurm {
 impl Slurm {
     /// Submits `script` as an array of `tasks` tasks for submission `k` of the sweep in `root`;
     /// Slurm's job id.
-    fn sbatch(&self, root: &Path, k: usize, tasks: usize, script: &Path) -> Result<String, Error> {
+    /// `--time` and `--mem` for every task of an array, from the cost estimates of the runs a
+    /// task holds (the longest task's time, the largest run's memory, each with a margin),
+    /// unless the user gave them; a queue then does not kill a task for overrunning a guess.
+    fn resources(&self, points: &[Point], todo: &[usize], per_task: usize) -> Vec<String> {
+        let given = |names: &[&str]| {
+            self.sbatch_args.iter().any(|a| {
+                names
+                    .iter()
+                    .any(|n| a == n || a.starts_with(&format!("{n}=")))
+            })
+        };
+        let estimates: Vec<Estimate> = todo
+            .iter()
+            .map(|&i| Estimate::of(&points[i].scene, points[i].plan.max_periods()))
+            .collect();
+        let mut out = Vec::new();
+        if !given(&["--time", "-t"]) {
+            let longest = estimates
+                .chunks(per_task)
+                .map(|task| task.iter().map(|e| e.wall_seconds).sum::<f64>())
+                .fold(0.0, f64::max);
+            let minutes = (TIME_MARGIN * longest / 60.0).ceil() as u64 + TIME_SLACK_MINUTES;
+            out.push(format!("--time={minutes}"));
+        }
+        if !given(&["--mem", "--mem-per-cpu", "--mem-per-gpu"]) {
+            let largest = estimates
+                .iter()
+                .map(|e| e.memory.total())
+                .fold(0.0, f64::max);
+            let mb = (MEMORY_MARGIN * largest / 1e6).ceil() as u64 + PROCESS_MB;
+            out.push(format!("--mem={mb}M"));
+        }
+        out
+    }
+
+    fn sbatch(
+        &self,
+        root: &Path,
+        k: usize,
+        tasks: usize,
+        script: &Path,
+        resources: &[String],
+    ) -> Result<String, Error> {
         let name = root
             .file_name()
             .map_or("sweep".into(), |n| n.to_string_lossy().into_owned());
@@ -381,6 +439,7 @@ impl Slurm {
                 root.join("slurm").join(format!("{k}_%a.out")).display()
             ))
             .arg(format!("--chdir={}", std::env::current_dir()?.display()))
+            .args(resources)
             .args(&self.sbatch_args)
             .arg(script)
             .output()
