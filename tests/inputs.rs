@@ -71,7 +71,7 @@ fn numeric_keys() -> Vec<(&'static str, &'static [&'static str], bool)> {
 
 /// SplitMix64, so the random values are the same on every run (and printed when one fails).
 fn random_values(n: usize) -> Vec<f64> {
-    let mut state: u64 = 0x5eed_0f_1a9u64;
+    let mut state: u64 = 0x0005_eed0_f1a9_u64;
     (0..n)
         .map(|_| {
             state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);

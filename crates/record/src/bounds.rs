@@ -65,6 +65,27 @@ pub(crate) fn parse_record(opcode: u8, body: &[u8]) -> Result<Record<'_>, String
     mcap::parse_record(opcode, body).map_err(|e| e.to_string())
 }
 
+/// Checks the lengths inside every record of a run of records (a summary section) before a
+/// parser that reserves what a length claims sees them.
+pub(crate) fn check_records(mut bytes: &[u8]) -> Result<(), String> {
+    while !bytes.is_empty() {
+        if bytes.len() < 9 {
+            return Err(format!("{} stray bytes after the last record", bytes.len()));
+        }
+        let opcode = bytes[0];
+        let len = u64::from_le_bytes(bytes[1..9].try_into().expect("eight bytes"));
+        let body = usize::try_from(len)
+            .ok()
+            .and_then(|n| bytes.get(9..9usize.checked_add(n)?))
+            .ok_or_else(|| {
+                format!("a record of opcode {opcode:#04x} claims {len} bytes past the section")
+            })?;
+        check_lengths(opcode, body)?;
+        bytes = &bytes[9 + body.len()..];
+    }
+    Ok(())
+}
+
 fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
     let mut c = Cursor { body, at: 0 };
     match opcode {

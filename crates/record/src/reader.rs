@@ -343,8 +343,46 @@ impl LogReader {
     }
 
     /// Reads the summary section. Ok(None): the footer says there is none.
+    /// The summary section's records, their inner lengths checked against their own bytes:
+    /// mcap's summary reader reserves what a (damaged) string length claims.
+    fn check_summary_lengths(&self) -> std::result::Result<(), String> {
+        use std::os::unix::fs::FileExt as _;
+        // footer: opcode, length 20, summary start, summary offset start, CRC; then the magic
+        const FOOTER: u64 = 1 + 8 + 20 + 8;
+        if self.size < 8 + FOOTER {
+            return Ok(());
+        }
+        let footer_at = self.size - FOOTER;
+        let mut footer = [0u8; 29];
+        self.file
+            .read_exact_at(&mut footer, footer_at)
+            .map_err(|e| e.to_string())?;
+        if footer[0] != 0x02 {
+            return Ok(()); // no footer: the summary reader says so
+        }
+        let start = u64::from_le_bytes(footer[9..17].try_into().expect("eight bytes"));
+        if start == 0 {
+            return Ok(());
+        }
+        if start < 8 || start > footer_at {
+            return Err(format!(
+                "the footer's summary start {start} is outside the file"
+            ));
+        }
+        let mut section = vec![0u8; (footer_at - start) as usize];
+        self.file
+            .read_exact_at(&mut section, start)
+            .map_err(|e| e.to_string())?;
+        crate::bounds::check_records(&section)
+    }
+
     fn read_summary(&mut self) -> Result<Option<()>> {
         let mut file = &self.file;
+        self.check_summary_lengths()
+            .map_err(|reason| Error::CorruptSummary {
+                path: self.path.clone(),
+                reason,
+            })?;
         let mut sr = SummaryReader::new_with_options(
             SummaryReaderOptions::default()
                 .with_file_size(self.size)

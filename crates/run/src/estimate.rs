@@ -54,15 +54,27 @@ const DRIVEN_CONTACTS: [(f64, f64); 5] = [
     (0.27, 0.102),
     (0.55, BED_CONTACTS_PER_GRAIN),
 ];
-/// Inelastic grains stay in their lump longer: contacts scale with 1 - e, from the seed's
-/// e = 0.9 (measured: e = 0.3 has 7x the seed's), within these bounds.
-const SEED_INELASTICITY: f64 = 0.1;
-const INELASTICITY_FACTOR: (f64, f64) = (0.3, 10.0);
-/// Under gravity, contacts against Gamma = A w^2 / g: a bed the drive cannot lift (Gamma <= 1)
-/// is settled, the seed box with 900 grains at Gamma = 1.29 measured 0.42, and from Gamma = 3 the
-/// fill is driven as without gravity.
-const LIFTED_CONTACTS: (f64, f64) = (1.29, 0.42);
-const FLUIDISED_GAMMA: f64 = 3.0;
+/// Inelastic grains stay in their lump longer: the factor on the seed's contacts against the
+/// restitution, interpolated linearly: measured at e = 0.3, 0.6 and the seed's 0.9; below 0.3 and
+/// above 0.9 taken flat toward the ends.
+const INELASTIC_CONTACTS: [(f64, f64); 5] =
+    [(0.0, 8.0), (0.3, 7.0), (0.6, 1.5), (0.9, 1.0), (1.0, 0.8)];
+/// Under gravity, contacts per grain against Gamma = A w^2 / g: a bed the drive cannot lift
+/// (Gamma <= 1) is settled; the seed box with 900 grains at Gamma = 1.29 measured 0.42, the seed at
+/// Gamma = 5 measured 0.21; by Gamma = 20 the fill is taken to be driven as without gravity.
+const LIFTED_CONTACTS: [(f64, f64); 3] = [(1.0, BED_CONTACTS_PER_GRAIN), (1.29, 0.42), (5.0, 0.21)];
+const FLUIDISED_GAMMA: f64 = 20.0;
+
+/// Linear interpolation in a table of (x, y) sorted by x, flat beyond its ends.
+fn interpolate(table: &[(f64, f64)], x: f64) -> f64 {
+    let (first, last) = (table[0], table[table.len() - 1]);
+    if x.is_nan() || x <= first.0 {
+        return first.1;
+    }
+    table.windows(2).find(|w| x <= w[1].0).map_or(last.1, |w| {
+        w[0].1 + (w[1].1 - w[0].1) * (x - w[0].0) / (w[1].0 - w[0].0)
+    })
+}
 
 pub use gdamp_record::cost::{Estimate, Memory, RunCost};
 
@@ -279,54 +291,32 @@ fn contacts_per_grain(scene: &Scene) -> f64 {
         / volume.max(f64::MIN_POSITIVE);
     let g = nalgebra::Vector3::from(scene.time.gravity).norm();
     let lift = scene.drive.amplitude * scene.omega() * scene.omega();
-    let phi = solid.clamp(0.0, DRIVEN_CONTACTS[DRIVEN_CONTACTS.len() - 1].0);
-    let driven =
-        DRIVEN_CONTACTS
-            .windows(2)
-            .find(|w| phi <= w[1].0)
-            .map_or(BED_CONTACTS_PER_GRAIN, |w| {
-                let (a, b) = (w[0], w[1]);
-                a.1 + (b.1 - a.1) * (phi - a.0) / (b.0 - a.0)
-            });
-    let inelastic = ((1.0 - scene.material.restitution) / SEED_INELASTICITY)
-        .clamp(INELASTICITY_FACTOR.0, INELASTICITY_FACTOR.1);
-    let driven = (driven * inelastic).min(BED_CONTACTS_PER_GRAIN);
+    let driven = interpolate(&DRIVEN_CONTACTS, solid)
+        * interpolate(&INELASTIC_CONTACTS, scene.material.restitution);
+    let driven = driven.min(BED_CONTACTS_PER_GRAIN);
     if g <= 0.0 {
         return driven;
     }
     let gamma = lift / g;
-    let (g1, z1) = LIFTED_CONTACTS;
-    let lifted = if gamma <= 1.0 {
-        BED_CONTACTS_PER_GRAIN
-    } else if gamma <= g1 {
-        BED_CONTACTS_PER_GRAIN + (z1 - BED_CONTACTS_PER_GRAIN) * (gamma - 1.0) / (g1 - 1.0)
-    } else if gamma <= FLUIDISED_GAMMA {
-        z1 + (driven - z1) * (gamma - g1) / (FLUIDISED_GAMMA - g1)
+    if gamma <= 1.0 {
+        return BED_CONTACTS_PER_GRAIN;
+    }
+    let last = LIFTED_CONTACTS[LIFTED_CONTACTS.len() - 1];
+    let lifted = if gamma <= last.0 {
+        interpolate(&LIFTED_CONTACTS, gamma)
     } else {
-        driven
+        interpolate(&[last, (FLUIDISED_GAMMA, driven)], gamma)
     };
     lifted.max(driven)
 }
 
 /// Every leaf key of a scene's TOML text with its value as TOML.
 fn flat(text: &str) -> Vec<(String, String)> {
-    fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<(String, String)>) {
-        for (k, v) in t {
-            let path = if prefix.is_empty() {
-                k.clone()
-            } else {
-                format!("{prefix}.{k}")
-            };
-            match v {
-                toml::Value::Table(sub) => walk(sub, &path, out),
-                v => out.push((path, v.to_string())),
-            }
-        }
-    }
     let table: toml::Table = toml::from_str(text).unwrap_or_default();
-    let mut out = Vec::new();
-    walk(&table, "", &mut out);
-    out
+    gdamp_sim::scene::leaves(&table)
+        .into_iter()
+        .map(|(k, v)| (k, v.to_string()))
+        .collect()
 }
 
 /// What a run may use: memory and disk as this machine has them now, and the wall time its

@@ -137,7 +137,7 @@ pub fn check_impacts(scene: &Scene) -> Result<(), crate::SceneError> {
         // the law's damping is fixed at the reference speed; far below the impact speed it
         // makes every impact overdamped (v* beyond the [3/6] inversion's range)
         let v_star = contacts.particle.v_star(v).max(contacts.wall.v_star(v));
-        if !(v_star <= MAX_V_STAR) {
+        if v_star.is_nan() || v_star > MAX_V_STAR {
             return Err(crate::SceneError::Invalid {
                 key: "contact.reference_velocity".into(),
                 why: format!(

@@ -1056,12 +1056,9 @@ fn key_at(text: &str, at: usize) -> String {
     }
 }
 
-/// All dotted keys a scene may hold.
-pub fn known_keys() -> Vec<String> {
-    let table: toml::Table =
-        toml::from_str(&Scene::default().to_toml()).expect("default scene parses");
-    let mut keys = Vec::new();
-    fn walk(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+/// Every leaf of a scene table as its dotted key and value, tables walked in order.
+pub fn leaves(table: &toml::Table) -> Vec<(String, &toml::Value)> {
+    fn walk<'a>(t: &'a toml::Table, prefix: &str, out: &mut Vec<(String, &'a toml::Value)>) {
         for (k, v) in t {
             let path = if prefix.is_empty() {
                 k.clone()
@@ -1070,11 +1067,20 @@ pub fn known_keys() -> Vec<String> {
             };
             match v {
                 toml::Value::Table(sub) => walk(sub, &path, out),
-                _ => out.push(path),
+                v => out.push((path, v)),
             }
         }
     }
-    walk(&table, "", &mut keys);
+    let mut out = Vec::new();
+    walk(table, "", &mut out);
+    out
+}
+
+/// All dotted keys a scene may hold.
+pub fn known_keys() -> Vec<String> {
+    let table: toml::Table =
+        toml::from_str(&Scene::default().to_toml()).expect("default scene parses");
+    let mut keys: Vec<String> = leaves(&table).into_iter().map(|(k, _)| k).collect();
     keys.extend(OPTIONAL_KEYS.iter().map(|s| s.to_string()));
     keys.sort();
     keys

@@ -59,6 +59,11 @@ impl Lists {
             .map(|(x, r)| (x - r - shift).norm_squared())
             .fold(0.0, f64::max)
             .sqrt();
+        if !moved.is_finite() {
+            // a grain left the numbers (the health check stops the run and names it): a grid
+            // of every grain in one cell would ask for a list of n^2 candidates
+            return true;
+        }
         if moved > half_skin || self.pairs.reference.len() != p.len() {
             self.rebuild(p, walls, centre);
         } else {
