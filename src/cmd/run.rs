@@ -9,7 +9,7 @@ use gdamp_run::{record, Plan, Watch};
 use gdamp_sim::observer::PeriodSummary;
 use gdamp_sim::{Scene, Simulation};
 
-use gdamp_run::estimate::{preflight, render, Estimating as _};
+use gdamp_run::estimate::{explain_failure, preflight, render, Estimating as _};
 
 use crate::scene_args::{CliResult, CostArgs, SceneArgs};
 
@@ -95,7 +95,7 @@ pub fn main(args: Args) -> CliResult {
         recording.wall_time * 1e6 / (recording.steps.max(1)) as f64
     );
     if let Some(e) = recording.failure {
-        return Err(e.into());
+        return Err(explain_failure(&scene, e));
     }
     Ok(())
 }

@@ -750,3 +750,100 @@ impl SweepEstimate {
         )
     }
 }
+
+/// The scene's numeric values that depart most from the seed's, by how many decades: where a
+/// run whose numbers turned non-finite most likely went wrong (`why_not_finite`).
+pub fn departures(scene: &Scene) -> Vec<(String, String, f64)> {
+    let defaults = flat(&Scene::default().to_toml());
+    let mut out: Vec<(String, String, f64)> = flat(&scene.to_toml())
+        .into_iter()
+        .filter_map(|(key, value)| {
+            let (_, default) = defaults.iter().find(|(k, _)| *k == key)?;
+            let (v, d) = (value.parse::<f64>().ok()?, default.parse::<f64>().ok()?);
+            let decades = (v.abs() / d.abs()).log10().abs();
+            (decades.is_finite() && decades >= 0.5).then(|| (key, value_text(&value), decades))
+        })
+        .collect();
+    out.sort_by(|a, b| b.2.total_cmp(&a.2));
+    out
+}
+
+/// A run's failure as the user reads it: a run whose positions or velocities turned
+/// non-finite also names the scene's values furthest from the seed's (the likeliest cause).
+pub fn explain_failure(scene: &Scene, e: gdamp_sim::SimError) -> crate::Error {
+    if let gdamp_sim::SimError::NotFinite { .. } = e {
+        let far: Vec<String> = departures(scene)
+            .into_iter()
+            .take(3)
+            .map(|(k, v, d)| format!("{k} = {v} ({d:.1} decades from the seed's)"))
+            .collect();
+        if !far.is_empty() {
+            return format!(
+                "{e}; the scene's values furthest from the seed's, the likeliest cause: {}",
+                far.join(", ")
+            )
+            .into();
+        }
+    }
+    e.into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seed(set: &[&str]) -> Scene {
+        Scene::seed_with(&set.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap()
+    }
+
+    #[test]
+    fn durations_read_as_typed() {
+        assert_eq!(parse_duration("90s"), Ok(90.0));
+        assert_eq!(parse_duration("30min"), Ok(1800.0));
+        assert_eq!(parse_duration(" 12h "), Ok(43_200.0));
+        assert_eq!(parse_duration("2d"), Ok(172_800.0));
+        assert_eq!(parse_duration("45"), Ok(45.0));
+        for bad in ["", "soon", "-1h", "0", "3 weeks", "nanh"] {
+            assert!(parse_duration(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn contacts_rise_with_fill_and_inelasticity_and_settle_under_gravity() {
+        let at = |set: &[&str]| contacts_per_grain(&seed(set));
+        assert!(at(&["particles.count=250"]) < at(&[]));
+        assert!(at(&[]) < at(&["particles.count=1000"]));
+        assert!(at(&[]) < at(&["material.restitution=0.5"]));
+        let bed = ["time.gravity=[0.0,0.0,-9.81]", "drive.amplitude=0.005"];
+        assert_eq!(at(&bed), BED_CONTACTS_PER_GRAIN);
+        // shaken harder, the bed lifts off
+        assert!(at(&["time.gravity=[0.0,0.0,-9.81]", "drive.amplitude=0.05"]) < 1.0);
+    }
+
+    #[test]
+    fn each_figure_names_the_key_that_drives_it() {
+        let scene = seed(&["time.dt=1e-9", "particles.count=200"]);
+        let e = Estimate::of(&scene, 2);
+        let d = e.drivers(&scene);
+        let by = |f: Figure| d.iter().find(|d| d.figure == f).unwrap();
+        assert_eq!(by(Figure::Steps).key, "time.dt");
+        assert!((by(Figure::Steps).factor - 635.4).abs() < 1.0, "{d:?}");
+        assert_eq!(by(Figure::WallTime).key, "time.dt");
+        // fewer grains lower the memory: nothing departs upward, so the key that scales it
+        assert_eq!(by(Figure::Memory).key, "particles.count");
+        assert_eq!(by(Figure::Memory).factor, 1.0);
+    }
+
+    #[test]
+    fn a_non_finite_run_names_the_values_furthest_from_the_seed() {
+        let scene = seed(&["material.youngs_modulus=2e5", "drive.amplitude=0.02"]);
+        let far = departures(&scene);
+        assert_eq!(far[0].0, "material.youngs_modulus");
+        assert!((far[0].2 - 6.0).abs() < 0.01, "{far:?}");
+        // 0.02 against 0.0128 is under half a decade: not named
+        assert!(
+            far.iter().all(|(k, _, _)| k != "drive.amplitude"),
+            "{far:?}"
+        );
+    }
+}
