@@ -22,6 +22,9 @@ pub struct Estimate {
     pub wall_seconds: f64,
     /// Contacts per grain the time was estimated with.
     pub contacts_per_grain: f64,
+    /// Of `wall_seconds`, the time a settled start takes to settle before the run (0 else).
+    #[serde(default)]
+    pub settling_seconds: f64,
 }
 
 /// Memory by part, bytes.

@@ -41,6 +41,10 @@ pub mod step_cost {
     pub const PER_GRAIN_FRAME: f64 = 1.5e-6;
 }
 
+/// Falls across the box a settled start takes to come to rest: 600 seed grains took about 1.4
+/// (0.14 s simulated); costed as a bed, which made that settling's estimate 5x what it took
+/// (BENCHMARKS.md): a bound rather than a forecast.
+const SETTLING_FALLS: f64 = 2.0;
 /// Contacts per grain in a settled bed (900 seed grains at rest under gravity: 3.9).
 const BED_CONTACTS_PER_GRAIN: f64 = 3.9;
 /// A driven fill's mean contacts per grain (as the contact stage costs them) against its solid
@@ -163,8 +167,18 @@ impl Estimating for Estimate {
         let contacts = contacts_per_grain(scene);
         let step_seconds =
             step_cost::PER_STEP + n * (step_cost::PER_GRAIN + contacts * step_cost::PER_CONTACT);
-        let wall_seconds =
-            steps * step_seconds + periods as f64 * frames * n * step_cost::PER_GRAIN_FRAME;
+        // a settled start: grains falling and coming to rest, as a bed, before the drive
+        let settling_seconds = if scene.particles.start == gdamp_sim::scene::Start::Settled {
+            let falls = SETTLING_FALLS / gdamp_sim::setup::MAX_SETTLING_FALLS;
+            falls * gdamp_sim::setup::max_settling_time(scene) / dt
+                * (step_cost::PER_STEP
+                    + n * (step_cost::PER_GRAIN + BED_CONTACTS_PER_GRAIN * step_cost::PER_CONTACT))
+        } else {
+            0.0
+        };
+        let wall_seconds = steps * step_seconds
+            + periods as f64 * frames * n * step_cost::PER_GRAIN_FRAME
+            + settling_seconds;
         let chunk = gdamp_record::WriterOptions::DEFAULT_CHUNK_SIZE as f64;
         let engine = Footprint::of(scene);
         Estimate {
@@ -182,6 +196,7 @@ impl Estimating for Estimate {
             log_bytes: periods as f64 * log_per_period + log_bytes::FIXED,
             wall_seconds,
             contacts_per_grain: contacts,
+            settling_seconds,
         }
     }
 
@@ -617,7 +632,7 @@ pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
              \x20 particle-steps {}\n\
              \x20 memory         {} (grains {}, grid {}, pair list at its densest {}, walls {}, log buffers {}){}\n\
              \x20 log on disk    {}{}\n\
-             \x20 wall time      {} on one thread ({:.3} contacts per grain assumed){}\n",
+             \x20 wall time      {} on one thread ({:.3} contacts per grain assumed{}){}\n",
             e.periods,
             e.dt,
             count_text(e.steps),
@@ -634,6 +649,11 @@ pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
             by(Figure::LogBytes),
             duration_text(e.wall_seconds),
             e.contacts_per_grain,
+            if e.settling_seconds > 0.0 {
+                format!("; settling the grains first {}", duration_text(e.settling_seconds))
+            } else {
+                String::new()
+            },
             by(Figure::WallTime),
         )
 }

@@ -28,8 +28,11 @@ impl Rng {
     }
 }
 
-/// Random sequential insertion stalls near this solid fraction (the RSA jamming limit is 0.384).
+/// Random sequential insertion stalls near this solid fraction (the RSA jamming limit is 0.384):
+/// beyond it, or where it stalls, grains go on a jittered lattice.
 pub const MAX_INSERTION_FRACTION: f64 = 0.36;
+/// The densest fill placed: random close packing is 0.64, and walls lower it.
+pub const MAX_FILL_FRACTION: f64 = 0.58;
 
 /// Places `particles.count` spheres uniformly in the container, none touching: in each
 /// cavity its share, cavity by cavity (the order the engine expects), from one random stream.
@@ -68,13 +71,13 @@ fn in_walls(scene: &Scene, rng: &mut Rng) -> Result<Vec<Vec3>, SceneError> {
     let volume = layout[0].mesh.as_ref().map_or(0.0, |m| m.volume);
     let n = scene.particles.count;
     let fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / volume;
-    if volume <= 0.0 || volume.is_nan() || fraction > MAX_INSERTION_FRACTION {
+    if volume <= 0.0 || volume.is_nan() || fraction > MAX_FILL_FRACTION {
         return Err(SceneError::Insertion(format!(
-            "{n} particles of radius {r} m fill {:.1}% of the cavity's free volume ({:.1} mm^3); random insertion \
-             cannot place more than {:.0}%: scale the mesh up (container.scale) or reduce particles.count",
+            "{n} particles of radius {r} m fill {:.1}% of the cavity's free volume ({:.1} mm^3); gdamp places \
+             fills up to {:.0}%: scale the mesh up (container.scale) or reduce particles.count",
             100.0 * fraction,
             volume * 1e9,
-            100.0 * MAX_INSERTION_FRACTION
+            100.0 * MAX_FILL_FRACTION
         )));
     }
     let span = hi - lo;
@@ -110,24 +113,21 @@ fn in_box(
     let mut fraction = n as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r / box_volume;
     if meshed_fraction > 0.0 {
         fraction = meshed_fraction;
-    } else if fraction > MAX_INSERTION_FRACTION {
+    }
+    if fraction > MAX_FILL_FRACTION {
         return Err(SceneError::Insertion(format!(
-            "{n} particles of radius {r} m fill {:.1}% of the {}x{}x{} m box; random insertion cannot place more \
-             than {:.0}%: enlarge container.size or reduce particles.count",
+            "{n} particles of radius {r} m fill {:.1}% of the {}x{}x{} m box; gdamp places fills up to {:.0}% \
+             (random close packing is 64%, and walls lower it): enlarge container.size or reduce particles.count",
             100.0 * fraction,
             size[0],
             size[1],
             size[2],
-            100.0 * MAX_INSERTION_FRACTION
+            100.0 * MAX_FILL_FRACTION
         )));
     }
     // a grid of cells at least one diameter wide: overlaps can only be with the 27 cells
     // around; wider cells where small grains in a large box would make too many
     let (cell, dims) = insertion_grid(size, r, n);
-    let diameter = 2.0 * r;
-    let lo: Vec<f64> = size.iter().map(|s| -0.5 * s + r).collect();
-    let span: Vec<f64> = size.iter().map(|s| s - 2.0 * r).collect();
-    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
     let cell_of = |p: &Vec3| -> [usize; 3] {
         let mut c = [0; 3];
         for k in 0..3 {
@@ -135,41 +135,22 @@ fn in_box(
         }
         c
     };
-    let mut placed: Vec<Vec3> = Vec::with_capacity(n);
-    let attempts_per_particle = 10_000;
-    while placed.len() < n {
-        let mut ok = false;
-        for _ in 0..attempts_per_particle {
-            let p = Vec3::new(
-                lo[0] + span[0] * rng.uniform(),
-                lo[1] + span[1] * rng.uniform(),
-                lo[2] + span[2] * rng.uniform(),
-            );
-            if !fits(&p) {
-                continue;
-            }
-            let c = cell_of(&p);
-            let free = neighbours(c, &dims).all(|idx| {
-                grid[idx]
-                    .iter()
-                    .all(|&j| (placed[j as usize] - p).norm_squared() >= diameter * diameter)
-            });
-            if free {
-                grid[(c[2] * dims[1] + c[1]) * dims[0] + c[0]].push(placed.len() as u32);
-                placed.push(p);
-                ok = true;
-                break;
-            }
-        }
-        if !ok {
-            return Err(SceneError::Insertion(format!(
-                "placed {} of {n} particles, then {attempts_per_particle} random tries found no free spot \
-                 (solid fraction {:.1}%): enlarge the container or reduce particles.count",
-                placed.len(),
+    let random = if fraction <= MAX_INSERTION_FRACTION {
+        random_sequential(size, r, n, rng, &fits, &cell_of, &dims)
+    } else {
+        Err(0)
+    };
+    let mut placed = match random {
+        Ok(placed) => placed,
+        // denser than random placement reaches: a jittered lattice
+        Err(_) => lattice(size, r, n, rng, &fits).map_err(|most| {
+            SceneError::Insertion(format!(
+                "{n} particles of radius {r} m do not fit: the densest lattice gdamp places holds {most} \
+                 (solid fraction {:.1}% asked): enlarge the container or reduce particles.count",
                 100.0 * fraction
-            )));
-        }
-    }
+            ))
+        })?,
+    };
     // cell order: particles near in space are near in memory, which the force loops' caches need
     let key = |p: &Vec3| {
         let c = cell_of(p);
@@ -204,6 +185,141 @@ pub fn grid_cells(size: [f64; 3], r: f64, n: usize) -> f64 {
         .product()
 }
 
+/// Random sequential placement: each grain at the first of up to 10 000 uniform tries that
+/// overlaps none placed before. Err(how many it placed) when a grain finds no free spot.
+fn random_sequential(
+    size: [f64; 3],
+    r: f64,
+    n: usize,
+    rng: &mut Rng,
+    fits: &impl Fn(&Vec3) -> bool,
+    cell_of: &impl Fn(&Vec3) -> [usize; 3],
+    dims: &[usize],
+) -> Result<Vec<Vec3>, usize> {
+    let diameter = 2.0 * r;
+    let lo: Vec<f64> = size.iter().map(|s| -0.5 * s + r).collect();
+    let span: Vec<f64> = size.iter().map(|s| s - 2.0 * r).collect();
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+    let mut placed: Vec<Vec3> = Vec::with_capacity(n);
+    let attempts_per_particle = 10_000;
+    while placed.len() < n {
+        let mut ok = false;
+        for _ in 0..attempts_per_particle {
+            let p = Vec3::new(
+                lo[0] + span[0] * rng.uniform(),
+                lo[1] + span[1] * rng.uniform(),
+                lo[2] + span[2] * rng.uniform(),
+            );
+            if !fits(&p) {
+                continue;
+            }
+            let c = cell_of(&p);
+            let free = neighbours(c, dims).all(|idx| {
+                grid[idx]
+                    .iter()
+                    .all(|&j| (placed[j as usize] - p).norm_squared() >= diameter * diameter)
+            });
+            if free {
+                grid[(c[2] * dims[1] + c[1]) * dims[0] + c[0]].push(placed.len() as u32);
+                placed.push(p);
+                ok = true;
+                break;
+            }
+        }
+        if !ok {
+            return Err(placed.len());
+        }
+    }
+    Ok(placed)
+}
+
+/// Fills denser than random placement reaches: the sites of a hexagonal close-packed lattice,
+/// its spacing the largest at which the box (where `fits`) holds `n` of them, `n` of them chosen at
+/// random and each moved at random by up to half the room the spacing leaves (so no two
+/// overlap and none leaves the box). A lattice because it is exact, instant and reaches 58% in
+/// a box ten diameters wide (random close packing, 64%, needs a packing run); the drive or a
+/// settling start shakes it into a disordered fill within the first collisions. Err(the most
+/// sites the densest lattice holds) when it cannot hold `n`.
+fn lattice(
+    size: [f64; 3],
+    r: f64,
+    n: usize,
+    rng: &mut Rng,
+    fits: &impl Fn(&Vec3) -> bool,
+) -> Result<Vec<Vec3>, usize> {
+    let lo: Vec<f64> = size.iter().map(|s| -0.5 * s + r).collect();
+    let span: Vec<f64> = size.iter().map(|s| (s - 2.0 * r).max(0.0)).collect();
+    // close-packed triangular layers stacked A-B-A-B (hexagonal close packing): in a box, its
+    // finer spacing along each axis holds more grains than a cubic cell's
+    let sites = |d: f64| -> Vec<Vec3> {
+        let (dy, dz) = (d * 3f64.sqrt() / 2.0, d * (2.0f64 / 3.0).sqrt());
+        let count = |extent: f64, step: f64| (extent / step).floor().max(-1.0) as i64 + 1;
+        let mut out = Vec::new();
+        for layer in 0..count(span[2], dz) {
+            let (bx, by) = if layer % 2 == 1 {
+                (0.5 * d, d / (2.0 * 3f64.sqrt()))
+            } else {
+                (0.0, 0.0)
+            };
+            for row in 0..count(span[1] - by, dy) {
+                let sx = bx + if row % 2 == 1 { 0.5 * d } else { 0.0 };
+                let sx = if sx >= d { sx - d } else { sx };
+                for i in 0..count(span[0] - sx, d) {
+                    let p = Vec3::new(
+                        lo[0] + sx + d * i as f64,
+                        lo[1] + by + dy * row as f64,
+                        lo[2] + dz * layer as f64,
+                    );
+                    if fits(&p) {
+                        out.push(p);
+                    }
+                }
+            }
+        }
+        out
+    };
+    let diameter = 2.0 * r;
+    let densest = sites(diameter);
+    if densest.len() < n {
+        return Err(densest.len());
+    }
+    // the widest spacing that still holds n sites, by bisection
+    let (mut tight, mut loose) = (diameter, 2.0 * diameter);
+    while sites(loose).len() >= n {
+        tight = loose;
+        loose *= 2.0;
+    }
+    for _ in 0..40 {
+        let mid = 0.5 * (tight + loose);
+        if sites(mid).len() >= n {
+            tight = mid;
+        } else {
+            loose = mid;
+        }
+    }
+    let mut all = sites(tight);
+    // n of them at random (a partial shuffle), so the vacancies are spread
+    for k in 0..n {
+        let last = all.len() - 1;
+        let pick = k + (rng.uniform() * (all.len() - k) as f64) as usize;
+        all.swap(k, pick.min(last));
+    }
+    all.truncate(n);
+    // each component within +-room/sqrt(3): a move of at most half the gap between neighbours
+    let room = 0.5 * (tight - diameter) / 3f64.sqrt();
+    for p in &mut all {
+        let mut q = *p;
+        for k in 0..3 {
+            let (below, above) = (room.min(q[k] - lo[k]), room.min(lo[k] + span[k] - q[k]));
+            q[k] += -below + (below + above) * rng.uniform();
+        }
+        if fits(&q) {
+            *p = q;
+        }
+    }
+    Ok(all)
+}
+
 fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {
     let range = move |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(dims[k] - 1);
     range(2).flat_map(move |z| {
@@ -232,10 +348,69 @@ mod tests {
         }
     }
 
+    fn assert_placed(s: &Scene, a: &[Vec3]) {
+        let r = s.particles.radius;
+        assert_eq!(a.len(), s.particles.count);
+        for (i, p) in a.iter().enumerate() {
+            for k in 0..3 {
+                assert!(p[k].abs() <= 0.5 * s.container.size[k] - r, "{i}: {p:?}");
+            }
+            for q in &a[..i] {
+                assert!((p - q).norm() >= 2.0 * r, "{i} overlaps");
+            }
+        }
+    }
+
+    #[test]
+    fn dense_fills_are_placed_on_a_jittered_lattice() {
+        // 2000 seed grains in the seed box (53.6%), and 58% in a box ten diameters wide
+        for set in [
+            vec!["particles.count=2000".to_string()],
+            vec![
+                "particles.count=1107".into(),
+                "container.size=[0.04,0.04,0.04]".into(),
+            ],
+        ] {
+            let s = Scene::seed_with(&set).unwrap();
+            let started = std::time::Instant::now();
+            let a = random_positions(&s).unwrap();
+            assert!(started.elapsed().as_secs_f64() < 5.0, "{set:?}");
+            assert_placed(&s, &a);
+            assert_eq!(
+                a,
+                random_positions(&s).unwrap(),
+                "{set:?}: the seed fixes it"
+            );
+            // jittered: not every grain on a site of one spacing
+            let off_grid = a
+                .iter()
+                .filter(|p| (p[0] / 1e-6).fract().abs() > 1e-9)
+                .count();
+            assert!(off_grid > a.len() / 2, "{set:?}");
+        }
+        // where random placement stalls (31% in the seed box), the lattice takes over
+        let s = Scene::seed_with(&["particles.count=1200".into()]).unwrap();
+        assert_placed(&s, &random_positions(&s).unwrap());
+    }
+
     #[test]
     fn overfull_box_is_an_error() {
         let s = Scene::seed_with(&["particles.count=5000".into()]).unwrap();
         let err = random_positions(&s).unwrap_err().to_string();
-        assert!(err.contains("particles.count"), "{err}");
+        assert!(
+            err.contains("particles.count") && err.contains("58%"),
+            "{err}"
+        );
+        // 58% asked in a box five diameters wide, where walls leave no room for it
+        let s = Scene::seed_with(&[
+            "particles.count=138".into(),
+            "container.size=[0.02,0.02,0.02]".into(),
+        ])
+        .unwrap();
+        let err = random_positions(&s).unwrap_err().to_string();
+        assert!(
+            err.contains("holds") && err.contains("particles.count"),
+            "{err}"
+        );
     }
 }

@@ -195,6 +195,31 @@ pub struct Particles {
     pub count: usize,
     pub radius: f64,
     pub density: f64,
+    /// The fill as a solid fraction of the container's volume instead of a count: read, turned
+    /// into `count` (the nearest whole number of grains) and left out of the resolved scene.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solid_fraction: Option<f64>,
+    /// How the grains start: at rest where they were placed, or poured and settled under
+    /// `time.gravity` with the box still, before the drive begins.
+    #[serde(skip_serializing_if = "Start::is_rest")]
+    pub start: Start,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Start {
+    /// At rest where placed (random, or a jittered lattice for dense fills).
+    #[default]
+    Rest,
+    /// Placed, then fallen and come to rest under gravity in the still box (the usual start of
+    /// an experiment on the ground).
+    Settled,
+}
+
+impl Start {
+    pub fn is_rest(&self) -> bool {
+        *self == Start::Rest
+    }
 }
 
 /// One material for particles and walls.
@@ -343,6 +368,8 @@ impl Default for Particles {
             count: 507,
             radius: 0.002,
             density: 7800.0,
+            solid_fraction: None,
+            start: Start::Rest,
         }
     }
 }
@@ -410,6 +437,8 @@ pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
 /// Keys a scene may hold that the default scene leaves out.
 const OPTIONAL_KEYS: &[&str] = &[
+    "particles.solid_fraction",
+    "particles.start",
     "container.cavities",
     "container.mesh",
     "container.obstacles",
@@ -445,9 +474,61 @@ impl Scene {
             SceneError::Value(format!("{key}: {}", e.message()))
         })?;
         let mut scene = scene;
+        let count_given = table
+            .get("particles")
+            .and_then(|p| p.as_table())
+            .is_some_and(|p| p.contains_key("count"));
+        scene.resolve_solid_fraction(count_given)?;
         scene.resolve_cavities()?;
         scene.validate()?;
         Ok(scene)
+    }
+
+    /// `particles.solid_fraction` becomes `particles.count`: the grains whose volume is that
+    /// fraction of the container's (its cavities', for several).
+    fn resolve_solid_fraction(&mut self, count_given: bool) -> Result<(), SceneError> {
+        let Some(phi) = self.particles.solid_fraction.take() else {
+            return Ok(());
+        };
+        let bad = |why: String| SceneError::Invalid {
+            key: "particles.solid_fraction".into(),
+            why,
+        };
+        if count_given {
+            return Err(bad(
+                "give either particles.count or particles.solid_fraction, not both".into(),
+            ));
+        }
+        if !(phi > 0.0 && phi <= crate::insert::MAX_FILL_FRACTION) {
+            return Err(bad(format!(
+                "{phi} is outside (0, {}]: random close packing is 0.64 and walls lower it",
+                crate::insert::MAX_FILL_FRACTION
+            )));
+        }
+        if self.container.mesh.is_some() || self.container.split == Split::Count {
+            return Err(bad(
+                "a mesh cavity's or counted cavities' grains are given by particles.count (or each cavity's count)".into(),
+            ));
+        }
+        positive("particles.radius", self.particles.radius)?;
+        let volume: f64 = if self.container.cavities.is_empty() {
+            self.container.size.iter().product()
+        } else {
+            self.container
+                .cavities
+                .iter()
+                .map(|c| c.size.iter().product::<f64>())
+                .sum()
+        };
+        let r = self.particles.radius;
+        let count = (phi * volume / (4.0 / 3.0 * std::f64::consts::PI * r * r * r)).round();
+        if !(count >= 1.0 && count <= (u32::MAX / 2) as f64) {
+            return Err(bad(format!(
+                "{phi} of the container's {volume:e} m^3 is {count:e} grains of radius {r} m; give a fill of at least one grain"
+            )));
+        }
+        self.particles.count = count as usize;
+        Ok(())
     }
 
     /// With cavities: the container's size becomes their overall extent, and with
@@ -892,6 +973,20 @@ impl Scene {
         }
         positive("limits.max_overlap", self.limits.max_overlap)?;
         positive("limits.energy_tolerance", self.limits.energy_tolerance)?;
+        if self.particles.start == Start::Settled {
+            if self.time.gravity.iter().all(|g| *g == 0.0) {
+                return bad(
+                    "particles.start",
+                    "a settled start needs gravity to settle in; give time.gravity (e.g. [0.0, 0.0, -9.81])".into(),
+                );
+            }
+            if self.drive.kind == DriveKind::Spring {
+                return bad(
+                    "particles.start",
+                    "a settled start is for the prescribed drive; a container on a spring starts as released".into(),
+                );
+            }
+        }
         if self.limits.check_every == 0 {
             return bad("limits.check_every", "must be at least 1 step".into());
         }

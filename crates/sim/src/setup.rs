@@ -6,7 +6,7 @@ use crate::engine::{Constants, Simulation, State};
 use crate::error::SceneError;
 use crate::insert::random_positions;
 use crate::material::{check_impacts, time_step, Contacts};
-use crate::scene::Scene;
+use crate::scene::{Scene, Start};
 use crate::snapshot::Snapshot;
 use crate::timestep::default_time_step;
 
@@ -14,6 +14,67 @@ use crate::timestep::default_time_step;
 pub fn time_step_of(scene: &Scene) -> f64 {
     let contacts = Contacts::of(scene);
     time_step(scene, &contacts).unwrap_or_else(|| default_time_step(scene, &contacts))
+}
+
+/// A settled start is reached when the grains' mean speed is below this fraction of the speed
+/// of a fall through one diameter, sqrt(2 g 2r).
+pub const SETTLED_SPEED: f64 = 0.01;
+/// Longest a settled start may take to settle, in falls across the box.
+pub const MAX_SETTLING_FALLS: f64 = 50.0;
+
+/// The simulated time a settled start is given at most: `MAX_SETTLING_FALLS` falls across the
+/// container's tallest side under its gravity.
+pub fn max_settling_time(scene: &Scene) -> f64 {
+    let g = crate::Vec3::from(scene.time.gravity).norm();
+    let tallest = scene.container.size.iter().copied().fold(0.0, f64::max);
+    MAX_SETTLING_FALLS * (2.0 * tallest / g).sqrt()
+}
+
+/// The grains placed at `positions`, fallen under gravity in the still box until they rest
+/// (mean speed below `SETTLED_SPEED` of a one-diameter fall's), at the scene's step.
+fn settled(scene: &Scene, positions: Vec<crate::Vec3>) -> Result<Vec<crate::Vec3>, SceneError> {
+    let dt = time_step_of(scene);
+    let mut still = scene.clone();
+    still.drive.amplitude = 0.0;
+    still.contact.reference_velocity = Some(scene.reference_velocity());
+    still.time.dt = Some(dt);
+    still.time.dt_fraction = None;
+    let mut sim = Simulation::start(
+        &still,
+        dt,
+        State {
+            positions,
+            ..State::default()
+        },
+    )?;
+    let g = crate::Vec3::from(scene.time.gravity).norm();
+    let resting = SETTLED_SPEED * (4.0 * g * scene.particles.radius).sqrt();
+    let n = scene.particles.count as f64;
+    let chunk = ((0.01 * (2.0 * scene.particles.radius / g).sqrt()) / dt)
+        .ceil()
+        .max(100.0) as u64;
+    let limit = max_settling_time(scene);
+    let fall = 2.0 * limit / MAX_SETTLING_FALLS;
+    let unsettled = |why: String| SceneError::Invalid {
+        key: "particles.start".into(),
+        why,
+    };
+    loop {
+        sim.steps(chunk)
+            .map_err(|e| unsettled(format!("settling stopped: {e}")))?;
+        let mean_speed = sim.velocities().iter().map(|v| v.norm()).sum::<f64>() / n;
+        // not before the highest grain could have reached the floor: at first all are slow
+        if sim.time() > fall && mean_speed < resting {
+            return Ok(sim.positions().to_vec());
+        }
+        if sim.time() > limit {
+            return Err(unsettled(format!(
+                "the grains still move at {mean_speed:.3e} m/s on average after {limit:.2} s of settling \
+                 (at rest is below {resting:.3e} m/s): they are too elastic to settle (material.restitution), \
+                 or start them at rest"
+            )));
+        }
+    }
 }
 
 /// Fewest steps a drive period is resolved with.
@@ -51,6 +112,9 @@ impl Simulation {
     pub fn new(scene: &Scene) -> Result<Simulation, SceneError> {
         check_impacts(scene)?;
         let mut positions = random_positions(scene)?;
+        if scene.particles.start == Start::Settled {
+            positions = settled(scene, positions)?;
+        }
         if scene.spring().is_some() {
             let origin = crate::Vec3::from(scene.initial_centre());
             positions.iter_mut().for_each(|x| *x += origin);
