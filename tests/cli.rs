@@ -254,7 +254,7 @@ fn scene_prints_the_resolved_seed() {
         .lines()
         .find_map(|l| l.strip_prefix("# runs at dt = "))
         .unwrap_or_else(|| panic!("no time step line in {text}"));
-    assert!(step.contains("tau_H/20.0 (the default"), "{step}");
+    assert!(step.contains("tau_H/14.0 (the default"), "{step}");
 }
 
 #[test]

@@ -207,13 +207,16 @@ mod tests {
             "e = 1: {} vs {seed}",
             dt / tau
         );
-        // soft grains: deep overlaps at 4x the reference speed are no reason to refine
-        let (dt, tau) = step_of(&["material.youngs_modulus=2e8", "material.poisson_ratio=0.1"]);
-        assert!(
-            (dt / tau / seed - 1.0).abs() < 0.5,
-            "{} vs {seed}",
-            dt / tau
-        );
+        // soft grains: deep overlaps at 4x the reference speed are no reason to refine (every
+        // collision runs at the seed's step; what refines them, to tau_H/30, is the sticking
+        // impact's rim speed, as before the onset correction)
+        let soft = ["material.youngs_modulus=2e8", "material.poisson_ratio=0.1"];
+        let (dt, tau) = step_of(&soft);
+        let s = Scene::seed_with(&soft.map(String::from)).unwrap();
+        let c = Contacts::of(&s);
+        let errors = collision_errors(&s, &collision_checks(&s, &c), seed * tau);
+        assert!(errors.is_some_and(|e| e.restitution <= RESTITUTION_TOLERANCE));
+        assert!(dt / tau >= seed / 2.5, "{} vs {seed}", dt / tau);
     }
 
     #[test]

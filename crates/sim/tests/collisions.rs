@@ -123,3 +123,43 @@ fn liggghts_hertz_restitution_is_the_same_at_every_speed() {
         assert!((e - 0.7).abs() < 0.7 * 0.05, "{measured:?}");
     }
 }
+
+#[test]
+fn restitution_is_the_same_wherever_in_a_step_a_contact_begins() {
+    // the onset and end of the normal force are integrated over the part of a step the contact
+    // lasted: at the seed's default step (tau_H/14 since), head-on restitution over eight entry
+    // phases spreads by less than 0.5% and each is within 0.5% of the exact value, particle
+    // and wall, at the impact speed and at 4x it
+    use gdamp_sim::material::Contacts;
+    use gdamp_sim::timestep::{hertz_time, impact_speed};
+    let s = scene(&[]);
+    let c = Contacts::of(&s);
+    let dt = time_step_of(&s);
+    assert!(dt >= hertz_time(&s, &c) / 14.0 * (1.0 - 1e-9), "{dt}");
+    for target in [Target::Particle, Target::Wall] {
+        for v in [1.0, 4.0].map(|k| k * impact_speed(&s, &c)) {
+            let e: Vec<f64> = (0..8)
+                .map(|k| {
+                    let impact = Impact {
+                        phase: k as f64 / 8.0,
+                        ..Impact::head_on(target, v)
+                    };
+                    collide(&s, &impact, dt).unwrap().restitution
+                })
+                .collect();
+            let exact =
+                exact_collision(collide(&s, &Impact::head_on(target, v), dt).unwrap().v_star)
+                    .restitution;
+            let (lo, hi) = e
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+            assert!((hi - lo) / exact < 0.005, "{target:?} v={v}: {e:?}");
+            for x in &e {
+                assert!(
+                    (x - exact).abs() / exact < 0.005,
+                    "{target:?} v={v}: {x} vs {exact}"
+                );
+            }
+        }
+    }
+}

@@ -201,7 +201,8 @@ fn grains_on_the_two_sides_of_a_sheet_never_touch() {
     )
     .unwrap();
     let mut most = 0;
-    for _ in 0..100_000 {
+    // 50 ms: both bounce off the sheet and are still on their way back to the box's walls
+    for _ in 0..(0.05 / sim.dt()).round() as u64 {
         sim.step().unwrap();
         most = most.max(sim.wall_sample().contacts);
         let p = sim.positions();

@@ -47,4 +47,25 @@ impl NormalLaw for Hertz {
     fn energy(&self, xi: f64) -> f64 {
         0.4 * self.stiffness * xi * xi * xi.sqrt()
     }
+
+    #[inline(always)]
+    fn elastic(&self, xi: f64) -> f64 {
+        self.stiffness * xi.sqrt() * xi
+    }
+
+    // xi^(1/4) (stiffness xi^(5/4) + damping xi') = 0
+    #[inline]
+    fn released(&self, xi_dot: f64) -> f64 {
+        (-self.damping * xi_dot / self.stiffness).max(0.0).powf(0.8)
+    }
+
+    // int stiffness xi^(3/2) dt = stiffness [xi^(5/2)] / (5/2 xi'); int damping xi^(1/4) xi' dt = damping [xi^(5/4)] / (5/4)
+    #[inline]
+    fn impulse(&self, from: f64, to: f64, xi_dot: f64) -> (f64, f64) {
+        let quarter = |x: f64| x * x.sqrt().sqrt();
+        (
+            self.stiffness * (to * to * to.sqrt() - from * from * from.sqrt()) / (2.5 * xi_dot),
+            self.damping * (quarter(to) - quarter(from)) / 1.25,
+        )
+    }
 }

@@ -34,6 +34,84 @@ pub trait NormalLaw: Copy + Send + Sync + 'static {
     fn force(&self, xi: f64, xi_dot: f64) -> NormalForce;
     /// Elastic energy stored at overlap xi, J.
     fn energy(&self, xi: f64) -> f64;
+    /// The elastic force at overlap xi > 0, N.
+    fn elastic(&self, xi: f64) -> f64;
+    /// The overlap at which the force vanishes at rate `xi_dot` (receding: the damping cancels
+    /// the elastic force there; 0 while approaching).
+    fn released(&self, xi_dot: f64) -> f64;
+    /// The elastic and the damping impulse, N s, of a contact whose overlap runs linearly from
+    /// `from` to `to` (both >= 0) at rate `xi_dot` (nonzero, of the sign of `to - from`).
+    fn impulse(&self, from: f64, to: f64, xi_dot: f64) -> (f64, f64);
+}
+
+/// Contacts whose surfaces met within this fraction of a step of a step's end are taken to
+/// have met at it: the steps either side compute the overlap with different roundings, and
+/// must agree on which of them begins the contact.
+const MET_AT_A_STEP: f64 = 1e-9;
+
+/// The normal force a step gives a contact: the law at (xi, xi_dot), except where velocity
+/// Verlet's step makes the answer depend on where in a step the contact begins or ends.
+///
+/// Each step's force acts for a whole step around it, so a contact that began `f` of a step
+/// before it got a share of impulse that depends on f (and one that ends, the same): this is
+/// what made head-on restitution depend on the entry phase. In the step where a contact begins
+/// (its surfaces met within the step just taken: `approach`, the overlap it gained over that
+/// step, exceeds `xi`) the force is instead the impulse the contact delivers, over one step,
+/// along the overlap's linear path from the surfaces' meeting to the coming half step; in the
+/// step it ends (the next step would find its force gone) from the last half step to the
+/// force's end. And the overlap rate the damping sees is predicted with the change of this
+/// contact's own elastic force since the last step (`dt_over_mass` = dt / m*), which the
+/// predicted velocities (the last step's forces) lag by half a step: without it damping is
+/// seen late, and restitution is low by a share of order (dt/tau)^2. `dt` is 0 at a run's first
+/// evaluation, whose contacts predate it: there the law alone.
+#[inline(always)]
+pub fn step_normal_force<N: NormalLaw>(
+    law: &N,
+    xi: f64,
+    xi_dot: f64,
+    approach: f64,
+    dt: f64,
+    dt_over_mass: f64,
+) -> NormalForce {
+    if dt <= 0.0 {
+        return law.force(xi, xi_dot);
+    }
+    let before = xi - approach;
+    let own_change = law.elastic(xi)
+        - if before > 0.0 {
+            law.elastic(before)
+        } else {
+            0.0
+        };
+    let xi_dot = xi_dot - 0.5 * own_change * dt_over_mass;
+    let normal = law.force(xi, xi_dot);
+    // surfaces that met at this step's end (the law's force is ~1e-13 of the next step's):
+    // the next step begins the contact
+    let met = approach * MET_AT_A_STEP;
+    if xi_dot > 0.0 && xi > met && xi < approach + met {
+        let (elastic, damping) = law.impulse(0.0, xi + 0.5 * xi_dot * dt, xi_dot);
+        return NormalForce {
+            total: ((elastic + damping) / dt).max(0.0),
+            elastic: elastic / dt,
+            tangential_damping: normal.tangential_damping,
+        };
+    }
+    if xi_dot < 0.0 && normal.total > 0.0 {
+        // the next step's overlap and the overlap its force would end at, the separation
+        // sped up by this step's force
+        let push = normal.total * dt_over_mass;
+        let next = xi + (xi_dot - 0.5 * push) * dt;
+        let released = law.released(xi_dot);
+        if next <= law.released(xi_dot - push) && xi - 0.5 * xi_dot * dt > released {
+            let (elastic, damping) = law.impulse(xi - 0.5 * xi_dot * dt, released, xi_dot);
+            return NormalForce {
+                total: ((elastic + damping) / dt).max(0.0),
+                elastic: elastic / dt,
+                tangential_damping: normal.tangential_damping,
+            };
+        }
+    }
+    normal
 }
 
 /// Tangential history of one contact: spring elongation, the energy it stores, and how far its

@@ -38,4 +38,25 @@ impl NormalLaw for Viscoelastic {
     fn energy(&self, xi: f64) -> f64 {
         0.4 * self.rho_h * xi * xi * xi.sqrt()
     }
+
+    #[inline(always)]
+    fn elastic(&self, xi: f64) -> f64 {
+        self.rho_h * xi * xi.sqrt()
+    }
+
+    // sqrt(xi) (rho_h xi + damping xi') = 0
+    #[inline]
+    fn released(&self, xi_dot: f64) -> f64 {
+        (-self.damping * xi_dot / self.rho_h).max(0.0)
+    }
+
+    // int rho_h xi^(3/2) dt = rho_h [xi^(5/2)] / (5/2 xi'); int damping sqrt(xi) xi' dt = damping [xi^(3/2)] / (3/2)
+    #[inline]
+    fn impulse(&self, from: f64, to: f64, xi_dot: f64) -> (f64, f64) {
+        let (a, b) = (from * from.sqrt(), to * to.sqrt());
+        (
+            self.rho_h * (b * to - a * from) / (2.5 * xi_dot),
+            self.damping * (b - a) / 1.5,
+        )
+    }
 }

@@ -1,7 +1,9 @@
 //! One contact's force from the contact laws: a particle pair, or a particle and a wall.
 
 use super::state::Kinematics;
-use crate::contact::{History, NormalForce, NormalLaw, Slip, TangentialLaw, TangentialOutcome};
+use crate::contact::{
+    step_normal_force, History, NormalForce, NormalLaw, Slip, TangentialLaw, TangentialOutcome,
+};
 use crate::walls::Touch;
 use crate::Vec3;
 
@@ -148,7 +150,17 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally.contacts += 1;
         let v_rel = self.predict(s, iu) - self.predict(s, ju);
         let xi_dot = -v_rel.dot(&n);
-        let normal = self.normal_pair.force(xi, xi_dot);
+        // the overlap gained over the step just taken (the half-step velocities moved the bodies)
+        let approach = -(s.velocities[iu] - s.velocities[ju]).dot(&n) * self.dt;
+        // dt / m* = 2 dt / m
+        let normal = step_normal_force(
+            &self.normal_pair,
+            xi,
+            xi_dot,
+            approach,
+            self.dt,
+            4.0 * self.kick,
+        );
         let contact = Dissipative {
             i,
             j,
@@ -174,6 +186,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             Self::add_tangential(
                 &self.tangential_pair,
                 xi,
+                approach,
                 &normal,
                 &v_c,
                 &moved,
@@ -186,12 +199,13 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
     }
 
     /// Adds the tangential force of a contact whose contact point moves at `v_c` now and moved
-    /// by `moved` over the step just taken, and its torque.
+    /// by `moved` over the step just taken (its overlap growing by `approach`), and its torque.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn add_tangential(
         law: &T,
         xi: f64,
+        approach: f64,
         normal: &NormalForce,
         v_c: &Vec3,
         moved: &Vec3,
@@ -200,7 +214,6 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally: &mut Tally,
     ) {
         let n = c.contact.n;
-        let approach = -moved.dot(&n);
         // a contact that began within this step slipped only since its surfaces met, a fraction
         // xi / (its approach over the step) of the step: without this the spring starts with an
         // error of order v_t dt that depends on where in a step the contact began
@@ -241,7 +254,15 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         let n = touch.normal;
         let v_rel = self.predict(s, i) - motion.velocity;
         let xi_dot = -v_rel.dot(&n);
-        let normal = self.normal_wall.force(xi, xi_dot);
+        let approach = -(s.velocities[i] * self.dt - motion.step).dot(&n);
+        let normal = step_normal_force(
+            &self.normal_wall,
+            xi,
+            xi_dot,
+            approach,
+            self.dt,
+            2.0 * self.kick,
+        );
         let contact = Dissipative {
             i: i as u32,
             j: WALL,
@@ -262,6 +283,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             Self::add_tangential(
                 &self.tangential_wall,
                 xi,
+                approach,
                 &normal,
                 &v_c,
                 &moved,
