@@ -22,6 +22,9 @@ pub(crate) struct Books {
     pub wall_work: Vec<f64>,
     pub wall_impulse: Vec<Vec3>,
     pub per_wall_contacts: Vec<u32>,
+    /// This evaluation's dissipative work over the half step before it, when the force
+    /// stages booked it (`Kernel::book_before`).
+    pub before: Option<[f64; 3]>,
     pub contacts: u32,
     pub wall_contacts: u32,
     /// Contacts whose Coulomb cap held at the last evaluation.
@@ -91,21 +94,29 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             }
         };
         let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
+        let booked = self.books.before;
         for c in &self.books.active {
-            let mut dr_before = contact_velocity(c, -1.0) * dt;
+            let class = if c.sliding { 2 } else { 1 };
+            if booked.is_none() {
+                let mut dr_before = contact_velocity(c, -1.0) * dt;
+                if c.j == WALL {
+                    dr_before -= wall_before;
+                }
+                before[0] -= 0.5 * c.normal * c.n.dot(&dr_before);
+                if T::ENABLED {
+                    before[class] -= 0.5 * c.tangential.dot(&dr_before);
+                }
+            }
             let mut dr_after = contact_velocity(c, 1.0) * dt;
             if c.j == WALL {
-                dr_before -= wall_before;
                 dr_after -= wall_after;
             }
-            let class = if c.sliding { 2 } else { 1 };
-            before[0] -= 0.5 * c.normal * c.n.dot(&dr_before);
             after[0] -= 0.5 * c.normal * c.n.dot(&dr_after);
             if T::ENABLED {
-                before[class] -= 0.5 * c.tangential.dot(&dr_before);
                 after[class] -= 0.5 * c.tangential.dot(&dr_after);
             }
         }
+        let before = booked.unwrap_or(before);
         let acc = &mut self.books.acc;
         if !first {
             acc.dissipated_normal += acc.pending_normal + before[0];

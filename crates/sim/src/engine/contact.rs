@@ -36,9 +36,24 @@ pub(crate) struct Tally {
     /// release, minus energy the springs took in).
     pub tangential: f64,
     pub sliding: f64,
+    /// With `Kernel::book_before`: the work of this evaluation's dissipative forces over the
+    /// half step before it, by class (normal, tangential sticking, sliding), summed in the
+    /// books' order (the pairs', then the walls'), so the books need not revisit it.
+    pub before: [f64; 3],
 }
 
 impl Tally {
+    /// Books a contact's dissipative work over the half step before this evaluation, `dr` the
+    /// contact point's relative displacement over the step just taken (the books' expression).
+    #[inline(always)]
+    fn book_before(&mut self, c: &Dissipative, dr: &Vec3, tangential: bool) {
+        self.before[0] -= 0.5 * c.normal * c.n.dot(dr);
+        if tangential {
+            let class = if c.sliding { 2 } else { 1 };
+            self.before[class] -= 0.5 * c.tangential.dot(dr);
+        }
+    }
+
     pub fn absorb(&mut self, o: &Tally) {
         self.contacts += o.contacts;
         self.sliding_contacts += o.sliding_contacts;
@@ -102,6 +117,9 @@ pub(crate) struct Kernel<N: NormalLaw, T: TangentialLaw> {
     pub dt: f64,
     pub kick: f64,
     pub spin: f64,
+    /// Book each contact's dissipative work over the half step before into the tally (the
+    /// serial stages, which visit contacts in the books' order).
+    pub book_before: bool,
 }
 
 impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
@@ -151,7 +169,8 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         let v_rel = self.predict(s, iu) - self.predict(s, ju);
         let xi_dot = -v_rel.dot(&n);
         // the overlap gained over the step just taken (the half-step velocities moved the bodies)
-        let approach = -(s.velocities[iu] - s.velocities[ju]).dot(&n) * self.dt;
+        let dv = s.velocities[iu] - s.velocities[ju];
+        let approach = -dv.dot(&n) * self.dt;
         // dt / m* = 2 dt / m
         let normal = step_normal_force(
             &self.normal_pair,
@@ -180,9 +199,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             // over the step just taken (the half-step values moved the bodies)
             let arm = c.contact.arm;
             let v_c = v_rel - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * arm;
-            let moved =
-                (s.velocities[iu] - s.velocities[ju] - (s.spins[iu] + s.spins[ju]).cross(&n) * arm)
-                    * self.dt;
+            let moved = (dv - (s.spins[iu] + s.spins[ju]).cross(&n) * arm) * self.dt;
             Self::add_tangential(
                 &self.tangential_pair,
                 xi,
@@ -194,6 +211,11 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 &mut c,
                 tally,
             );
+            if self.book_before {
+                tally.book_before(&c.contact, &moved, true);
+            }
+        } else if self.book_before {
+            tally.book_before(&c.contact, &(dv * self.dt), false);
         }
         Some(c)
     }
@@ -291,6 +313,15 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 &mut c,
                 tally,
             );
+        }
+        if self.book_before {
+            // the books' expression of the contact point's displacement against the wall
+            let v = if T::ENABLED {
+                s.velocities[i] - s.spins[i].cross(&n) * gap
+            } else {
+                s.velocities[i]
+            };
+            tally.book_before(&c.contact, &(v * self.dt - motion.step), T::ENABLED);
         }
         c
     }

@@ -229,6 +229,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         books.sliding_contacts = tally.sliding_contacts;
         books.wall_contacts = wall_contacts;
         books.max_overlap = tally.max_overlap;
+        books.before = kernel.book_before.then_some(tally.before);
         self.particles.finish_evaluation();
         self.books.wall_force.iter().sum()
     }
@@ -244,6 +245,9 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             dt: if self.step == 0 { 0.0 } else { dt },
             kick: 0.5 * dt / p.mass,
             spin: 0.5 * dt / p.inertia,
+            // the parallel pair stage sums its chunks apart: the books then take the half
+            // step before from the records, in their order
+            book_before: !p.parallel_pairs,
         }
     }
 }

@@ -64,13 +64,16 @@ pub(crate) struct Accumulation<'a> {
     pub touched: &'a mut Vec<u32>,
     /// The evaluation's stamp in `marks`.
     stamp: u64,
+    /// Whether touched particles are listed: only the sparse kick reads the list (and the
+    /// parallel pair stage's sparse gather, which marks its own).
+    track: bool,
 }
 
 impl Accumulation<'_> {
     /// Adds particle i to the touched list once per evaluation.
     #[inline(always)]
     pub fn mark(&mut self, i: usize) {
-        if self.marks[i] != self.stamp {
+        if self.track && self.marks[i] != self.stamp {
             self.marks[i] = self.stamp;
             self.touched.push(i as u32);
         }
@@ -145,6 +148,7 @@ impl Particles {
                 marks: &mut self.marks,
                 touched: &mut self.next_touched,
                 stamp,
+                track: self.gravity == Vec3::zeros(),
             },
         )
     }
