@@ -8,6 +8,7 @@
 # stdout (last line):  liggghts_us_per_step=<x> steps=<n> dt=<dt>
 # stderr: load, the timing breakdown of the measured run, the work directory (kept if KEEP=1).
 # Serial: one MPI rank (processors 1 1 1). LIGGGHTS binary: $LIGGGHTS or `liggghts`.
+# INPUT=dense.in runs that script of this directory instead of seed.in (bench/dense.sh).
 set -euo pipefail
 if [ $# -lt 2 ]; then
   sed -n '2,10p' "$0" >&2
@@ -17,7 +18,8 @@ dt=$1; steps=$2; shift 2
 here=$(cd "$(dirname "$0")" && pwd)
 bin=${LIGGGHTS:-liggghts}
 work=$(mktemp -d /tmp/liggghts-run.XXXXXX)
-cp "$here/seed.in" "$work/"
+input=${INPUT:-seed.in}
+cp "$here/$input" "$work/"
 if [ -f "$here/box.stl" ]; then cp "$here/box.stl" "$work/"; else python3 "$here/gen_box.py" 50 "$work/box.stl"; fi
 cd "$work"
 busy() { awk '/^cpu /{print $2+$3+$4+$7+$8+$9, $5+$6}' /proc/stat; }  # busy idle jiffies
@@ -25,7 +27,7 @@ echo "load before: $(uptime)" >&2
 b0=$(busy)
 # (-screen none crashes 3.8.0 while reading the STL: it prints to a NULL screen)
 /usr/bin/time -f "%e %U %S" -o time.txt \
-  "$bin" -in seed.in -log log.liggghts -echo none -var dt "$dt" -var nsteps "$steps" "$@" > screen.txt \
+  "$bin" -in "$input" -log log.liggghts -echo none -var dt "$dt" -var nsteps "$steps" "$@" > screen.txt \
   || { tail -20 screen.txt >&2; exit 1; }
 b1=$(busy)
 echo "load after:  $(uptime)" >&2
