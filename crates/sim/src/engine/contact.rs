@@ -1,7 +1,9 @@
 //! One contact's force from the contact laws: a particle pair, or a particle and a wall.
 
 use super::state::Kinematics;
-use crate::contact::{History, NormalForce, NormalLaw, Slip, TangentialLaw, TangentialOutcome};
+use crate::contact::{
+    step_normal_force, History, NormalForce, NormalLaw, Slip, TangentialLaw, TangentialOutcome,
+};
 use crate::walls::Touch;
 use crate::Vec3;
 
@@ -34,9 +36,24 @@ pub(crate) struct Tally {
     /// release, minus energy the springs took in).
     pub tangential: f64,
     pub sliding: f64,
+    /// With `Kernel::book_before`: the work of this evaluation's dissipative forces over the
+    /// half step before it, by class (normal, tangential sticking, sliding), summed in the
+    /// books' order (the pairs', then the walls'), so the books need not revisit it.
+    pub before: [f64; 3],
 }
 
 impl Tally {
+    /// Books a contact's dissipative work over the half step before this evaluation, `dr` the
+    /// contact point's relative displacement over the step just taken (the books' expression).
+    #[inline(always)]
+    fn book_before(&mut self, c: &Dissipative, dr: &Vec3, tangential: bool) {
+        self.before[0] -= 0.5 * c.normal * c.n.dot(dr);
+        if tangential {
+            let class = if c.sliding { 2 } else { 1 };
+            self.before[class] -= 0.5 * c.tangential.dot(dr);
+        }
+    }
+
     pub fn absorb(&mut self, o: &Tally) {
         self.contacts += o.contacts;
         self.sliding_contacts += o.sliding_contacts;
@@ -100,6 +117,9 @@ pub(crate) struct Kernel<N: NormalLaw, T: TangentialLaw> {
     pub dt: f64,
     pub kick: f64,
     pub spin: f64,
+    /// Book each contact's dissipative work over the half step before into the tally (the
+    /// serial stages, which visit contacts in the books' order).
+    pub book_before: bool,
 }
 
 impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
@@ -148,7 +168,18 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally.contacts += 1;
         let v_rel = self.predict(s, iu) - self.predict(s, ju);
         let xi_dot = -v_rel.dot(&n);
-        let normal = self.normal_pair.force(xi, xi_dot);
+        // the overlap gained over the step just taken (the half-step velocities moved the bodies)
+        let dv = s.velocities[iu] - s.velocities[ju];
+        let approach = -dv.dot(&n) * self.dt;
+        // dt / m* = 2 dt / m
+        let normal = step_normal_force(
+            &self.normal_pair,
+            xi,
+            xi_dot,
+            approach,
+            self.dt,
+            4.0 * self.kick,
+        );
         let contact = Dissipative {
             i,
             j,
@@ -168,12 +199,11 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             // over the step just taken (the half-step values moved the bodies)
             let arm = c.contact.arm;
             let v_c = v_rel - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * arm;
-            let moved =
-                (s.velocities[iu] - s.velocities[ju] - (s.spins[iu] + s.spins[ju]).cross(&n) * arm)
-                    * self.dt;
+            let moved = (dv - (s.spins[iu] + s.spins[ju]).cross(&n) * arm) * self.dt;
             Self::add_tangential(
                 &self.tangential_pair,
                 xi,
+                approach,
                 &normal,
                 &v_c,
                 &moved,
@@ -181,17 +211,23 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 &mut c,
                 tally,
             );
+            if self.book_before {
+                tally.book_before(&c.contact, &moved, true);
+            }
+        } else if self.book_before {
+            tally.book_before(&c.contact, &(dv * self.dt), false);
         }
         Some(c)
     }
 
     /// Adds the tangential force of a contact whose contact point moves at `v_c` now and moved
-    /// by `moved` over the step just taken, and its torque.
+    /// by `moved` over the step just taken (its overlap growing by `approach`), and its torque.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn add_tangential(
         law: &T,
         xi: f64,
+        approach: f64,
         normal: &NormalForce,
         v_c: &Vec3,
         moved: &Vec3,
@@ -200,7 +236,6 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally: &mut Tally,
     ) {
         let n = c.contact.n;
-        let approach = -moved.dot(&n);
         // a contact that began within this step slipped only since its surfaces met, a fraction
         // xi / (its approach over the step) of the step: without this the spring starts with an
         // error of order v_t dt that depends on where in a step the contact began
@@ -241,7 +276,15 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         let n = touch.normal;
         let v_rel = self.predict(s, i) - motion.velocity;
         let xi_dot = -v_rel.dot(&n);
-        let normal = self.normal_wall.force(xi, xi_dot);
+        let approach = -(s.velocities[i] * self.dt - motion.step).dot(&n);
+        let normal = step_normal_force(
+            &self.normal_wall,
+            xi,
+            xi_dot,
+            approach,
+            self.dt,
+            2.0 * self.kick,
+        );
         let contact = Dissipative {
             i: i as u32,
             j: WALL,
@@ -262,6 +305,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             Self::add_tangential(
                 &self.tangential_wall,
                 xi,
+                approach,
                 &normal,
                 &v_c,
                 &moved,
@@ -269,6 +313,15 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 &mut c,
                 tally,
             );
+        }
+        if self.book_before {
+            // the books' expression of the contact point's displacement against the wall
+            let v = if T::ENABLED {
+                s.velocities[i] - s.spins[i].cross(&n) * gap
+            } else {
+                s.velocities[i]
+            };
+            tally.book_before(&c.contact, &(v * self.dt - motion.step), T::ENABLED);
         }
         c
     }
