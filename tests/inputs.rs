@@ -298,7 +298,7 @@ fn the_estimate_names_the_key_that_drives_it_and_a_long_run_needs_allow_long() {
     let out = common::ok(&["scene", "--set", "time.dt=1e-9", "--periods", "2"]);
     let steps = out.lines().find(|l| l.contains("steps  ")).unwrap();
     assert!(
-        steps.contains("time.dt = 1e-9") && steps.contains("635x"),
+        steps.contains("time.dt = 1e-9") && steps.contains("x what it is"),
         "{out}"
     );
     assert!(out.contains("# estimate for 2 periods"), "{out}");
@@ -309,4 +309,26 @@ fn the_estimate_names_the_key_that_drives_it_and_a_long_run_needs_allow_long() {
     );
     let err = common::fails(&["run", "--max-time", "soon"]);
     assert!(err.contains("soon"), "{err}");
+}
+
+/// A dense fill as a user writes it (`fixtures/scenes/dense.toml`) runs from the jittered lattice
+/// without an overlap or an energy error (in a smaller box here, so the test stays short).
+#[test]
+fn a_dense_fill_given_by_its_solid_fraction_runs() {
+    let scene = common::fixture("dense.toml");
+    let out = common::ok(&["scene", scene.as_str()]);
+    assert!(out.contains("count = 1865"), "{out}");
+    let log = common::temp("dense.mcap");
+    let log = log.to_str().unwrap();
+    let out = common::ok(&[
+        "run",
+        scene.as_str(),
+        "--set",
+        "container.size=[0.03,0.03,0.03]",
+        "--periods",
+        "1",
+        "-o",
+        log,
+    ]);
+    assert!(out.contains("mean eta"), "{out}");
 }

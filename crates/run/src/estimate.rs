@@ -847,7 +847,10 @@ mod tests {
         let d = e.drivers(&scene);
         let by = |f: Figure| d.iter().find(|d| d.figure == f).unwrap();
         assert_eq!(by(Figure::Steps).key, "time.dt");
-        assert!((by(Figure::Steps).factor - 635.4).abs() < 1.0, "{d:?}");
+        // the default step over 1e-9 s
+        let default = time_step_of(&Scene::default());
+        let factor = by(Figure::Steps).factor;
+        assert!((factor / (default / 1e-9) - 1.0).abs() < 1e-9, "{d:?}");
         assert_eq!(by(Figure::WallTime).key, "time.dt");
         // fewer grains lower the memory: nothing departs upward, so the key that scales it
         assert_eq!(by(Figure::Memory).key, "particles.count");
