@@ -48,16 +48,28 @@ const SETTLING_FALLS: f64 = 2.0;
 /// Contacts per grain in a settled bed (900 seed grains at rest under gravity: 3.9).
 const BED_CONTACTS_PER_GRAIN: f64 = 3.9;
 /// A driven fill's mean contacts per grain (as the contact stage costs them) against its solid
-/// fraction at the seed's restitution, interpolated linearly: measured on the two-cavity damper
-/// (4.5%), the seed (13.6%) and the seed box with 1000 grains (27%); from there to a jammed fill
-/// (55%) unmeasured (a fill that dense cannot be placed yet) and taken to rise to the bed's.
-const DRIVEN_CONTACTS: [(f64, f64); 5] = [
+/// fraction at the seed's restitution and relative amplitude, interpolated linearly: measured on
+/// the two-cavity damper (4.5%), the seed (13.6%), the seed box with 1000 grains (27%) and the
+/// fill study's runs at A = 12.8 mm (35-55%, `fixtures/studies/fill.toml`).
+const DRIVEN_CONTACTS: [(f64, f64); 8] = [
     (0.0, 0.0),
     (0.045, 0.0),
     (0.136, 0.053),
     (0.27, 0.102),
-    (0.55, BED_CONTACTS_PER_GRAIN),
+    (0.35, 0.23),
+    (0.45, 0.90),
+    (0.5, 1.58),
+    (0.55, DENSEST_CONTACTS),
 ];
+/// The fill study's 55% at A = 12.8 mm.
+const DENSEST_CONTACTS: f64 = 2.95;
+/// A fill shaken harder has more contacts, the more so the denser it is: contacts scale with
+/// (A / L / the seed's A / L)^p, p rising from 0 at the seed's 13.6% to 1.5 from 25% (the fill
+/// study at A = 30 mm had 2.9-5.1x the contacts at 30-45% that A = 12.8 mm had; the seed box at
+/// 30 mm about the seed's).
+const AMPLITUDE_EXPONENT: f64 = 1.5;
+const SEED_RELATIVE_AMPLITUDE: f64 = 0.0128 / 0.05;
+const AMPLITUDE_FILLS: (f64, f64) = (0.136, 0.25);
 /// Inelastic grains stay in their lump longer: the factor on the seed's contacts against the
 /// restitution, interpolated linearly: measured at e = 0.3, 0.6 and the seed's 0.9; below 0.3 and
 /// above 0.9 taken flat toward the ends.
@@ -306,8 +318,13 @@ fn contacts_per_grain(scene: &Scene) -> f64 {
         / volume.max(f64::MIN_POSITIVE);
     let g = nalgebra::Vector3::from(scene.time.gravity).norm();
     let lift = scene.drive.amplitude * scene.omega() * scene.omega();
+    let length = scene.container.size[scene.drive.axis.index()];
+    let relative = scene.drive.amplitude / length / SEED_RELATIVE_AMPLITUDE;
+    let p = AMPLITUDE_EXPONENT
+        * ((solid - AMPLITUDE_FILLS.0) / (AMPLITUDE_FILLS.1 - AMPLITUDE_FILLS.0)).clamp(0.0, 1.0);
     let driven = interpolate(&DRIVEN_CONTACTS, solid)
-        * interpolate(&INELASTIC_CONTACTS, scene.material.restitution);
+        * interpolate(&INELASTIC_CONTACTS, scene.material.restitution)
+        * relative.max(f64::MIN_POSITIVE).powf(p);
     let driven = driven.min(BED_CONTACTS_PER_GRAIN);
     if g <= 0.0 {
         return driven;
