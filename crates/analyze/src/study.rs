@@ -117,6 +117,7 @@ pub fn key_axis(key: &str) -> KeyAxis {
         "drive.force" => ("forcing amplitude [N]", 1.0),
         "drive.forcing_frequency" => ("forcing frequency [Hz]", 1.0),
         "particles.count" => ("grains N", 1.0),
+        "particles.solid_fraction" => ("solid fraction of the box", 1.0),
         "particles.radius" => ("grain radius R [mm]", 1e3),
         "particles.density" => ("grain density [kg/m^3]", 1.0),
         "material.youngs_modulus" => ("Young's modulus E [GPa]", 1e-9),
