@@ -283,10 +283,15 @@ fn lattice(
     if densest.len() < n {
         return Err(densest.len());
     }
-    // the widest spacing that still holds n sites, by bisection
+    // the widest spacing that still holds n sites, by bisection; a spacing past the box's
+    // span leaves one site per layer, so a grain or two hold at any spacing: stop there
+    let widest = diameter + 2.0 * span.iter().copied().fold(0.0, f64::max);
     let (mut tight, mut loose) = (diameter, 2.0 * diameter);
     while sites(loose).len() >= n {
         tight = loose;
+        if loose >= widest {
+            break;
+        }
         loose *= 2.0;
     }
     for _ in 0..40 {
@@ -388,6 +393,13 @@ mod tests {
                 .count();
             assert!(off_grid > a.len() / 2, "{set:?}");
         }
+        // one grain filling half a box just wider than itself: any spacing holds it
+        let s = Scene::seed_with(&[
+            "particles.count=1".into(),
+            "container.size=[0.0041,0.0041,0.0041]".into(),
+        ])
+        .unwrap();
+        assert_placed(&s, &random_positions(&s).unwrap());
         // where random placement stalls (31% in the seed box), the lattice takes over
         let s = Scene::seed_with(&["particles.count=1200".into()]).unwrap();
         assert_placed(&s, &random_positions(&s).unwrap());
