@@ -370,15 +370,15 @@ fn design_combo(
 /// The one place this command simulates: the points as one sweep of the run library in `dir`
 /// (`dir/runs`), each resumed by its fingerprint (a finished run is not run again), on local
 /// threads. `points`: (the values that name the run, every override). Returns the results in
-/// order, how many runs were run now and how many were reused.
+/// order, how many runs were run now and how many were reused. The base scene, the jobs and
+/// the time limit are the command's (`args`).
 fn simulate(
-    base: &SceneArgs,
+    args: &Args,
     points: &[(Combo, Combo)],
     plan: &Plan,
     dir: &Path,
-    jobs: Option<usize>,
-    limit: gdamp_run::estimate::TimeLimit,
 ) -> CliResult<(Vec<RunResult>, usize, usize)> {
+    let (base, jobs, limit) = (&args.scene, args.jobs, args.cost.limit());
     if points.is_empty() {
         return Ok((Vec::new(), 0, 0)); // nothing to run: leave the cache untouched
     }
@@ -408,14 +408,10 @@ fn simulate(
     }
     let local = Local::new(jobs);
     let found = gdamp_run::SweepDir::at(dir).results(&all);
-    let to_run: Vec<_> = all
-        .iter()
-        .zip(&found)
-        .filter(|(_, r)| r.is_none())
-        .map(|(p, _)| (p.name.as_str(), &p.scene, p.plan.max_periods()))
-        .collect();
-    if !to_run.is_empty() {
-        let threads = local.threads(to_run.len());
+    let to_run = gdamp_run::estimate::unfinished(&all, &found);
+    let todo = to_run.clone().count();
+    if todo > 0 {
+        let threads = local.threads(todo);
         let estimate =
             gdamp_run::estimate::preflight_sweep(to_run, threads, dir, limit, false, true)?;
         eprint!("{}", estimate.render(threads));
@@ -566,14 +562,7 @@ pub fn main(args: Args) -> CliResult {
             want.extend(design::check_points(&p.cell, &cover));
             let combos: Vec<(Combo, Combo)> =
                 want.iter().map(|g| cavity_combo(&p, &base, g)).collect();
-            let (results, ran, reused) = simulate(
-                &args.scene,
-                &combos,
-                &plan,
-                &dir,
-                args.jobs,
-                args.cost.limit(),
-            )?;
+            let (results, ran, reused) = simulate(&args, &combos, &plan, &dir)?;
             let points: Vec<TablePoint> = want
                 .iter()
                 .zip(&results)
@@ -697,14 +686,7 @@ pub fn main(args: Args) -> CliResult {
             combos.push(design_combo(&p, &base, &chosen[i].1.cavities, a));
         }
     }
-    let (sims, ran, reused) = simulate(
-        &args.scene,
-        &combos,
-        &plan,
-        &dir,
-        args.jobs,
-        args.cost.limit(),
-    )?;
+    let (sims, ran, reused) = simulate(&args, &combos, &plan, &dir)?;
     let design_runs = Runs {
         simulated: ran,
         reused,

@@ -16,7 +16,7 @@ use gdamp_sim::Simulation;
 use serde::{Deserialize, Serialize};
 
 use crate::scene_args::{CliResult, CostArgs, SceneArgs};
-use gdamp_run::estimate::preflight_sweep;
+use gdamp_run::estimate::{preflight_sweep, unfinished};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -188,17 +188,19 @@ pub fn main(mut args: Args) -> CliResult {
     } else {
         Local::new(args.jobs).threads(todo)
     };
-    let to_run = points
-        .iter()
-        .zip(&found)
-        .filter(|(_, r)| r.is_none())
-        .map(|(p, _)| (p.name.as_str(), &p.scene, p.plan.max_periods()));
     let slurm = if args.slurm {
         Some(slurm_executor(&args, &SweepDir::at(&dir))?)
     } else {
         None
     };
-    let estimate = preflight_sweep(to_run, jobs, &dir, args.cost.limit(), args.slurm, true)?;
+    let estimate = preflight_sweep(
+        unfinished(&points, &found),
+        jobs,
+        &dir,
+        args.cost.limit(),
+        args.slurm,
+        true,
+    )?;
     eprint!("{}", estimate.render(jobs));
     let executor: Box<dyn Executor> = if let Some(slurm) = slurm {
         eprintln!(

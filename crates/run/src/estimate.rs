@@ -146,7 +146,6 @@ pub struct Driver {
 pub trait Estimating: Sized {
     fn of(scene: &Scene, periods: u32) -> Self;
     fn at_step(scene: &Scene, dt: f64, periods: u32) -> Self;
-    fn figure(&self, f: Figure) -> f64;
     fn drivers(&self, scene: &Scene) -> Vec<Driver>;
 }
 
@@ -181,8 +180,7 @@ impl Estimating for Estimate {
             step_cost::PER_STEP + n * (step_cost::PER_GRAIN + contacts * step_cost::PER_CONTACT);
         // a settled start: grains falling and coming to rest, as a bed, before the drive
         let settling_seconds = if scene.particles.start == gdamp_sim::scene::Start::Settled {
-            let falls = SETTLING_FALLS / gdamp_sim::setup::MAX_SETTLING_FALLS;
-            falls * gdamp_sim::setup::max_settling_time(scene) / dt
+            SETTLING_FALLS * gdamp_sim::setup::fall_time(scene) / dt
                 * (step_cost::PER_STEP
                     + n * (step_cost::PER_GRAIN + BED_CONTACTS_PER_GRAIN * step_cost::PER_CONTACT))
         } else {
@@ -212,18 +210,14 @@ impl Estimating for Estimate {
         }
     }
 
-    fn figure(&self, f: Figure) -> f64 {
-        f.of(self)
-    }
-
     /// For each figure, the scene key that drives it: of the keys that depart from the seed's
     /// defaults, the one whose return to its default (or removal, for a key the seed leaves
     /// out) lowers the figure most, each such scene estimated whole with its own step; else
     /// the key that scales it.
     fn drivers(&self, scene: &Scene) -> Vec<Driver> {
-        let defaults = flat(&Scene::default().to_toml());
-        let mine = flat(&scene.to_toml());
-        let table: toml::Table = toml::from_str(&scene.to_toml()).unwrap_or_default();
+        let defaults = flat(&Scene::default());
+        let table = table_of(scene);
+        let mine = leaves(&table);
         let value_of = |key: &str| {
             mine.iter()
                 .find(|(k, _)| k == key)
@@ -254,7 +248,7 @@ impl Estimating for Estimate {
             }
             let e = Estimate::of(&other, self.periods);
             for d in &mut best {
-                let factor = self.figure(d.figure) / e.figure(d.figure).max(f64::MIN_POSITIVE);
+                let factor = d.figure.of(self) / d.figure.of(&e).max(f64::MIN_POSITIVE);
                 if factor > d.factor * 1.01 {
                     *d = Driver {
                         figure: d.figure,
@@ -304,18 +298,8 @@ fn set_leaf(table: &mut toml::Table, key: &str, value: Option<&String>) {
 /// to a jammed fill, with the grains' inelasticity, and under gravity with how little the drive
 /// lifts them (a settled bed where it cannot).
 fn contacts_per_grain(scene: &Scene) -> f64 {
-    let volume: f64 = scene
-        .cavity_layout()
-        .iter()
-        .map(|c| {
-            c.mesh
-                .as_ref()
-                .map_or(c.size.iter().product(), |m| m.volume)
-        })
-        .sum();
-    let r = scene.particles.radius;
-    let solid = scene.particles.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
-        / volume.max(f64::MIN_POSITIVE);
+    let solid = scene.particles.count as f64 * scene.grain_volume()
+        / scene.cavities_volume().max(f64::MIN_POSITIVE);
     let g = nalgebra::Vector3::from(scene.time.gravity).norm();
     let lift = scene.drive.amplitude * scene.omega() * scene.omega();
     let length = scene.container.size[scene.drive.axis.index()];
@@ -342,13 +326,22 @@ fn contacts_per_grain(scene: &Scene) -> f64 {
     lifted.max(driven)
 }
 
-/// Every leaf key of a scene's TOML text with its value as TOML.
-fn flat(text: &str) -> Vec<(String, String)> {
-    let table: toml::Table = toml::from_str(text).unwrap_or_default();
-    gdamp_sim::scene::leaves(&table)
+/// A scene as its resolved TOML table.
+fn table_of(scene: &Scene) -> toml::Table {
+    toml::from_str(&scene.to_toml()).expect("a resolved scene's text parses")
+}
+
+/// Every leaf key of a table with its value as TOML.
+fn leaves(table: &toml::Table) -> Vec<(String, String)> {
+    gdamp_sim::scene::leaves(table)
         .into_iter()
         .map(|(k, v)| (k, v.to_string()))
         .collect()
+}
+
+/// Every leaf key of a scene with its value as TOML.
+fn flat(scene: &Scene) -> Vec<(String, String)> {
+    leaves(&table_of(scene))
 }
 
 /// What a run may use: memory and disk as this machine has them now, and the wall time its
@@ -359,9 +352,6 @@ pub struct Budget {
     pub disk: Option<f64>,
     pub max_seconds: Option<f64>,
 }
-
-/// The default time a run may take before it asks for `--allow-long`: a day.
-pub const DEFAULT_MAX_SECONDS: f64 = 86_400.0;
 
 impl Budget {
     /// This machine's free memory (the least of what the kernel has available, this process's
@@ -428,6 +418,15 @@ impl std::fmt::Display for Refusal {
 
 impl std::error::Error for Refusal {}
 
+/// The key that drives one figure of `estimate` (of `scene`).
+fn driver_of(estimate: &Estimate, scene: &Scene, figure: Figure) -> Driver {
+    estimate
+        .drivers(scene)
+        .into_iter()
+        .find(|d| d.figure == figure)
+        .expect("every figure has a driver")
+}
+
 /// Refuses a run whose memory, log or time exceeds `budget`, naming the key that drives it.
 pub fn check(scene: &Scene, estimate: &Estimate, budget: &Budget) -> Result<(), Refusal> {
     let over = [
@@ -443,11 +442,7 @@ pub fn check(scene: &Scene, estimate: &Estimate, budget: &Budget) -> Result<(), 
     let Some((figure, needed, available)) = over else {
         return Ok(());
     };
-    let driver = estimate
-        .drivers(scene)
-        .into_iter()
-        .find(|d| d.figure == figure)
-        .expect("every figure has a driver");
+    let driver = driver_of(estimate, scene, figure);
     Err(Refusal {
         figure,
         needed,
@@ -457,17 +452,19 @@ pub fn check(scene: &Scene, estimate: &Estimate, budget: &Budget) -> Result<(), 
     })
 }
 
+/// A `Name:  N kB` field of a /proc file, in bytes.
+fn proc_bytes(file: &str, name: &str) -> Option<f64> {
+    std::fs::read_to_string(file)
+        .ok()?
+        .lines()
+        .find(|l| l.starts_with(name))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse::<f64>().ok())
+        .map(|v| v * 1024.0)
+}
+
 fn available_memory() -> Option<f64> {
-    let meminfo = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let kib = |name: &str| {
-        meminfo
-            .lines()
-            .find(|l| l.starts_with(name))
-            .and_then(|l| l.split_whitespace().nth(1))
-            .and_then(|v| v.parse::<f64>().ok())
-            .map(|v| v * 1024.0)
-    };
-    let mut free = kib("MemAvailable:")?;
+    let mut free = proc_bytes("/proc/meminfo", "MemAvailable:")?;
     // an address-space limit (ulimit -v) counts what this process has mapped already
     let mut limit = libc::rlimit {
         rlim_cur: 0,
@@ -477,13 +474,7 @@ fn available_memory() -> Option<f64> {
     if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } == 0
         && limit.rlim_cur != libc::RLIM_INFINITY
     {
-        let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-        let mapped = status
-            .lines()
-            .find(|l| l.starts_with("VmSize:"))
-            .and_then(|l| l.split_whitespace().nth(1))
-            .and_then(|v| v.parse::<f64>().ok())
-            .map_or(0.0, |v| v * 1024.0);
+        let mapped = proc_bytes("/proc/self/status", "VmSize:").unwrap_or(0.0);
         free = free.min((limit.rlim_cur as f64 - mapped).max(0.0));
     }
     let cgroup = |name: &str| {
@@ -620,9 +611,8 @@ pub fn preflight(
     log: Option<&Path>,
     limit: TimeLimit,
 ) -> Result<Estimate, crate::Error> {
-    gdamp_sim::material::check_impacts(scene)?;
-    let estimate = Estimate::of(scene, periods);
-    gdamp_sim::setup::check_step(scene, estimate.dt)?;
+    let dt = gdamp_sim::setup::checked_time_step(scene)?;
+    let estimate = Estimate::at_step(scene, dt, periods);
     check(scene, &estimate, &Budget::of_machine(log, limit.seconds()))?;
     Ok(estimate)
 }
@@ -673,6 +663,19 @@ pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
             },
             by(Figure::WallTime),
         )
+}
+
+/// The points of a sweep without a result (`found`, as `SweepDir::results` gives it), as
+/// `preflight_sweep` takes its runs.
+pub fn unfinished<'a>(
+    points: &'a [crate::Point],
+    found: &'a [Option<crate::RunResult>],
+) -> impl Iterator<Item = (&'a str, &'a Scene, u32)> + Clone {
+    points
+        .iter()
+        .zip(found)
+        .filter(|(_, r)| r.is_none())
+        .map(|(p, _)| (p.name.as_str(), &p.scene, p.plan.max_periods()))
 }
 
 /// A sweep's cost: the runs it has left to do, `jobs` at a time.
@@ -754,11 +757,7 @@ pub fn preflight_sweep<'a>(
     };
     if let (Some(max), Some((name, scene, e))) = (limit.seconds(), longest) {
         if taking > max {
-            let driver = e
-                .drivers(scene)
-                .into_iter()
-                .find(|d| d.figure == Figure::WallTime)
-                .expect("every figure has a driver");
+            let driver = driver_of(e, scene, Figure::WallTime);
             return Err(format!(
                 "{what} would take about {} (longest run {name}: {}, driven by {} = {}), over the {} \
                  allowed: pass --allow-long to run it anyway (--max-time raises the limit)",
@@ -791,8 +790,8 @@ impl SweepEstimate {
 /// The scene's numeric values that depart most from the seed's, by how many decades: where a
 /// run whose numbers turned non-finite most likely went wrong (`why_not_finite`).
 pub fn departures(scene: &Scene) -> Vec<(String, String, f64)> {
-    let defaults = flat(&Scene::default().to_toml());
-    let mut out: Vec<(String, String, f64)> = flat(&scene.to_toml())
+    let defaults = flat(&Scene::default());
+    let mut out: Vec<(String, String, f64)> = flat(scene)
         .into_iter()
         .filter_map(|(key, value)| {
             let (_, default) = defaults.iter().find(|(k, _)| *k == key)?;

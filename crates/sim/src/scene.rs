@@ -511,17 +511,9 @@ impl Scene {
             ));
         }
         positive("particles.radius", self.particles.radius)?;
-        let volume: f64 = if self.container.cavities.is_empty() {
-            self.container.size.iter().product()
-        } else {
-            self.container
-                .cavities
-                .iter()
-                .map(|c| c.size.iter().product::<f64>())
-                .sum()
-        };
+        let volume = self.cavities_volume();
         let r = self.particles.radius;
-        let count = (phi * volume / (4.0 / 3.0 * std::f64::consts::PI * r * r * r)).round();
+        let count = (phi * volume / self.grain_volume()).round();
         if !(count >= 1.0 && count <= (u32::MAX / 2) as f64) {
             return Err(bad(format!(
                 "{phi} of the container's {volume:e} m^3 is {count:e} grains of radius {r} m; give a fill of at least one grain"
@@ -735,6 +727,25 @@ impl Scene {
     pub fn particle_mass(&self) -> f64 {
         let r = self.particles.radius;
         self.particles.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+
+    /// One grain's volume, m^3.
+    pub fn grain_volume(&self) -> f64 {
+        let r = self.particles.radius;
+        4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+
+    /// The volume the grains fill: the cavities' (a mesh cavity's free volume, once its mesh
+    /// is loaded), m^3.
+    pub fn cavities_volume(&self) -> f64 {
+        self.cavity_layout()
+            .iter()
+            .map(|c| {
+                c.mesh
+                    .as_ref()
+                    .map_or(c.size.iter().product(), |m| m.volume)
+            })
+            .sum()
     }
 
     /// Total particle mass M.

@@ -22,18 +22,20 @@ pub const SETTLED_SPEED: f64 = 0.01;
 /// Longest a settled start may take to settle, in falls across the box.
 pub const MAX_SETTLING_FALLS: f64 = 50.0;
 
-/// The simulated time a settled start is given at most: `MAX_SETTLING_FALLS` falls across the
-/// container's tallest side under its gravity.
-pub fn max_settling_time(scene: &Scene) -> f64 {
+/// The time a grain takes to fall across the container's tallest side under its gravity, s.
+pub fn fall_time(scene: &Scene) -> f64 {
     let g = crate::Vec3::from(scene.time.gravity).norm();
     let tallest = scene.container.size.iter().copied().fold(0.0, f64::max);
-    MAX_SETTLING_FALLS * (2.0 * tallest / g).sqrt()
+    (2.0 * tallest / g).sqrt()
 }
 
 /// The grains placed at `positions`, fallen under gravity in the still box until they rest
-/// (mean speed below `SETTLED_SPEED` of a one-diameter fall's), at the scene's step.
-fn settled(scene: &Scene, positions: Vec<crate::Vec3>) -> Result<Vec<crate::Vec3>, SceneError> {
-    let dt = time_step_of(scene);
+/// (mean speed below `SETTLED_SPEED` of a one-diameter fall's), at the scene's step `dt`.
+fn settled(
+    scene: &Scene,
+    dt: f64,
+    positions: Vec<crate::Vec3>,
+) -> Result<Vec<crate::Vec3>, SceneError> {
     let mut still = scene.clone();
     still.drive.amplitude = 0.0;
     still.contact.reference_velocity = Some(scene.reference_velocity());
@@ -53,8 +55,8 @@ fn settled(scene: &Scene, positions: Vec<crate::Vec3>) -> Result<Vec<crate::Vec3
     let chunk = ((0.01 * (2.0 * scene.particles.radius / g).sqrt()) / dt)
         .ceil()
         .max(100.0) as u64;
-    let limit = max_settling_time(scene);
-    let fall = 2.0 * limit / MAX_SETTLING_FALLS;
+    let fall = fall_time(scene);
+    let limit = MAX_SETTLING_FALLS * fall;
     let unsettled = |why: String| SceneError::Invalid {
         key: "particles.start".into(),
         why,
@@ -63,8 +65,9 @@ fn settled(scene: &Scene, positions: Vec<crate::Vec3>) -> Result<Vec<crate::Vec3
         sim.steps(chunk)
             .map_err(|e| unsettled(format!("settling stopped: {e}")))?;
         let mean_speed = sim.velocities().iter().map(|v| v.norm()).sum::<f64>() / n;
-        // not before the highest grain could have reached the floor: at first all are slow
-        if sim.time() > fall && mean_speed < resting {
+        // not before the highest grain could have reached the floor and rebounded: at first
+        // all are slow
+        if sim.time() > 2.0 * fall && mean_speed < resting {
             return Ok(sim.positions().to_vec());
         }
         if sim.time() > limit {
@@ -79,6 +82,16 @@ fn settled(scene: &Scene, positions: Vec<crate::Vec3>) -> Result<Vec<crate::Vec3
 
 /// Fewest steps a drive period is resolved with.
 pub const MIN_STEPS_PER_PERIOD: f64 = 20.0;
+
+/// The step the scene runs at, once its impacts are known to be ones a contact law holds
+/// (`check_impacts`) and the step to resolve the drive (`check_step`): what every run checks
+/// before anything is allocated.
+pub fn checked_time_step(scene: &Scene) -> Result<f64, SceneError> {
+    check_impacts(scene)?;
+    let dt = time_step_of(scene);
+    check_step(scene, dt)?;
+    Ok(dt)
+}
 
 /// Refuses a step that does not resolve the drive: fewer than `MIN_STEPS_PER_PERIOD` a period.
 pub fn check_step(scene: &Scene, dt: f64) -> Result<(), SceneError> {
@@ -110,17 +123,18 @@ pub fn check_step(scene: &Scene, dt: f64) -> Result<(), SceneError> {
 impl Simulation {
     /// The scene's particles inserted at random, at rest, in the container where it starts.
     pub fn new(scene: &Scene) -> Result<Simulation, SceneError> {
-        check_impacts(scene)?;
+        let dt = checked_time_step(scene)?;
         let mut positions = random_positions(scene)?;
         if scene.particles.start == Start::Settled {
-            positions = settled(scene, positions)?;
+            positions = settled(scene, dt, positions)?;
         }
         if scene.spring().is_some() {
             let origin = crate::Vec3::from(scene.initial_centre());
             positions.iter_mut().for_each(|x| *x += origin);
         }
-        Simulation::with_state(
+        Simulation::start(
             scene,
+            dt,
             State {
                 positions,
                 ..State::default()
@@ -130,18 +144,12 @@ impl Simulation {
 
     /// The scene with particles placed by the caller.
     pub fn with_state(scene: &Scene, state: State) -> Result<Simulation, SceneError> {
-        check_impacts(scene)?;
-        let dt = time_step_of(scene);
-        check_step(scene, dt)?;
-        Simulation::start(scene, dt, state)
+        Simulation::start(scene, checked_time_step(scene)?, state)
     }
 
     /// Continues from a snapshot of a run of the same scene.
     pub fn resume(scene: &Scene, snapshot: &Snapshot) -> Result<Simulation, SceneError> {
-        check_impacts(scene)?;
-        let dt = time_step_of(scene);
-        check_step(scene, dt)?;
-        Simulation::resume_at(scene, dt, snapshot)
+        Simulation::resume_at(scene, checked_time_step(scene)?, snapshot)
     }
 
     /// The scene's constants at the step it runs at.
