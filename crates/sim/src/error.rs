@@ -1,41 +1,9 @@
-//! What can go wrong: a bad scene, or a run that stopped because its numbers stopped being physics.
+//! What can go wrong: a bad scene (the scene crate's), or a run that stopped because its numbers
+//! stopped being physics.
 
 use std::fmt;
 
-/// A scene that cannot be run as written.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SceneError {
-    Syntax(String),
-    Value(String),
-    UnknownKey {
-        key: String,
-        known: String,
-    },
-    Override(String),
-    Invalid {
-        key: String,
-        why: String,
-    },
-    /// The particles do not fit the container.
-    Insertion(String),
-}
-
-impl fmt::Display for SceneError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SceneError::Syntax(m) => write!(f, "scene is not valid TOML: {m}"),
-            SceneError::Value(m) => write!(f, "scene value has the wrong type: {m}"),
-            SceneError::UnknownKey { key, known } => {
-                write!(f, "unknown scene key '{key}'; known keys: {known}")
-            }
-            SceneError::Override(m) => write!(f, "bad --set: {m}"),
-            SceneError::Invalid { key, why } => write!(f, "scene value {key}: {why}"),
-            SceneError::Insertion(m) => write!(f, "cannot insert the particles: {m}"),
-        }
-    }
-}
-
-impl std::error::Error for SceneError {}
+pub use gdamp_scene::SceneError;
 
 /// Why a run stopped early. Each carries the time, the step and a time step that would work.
 #[derive(Debug, Clone, PartialEq)]

@@ -31,8 +31,7 @@ impl Rng {
 /// Random sequential insertion stalls near this solid fraction (the RSA jamming limit is 0.384):
 /// beyond it, or where it stalls, grains go on a jittered lattice.
 pub const MAX_INSERTION_FRACTION: f64 = 0.36;
-/// The densest fill placed: random close packing is 0.64, and walls lower it.
-pub const MAX_FILL_FRACTION: f64 = 0.58;
+pub use gdamp_scene::scene::MAX_FILL_FRACTION;
 
 /// Places `particles.count` spheres uniformly in the container, none touching: in each
 /// cavity its share, cavity by cavity (the order the engine expects), from one random stream.

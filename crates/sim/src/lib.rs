@@ -9,23 +9,20 @@ pub mod energy;
 pub mod engine;
 pub mod error;
 pub mod footprint;
-pub mod geometry;
 pub mod insert;
 pub mod material;
 pub mod neighbor;
 pub mod observer;
 pub mod restitution;
-pub mod scene;
 pub mod setup;
-pub mod shapes;
 pub mod snapshot;
 pub mod timestep;
 pub mod walls;
+
+// what a damper is lives in the scene crate; the engine names it as its own
+pub use gdamp_scene::{geometry, metadata, scene, shapes, Vec3};
 
 pub use engine::Simulation;
 pub use error::{SceneError, SimError};
 pub use observer::{Observer, Sampling};
 pub use scene::Scene;
-
-/// 3-vectors of f64, the engine's only vector type.
-pub type Vec3 = nalgebra::Vector3<f64>;

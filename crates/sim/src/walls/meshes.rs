@@ -5,9 +5,9 @@
 use std::cell::RefCell;
 
 use super::planes::{BoxPlanes, FACES, NAMES};
-use super::surface::{bounds_of as point_bounds, Side, Surface};
+use super::surface::{bounds_of as point_bounds, Side};
 use super::triangle::{closest_point, crossing, segment_crosses, Feature};
-use super::{Cuboid, Outline, Touch, WallId, WallInfo, Walls};
+use super::{Cuboid, NamedSurface, Outline, Touch, WallId, WallInfo, Walls};
 use crate::Vec3;
 
 /// A facet as the search needs it, with global keys for its features.
@@ -71,13 +71,6 @@ struct FeatureInfo {
     wall: WallId,
     /// Global corner ids it touches, sorted.
     corners: Vec<u32>,
-}
-
-/// One mesh the walls are made of, named for logs.
-#[derive(Clone, Debug, PartialEq)]
-pub struct NamedSurface {
-    pub name: String,
-    pub surface: Surface,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -778,6 +771,7 @@ impl Walls for MeshWalls {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::walls::Surface;
     use crate::insert::Rng;
 
     fn surface(t: &[crate::shapes::Triangle], side: Side) -> NamedSurface {

@@ -8,12 +8,13 @@ mod cavities;
 mod container;
 mod meshes;
 mod planes;
-pub mod surface;
-pub mod triangle;
+pub use gdamp_scene::geometry::NamedSurface;
+pub use gdamp_scene::metadata::WallInfo;
+pub use gdamp_scene::{surface, triangle};
 
 pub use cavities::Cavities;
 pub use container::SceneWalls;
-pub use meshes::{MeshWalls, NamedSurface};
+pub use meshes::MeshWalls;
 pub use planes::BoxPlanes;
 pub use surface::{Side, Surface, SurfaceError, SurfaceErrorKind};
 
@@ -33,17 +34,6 @@ pub struct Touch {
     pub normal: Vec3,
     /// Distance from the centre to the wall's surface, m.
     pub gap: f64,
-}
-
-/// A wall as logs and reports name it.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct WallInfo {
-    pub id: WallId,
-    pub name: String,
-    /// Unit normal into the container (of the wall's plane, or its mean over a curved wall).
-    pub normal: [f64; 3],
-    /// The region (cavity) it bounds.
-    pub region: u32,
 }
 
 /// An axis-aligned box, for viewers.

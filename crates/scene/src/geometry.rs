@@ -7,9 +7,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
 use crate::scene::Scene;
-use crate::walls::surface::{Side, Surface, SurfaceErrorKind};
-use crate::walls::{triangle, NamedSurface};
+use crate::surface::{Side, Surface, SurfaceErrorKind};
+use crate::triangle;
 use crate::Vec3;
+
+/// One mesh the walls are made of, named for logs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedSurface {
+    pub name: String,
+    pub surface: Surface,
+}
 
 /// The meshes a scene names, loaded.
 #[derive(Clone, Debug, PartialEq)]

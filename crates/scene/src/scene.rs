@@ -430,9 +430,12 @@ impl Default for Limits {
 }
 
 /// The coarsest time step, as a fraction of the Hertz time, the default is chosen from (when
-/// neither `dt` nor `dt_fraction` is given; `crate::timestep` refines it per scene until the
+/// neither `dt` nor `dt_fraction` is given; the engine's `timestep` refines it per scene until the
 /// scene's collisions keep their rebound): `gdamp converge` finds eta within 1% here, and a
 /// step this coarse is the most a contact is resolved with before overlaps are the step's fault.
+/// The densest fill placed: random close packing is 0.64, and walls lower it.
+pub const MAX_FILL_FRACTION: f64 = 0.58;
+
 pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
 /// Keys a scene may hold that the default scene leaves out.
@@ -484,6 +487,22 @@ impl Scene {
         Ok(scene)
     }
 
+    /// The scene a log recorded: its resolved text as the run wrote it, read as it was (not
+    /// validated again: a range that tightened since must not make a finished run unreadable;
+    /// not resolved again: its counts and cavities are already the run's).
+    pub fn from_logged(text: &str) -> Result<Scene, SceneError> {
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| SceneError::Syntax(e.message().to_string()))?;
+        check_keys(&table, "")?;
+        toml::from_str(text).map_err(|e| {
+            let key = e
+                .span()
+                .map(|span| key_at(text, span.start))
+                .unwrap_or_default();
+            SceneError::Value(format!("{key}: {}", e.message()))
+        })
+    }
+
     /// `particles.solid_fraction` becomes `particles.count`: the grains whose volume is that
     /// fraction of the container's (its cavities', for several).
     fn resolve_solid_fraction(&mut self, count_given: bool) -> Result<(), SceneError> {
@@ -499,10 +518,10 @@ impl Scene {
                 "give either particles.count or particles.solid_fraction, not both".into(),
             ));
         }
-        if !(phi > 0.0 && phi <= crate::insert::MAX_FILL_FRACTION) {
+        if !(phi > 0.0 && phi <= MAX_FILL_FRACTION) {
             return Err(bad(format!(
                 "{phi} is outside (0, {}]: random close packing is 0.64 and walls lower it",
-                crate::insert::MAX_FILL_FRACTION
+                MAX_FILL_FRACTION
             )));
         }
         if self.container.mesh.is_some() || self.container.split == Split::Count {

@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use super::triangle::solid_angle;
+use crate::triangle::solid_angle;
 use crate::Vec3;
 
 /// What side of a surface the grains are on.
@@ -430,7 +430,7 @@ impl Surface {
 }
 
 /// Corners of the axis-aligned box holding `points`.
-pub(crate) fn bounds_of<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> (Vec3, Vec3) {
+pub fn bounds_of<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> (Vec3, Vec3) {
     points.into_iter().fold(
         (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
         |(lo, hi), p| (lo.inf(p), hi.sup(p)),

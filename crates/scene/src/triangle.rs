@@ -48,6 +48,7 @@ pub fn closest_point(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> (Vec3, Feature) 
 }
 
 /// Whether the segment p..q crosses triangle (a, b, c) (Moller-Trumbore, ends excluded).
+#[inline] // the engine's wall stage calls it per contact, from another crate
 pub fn segment_crosses(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> bool {
     let dir = q - p;
     let (e1, e2) = (b - a, c - a);
@@ -73,6 +74,7 @@ pub fn segment_crosses(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> bool
 
 /// Whether the segment p..q crosses triangle (a, b, c): None when it passes within rounding of
 /// the triangle's rim or an end lies on its plane (the answer would be a coin toss).
+#[inline] // the engine's wall stage calls it per contact, from another crate
 pub fn crossing(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<bool> {
     const EPS: f64 = 1e-9;
     let dir = q - p;
@@ -109,6 +111,7 @@ pub fn crossing(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<bool
 
 /// Signed solid angle of triangle (a, b, c) seen from `p` (Van Oosterom and Strackee): summed
 /// over a closed surface it is +-4 pi inside and 0 outside.
+#[inline] // the engine's wall stage calls it per contact, from another crate
 pub fn solid_angle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
     let (x, y, z) = (a - p, b - p, c - p);
     let (lx, ly, lz) = (x.norm(), y.norm(), z.norm());
