@@ -317,7 +317,7 @@ impl RecordCost {
 
 /// Wall and (if readable) thread CPU seconds of `f`.
 fn timed<R>(f: impl FnOnce() -> R) -> (R, f64, Option<f64>) {
-    use super::thread_cpu_time;
+    use gdamp_run::local::thread_cpu_time;
     let (c0, t0) = (thread_cpu_time(), Instant::now());
     let r = f();
     let wall = t0.elapsed().as_secs_f64();
@@ -339,7 +339,7 @@ fn record_cost(scene: &Scene, state: &State, periods: u32, repeat: u32) -> CliRe
         recorded: Vec::new(),
         plain_wall: Vec::new(),
         recorded_wall: Vec::new(),
-        cpu_time: super::thread_cpu_time().is_some(),
+        cpu_time: gdamp_run::local::thread_cpu_time().is_some(),
         in_recorder: Vec::new(),
         log_bytes: 0,
         payload_bytes: 0,
@@ -367,7 +367,7 @@ fn record_cost(scene: &Scene, state: &State, periods: u32, repeat: u32) -> CliRe
             recorder
                 .inner
                 .writer
-                .write_metadata(&metadata(&sim, None))?;
+                .write_metadata(&metadata(&sim, None).to_map())?;
             let (outcome, wall, cpu) = timed(|| -> CliResult<_> {
                 sim.run_periods(periods as u64, &sampling, &mut recorder)?;
                 // the summary at the end is part of the cost

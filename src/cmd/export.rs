@@ -2,7 +2,9 @@
 
 use std::path::PathBuf;
 
-use gdamp_analyze::params::{LoggedCavity, RunParams};
+use gdamp_analyze::params::RunParams;
+use gdamp_scene::scene::CavityLayout;
+use gdamp_scene::RunMetadata;
 use gdamp_analyze::vtk::{ContainerShape, VtkWriter};
 use gdamp_record::LogReader;
 
@@ -26,12 +28,9 @@ pub struct Args {
 
 /// The walls as the run had them: its meshes (from the files the log names, checked against
 /// their digests) or its boxes (from the log's cavities).
-fn container(
-    meta: &std::collections::BTreeMap<String, String>,
-    params: &RunParams,
-) -> CliResult<(ContainerShape, Vec<String>)> {
+fn container(meta: &RunMetadata, params: &RunParams) -> CliResult<(ContainerShape, Vec<String>)> {
     let mut notes = Vec::new();
-    let boxes = |cavities: &[LoggedCavity]| {
+    let boxes = |cavities: &[CavityLayout]| {
         ContainerShape::boxes(
             &cavities
                 .iter()
@@ -39,17 +38,16 @@ fn container(
                 .collect::<Vec<_>>(),
         )
     };
-    let Some(logged) = meta.get("meshes") else {
+    if meta.meshes.is_none() {
         return Ok((boxes(&params.cavities), notes));
-    };
-    let mut scene =
-        gdamp_sim::Scene::from_toml(meta.get("scene").map(String::as_str).unwrap_or(""))?;
+    }
+    let mut scene = params.scene.clone();
     if let Err(e) = crate::scene_args::load_meshes(&mut scene) {
         notes.push(format!("the container's meshes cannot be read ({e}): the container is drawn as its bounding box"));
         return Ok((boxes(&params.cavities), notes));
     }
     if let Some(g) = &scene.container.geometry {
-        if serde_json::to_string(&g.sources)? != *logged {
+        if !meta.same_meshes(&g.sources) {
             notes.push("the mesh files differ from the ones the run used (their digests in the log's `meshes`): drawn as they are now".into());
         }
         let mut shape = ContainerShape::default();
@@ -84,9 +82,10 @@ pub fn main(args: Args) -> CliResult {
             args.log.display()
         )
     })?;
-    let params =
-        RunParams::from_metadata(meta).map_err(|e| format!("{}: {e}", args.log.display()))?;
-    let (shape, notes) = container(meta, &params)?;
+    let at = |e: &dyn std::fmt::Display| format!("{}: {e}", args.log.display());
+    let meta = RunMetadata::from_map(meta).map_err(|e| at(&e))?;
+    let params = RunParams::from_metadata(&meta).map_err(|e| at(&e))?;
+    let (shape, notes) = container(&meta, &params)?;
     for n in notes {
         eprintln!("warning: {n}");
     }

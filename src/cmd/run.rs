@@ -8,6 +8,7 @@ use gdamp_run::recorder::snapshot_from_message;
 use gdamp_run::{record, Plan, Watch};
 use gdamp_sim::observer::PeriodSummary;
 use gdamp_sim::{Scene, Simulation};
+use gdamp_scene::RunMetadata;
 
 use gdamp_run::estimate::{explain_failure, preflight, render, Estimating as _};
 
@@ -140,38 +141,29 @@ fn resume_point(args: &Args, log: &PathBuf) -> CliResult<(Scene, gdamp_sim::snap
             log.display()
         );
     }
-    let text = reader
+    let meta = reader
         .metadata()
-        .and_then(|m| m.get("scene"))
         .ok_or_else(|| {
             format!(
                 "{} has no gdamp scene metadata; it was not written by gdamp run",
                 log.display()
             )
-        })?;
-    let mut scene = Scene::from_toml(text)?;
+        })
+        .and_then(|m| RunMetadata::from_map(m).map_err(|e| format!("{}: {e}", log.display())))?;
+    // re-read as a scene to run now: checked against today's ranges
+    let mut scene = Scene::from_toml(&meta.scene_toml)?;
     crate::scene_args::load_meshes(&mut scene)?;
     if let Some(g) = &scene.container.geometry {
         // the log names its meshes by path: resuming with a changed file would be another run
-        let logged = reader
-            .metadata()
-            .and_then(|m| m.get("meshes"))
-            .map(String::as_str);
-        let now = serde_json::to_string(&g.sources)?;
-        let digests = |text: &str| -> Vec<String> {
-            serde_json::from_str::<Vec<gdamp_sim::geometry::MeshSource>>(text)
-                .map(|v| {
-                    v.into_iter()
-                        .map(|s| format!("{} {}", s.path, s.digest))
-                        .collect()
-                })
-                .unwrap_or_default()
-        };
-        if logged.map(digests) != Some(digests(&now)) {
+        if !meta.same_meshes(&g.sources) {
+            let json = |s: &[gdamp_scene::geometry::MeshSource]| {
+                serde_json::to_string(s).unwrap_or_default()
+            };
             return Err(format!(
-                "{}: the mesh files differ from the ones the run used (logged: {}; now: {now}); restore them to resume",
+                "{}: the mesh files differ from the ones the run used (logged: {}; now: {}); restore them to resume",
                 log.display(),
-                logged.unwrap_or("none")
+                meta.meshes.as_deref().map_or("none".into(), json),
+                json(&g.sources)
             )
             .into());
         }

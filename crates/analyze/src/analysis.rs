@@ -384,7 +384,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
         .filter(|&i| f.step[i] >= steady_from_step && f.step[i] < steady_to_step)
         .collect();
     let t: Vec<f64> = idx.iter().map(|&i| f.time[i]).collect();
-    let u: Vec<f64> = idx.iter().map(|&i| f.com_relative(s.axis, i)).collect();
+    let u: Vec<f64> = idx.iter().map(|&i| f.com_relative(s.drive.axis.index(), i)).collect();
     let com_fit = fit_harmonics(&t, &u, s.omega(), HARMONICS);
 
     // the packed layer and the gap
@@ -395,10 +395,10 @@ fn analyse_one(rec: &Recording) -> Analysis {
     } else {
         slabs
     };
-    let estimate_layer = packed_layer_thickness(s, quasi::DEFAULT_PACKING);
-    let gap_packing_estimate = s.length() - estimate_layer;
+    let estimate_layer = packed_layer_thickness(s, &p.cavity_layout(), quasi::DEFAULT_PACKING);
+    let gap_packing_estimate = p.length() - estimate_layer;
     let (layer, fraction) = match quantile(&slabs, LAYER_QUANTILE) {
-        Some(h) => (h, s.grain_volume() / (h * s.cross_section())),
+        Some(h) => (h, p.grains_volume() / (h * p.cross_section())),
         None => {
             notes.push("the log holds no particle frames: the layer cannot be measured".into());
             (f64::NAN, f64::NAN)
@@ -441,14 +441,14 @@ fn analyse_one(rec: &Recording) -> Analysis {
 
     // the gap: measured where the grains travel as a lump, estimated where they do not
     let lump = classification.regime == "collect-and-collide";
-    let (gap, gap_source) = if lump && layer.is_finite() && layer < s.length() {
+    let (gap, gap_source) = if lump && layer.is_finite() && layer < p.length() {
         if fraction < RANDOM_LOOSE_PACKING {
             notes.push(format!(
                 "the lump is looser than a random packing: solid fraction {fraction:.2} (random loose packing is \
                  {RANDOM_LOOSE_PACKING}), so its layer is thicker and its gap shorter than a packing estimate gives"
             ));
         }
-        (s.length() - layer, "frames".to_string())
+        (p.length() - layer, "frames".to_string())
     } else {
         if !lump {
             notes.push(format!(
@@ -461,7 +461,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
         }
         (gap_packing_estimate, "packing estimate".to_string())
     };
-    let model = quasi::model_eta(gap, s.amplitude);
+    let model = quasi::model_eta(gap, s.drive.amplitude);
     let a0 = optimum_amplitude(gap);
 
     // against the engine
@@ -481,8 +481,8 @@ fn analyse_one(rec: &Recording) -> Analysis {
         gap_source,
         gap_length: gap,
         a0,
-        amplitude: s.amplitude,
-        amplitude_over_a0: s.amplitude / a0,
+        amplitude: s.drive.amplitude,
+        amplitude_over_a0: s.drive.amplitude / a0,
         applicable: model.eta().is_some(),
         eta_model: model.eta(),
         collision_phase: model.phase(),
@@ -502,15 +502,15 @@ fn analyse_one(rec: &Recording) -> Analysis {
         warnings,
         run: RunSummary {
             name: s.name.clone(),
-            axis: s.axis_name().into(),
-            amplitude: s.amplitude,
-            frequency: s.frequency,
-            box_size: s.box_size,
-            mesh_cavity: s.mesh.as_ref().map(|m| [m.volume, m.free_length]),
-            particles: s.count,
-            radius: s.radius,
-            restitution: s.restitution,
-            friction: s.friction,
+            axis: s.drive.axis.name().into(),
+            amplitude: s.drive.amplitude,
+            frequency: s.drive.frequency,
+            box_size: s.container.size,
+            mesh_cavity: p.mesh().map(|m| [m.volume, m.free_length]),
+            particles: s.particles.count,
+            radius: s.particles.radius,
+            restitution: s.material.restitution,
+            friction: s.material.friction,
             total_mass: s.total_mass(),
             e_max: s.e_max(),
             dt: p.dt,

@@ -144,7 +144,9 @@ pub fn turning_points(rec: &Recording) -> Vec<TurningPoint> {
 /// The decay (and forced response) of a spring log; None for a prescribed drive.
 pub fn decay(rec: &Recording) -> Option<Decay> {
     let s = &rec.params.scene;
-    let spring = s.spring?;
+    let spring = s.spring()?;
+    let damping_ratio = s.drive.damping_ratio.unwrap_or(0.0);
+    let forcing_frequency = s.drive.forcing_frequency.unwrap_or(0.0);
     let mut notes = Vec::new();
     let points = turning_points(rec);
     let first_max = points.iter().position(|p| p.position > 0.0);
@@ -169,18 +171,18 @@ pub fn decay(rec: &Recording) -> Option<Decay> {
         }
         _ => None,
     };
-    if spring.damping_ratio > 0.0 {
+    if damping_ratio > 0.0 {
         notes.push(format!(
             "the container has its own viscous damping (ratio {}): energy_lost counts the grains' share only",
-            spring.damping_ratio
+            damping_ratio
         ));
     }
-    let forced = (spring.force != 0.0 && spring.forcing_frequency > 0.0)
+    let forced = (spring.force != 0.0 && forcing_frequency > 0.0)
         .then(|| forced_response(rec))
         .flatten();
     Some(Decay {
         mass_ratio: spring.mass / s.total_mass(),
-        natural_frequency: s.frequency,
+        natural_frequency: s.drive.frequency,
         turning_points: points,
         cycles,
         log_decrement,
@@ -191,7 +193,7 @@ pub fn decay(rec: &Recording) -> Option<Decay> {
 }
 
 fn container_energy(rec: &Recording, i: usize) -> f64 {
-    let spring = rec.params.scene.spring.expect("a spring log");
+    let spring = rec.params.scene.spring().expect("a spring log");
     let (x, v) = (rec.wall.position[i], rec.wall.velocity[i]);
     0.5 * spring.mass * v * v + 0.5 * spring.stiffness * x * x
 }
@@ -278,13 +280,15 @@ fn classify_window(rec: &Recording, window: &Window, eta: f64) -> (String, f64) 
     let Some(p) = window.measure(rec) else {
         return ("undetermined".into(), 0.0);
     };
-    let gap = s.length() - quasi::packed_layer_thickness(s, quasi::DEFAULT_PACKING);
+    let run = &rec.params;
+    let gap = run.length()
+        - quasi::packed_layer_thickness(s, &run.cavity_layout(), quasi::DEFAULT_PACKING);
     let f = &rec.frames;
     let idx: Vec<usize> = (0..f.len())
         .filter(|&i| f.step[i] >= window.step_start && f.step[i] < window.step_end)
         .collect();
     let t: Vec<f64> = idx.iter().map(|&i| f.time[i] - window.t_origin).collect();
-    let u: Vec<f64> = idx.iter().map(|&i| f.com_relative(s.axis, i)).collect();
+    let u: Vec<f64> = idx.iter().map(|&i| f.com_relative(s.drive.axis.index(), i)).collect();
     let fit = fit_harmonics(&t, &u, window.omega, HARMONICS);
     let features = Features {
         com_swing: p.com_range.map_or(f64::NAN, |r| r / gap),
@@ -314,11 +318,12 @@ fn classify_window(rec: &Recording, window: &Window, eta: f64) -> (String, f64) 
 /// two halves of that window.
 fn forced_response(rec: &Recording) -> Option<Forced> {
     let s = &rec.params.scene;
-    let spring = s.spring?;
+    let spring = s.spring()?;
+    let forcing_frequency = s.drive.forcing_frequency.unwrap_or(0.0);
     let w = &rec.wall;
     let (&t_first, &t_last) = (w.time.first()?, w.time.last()?);
-    let wf = 2.0 * PI * spring.forcing_frequency;
-    let period = 1.0 / spring.forcing_frequency;
+    let wf = 2.0 * PI * forcing_frequency;
+    let period = 1.0 / forcing_frequency;
     let available = ((t_last - t_first) / 2.0 / period).floor() as u32;
     let periods = available.min(FORCED_PERIODS);
     if periods == 0 {
@@ -346,8 +351,8 @@ fn forced_response(rec: &Recording) -> Option<Forced> {
     }
     Some(Forced {
         force: spring.force,
-        forcing_frequency: spring.forcing_frequency,
-        frequency_ratio: spring.forcing_frequency / s.frequency,
+        forcing_frequency,
+        frequency_ratio: forcing_frequency / s.drive.frequency,
         amplitude: whole.amplitude,
         phase_lag_deg: lag,
         periods_fitted: periods,

@@ -27,6 +27,7 @@ pub mod design_charts;
 pub mod error;
 pub mod fit;
 pub mod load;
+pub mod mesh_view;
 pub mod params;
 pub mod periods;
 pub mod plot;
@@ -42,7 +43,7 @@ pub mod vtk;
 pub use analysis::{analyse, Analysis};
 pub use error::{Error, Result};
 pub use load::{read, Recording};
-pub use params::{RunParams, SceneParams};
+pub use params::RunParams;
 
 /// Reads and analyses the log at `path`.
 pub fn analyse_log(path: impl AsRef<std::path::Path>) -> Result<(Recording, Analysis)> {

@@ -9,6 +9,8 @@ use gdamp_record::{
 };
 
 use crate::error::{Error, Result};
+use gdamp_scene::RunMetadata;
+
 use crate::params::RunParams;
 
 /// Fraction of the grains the densest slab of a frame must hold (the rest may be strays).
@@ -153,9 +155,10 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             path.display()
         )),
     })?;
-    let params = RunParams::from_metadata(meta)
-        .map_err(|e| Error::Scene(format!("{}: {e}", path.display())))?;
-    let axis = params.scene.axis;
+    let at = |e: &dyn std::fmt::Display| Error::Scene(format!("{}: {e}", path.display()));
+    let meta = RunMetadata::from_map(meta).map_err(|e| at(&e))?;
+    let params = RunParams::from_metadata(&meta).map_err(|e| at(&e))?;
+    let axis = params.axis();
     let walls = &params.walls;
     let cavities = &params.cavities;
     let split = cavities.len() > 1;
@@ -163,7 +166,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     // which walls a sample's per-wall values are summed over: all of them, and each cavity's;
     // of those, the ones that push the granulate along +axis and along -axis
     let group = |region: Option<u32>| -> WallGroup {
-        let ids = |keep: &dyn Fn(&crate::params::LoggedWall) -> bool| -> Vec<usize> {
+        let ids = |keep: &dyn Fn(&gdamp_scene::metadata::WallInfo) -> bool| -> Vec<usize> {
             (0..walls.len())
                 .filter(|&id| region.is_none_or(|r| walls[id].region == r) && keep(&walls[id]))
                 .collect()
@@ -336,7 +339,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             cost: None,
         })
         .collect();
-    let cost = cost_report(&log, meta, &mut warnings);
+    let cost = cost_report(&log, &meta, &mut warnings);
     Ok(Recording {
         path,
         params,
@@ -355,10 +358,10 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
 /// absent when the run was killed, and the file's size).
 fn cost_report(
     log: &LogReader,
-    meta: &std::collections::BTreeMap<String, String>,
+    meta: &RunMetadata,
     warnings: &mut Vec<String>,
 ) -> Option<crate::analysis::CostReport> {
-    let estimate = match gdamp_record::cost::Estimate::from_metadata(meta)? {
+    let estimate = match gdamp_record::cost::Estimate::from_json(meta.estimate.as_deref()?) {
         Ok(e) => e,
         Err(e) => {
             warnings.push(e);

@@ -176,7 +176,7 @@ impl Window {
         let s = &p.scene;
         let w = &rec.wall;
         let (b0, b1, omega, e_max) = (self.step_start, self.step_end, self.omega, self.e_max);
-        let momentum = s.total_mass() * s.amplitude * s.omega();
+        let momentum = s.total_mass() * s.drive.amplitude * s.omega();
         let floor = IMPULSE_FLOOR * momentum;
         let record = engine_record(rec, b0, b1);
         let wall_work = match (work_at(rec, b0), work_at(rec, b1)) {
@@ -190,7 +190,7 @@ impl Window {
         };
         let (lo, hi) = range_incl(&w.step, b0, b1);
         // trapezoid of the sampled power v_wall * F along the drive axis
-        let power = |i: usize| w.velocity[i] * w.force[i][s.axis];
+        let power = |i: usize| w.velocity[i] * w.force[i][s.drive.axis.index()];
         let mut work_sampled = 0.0;
         for i in lo..hi.saturating_sub(1) {
             work_sampled += 0.5 * (power(i) + power(i + 1)) * (w.time[i + 1] - w.time[i]);
@@ -245,7 +245,7 @@ impl Window {
         let f = &rec.frames;
         let (flo, fhi) = range_incl(&f.step, b0, b1);
         let t: Vec<f64> = f.time[flo..fhi].iter().map(|t| t - self.t_origin).collect();
-        let u: Vec<f64> = (flo..fhi).map(|i| f.com_relative(s.axis, i)).collect();
+        let u: Vec<f64> = (flo..fhi).map(|i| f.com_relative(s.drive.axis.index(), i)).collect();
         let fit_hi = if fhi > flo && f.step[fhi - 1] == b1 {
             u.len() - 1
         } else {

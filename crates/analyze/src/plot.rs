@@ -162,10 +162,10 @@ fn draw_com<DB: DrawingBackend>(
     let idx: Vec<usize> = (0..f.len())
         .filter(|&i| f.step[i] >= from && f.step[i] <= to)
         .collect();
-    let half = s.length() / 2.0;
+    let half = rec.params.length() / 2.0;
     let (t0, t1) = min_max(idx.iter().map(|&i| f.time[i]));
     let (t0, t1) = if t0 < t1 { (t0, t1) } else { (0.0, 1.0) };
-    let (lo, hi) = pad((-half - s.amplitude) * 1e3, (half + s.amplitude) * 1e3);
+    let (lo, hi) = pad((-half - s.drive.amplitude) * 1e3, (half + s.drive.amplitude) * 1e3);
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("{}: centre of mass and box walls, last periods", a.run.name),
@@ -179,7 +179,7 @@ fn draw_com<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc("t [s]")
-        .y_desc(format!("{} [mm], world frame", s.axis_name()))
+        .y_desc(format!("{} [mm], world frame", s.drive.axis.name()))
         .label_style((FAMILY, 15))
         .draw()
         .map_err(e2s)?;
@@ -211,7 +211,7 @@ fn draw_com<DB: DrawingBackend>(
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.4)));
     chart
         .draw_series(LineSeries::new(
-            series(&|i| f.com[i][s.axis]),
+            series(&|i| f.com[i][s.drive.axis.index()]),
             BLUE.stroke_width(2),
         ))
         .map_err(e2s)?
@@ -239,7 +239,7 @@ fn draw_force<DB: DrawingBackend>(
         .map(|i| {
             (
                 (omega * w.time[i]).to_degrees().rem_euclid(360.0),
-                w.force[i][s.axis],
+                w.force[i][s.drive.axis.index()],
             )
         })
         .collect();
@@ -261,7 +261,7 @@ fn draw_force<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc("drive phase w t mod 360 [deg] (box at +A at 90)")
-        .y_desc(format!("F_{} [N]", s.axis_name()))
+        .y_desc(format!("F_{} [N]", s.drive.axis.name()))
         .label_style((FAMILY, 15))
         .draw()
         .map_err(e2s)?;

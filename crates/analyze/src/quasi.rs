@@ -8,7 +8,8 @@ use std::f64::consts::PI;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::params::SceneParams;
+use gdamp_scene::scene::CavityLayout;
+use gdamp_scene::Scene;
 
 /// Random loose and random close packing of equal spheres: the range the solid fraction of a
 /// packed layer lies in (PHYSICS.md 6: 0.55 to 0.64).
@@ -141,10 +142,11 @@ pub fn model_eta(gap: f64, amplitude: f64) -> ModelEta {
     }
 }
 
-/// Thickness of a packed layer of the scene's grains spread over the box cross-section at solid
+/// Thickness of a packed layer of a cavity's grains spread over its cross-section at solid
 /// fraction `packing`, m.
-pub fn packed_layer_thickness(scene: &SceneParams, packing: f64) -> f64 {
-    scene.grain_volume() / (packing * scene.cross_section())
+pub fn packed_layer_thickness(scene: &Scene, cavity: &CavityLayout, packing: f64) -> f64 {
+    let axis = scene.drive.axis.index();
+    scene.grains_volume(cavity.count) / (packing * cavity.cross_section(axis))
 }
 
 /// The model's prediction for a scene, from a packing-fraction estimate of the layer.
@@ -176,50 +178,51 @@ pub struct Prediction {
     pub regime: String,
 }
 
-/// Predicts eta for a scene without simulating it.
-pub fn predict(scene: &SceneParams, packing: f64) -> Result<Prediction> {
+/// Predicts eta for one cavity of a scene (its grains, its length) without simulating it.
+pub fn predict(scene: &Scene, cavity: &CavityLayout, packing: f64) -> Result<Prediction> {
     if !(packing > 0.0 && packing <= 0.7405) {
         return Err(Error::Model(format!(
             "packing fraction {packing} is outside (0, 0.7405] (0.7405: the densest packing of equal spheres)"
         )));
     }
-    let length = scene.length();
+    let amplitude = scene.drive.amplitude;
+    let length = cavity.length(scene.drive.axis.index());
     let at = |phi: f64| {
-        let gap = length - packed_layer_thickness(scene, phi);
-        (gap, model_eta(gap, scene.amplitude))
+        let gap = length - packed_layer_thickness(scene, cavity, phi);
+        (gap, model_eta(gap, amplitude))
     };
     let (gap, model) = at(packing);
     if gap <= 0.0 {
         return Err(Error::Model(format!(
             "at solid fraction {packing} the {} grains make a layer {:.2} mm thick, more than the box's {:.2} mm \
              along the drive axis: there is no gap",
-            scene.count,
-            packed_layer_thickness(scene, packing) * 1e3,
+            cavity.count,
+            packed_layer_thickness(scene, cavity, packing) * 1e3,
             length * 1e3
         )));
     }
     let a0 = optimum_amplitude(gap);
     Ok(Prediction {
-        amplitude: scene.amplitude,
+        amplitude,
         box_length: length,
-        length_source: scene.mesh.as_ref().map(|m| m.method.clone()),
+        length_source: cavity.mesh.as_ref().map(|m| m.method.clone()),
         packing_fraction: packing,
         layer_source: format!(
             "grain volume ({} spheres of radius {} m) over the box cross-section at solid fraction {packing} \
              (random packing: {RANDOM_LOOSE_PACKING} loose to {RANDOM_CLOSE_PACKING} close)",
-            scene.count, scene.radius
+            cavity.count, scene.particles.radius
         ),
-        layer_thickness: packed_layer_thickness(scene, packing),
+        layer_thickness: packed_layer_thickness(scene, cavity, packing),
         gap_length: gap,
         a0,
-        amplitude_over_a0: scene.amplitude / a0,
+        amplitude_over_a0: amplitude / a0,
         applicable: model.eta().is_some(),
         eta_model: model.eta(),
         collision_phase: model.phase(),
         reason: model.reason().map(str::to_string),
         eta_model_loose: at(RANDOM_LOOSE_PACKING).1.eta(),
         eta_model_close: at(RANDOM_CLOSE_PACKING).1.eta(),
-        regime: if scene.amplitude >= a0 { "collect-and-collide" } else { "gaseous" }.into(),
+        regime: if amplitude >= a0 { "collect-and-collide" } else { "gaseous" }.into(),
     })
 }
 
@@ -245,23 +248,19 @@ pub struct CavityPrediction {
 /// Predicts each cavity (`cavities`: their sizes and grain counts, as the engine lays them
 /// out) as a damper of its own, and the damper.
 pub fn predict_cavities(
-    scene: &SceneParams,
-    cavities: &[crate::params::LoggedCavity],
+    scene: &Scene,
+    cavities: &[CavityLayout],
     packing: f64,
 ) -> Result<CavitiesPrediction> {
     let mut parts = Vec::with_capacity(cavities.len());
     for c in cavities {
-        let mut own = scene.clone();
-        own.box_size = c.size;
-        own.count = c.count;
-        own.mesh = c.mesh.clone();
-        let prediction =
-            predict(&own, packing).map_err(|e| Error::Model(format!("cavity {}: {e}", c.index)))?;
+        let prediction = predict(scene, c, packing)
+            .map_err(|e| Error::Model(format!("cavity {}: {e}", c.index)))?;
         parts.push(CavityPrediction {
             index: c.index,
             box_size: c.size,
             particles: c.count,
-            mass: own.total_mass(),
+            mass: scene.particle_mass() * c.count as f64,
             prediction,
         });
     }
@@ -352,34 +351,22 @@ mod tests {
     #[test]
     fn seed_prediction_is_near_the_thesis_optimum() {
         // PHYSICS.md 6: the seed's A = 12.8 mm is the optimum, L_g = 40.2 mm for a ~9.8 mm layer.
-        let scene = SceneParams {
-            name: "seed".into(),
-            axis: 0,
-            amplitude: 0.0128,
-            frequency: 5.0,
-            box_size: [0.05; 3],
-            count: 507,
-            radius: 0.002,
-            density: 7800.0,
-            restitution: 0.9,
-            friction: 0.1,
-            mesh: None,
-            spring: None,
-        };
-        let loose = predict(&scene, RANDOM_LOOSE_PACKING).unwrap();
-        let close = predict(&scene, RANDOM_CLOSE_PACKING).unwrap();
+        let scene = Scene::default();
+        let cavity = &scene.cavity_layout()[0];
+        let loose = predict(&scene, cavity, RANDOM_LOOSE_PACKING).unwrap();
+        let close = predict(&scene, cavity, RANDOM_CLOSE_PACKING).unwrap();
         assert!(
             loose.gap_length < 0.0402 && 0.0402 < close.gap_length + 1e-3,
             "{loose:?} {close:?}"
         );
-        let p = predict(&scene, DEFAULT_PACKING).unwrap();
+        let p = predict(&scene, cavity, DEFAULT_PACKING).unwrap();
         assert!((p.a0 - 0.0128).abs() < 0.001, "{}", p.a0);
-        assert!(predict(&scene, 0.9).is_err());
-        let crowded = SceneParams {
+        assert!(predict(&scene, cavity, 0.9).is_err());
+        let crowded = CavityLayout {
             count: 5000,
-            ..scene
+            ..cavity.clone()
         };
-        assert!(predict(&crowded, 0.6)
+        assert!(predict(&scene, &crowded, 0.6)
             .unwrap_err()
             .to_string()
             .contains("no gap"));

@@ -160,7 +160,7 @@ pub fn periods_table(a: &Analysis) -> Result<DataFrame> {
 /// One row per /wall sample.
 pub fn wall_table(rec: &Recording) -> Result<DataFrame> {
     let w = &rec.wall;
-    let axis = rec.params.scene.axis;
+    let axis = rec.params.axis();
     let cols = vec![
         col("step", w.step.clone()),
         col("time", w.time.clone()),
@@ -203,7 +203,7 @@ pub fn wall_table(rec: &Recording) -> Result<DataFrame> {
 /// One row per particle frame.
 pub fn frames_table(rec: &Recording) -> Result<DataFrame> {
     let f = &rec.frames;
-    let axis = rec.params.scene.axis;
+    let axis = rec.params.axis();
     let cols = vec![
         col("step", f.step.clone()),
         col("time", f.time.clone()),

@@ -18,7 +18,7 @@ fn the_seed_at_e_0_1_is_clumped_not_collect_and_collide() {
     assert!(bytes <= 2_000_000, "{bytes} bytes");
     let (rec, a) = gdamp_analyze::analyse_log(&path).unwrap();
     assert!(a.complete);
-    assert_eq!(rec.params.scene.restitution, 0.1);
+    assert_eq!(rec.params.scene.material.restitution, 0.1);
     let f = &a.regime_features;
     assert_eq!(a.regime, "clumped", "{:?}", a.classification);
     assert!(a.regime_confidence > 0.8, "{:?}", a.classification);
@@ -32,7 +32,7 @@ fn the_seed_at_e_0_1_is_clumped_not_collect_and_collide() {
     assert!(phase > 170.0, "{f:?}");
     // the lab-frame motion of the centre of mass: the box's A plus the relative fundamental
     let c = a.com_fit.as_ref().unwrap().harmonics[0];
-    let amp = rec.params.scene.amplitude;
+    let amp = rec.params.scene.drive.amplitude;
     let (re, im) = (
         amp + c.amplitude * c.phase_deg.to_radians().cos(),
         c.amplitude * c.phase_deg.to_radians().sin(),

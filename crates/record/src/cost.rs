@@ -48,15 +48,10 @@ impl Memory {
     }
 }
 
-/// Key of the estimate in the `gdamp` metadata record (JSON).
-pub const ESTIMATE_KEY: &str = "estimate";
-
 impl Estimate {
-    /// The estimate a log's `gdamp` metadata carries (None: a log written before estimates).
-    pub fn from_metadata(meta: &BTreeMap<String, String>) -> Option<Result<Estimate, String>> {
-        meta.get(ESTIMATE_KEY).map(|text| {
-            serde_json::from_str(text).map_err(|e| format!("metadata '{ESTIMATE_KEY}': {e}"))
-        })
+    /// The estimate as the `gdamp` metadata record carries it (`RunMetadata::estimate`).
+    pub fn from_json(text: &str) -> Result<Estimate, String> {
+        serde_json::from_str(text).map_err(|e| format!("metadata 'estimate': {e}"))
     }
 
     pub fn to_json(&self) -> String {

@@ -26,6 +26,8 @@
 //! failed. Its tasks run `gdamp sweep DIR --task K:I`, which needs nothing but the directory.
 
 pub mod chart;
+pub mod converge;
+pub mod design;
 pub mod estimate;
 pub mod local;
 pub mod plan;

@@ -1,9 +1,7 @@
 //! The quasi-particle model's eta for a scene, without simulating (`gdamp predict`).
 
-use gdamp_analyze::params::LoggedCavity;
 use gdamp_analyze::quasi::{predict, predict_cavities, CavitiesPrediction, Prediction};
-use gdamp_analyze::SceneParams;
-use gdamp_sim::Scene;
+use gdamp_scene::Scene;
 
 use crate::Error;
 
@@ -23,19 +21,13 @@ impl Model {
     }
 }
 
-/// The quasi-particle model of a scene, from the same resolved TOML a log carries.
+/// The quasi-particle model of a scene, on its cavities as the engine lays them out.
 pub fn model(scene: &Scene, packing: f64) -> Result<Model, Error> {
-    let mut params = SceneParams::from_toml(&scene.to_toml())?;
-    // the cavities as the engine lays them out, as a log's metadata would carry them
-    let layout: Vec<LoggedCavity> =
-        serde_json::from_value(serde_json::to_value(scene.cavity_layout())?)?;
+    let layout = scene.cavity_layout();
     if scene.container.cavities.is_empty() {
-        params.mesh = layout.first().and_then(|c| c.mesh.clone());
-        return Ok(Model::Box(predict(&params, packing)?));
+        return Ok(Model::Box(predict(scene, &layout[0], packing)?));
     }
-    Ok(Model::Cavities(predict_cavities(
-        &params, &layout, packing,
-    )?))
+    Ok(Model::Cavities(predict_cavities(scene, &layout, packing)?))
 }
 
 /// The model's eta for the scene at the default packing (a multicomponent damper's combines its

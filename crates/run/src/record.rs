@@ -67,8 +67,8 @@ pub fn record(
     let first_step = sim.step_index();
     let estimate = Estimate::at_step(sim.scene(), sim.dt(), plan.max_periods());
     let mut meta = metadata(sim, resumed_from);
-    meta.insert(gdamp_record::cost::ESTIMATE_KEY.into(), estimate.to_json());
-    recorder.writer.write_metadata(&meta)?;
+    meta.estimate = Some(estimate.to_json());
+    recorder.writer.write_metadata(&meta.to_map())?;
     let failure = run_plan(sim, plan, &sampling, &mut recorder).1.err();
     let Recorder {
         mut writer,

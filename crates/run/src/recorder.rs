@@ -1,6 +1,5 @@
 //! The bridge between the engine's observer calls and the MCAP log: sim types in, log messages out.
 
-use std::collections::BTreeMap;
 
 use gdamp_record::{messages as msg, BoxShape, LogWriter};
 use gdamp_sim::energy::{Accumulators, EnergySample};
@@ -8,6 +7,7 @@ use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, Samplin
 use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::walls::Outline;
 use gdamp_sim::{Simulation, Vec3};
+use gdamp_scene::metadata::{EngineConstants, Resumed, RunMetadata, Tangential};
 
 use crate::record::{Unwatched, Watch};
 
@@ -356,70 +356,42 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
 }
 
 /// The `gdamp` metadata record: program, scene and derived constants.
-pub fn metadata(sim: &Simulation, resumed_from: Option<&str>) -> BTreeMap<String, String> {
+pub fn metadata(sim: &Simulation, resumed_from: Option<&str>) -> RunMetadata {
     let s = sim.scene();
     let c = sim.constants();
-    let mut m = BTreeMap::new();
-    m.insert(
-        "program".into(),
-        format!("gdamp {}", env!("CARGO_PKG_VERSION")),
-    );
-    m.insert("scene".into(), s.to_toml());
-    m.insert("seed".into(), s.seed.to_string());
-    m.insert("dt".into(), format!("{:e}", c.dt));
-    m.insert("model".into(), s.contact.model.name().into());
-    m.insert(
-        "tangential".into(),
-        if s.material.friction > 0.0 {
-            "history"
-        } else {
-            "none"
-        }
-        .into(),
-    );
-    m.insert(
-        "dissipative_constant_particle".into(),
-        format!("{:e}", c.contacts.particle.dissipative_constant),
-    );
-    m.insert(
-        "dissipative_constant_wall".into(),
-        format!("{:e}", c.contacts.wall.dissipative_constant),
-    );
-    m.insert(
-        "reference_velocity".into(),
-        format!("{:e}", c.contacts.reference_velocity),
-    );
-    m.insert("hertz_time".into(), format!("{:e}", c.hertz_time));
-    m.insert(
-        "dt_over_hertz_time".into(),
-        format!("{:e}", c.dt_over_hertz_time),
-    );
-    m.insert("steps_per_period".into(), format!("{}", c.steps_per_period));
-    m.insert("particle_mass".into(), format!("{:e}", c.particle_mass));
-    m.insert("total_mass".into(), format!("{:e}", s.total_mass()));
-    m.insert("e_max".into(), format!("{:e}", c.e_max));
-    m.insert(
-        "walls".into(),
-        serde_json::to_string(&sim.walls()).expect("wall descriptions serialise"),
-    );
-    m.insert(
-        "cavities".into(),
-        serde_json::to_string(sim.cavities()).expect("cavity layouts serialise"),
-    );
-    if let Some(g) = &s.container.geometry {
-        m.insert(
-            "meshes".into(),
-            serde_json::to_string(&g.sources).expect("mesh sources serialise"),
-        );
+    RunMetadata {
+        program: format!("gdamp {}", env!("CARGO_PKG_VERSION")),
+        scene_toml: s.to_toml(),
+        seed: Some(s.seed),
+        dt: c.dt,
+        steps_per_period: c.steps_per_period,
+        e_max: Some(c.e_max),
+        engine: Some(EngineConstants {
+            model: s.contact.model.name().into(),
+            tangential: if s.material.friction > 0.0 {
+                Tangential::History
+            } else {
+                Tangential::None
+            },
+            dissipative_constant_particle: c.contacts.particle.dissipative_constant,
+            dissipative_constant_wall: c.contacts.wall.dissipative_constant,
+            reference_velocity: c.contacts.reference_velocity,
+            hertz_time: c.hertz_time,
+            dt_over_hertz_time: c.dt_over_hertz_time,
+            particle_mass: c.particle_mass,
+            total_mass: s.total_mass(),
+        }),
+        walls: sim.walls(),
+        cavities: Some(sim.cavities().to_vec()),
+        meshes: s.container.geometry.as_ref().map(|g| g.sources.clone()),
+        start_unix_time: std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0),
+        resumed: resumed_from.map(|from| Resumed {
+            from: from.into(),
+            at_step: sim.step_index(),
+        }),
+        estimate: None,
     }
-    let now = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    m.insert("start_unix_time".into(), now.to_string());
-    if let Some(from) = resumed_from {
-        m.insert("resumed_from".into(), from.into());
-        m.insert("resumed_at_step".into(), sim.step_index().to_string());
-    }
-    m
 }

@@ -66,7 +66,8 @@ pub fn parse_stl(bytes: &[u8]) -> Result<Vec<[Vec3; 3]>, String> {
         .collect()
 }
 
-fn digest(bytes: &[u8]) -> String {
+/// FNV-1a 64 of `bytes`, hex: names a file by its content without a hashing dependency.
+pub fn digest(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= b as u64;
@@ -211,10 +212,13 @@ impl Scene {
 pub struct MeshCavity {
     /// Free volume (cavity minus obstacles), m^3.
     pub volume: f64,
+    /// (Logs written before centroids and crossings lack both.)
+    #[serde(default)]
     pub centroid: [f64; 3],
     /// Total length of the drive-axis line through the centroid that lies in the free volume, m.
     pub free_length: f64,
     /// Where that line enters and leaves the free volume, along the axis, m.
+    #[serde(default)]
     pub crossings: Vec<f64>,
     pub method: String,
 }

@@ -318,3 +318,88 @@ impl RunMetadata {
         self.meshes.as_deref().map(files) == Some(files(now))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn written() -> RunMetadata {
+        let scene = Scene::default();
+        RunMetadata {
+            program: "gdamp 0.1.0".into(),
+            scene_toml: scene.to_toml(),
+            seed: Some(scene.seed),
+            dt: 9.0773e-7,
+            steps_per_period: 220337.66,
+            e_max: Some(0.0343),
+            engine: Some(EngineConstants {
+                model: "viscoelastic".into(),
+                tangential: Tangential::History,
+                dissipative_constant_particle: 1.5e-7,
+                dissipative_constant_wall: 1.7e-7,
+                reference_velocity: 0.8,
+                hertz_time: 1.27e-5,
+                dt_over_hertz_time: 1.0 / 14.0,
+                particle_mass: 2.6e-4,
+                total_mass: 0.13252,
+            }),
+            walls: box_faces(),
+            cavities: Some(scene.cavity_layout()),
+            meshes: None,
+            start_unix_time: 1_800_000_000,
+            resumed: Some(Resumed {
+                from: "a.mcap".into(),
+                at_step: 440_675,
+            }),
+            estimate: Some("{}".into()),
+        }
+    }
+
+    #[test]
+    fn a_record_reads_back_as_written_to_the_bit() {
+        let m = written();
+        let map = m.to_map();
+        assert_eq!(RunMetadata::from_map(&map).unwrap(), m);
+        assert_eq!(RunMetadata::from_map(&map).unwrap().to_map(), map);
+        assert_eq!(m.scene().unwrap(), Scene::default());
+    }
+
+    #[test]
+    fn an_old_record_gets_the_old_meanings() {
+        let mut map = BTreeMap::new();
+        map.insert("scene".to_string(), "[particles]\ncount = 80".to_string());
+        map.insert("dt".to_string(), "1e-6".to_string());
+        map.insert("steps_per_period".to_string(), "1000".to_string());
+        let m = RunMetadata::from_map(&map).unwrap();
+        assert_eq!(m.walls.len(), 6);
+        assert_eq!(m.walls[1].name, "+x");
+        let scene = m.scene().unwrap();
+        let cavities = m.cavities_of(&scene);
+        assert_eq!((cavities.len(), cavities[0].count), (1, 80));
+        assert!(m.engine.is_none() && m.resumed.is_none() && m.estimate.is_none());
+        map.insert("dt".to_string(), "-1".to_string());
+        let err = RunMetadata::from_map(&map).unwrap_err().to_string();
+        assert!(err.contains("'dt'"), "{err}");
+        map.insert("dt".to_string(), "1e-6".to_string());
+        map.insert("walls".to_string(), "[{".to_string());
+        let err = RunMetadata::from_map(&map).unwrap_err().to_string();
+        assert!(err.contains("'walls'"), "{err}");
+    }
+
+    #[test]
+    fn meshes_match_by_path_and_digest() {
+        let source = |digest: &str| MeshSource {
+            key: "container.mesh".into(),
+            path: "cube.stl".into(),
+            triangles: 12,
+            digest: digest.into(),
+            flipped: 0,
+            side: "inside".into(),
+        };
+        let mut m = written();
+        assert!(!m.same_meshes(&[source("ab")]));
+        m.meshes = Some(vec![source("ab")]);
+        assert!(m.same_meshes(&[source("ab")]));
+        assert!(!m.same_meshes(&[source("cd")]));
+    }
+}

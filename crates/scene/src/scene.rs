@@ -129,6 +129,30 @@ impl Axis {
             Axis::Z => 2,
         }
     }
+
+    pub fn name(self) -> &'static str {
+        ["x", "y", "z"][self.index()]
+    }
+}
+
+impl CavityLayout {
+    /// Its length along drive axis `axis`, m: a mesh cavity's free length through its centroid.
+    pub fn length(&self, axis: usize) -> f64 {
+        match &self.mesh {
+            Some(m) => m.free_length,
+            None => self.size[axis],
+        }
+    }
+
+    /// Its cross-section normal to drive axis `axis`, m^2: a mesh cavity's free volume spread
+    /// over its free length.
+    pub fn cross_section(&self, axis: usize) -> f64 {
+        if let Some(m) = &self.mesh {
+            return m.volume / m.free_length;
+        }
+        let s = self.size;
+        s[(axis + 1) % 3] * s[(axis + 2) % 3]
+    }
 }
 
 /// How the container moves along `axis`: prescribed, x(t) = amplitude * sin(2 pi frequency t)
@@ -746,6 +770,12 @@ impl Scene {
     pub fn particle_mass(&self) -> f64 {
         let r = self.particles.radius;
         self.particles.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+
+    /// The volume of `count` of the scene's grains, m^3.
+    pub fn grains_volume(&self, count: usize) -> f64 {
+        let r = self.particles.radius;
+        count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
     }
 
     /// One grain's volume, m^3.

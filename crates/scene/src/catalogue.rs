@@ -1,0 +1,187 @@
+//! The thesis's chapter-4.2 cavities (fig. 4.12-4.14) by name, at the seed cube's volume, each
+//! with a sentence that says what it is: what `gdamp mesh` writes.
+
+use crate::shapes::{self, Hourglass, ObstacleBox, Triangle};
+
+/// The cavities `gdamp mesh` makes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    Cube,
+    CubeSubdivided,
+    Hourglass,
+    Sphere,
+    Hexagon,
+    Obstacle,
+}
+
+impl Shape {
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::Cube => "cube",
+            Shape::CubeSubdivided => "cube-subdivided",
+            Shape::Hourglass => "hourglass",
+            Shape::Sphere => "sphere",
+            Shape::Hexagon => "hexagon",
+            Shape::Obstacle => "obstacle",
+        }
+    }
+}
+
+/// A shape's parameters, each for the shapes it names.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Parameters {
+    /// cube-subdivided: squares per cube edge (default 8); sphere: subdivisions (default 3).
+    pub subdivisions: Option<u32>,
+    /// hourglass: width at the ends over width at the neck; length along the drive over it.
+    pub d1_over_d3: Option<f64>,
+    pub d2_over_d3: Option<f64>,
+}
+
+impl Parameters {
+    /// A title for a picture of the shape.
+    pub fn title(&self, shape: Shape) -> String {
+        match shape {
+            Shape::CubeSubdivided => {
+                format!("cube-subdivided {0} x {0}", self.subdivisions.unwrap_or(8))
+            }
+            Shape::Hourglass => format!(
+                "hourglass d1/d3 = {}, d2/d3 = {}",
+                self.d1_over_d3.unwrap_or(f64::NAN),
+                self.d2_over_d3.unwrap_or(2.0)
+            ),
+            Shape::Sphere => format!("sphere, {} subdivisions", self.subdivisions.unwrap_or(3)),
+            s => s.name().to_string(),
+        }
+    }
+}
+
+/// One mesh to write: a file name suffix ("" or "-box", "-post"), its triangles, what it is.
+pub struct Part {
+    pub suffix: &'static str,
+    pub mesh: Vec<Triangle>,
+    pub what: String,
+}
+
+pub fn mm(x: f64) -> String {
+    format!("{:.2}", x * 1e3)
+}
+
+/// The meshes of `shape` (one, or the obstacle's box and post); a parameter given to a shape
+/// that has none is an error, with the flag to drop.
+pub fn parts(shape: Shape, args: &Parameters) -> Result<Vec<Part>, String> {
+    if args.subdivisions.is_some() && !matches!(shape, Shape::CubeSubdivided | Shape::Sphere) {
+        return Err(format!(
+            "--subdivisions is for cube-subdivided and sphere, not {}",
+            shape.name()
+        )
+        .into());
+    }
+    if (args.d1_over_d3.is_some() || args.d2_over_d3.is_some()) && shape != Shape::Hourglass {
+        return Err(format!(
+            "--d1-over-d3 and --d2-over-d3 are for hourglass, not {}",
+            shape.name()
+        )
+        .into());
+    }
+    let one = |mesh, what| {
+        Ok(vec![Part {
+            suffix: "",
+            mesh,
+            what,
+        }])
+    };
+    match shape {
+        Shape::Cube => one(shapes::cube(), "the seed cube, 50 mm".into()),
+        Shape::CubeSubdivided => {
+            let n = args.subdivisions.unwrap_or(8);
+            if n == 0 {
+                return Err("--subdivisions must be at least 1 square per cube edge".into());
+            }
+            one(
+                shapes::cube_subdivided(n as usize).map_err(|e| e.to_string())?,
+                format!("the seed cube, 50 mm, each face a grid of {n} x {n} squares"),
+            )
+        }
+        Shape::Hourglass => {
+            let r1 = args.d1_over_d3.ok_or(
+                "hourglass needs --d1-over-d3 (the thesis's cases: 1 and 2; --d2-over-d3 is 2 \
+                 unless given)"
+                    .to_string(),
+            )?;
+            let r2 = args.d2_over_d3.unwrap_or(2.0);
+            let h = Hourglass::new(r1, r2).map_err(|e| e.to_string())?;
+            one(
+                h.mesh(),
+                format!(
+                    "hour-glass d1/d3 = {r1}, d2/d3 = {}: d1 = {} mm at x = ±d2/2, d3 = {} mm \
+                     at x = 0, d2 = {} mm along x, depth {} mm",
+                    r2,
+                    mm(h.d1),
+                    mm(h.d3),
+                    mm(h.d2),
+                    mm(shapes::DEPTH)
+                ),
+            )
+        }
+        Shape::Sphere => {
+            let s = args.subdivisions.unwrap_or(3);
+            let mesh = shapes::sphere(s).map_err(|e| e.to_string())?;
+            let r = mesh
+                .iter()
+                .flatten()
+                .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+                .fold(0.0, f64::max);
+            one(
+                mesh,
+                format!(
+                    "icosphere of {s} subdivisions, circumradius {} mm (a sphere of this volume: \
+                     {} mm)",
+                    mm(r),
+                    mm((3.0 * shapes::VOLUME / (4.0 * std::f64::consts::PI)).cbrt())
+                ),
+            )
+        }
+        Shape::Hexagon => {
+            let r = shapes::hexagon_radius();
+            one(
+                shapes::hexagonal_prism(),
+                format!(
+                    "regular hexagon, side {} mm, {} mm across the flats (along x), {} mm \
+                     across the corners (along y), depth {} mm",
+                    mm(r),
+                    mm(r * 3f64.sqrt()),
+                    mm(2.0 * r),
+                    mm(shapes::DEPTH)
+                ),
+            )
+        }
+        Shape::Obstacle => {
+            let o = shapes::obstacle_box();
+            let side = ObstacleBox::side();
+            Ok(vec![
+                Part {
+                    suffix: "-box",
+                    what: format!(
+                        "box {} x {} x {} mm; with the post out, {:.1} mm^3 free",
+                        mm(side),
+                        mm(side),
+                        mm(shapes::DEPTH),
+                        o.free_volume() * 1e9
+                    ),
+                    mesh: o.cavity,
+                },
+                Part {
+                    suffix: "-post",
+                    what: format!(
+                        "post {} x {} mm at the centre through the full depth (normals point \
+                         out of the post, into the grains' space)",
+                        mm(shapes::POST_SIDE),
+                        mm(shapes::POST_SIDE)
+                    ),
+                    mesh: o.post,
+                },
+            ])
+        }
+    }
+}
+
