@@ -62,7 +62,11 @@ pub fn main(args: Args) -> CliResult {
             "{} dt = tau_H/{:.0}: {} ({:.2} s per period, {:.2} of CPU)",
             p.model,
             1.0 / p.fraction,
-            if p.finished() { "finished" } else { p.status.name() },
+            if p.finished() {
+                "finished"
+            } else {
+                p.status.name()
+            },
             p.cost,
             p.cpu_cost
         )

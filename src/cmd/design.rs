@@ -145,4 +145,3 @@ fn parse_pair(text: &str) -> CliResult<[f64; 2]> {
         _ => Err(format!("--cross-section '{text}': give two positive lengths W,H in m").into()),
     }
 }
-

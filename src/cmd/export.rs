@@ -3,10 +3,10 @@
 use std::path::PathBuf;
 
 use gdamp_analyze::params::RunParams;
-use gdamp_scene::scene::CavityLayout;
-use gdamp_scene::RunMetadata;
 use gdamp_analyze::vtk::{ContainerShape, VtkWriter};
 use gdamp_record::LogReader;
+use gdamp_scene::scene::CavityLayout;
+use gdamp_scene::RunMetadata;
 
 use crate::scene_args::CliResult;
 

@@ -160,4 +160,3 @@ pub fn main(args: Args) -> CliResult {
     print!("{report}");
     Ok(())
 }
-

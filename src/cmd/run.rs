@@ -6,9 +6,9 @@ use std::path::PathBuf;
 use gdamp_record::LogReader;
 use gdamp_run::recorder::snapshot_from_message;
 use gdamp_run::{record, Plan, Watch};
+use gdamp_scene::RunMetadata;
 use gdamp_sim::observer::PeriodSummary;
 use gdamp_sim::{Scene, Simulation};
-use gdamp_scene::RunMetadata;
 
 use gdamp_run::estimate::{explain_failure, preflight, render, Estimating as _};
 

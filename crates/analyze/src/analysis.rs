@@ -384,7 +384,10 @@ fn analyse_one(rec: &Recording) -> Analysis {
         .filter(|&i| f.step[i] >= steady_from_step && f.step[i] < steady_to_step)
         .collect();
     let t: Vec<f64> = idx.iter().map(|&i| f.time[i]).collect();
-    let u: Vec<f64> = idx.iter().map(|&i| f.com_relative(s.drive.axis.index(), i)).collect();
+    let u: Vec<f64> = idx
+        .iter()
+        .map(|&i| f.com_relative(s.drive.axis.index(), i))
+        .collect();
     let com_fit = fit_harmonics(&t, &u, s.omega(), HARMONICS);
 
     // the packed layer and the gap

@@ -288,7 +288,10 @@ fn classify_window(rec: &Recording, window: &Window, eta: f64) -> (String, f64) 
         .filter(|&i| f.step[i] >= window.step_start && f.step[i] < window.step_end)
         .collect();
     let t: Vec<f64> = idx.iter().map(|&i| f.time[i] - window.t_origin).collect();
-    let u: Vec<f64> = idx.iter().map(|&i| f.com_relative(s.drive.axis.index(), i)).collect();
+    let u: Vec<f64> = idx
+        .iter()
+        .map(|&i| f.com_relative(s.drive.axis.index(), i))
+        .collect();
     let fit = fit_harmonics(&t, &u, window.omega, HARMONICS);
     let features = Features {
         com_swing: p.com_range.map_or(f64::NAN, |r| r / gap),

@@ -245,7 +245,9 @@ impl Window {
         let f = &rec.frames;
         let (flo, fhi) = range_incl(&f.step, b0, b1);
         let t: Vec<f64> = f.time[flo..fhi].iter().map(|t| t - self.t_origin).collect();
-        let u: Vec<f64> = (flo..fhi).map(|i| f.com_relative(s.drive.axis.index(), i)).collect();
+        let u: Vec<f64> = (flo..fhi)
+            .map(|i| f.com_relative(s.drive.axis.index(), i))
+            .collect();
         let fit_hi = if fhi > flo && f.step[fhi - 1] == b1 {
             u.len() - 1
         } else {

@@ -165,7 +165,10 @@ fn draw_com<DB: DrawingBackend>(
     let half = rec.params.length() / 2.0;
     let (t0, t1) = min_max(idx.iter().map(|&i| f.time[i]));
     let (t0, t1) = if t0 < t1 { (t0, t1) } else { (0.0, 1.0) };
-    let (lo, hi) = pad((-half - s.drive.amplitude) * 1e3, (half + s.drive.amplitude) * 1e3);
+    let (lo, hi) = pad(
+        (-half - s.drive.amplitude) * 1e3,
+        (half + s.drive.amplitude) * 1e3,
+    );
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("{}: centre of mass and box walls, last periods", a.run.name),

@@ -356,8 +356,7 @@ fn simulate(
     let todo = to_run.clone().count();
     if todo > 0 {
         let threads = local.threads(todo);
-        let estimate =
-            crate::estimate::preflight_sweep(to_run, threads, dir, limit, false, true)?;
+        let estimate = crate::estimate::preflight_sweep(to_run, threads, dir, limit, false, true)?;
         (cx.say)(estimate.render(threads).trim_end());
     }
     let outcome = crate::sweep::run(dir, &all, &local, &crate::sweep::Quiet)?;

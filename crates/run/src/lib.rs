@@ -25,6 +25,7 @@
 //! where each point stands); calling it again later gathers what finished and resubmits what
 //! failed. Its tasks run `gdamp sweep DIR --task K:I`, which needs nothing but the directory.
 
+pub mod bench;
 pub mod chart;
 pub mod converge;
 pub mod design;

@@ -1,13 +1,12 @@
 //! The bridge between the engine's observer calls and the MCAP log: sim types in, log messages out.
 
-
 use gdamp_record::{messages as msg, BoxShape, LogWriter};
+use gdamp_scene::metadata::{EngineConstants, Resumed, RunMetadata, Tangential};
 use gdamp_sim::energy::{Accumulators, EnergySample};
 use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, Sampling, WallSample};
 use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::walls::Outline;
 use gdamp_sim::{Simulation, Vec3};
-use gdamp_scene::metadata::{EngineConstants, Resumed, RunMetadata, Tangential};
 
 use crate::record::{Unwatched, Watch};
 

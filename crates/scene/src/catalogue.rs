@@ -184,4 +184,3 @@ pub fn parts(shape: Shape, args: &Parameters) -> Result<Vec<Part>, String> {
         }
     }
 }
-

@@ -3,8 +3,8 @@
 //! spring, the cavities' layout), and what a log records about the run. The engine, the
 //! recorder, the analysis and the command line all read a scene through this crate alone.
 
-pub mod error;
 pub mod catalogue;
+pub mod error;
 pub mod geometry;
 pub mod metadata;
 pub mod scene;

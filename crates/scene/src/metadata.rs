@@ -148,7 +148,10 @@ impl RunMetadata {
             put("model", c.model.clone());
             put("tangential", c.tangential.name().into());
             for (k, v) in [
-                ("dissipative_constant_particle", c.dissipative_constant_particle),
+                (
+                    "dissipative_constant_particle",
+                    c.dissipative_constant_particle,
+                ),
                 ("dissipative_constant_wall", c.dissipative_constant_wall),
                 ("reference_velocity", c.reference_velocity),
                 ("hertz_time", c.hertz_time),
@@ -217,7 +220,11 @@ impl RunMetadata {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite() && *v > 0.0)
-                .ok_or_else(|| bad(format!("metadata '{key}' = '{text}' is not a positive number")))
+                .ok_or_else(|| {
+                    bad(format!(
+                        "metadata '{key}' = '{text}' is not a positive number"
+                    ))
+                })
         };
         fn json<T: for<'de> Deserialize<'de>>(
             m: &BTreeMap<String, String>,
@@ -242,11 +249,9 @@ impl RunMetadata {
                     tangential: match tangential.as_str() {
                         "history" => Tangential::History,
                         "none" => Tangential::None,
-                        other => {
-                            return Err(bad(format!(
-                                "metadata 'tangential' = '{other}'; gdamp writes 'history' or 'none'"
-                            )))
-                        }
+                        other => return Err(bad(format!(
+                            "metadata 'tangential' = '{other}'; gdamp writes 'history' or 'none'"
+                        ))),
                     },
                     dissipative_constant_particle: num("dissipative_constant_particle")?,
                     dissipative_constant_wall: num("dissipative_constant_wall")?,
@@ -263,7 +268,9 @@ impl RunMetadata {
             (Some(from), Some(step)) => Some(Resumed {
                 from: from.clone(),
                 at_step: step.trim().parse().map_err(|_| {
-                    bad(format!("metadata 'resumed_at_step' = '{step}' is not a step"))
+                    bad(format!(
+                        "metadata 'resumed_at_step' = '{step}' is not a step"
+                    ))
                 })?,
             }),
             _ => None,
