@@ -2,6 +2,7 @@
 //! crates and prints.
 
 mod cmd;
+mod progress;
 mod scene_args;
 
 use clap::{Parser, Subcommand};

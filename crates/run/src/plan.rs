@@ -298,6 +298,36 @@ pub enum Plan {
 }
 
 impl Plan {
+    /// The plan the command line asks for: `periods` (default: the scene's), or with
+    /// `until_steady` a tolerance between `min` and `max` periods (default: the scene's).
+    pub fn from_flags(
+        periods: Option<u32>,
+        until_steady: Option<f64>,
+        min: u32,
+        max: Option<u32>,
+        scene_periods: u32,
+    ) -> Result<Plan, String> {
+        let plan = match until_steady {
+            Some(tol) => {
+                if !(tol.is_finite() && tol > 0.0) {
+                    return Err(format!(
+                        "--until-steady {tol}: give a positive standard error"
+                    ));
+                }
+                let max = max.unwrap_or(scene_periods);
+                if max < min {
+                    return Err(format!("--max-periods {max} is below --min-periods {min}"));
+                }
+                Plan::UntilSteady { tol, min, max }
+            }
+            None => Plan::Periods(periods.unwrap_or(scene_periods)),
+        };
+        if plan.max_periods() == 0 {
+            return Err("a sweep run needs at least one period".into());
+        }
+        Ok(plan)
+    }
+
     pub fn max_periods(&self) -> u32 {
         match self {
             Plan::Periods(n) => *n,

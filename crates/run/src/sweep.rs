@@ -30,6 +30,29 @@ pub struct Point {
     fingerprint: String,
 }
 
+/// Every combination of `varies` as a point on `plan`, its scene loaded with the combination's
+/// overrides (`load`): a bad value stops here, before anything runs.
+pub fn points(
+    varies: &[crate::plan::VaryGroup],
+    load: &dyn Fn(&[String]) -> Result<Scene, Error>,
+    plan: &Plan,
+) -> Result<Vec<Point>, Error> {
+    crate::plan::expand(varies)
+        .into_iter()
+        .map(|combo| {
+            let overrides = crate::plan::overrides(&combo);
+            let scene = load(&overrides)
+                .map_err(|e| format!("sweep point {}: {e}", overrides.join(" ")))?;
+            Ok(Point::new(
+                crate::plan::run_name(&combo),
+                combo,
+                scene,
+                plan.clone(),
+            ))
+        })
+        .collect()
+}
+
 impl Point {
     pub fn new(name: String, values: Vec<(String, String)>, scene: Scene, plan: Plan) -> Point {
         let fingerprint = fingerprint(&scene, &plan);

@@ -249,9 +249,11 @@ impl RunMetadata {
                     tangential: match tangential.as_str() {
                         "history" => Tangential::History,
                         "none" => Tangential::None,
-                        other => return Err(bad(format!(
+                        other => {
+                            return Err(bad(format!(
                             "metadata 'tangential' = '{other}'; gdamp writes 'history' or 'none'"
-                        ))),
+                        )))
+                        }
                     },
                     dissipative_constant_particle: num("dissipative_constant_particle")?,
                     dissipative_constant_wall: num("dissipative_constant_wall")?,
