@@ -19,7 +19,11 @@ const RUNS: &[(&str, &str, &[&str])] = &[
         &["particles.count=120"],
     ),
     ("gaseous", "fixtures/scenes/gaseous.toml", &[]),
-    ("collect-and-collide", "fixtures/scenes/collect-and-collide.toml", &[]),
+    (
+        "collect-and-collide",
+        "fixtures/scenes/collect-and-collide.toml",
+        &[],
+    ),
     ("clumped", "fixtures/scenes/clumped.toml", &[]),
     (
         "two-cavities",
@@ -150,7 +154,10 @@ fn analysis(log: &Path) -> String {
         }
     }
     let dir = log.parent().unwrap().display().to_string();
-    serde_json::to_string_pretty(&v).unwrap().replace(&dir, "<dir>") + "\n"
+    serde_json::to_string_pretty(&v)
+        .unwrap()
+        .replace(&dir, "<dir>")
+        + "\n"
 }
 
 #[test]
@@ -223,7 +230,13 @@ fn a_sweep_tables_as_before() {
         let cells: Vec<String> = l
             .split(',')
             .enumerate()
-            .map(|(i, c)| if clock.contains(&i) { "<clock>".into() } else { c.replace(&d, "<dir>") })
+            .map(|(i, c)| {
+                if clock.contains(&i) {
+                    "<clock>".into()
+                } else {
+                    c.replace(&d, "<dir>")
+                }
+            })
             .collect();
         out += &(cells.join(",") + "\n");
     }
