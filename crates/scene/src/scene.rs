@@ -10,6 +10,10 @@ use crate::error::SceneError;
 pub struct Scene {
     /// Free text that names the run (default log file name).
     pub name: String,
+    /// What the scene is for, in the user's words: kept in every log of it (`gdamp info`
+    /// shows the logged scene), left out of the resolved text when empty.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub description: String,
     /// RNG seed for insertion: same seed, same run.
     pub seed: u64,
     pub container: Container,
@@ -342,6 +346,7 @@ impl Default for Scene {
     fn default() -> Self {
         Scene {
             name: "seed".into(),
+            description: String::new(),
             seed: 1,
             container: Container::default(),
             drive: Drive::default(),
@@ -464,6 +469,7 @@ pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
 /// Keys a scene may hold that the default scene leaves out.
 const OPTIONAL_KEYS: &[&str] = &[
+    "description",
     "particles.solid_fraction",
     "particles.start",
     "container.cavities",
@@ -843,6 +849,15 @@ impl Scene {
                 why,
             })
         };
+        if self.description.chars().count() > MAX_DESCRIPTION {
+            return bad(
+                "description",
+                format!(
+                    "is {} characters; keep it to {MAX_DESCRIPTION} (it is stored in every log of the scene: put a longer text in a file beside it)",
+                    self.description.chars().count()
+                ),
+            );
+        }
         for (i, s) in self.container.size.iter().enumerate() {
             if !(s.is_finite() && *s > 0.0) {
                 return bad(
@@ -1136,6 +1151,8 @@ pub const YOUNGS_RANGE: (f64, f64) = (1e3, 2e12);
 pub const MAX_FRICTION: f64 = 10.0;
 /// The container's largest extent in grain radii that positions resolve a contact at.
 pub const MAX_SIZE_IN_RADII: f64 = 1e7;
+/// Characters a scene's description may have.
+pub const MAX_DESCRIPTION: usize = 4000;
 
 fn within(
     key: &str,
@@ -1282,6 +1299,20 @@ fn check_keys(table: &toml::Table, prefix: &str) -> Result<(), SceneError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_description_is_kept_and_an_empty_one_leaves_the_text_as_it_was() {
+        let s = Scene::seed_with(&["description=\"steel in a 50 mm cube, seed drive\"".into()])
+            .unwrap();
+        assert_eq!(s.description, "steel in a 50 mm cube, seed drive");
+        let text = s.to_toml();
+        assert!(text.contains("description = \"steel in a 50 mm cube, seed drive\""));
+        assert_eq!(Scene::from_toml(&text).unwrap(), s);
+        assert!(!Scene::default().to_toml().contains("description"));
+        let long = format!("description=\"{}\"", "x".repeat(MAX_DESCRIPTION + 1));
+        let err = Scene::seed_with(&[long]).unwrap_err().to_string();
+        assert!(err.contains("description") && err.contains("4000"), "{err}");
+    }
 
     #[test]
     fn empty_file_is_the_seed_scene() {
