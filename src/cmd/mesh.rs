@@ -6,50 +6,20 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use gdamp_analyze::mesh_view::front_view_svg;
-use gdamp_scene::catalogue::{self, mm, Parameters};
+use gdamp_scene::catalogue::{self, mm, Parameters, Shape};
 use gdamp_scene::shapes::{self, Triangle};
 
 use crate::scene_args::CliResult;
 
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Shape {
-    /// The seed cube, 50 mm: 12 triangles.
-    Cube,
-    /// The seed cube, each face an N x N grid (--subdivisions, default 8): 12 N^2 triangles.
-    CubeSubdivided,
-    /// Fig. 4.12's hour-glass prism (--d1-over-d3, --d2-over-d3), 50 mm deep: 20 triangles.
-    Hourglass,
-    /// An icosphere of --subdivisions levels (default 3: 1280 triangles).
-    Sphere,
-    /// A regular hexagonal prism, flat sides across the drive x, 50 mm deep: 20 triangles.
-    Hexagon,
-    /// A square box with a 10 mm square post through its centre: two files, OUT-box.stl and
-    /// OUT-post.stl.
-    Obstacle,
-}
-
-impl Shape {
-    fn shape(self) -> catalogue::Shape {
-        match self {
-            Shape::Cube => catalogue::Shape::Cube,
-            Shape::CubeSubdivided => catalogue::Shape::CubeSubdivided,
-            Shape::Hourglass => catalogue::Shape::Hourglass,
-            Shape::Sphere => catalogue::Shape::Sphere,
-            Shape::Hexagon => catalogue::Shape::Hexagon,
-            Shape::Obstacle => catalogue::Shape::Obstacle,
-        }
-    }
-
-    fn name(self) -> &'static str {
-        self.shape().name()
-    }
-}
-
 #[derive(clap::Args)]
 pub struct Args {
     /// The shape; every one has the seed cube's volume, 125 000 mm^3, is centred on the origin
-    /// and is driven along x.
-    #[arg(value_enum)]
+    /// and is driven along x: cube (50 mm, 12 triangles), cube-subdivided (each face an N x N
+    /// grid, --subdivisions, default 8), hourglass (fig. 4.12's prism, --d1-over-d3,
+    /// --d2-over-d3, 50 mm deep), sphere (an icosphere of --subdivisions levels, default 3),
+    /// hexagon (a regular hexagonal prism, flat sides across the drive), obstacle (a square box
+    /// with a 10 mm post through its centre: OUT-box.stl and OUT-post.stl).
+    #[arg(value_parser = parse_shape, value_name = "SHAPE")]
     shape: Shape,
     /// Output STL file [default: SHAPE.stl]. For obstacle, the two files are this path without
     /// its .stl, then -box.stl and -post.stl.
@@ -93,7 +63,7 @@ pub fn main(args: Args) -> CliResult {
         d1_over_d3: args.d1_over_d3,
         d2_over_d3: args.d2_over_d3,
     };
-    let parts = catalogue::parts(args.shape.shape(), &parameters)?;
+    let parts = catalogue::parts(args.shape, &parameters)?;
     let base = args
         .out
         .clone()
@@ -152,11 +122,18 @@ pub fn main(args: Args) -> CliResult {
     }
     if let Some(svg) = &args.svg {
         let meshes: Vec<&[Triangle]> = parts.iter().map(|p| p.mesh.as_slice()).collect();
-        let title = parameters.title(args.shape.shape());
+        let title = parameters.title(args.shape);
         std::fs::write(svg, front_view_svg(&title, &meshes))
             .map_err(|e| format!("cannot write {}: {e}", svg.display()))?;
         writeln!(report, "wrote {} (front view)", svg.display())?;
     }
     print!("{report}");
     Ok(())
+}
+
+fn parse_shape(name: &str) -> Result<Shape, String> {
+    Shape::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = Shape::ALL.iter().map(|s| s.name()).collect();
+        format!("no shape '{name}'; the shapes: {}", names.join(", "))
+    })
 }

@@ -15,6 +15,19 @@ pub enum Shape {
 }
 
 impl Shape {
+    pub const ALL: [Shape; 6] = [
+        Shape::Cube,
+        Shape::CubeSubdivided,
+        Shape::Hourglass,
+        Shape::Sphere,
+        Shape::Hexagon,
+        Shape::Obstacle,
+    ];
+
+    pub fn from_name(name: &str) -> Option<Shape> {
+        Shape::ALL.into_iter().find(|s| s.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Shape::Cube => "cube",
