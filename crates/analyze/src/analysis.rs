@@ -3,46 +3,17 @@
 use serde::Serialize;
 
 use crate::fit::{fit_harmonics, HarmonicFit};
-use crate::load::Recording;
+use crate::load::{CostReport, Recording};
 use crate::periods::{periods, Period, HARMONICS};
 use crate::quasi::{
-    self, optimum_amplitude, packed_layer_thickness, ModelEta, RANDOM_LOOSE_PACKING,
+    self, combined_model, optimum_amplitude, packed_layer_thickness, ModelEta, RANDOM_LOOSE_PACKING,
 };
-use crate::regime::{classify, Classification, Features};
+use crate::regime::{classify, impulse_phase_lock, Classification, Features};
 use crate::steady::{detect, Steady};
 
 /// Quantile of the per-frame slab thickness taken as the packed layer (the most compact
 /// frames, robust to a single odd frame).
 pub const LAYER_QUANTILE: f64 = 0.10;
-
-/// Phase lock of the wall impulse: |sum dJ_i exp(i phi_i)| / sum |dJ_i| over the sample
-/// intervals in `steps`, dJ_i the exact drive-axis impulse of interval i and phi_i the drive phase
-/// of its middle. A lump's impacts on the two walls come half a period apart with opposite
-/// signs, so they add up: near 1 when the impulse arrives at fixed phases, near 0 when it is
-/// spread over the period (a gas).
-pub fn impulse_phase_lock(rec: &Recording, from_step: u64, to_step: u64) -> f64 {
-    impulse_phase_lock_at(rec, from_step, to_step, rec.params.scene.omega())
-}
-
-/// The same at angular frequency `omega` (a spring's cycle has its own).
-pub fn impulse_phase_lock_at(rec: &Recording, from_step: u64, to_step: u64, omega: f64) -> f64 {
-    let w = &rec.wall;
-    let lo = w.step.partition_point(|&s| s < from_step);
-    let hi = w.step.partition_point(|&s| s <= to_step);
-    let (mut re, mut im, mut total) = (0.0f64, 0.0f64, 0.0f64);
-    for i in lo..hi.saturating_sub(1) {
-        let d = w.impulse[i + 1] - w.impulse[i];
-        let phase = omega * 0.5 * (w.time[i] + w.time[i + 1]);
-        re += d * phase.cos();
-        im += d * phase.sin();
-        total += d.abs();
-    }
-    if total > 0.0 {
-        re.hypot(im) / total
-    } else {
-        f64::NAN
-    }
-}
 
 /// The run as the log describes it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -150,54 +121,6 @@ pub struct Analysis {
     pub cost: Option<CostReport>,
 }
 
-/// A run's estimated cost against its actual one; each ratio is actual / estimated.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct CostReport {
-    pub estimate: gdamp_record::cost::Estimate,
-    /// None when the run did not finish its log (killed): only its size is known.
-    pub actual: Option<gdamp_record::cost::RunCost>,
-    pub log_bytes: u64,
-    /// Actual over estimated: wall time per period, log bytes per period, steps per period.
-    pub wall_time_ratio: Option<f64>,
-    pub log_bytes_ratio: Option<f64>,
-    pub steps_ratio: Option<f64>,
-}
-
-impl CostReport {
-    pub fn new(
-        estimate: gdamp_record::cost::Estimate,
-        actual: Option<gdamp_record::cost::RunCost>,
-        log_bytes: u64,
-    ) -> CostReport {
-        // per period: a run stopped early (a plan met, a failure) is compared for what it ran
-        let per = |x: f64, periods: u32| x / periods.max(1) as f64;
-        let planned = estimate.periods;
-        let ratio = |a: f64, e: f64| (e > 0.0).then(|| a / e);
-        let wall_time_ratio = actual.and_then(|c| {
-            ratio(
-                per(c.wall_seconds, c.periods),
-                per(estimate.wall_seconds, planned),
-            )
-        });
-        let steps_ratio = actual
-            .and_then(|c| ratio(per(c.steps as f64, c.periods), per(estimate.steps, planned)));
-        let log_bytes_ratio = actual.and_then(|c| {
-            ratio(
-                per(log_bytes as f64, c.periods),
-                per(estimate.log_bytes, planned),
-            )
-        });
-        CostReport {
-            estimate,
-            actual,
-            log_bytes,
-            wall_time_ratio,
-            log_bytes_ratio,
-            steps_ratio,
-        }
-    }
-}
-
 /// One cavity of a multicomponent damper, analysed as a damper of its own.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CavityReport {
@@ -244,17 +167,6 @@ impl CavityReport {
             eta_model: a.quasi_particle.eta_model,
         }
     }
-}
-
-/// The quasi-particle model of cavities that each follow it: their etas weighted by mass
-/// (dissipation adds, E_max is proportional to mass); None unless every cavity has one.
-pub fn combined_model(cavities: &[(f64, Option<f64>)]) -> Option<f64> {
-    let total: f64 = cavities.iter().map(|c| c.0).sum();
-    cavities
-        .iter()
-        .map(|&(mass, eta)| eta.map(|e| mass * e))
-        .sum::<Option<f64>>()
-        .map(|s| s / total)
 }
 
 /// The q-quantile (0..1) of `x` (sorted copy, nearest rank).

@@ -23,11 +23,11 @@ use std::f64::consts::PI;
 
 use serde::Serialize;
 
-use crate::analysis::impulse_phase_lock_at;
 use crate::fit::fit_harmonics;
 use crate::load::Recording;
 use crate::periods::{Window, HARMONICS};
 use crate::quasi;
+use crate::regime::impulse_phase_lock_at;
 use crate::regime::{classify, Features};
 
 /// One turning point of the container.

@@ -8,8 +8,10 @@ use gdamp_record::{
     EnergySample, GdampMessage, LogReader, Messages, ParticleFrame, PeriodSummary, WallSample,
 };
 
-use crate::error::{Error, Result};
 use gdamp_scene::RunMetadata;
+use serde::Serialize;
+
+use crate::error::{Error, Result};
 
 use crate::params::RunParams;
 
@@ -113,7 +115,7 @@ pub struct Recording {
     pub cavities: Vec<Recording>,
     /// The run's cost: estimated before it started, and as it ran (None in logs written
     /// before estimates, or for a cavity's part).
-    pub cost: Option<crate::analysis::CostReport>,
+    pub cost: Option<CostReport>,
 }
 
 /// Reads every message of one channel; a damaged channel keeps what came before the damage.
@@ -360,7 +362,7 @@ fn cost_report(
     log: &LogReader,
     meta: &RunMetadata,
     warnings: &mut Vec<String>,
-) -> Option<crate::analysis::CostReport> {
+) -> Option<CostReport> {
     let estimate = match gdamp_record::cost::Estimate::from_json(meta.estimate.as_deref()?) {
         Ok(e) => e,
         Err(e) => {
@@ -381,7 +383,7 @@ fn cost_report(
                 }
             },
         );
-    Some(crate::analysis::CostReport::new(estimate, cost, log.size()))
+    Some(CostReport::new(estimate, cost, log.size()))
 }
 
 /// Centre of mass and densest-slab thickness of grains `grains` of one frame (None if it has
@@ -453,5 +455,53 @@ mod tests {
             .collect();
         let h2 = densest_slab(&mut c2, 0.001);
         assert!((h2 - 0.010).abs() < 0.001, "{h2}");
+    }
+}
+
+/// A run's estimated cost against its actual one; each ratio is actual / estimated.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CostReport {
+    pub estimate: gdamp_record::cost::Estimate,
+    /// None when the run did not finish its log (killed): only its size is known.
+    pub actual: Option<gdamp_record::cost::RunCost>,
+    pub log_bytes: u64,
+    /// Actual over estimated: wall time per period, log bytes per period, steps per period.
+    pub wall_time_ratio: Option<f64>,
+    pub log_bytes_ratio: Option<f64>,
+    pub steps_ratio: Option<f64>,
+}
+
+impl CostReport {
+    pub fn new(
+        estimate: gdamp_record::cost::Estimate,
+        actual: Option<gdamp_record::cost::RunCost>,
+        log_bytes: u64,
+    ) -> CostReport {
+        // per period: a run stopped early (a plan met, a failure) is compared for what it ran
+        let per = |x: f64, periods: u32| x / periods.max(1) as f64;
+        let planned = estimate.periods;
+        let ratio = |a: f64, e: f64| (e > 0.0).then(|| a / e);
+        let wall_time_ratio = actual.and_then(|c| {
+            ratio(
+                per(c.wall_seconds, c.periods),
+                per(estimate.wall_seconds, planned),
+            )
+        });
+        let steps_ratio = actual
+            .and_then(|c| ratio(per(c.steps as f64, c.periods), per(estimate.steps, planned)));
+        let log_bytes_ratio = actual.and_then(|c| {
+            ratio(
+                per(log_bytes as f64, c.periods),
+                per(estimate.log_bytes, planned),
+            )
+        });
+        CostReport {
+            estimate,
+            actual,
+            log_bytes,
+            wall_time_ratio,
+            log_bytes_ratio,
+            steps_ratio,
+        }
     }
 }

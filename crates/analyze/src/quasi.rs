@@ -264,7 +264,7 @@ pub fn predict_cavities(
             prediction,
         });
     }
-    let eta_model = crate::analysis::combined_model(
+    let eta_model = combined_model(
         &parts
             .iter()
             .map(|p| (p.mass, p.prediction.eta_model))
@@ -281,6 +281,17 @@ pub fn predict_cavities(
         eta_model,
         reason,
     })
+}
+
+/// The quasi-particle model of cavities that each follow it: their etas weighted by mass
+/// (dissipation adds, E_max is proportional to mass); None unless every cavity has one.
+pub fn combined_model(cavities: &[(f64, Option<f64>)]) -> Option<f64> {
+    let total: f64 = cavities.iter().map(|c| c.0).sum();
+    cavities
+        .iter()
+        .map(|&(mass, eta)| eta.map(|e| mass * e))
+        .sum::<Option<f64>>()
+        .map(|s| s / total)
 }
 
 #[cfg(test)]

@@ -30,6 +30,37 @@
 
 use serde::Serialize;
 
+use crate::load::Recording;
+
+/// Phase lock of the wall impulse: |sum dJ_i exp(i phi_i)| / sum |dJ_i| over the sample
+/// intervals in `steps`, dJ_i the exact drive-axis impulse of interval i and phi_i the drive phase
+/// of its middle. A lump's impacts on the two walls come half a period apart with opposite
+/// signs, so they add up: near 1 when the impulse arrives at fixed phases, near 0 when it is
+/// spread over the period (a gas).
+pub fn impulse_phase_lock(rec: &Recording, from_step: u64, to_step: u64) -> f64 {
+    impulse_phase_lock_at(rec, from_step, to_step, rec.params.scene.omega())
+}
+
+/// The same at angular frequency `omega` (a spring's cycle has its own).
+pub fn impulse_phase_lock_at(rec: &Recording, from_step: u64, to_step: u64, omega: f64) -> f64 {
+    let w = &rec.wall;
+    let lo = w.step.partition_point(|&s| s < from_step);
+    let hi = w.step.partition_point(|&s| s <= to_step);
+    let (mut re, mut im, mut total) = (0.0f64, 0.0f64, 0.0f64);
+    for i in lo..hi.saturating_sub(1) {
+        let d = w.impulse[i + 1] - w.impulse[i];
+        let phase = omega * 0.5 * (w.time[i] + w.time[i + 1]);
+        re += d * phase.cos();
+        im += d * phase.sin();
+        total += d.abs();
+    }
+    if total > 0.0 {
+        re.hypot(im) / total
+    } else {
+        f64::NAN
+    }
+}
+
 /// Thresholds and widths of the criteria (value at which a criterion is half met, and the
 /// margin that moves it from 27% to 73%).
 pub const SWING_MIN: (f64, f64) = (0.5, 0.1);
@@ -54,7 +85,7 @@ pub struct Features {
     /// Fraction of the drive-axis impulse in the two largest impacts of a period.
     pub impulse_top2: f64,
     /// Phase lock of the wall impulse (0: spread over the period, 1: at fixed drive phases),
-    /// see [`crate::analysis::impulse_phase_lock`].
+    /// see [`impulse_phase_lock`].
     pub impulse_phase_lock: f64,
     pub impacts_per_period: f64,
     /// Fraction of wall samples with a particle-wall contact.

@@ -241,7 +241,7 @@ pub fn render_text(a: &Analysis) -> String {
 }
 
 /// The run's estimated cost against what it took, per period.
-fn render_cost(c: &crate::analysis::CostReport) -> String {
+fn render_cost(c: &crate::load::CostReport) -> String {
     let e = &c.estimate;
     let per = |x: f64| x / e.periods.max(1) as f64;
     let ratio = |r: Option<f64>| opt(r, |v| format!(" (actual {v:.2}x the estimate)"));

@@ -37,6 +37,7 @@ pub mod record;
 pub mod recorder;
 pub mod slurm;
 pub mod sweep;
+pub mod watch;
 
 pub use local::Local;
 pub use plan::Plan;

@@ -10,19 +10,8 @@ use gdamp_sim::{SimError, Simulation};
 use crate::estimate::{Estimate, Estimating, RunCost};
 use crate::plan::Plan;
 use crate::recorder::{metadata, Recorder};
+pub use crate::watch::{Unwatched, Watch};
 use crate::Error;
-
-/// What a run tells whoever watches it (progress bars, lines on stderr); by default nothing.
-pub trait Watch {
-    /// Every check interval: the run's step and the step it is planned to end at.
-    fn steps(&mut self, _step: u64, _end: u64) {}
-    /// A period ended (and, when recorded, is flushed to the log: a kill no longer loses it).
-    fn period(&mut self, _period: &PeriodSummary) {}
-}
-
-/// Watches nothing.
-pub struct Unwatched;
-impl Watch for Unwatched {}
 
 /// What a recorded run did.
 #[derive(Debug)]
@@ -91,15 +80,6 @@ pub fn record(
         wall_time: started.elapsed().as_secs_f64(),
         failure,
     })
-}
-
-impl<W: Watch + ?Sized> Watch for &mut W {
-    fn steps(&mut self, step: u64, end: u64) {
-        (**self).steps(step, end)
-    }
-    fn period(&mut self, period: &PeriodSummary) {
-        (**self).period(period)
-    }
 }
 
 /// Runs `sim` a period at a time until `plan` is done or the simulation fails, reporting to

@@ -8,7 +8,7 @@ use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::walls::Outline;
 use gdamp_sim::{Simulation, Vec3};
 
-use crate::record::{Unwatched, Watch};
+use crate::watch::{Unwatched, Watch};
 
 /// Writes everything the engine reports to a log; flushes at every period end (after the
 /// period's snapshot, if one is due) so a kill loses at most one period.

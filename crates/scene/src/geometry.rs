@@ -6,7 +6,6 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
-use crate::scene::Scene;
 use crate::surface::{Side, Surface, SurfaceErrorKind};
 use crate::triangle;
 use crate::Vec3;
@@ -84,7 +83,7 @@ fn stem(path: &str) -> String {
 }
 
 /// Reads the mesh at `path` (key `key` of the scene) with `read`, scaled and moved.
-fn load_one(
+pub(crate) fn load_one(
     key: &str,
     path: &str,
     scale: f64,
@@ -137,73 +136,6 @@ fn load_one(
         },
         source,
     ))
-}
-
-impl Scene {
-    /// Whether the scene names any mesh.
-    pub fn has_meshes(&self) -> bool {
-        self.container.mesh.is_some() || !self.container.obstacles.is_empty()
-    }
-
-    /// Loads the meshes the scene names through `read` (path -> bytes), checks them, and makes
-    /// `container.size` the mesh cavity's bounding box.
-    pub fn load_meshes(
-        &mut self,
-        read: &mut dyn FnMut(&str) -> Result<Vec<u8>, String>,
-    ) -> Result<(), SceneError> {
-        self.container.geometry = None;
-        if !self.has_meshes() {
-            return Ok(());
-        }
-        let c = &self.container;
-        if !c.cavities.is_empty() {
-            return Err(SceneError::Invalid {
-                key: if c.mesh.is_some() {
-                    "container.mesh"
-                } else {
-                    "container.obstacles"
-                }
-                .into(),
-                why:
-                    "meshes go in a one-cavity container; give either container.cavities or meshes"
-                        .into(),
-            });
-        }
-        let mut sources = Vec::new();
-        let cavity = match &c.mesh {
-            Some(path) => {
-                let (s, src) = load_one(
-                    "container.mesh",
-                    path,
-                    c.scale,
-                    c.offset,
-                    Side::Inside,
-                    read,
-                )?;
-                sources.push(src);
-                Some(s)
-            }
-            None => None,
-        };
-        let mut obstacles = Vec::new();
-        for (i, o) in c.obstacles.iter().enumerate() {
-            let key = format!("container.obstacles[{i}].mesh");
-            let (s, src) = load_one(&key, &o.mesh, o.scale, o.offset, Side::Outside, read)?;
-            sources.push(src);
-            obstacles.push(s);
-        }
-        if let Some(cav) = &cavity {
-            let (lo, hi) = cav.surface.bounds();
-            let size = hi - lo;
-            self.container.size = [size[0], size[1], size[2]];
-        }
-        self.container.geometry = Some(std::sync::Arc::new(Geometry {
-            cavity,
-            obstacles,
-            sources,
-        }));
-        Ok(())
-    }
 }
 
 /// How the quasi-particle model sees a mesh cavity: the free length along the drive axis

@@ -178,7 +178,7 @@ pub fn step_hertz_time(scene: &Scene, contacts: &Contacts) -> f64 {
 }
 
 /// The scene's time step if it gives one: `time.dt`, or `dt_fraction` of `step_hertz_time`.
-/// None: the default, which `crate::timestep` chooses.
+/// None: the default, which the timestep module chooses.
 pub fn time_step(scene: &Scene, contacts: &Contacts) -> Option<f64> {
     match (scene.time.dt, scene.time.dt_fraction) {
         (Some(dt), _) => Some(dt),
