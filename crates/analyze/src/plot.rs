@@ -4,7 +4,6 @@
 //! fonts; SVGs name the family "sans-serif".
 
 use std::path::{Path, PathBuf};
-use std::sync::Once;
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -13,35 +12,8 @@ use plotters::prelude::*;
 use crate::analysis::Analysis;
 use crate::error::{Error, Result};
 use crate::load::Recording;
+pub(crate) use crate::output::{both, e2s, register_embedded_font, DrawResult, FAMILY};
 use crate::quasi::{collision_phase, eta_of_phase};
-
-static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
-pub(crate) const FAMILY: &str = "sans-serif";
-const SIZE: (u32, u32) = (900, 560);
-
-pub(crate) fn register_embedded_font() -> Result<()> {
-    register_font()
-}
-
-fn register_font() -> Result<()> {
-    static ONCE: Once = Once::new();
-    let mut ok = true;
-    ONCE.call_once(|| ok = plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::Write {
-            path: "fonts/DejaVuSans.ttf".into(),
-            reason: "the embedded font does not load".into(),
-        })
-    }
-}
-
-pub(crate) type DrawResult = std::result::Result<(), String>;
-
-pub(crate) fn e2s<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
-}
 
 /// Draws the legend in `corner` of a chart and presents the drawing: how every chart here ends.
 pub(crate) fn finish<'a, DB: DrawingBackend + 'a>(
@@ -343,34 +315,9 @@ fn draw_model<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, a: &Analysis) ->
     finish(&mut chart, &root, SeriesLabelPosition::UpperRight)
 }
 
-/// Draws one chart into `dir/name.svg` and `dir/name.png`.
-pub(crate) fn both(
-    dir: &Path,
-    name: &str,
-    out: &mut Vec<PathBuf>,
-    draw_svg: impl Fn(DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult,
-    draw_png: impl Fn(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
-) -> Result<()> {
-    let svg = dir.join(format!("{name}.svg"));
-    draw_svg(SVGBackend::new(&svg, SIZE).into_drawing_area()).map_err(|reason| Error::Write {
-        path: svg.clone(),
-        reason,
-    })?;
-    let png = dir.join(format!("{name}.png"));
-    draw_png(BitMapBackend::new(&png, SIZE).into_drawing_area()).map_err(|reason| {
-        Error::Write {
-            path: png.clone(),
-            reason,
-        }
-    })?;
-    out.push(svg);
-    out.push(png);
-    Ok(())
-}
-
 /// Writes all charts into `dir` (created if absent); returns the files written.
 pub fn write_plots(rec: &Recording, a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
-    register_font()?;
+    register_embedded_font()?;
     std::fs::create_dir_all(dir).map_err(|e| Error::Write {
         path: dir.to_path_buf(),
         reason: e.to_string(),

@@ -1,7 +1,6 @@
 //! Tables and charts of many runs (`gdamp sweep`, `gdamp converge`): a results table of typed
 //! columns written as CSV and Parquet, and a chart of curves with optional error bars.
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
@@ -9,7 +8,7 @@ use plotters::prelude::*;
 use polars::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::plot::{register_embedded_font, FAMILY};
+use crate::output::{both, e2s, write_table, DrawResult, Format, FAMILY};
 
 /// One column of a results table; `None` is a missing value (null in Parquet, empty in CSV).
 #[derive(Clone, Debug, PartialEq)]
@@ -42,30 +41,10 @@ pub fn write_results(dir: &Path, name: &str, columns: &[ResultColumn]) -> Result
     let height = columns.first().map(|c| c.len()).unwrap_or(0);
     let mut df = DataFrame::new(height, columns.iter().map(|c| c.to_polars()).collect())
         .map_err(|e| Error::Scene(format!("cannot build the results table: {e}")))?;
-    let mut written = Vec::new();
-    for ext in ["csv", "parquet"] {
-        let path = dir.join(format!("{name}.{ext}"));
-        // written beside and renamed, so a reader never sees half a table
-        let tmp = dir.join(format!(".{name}.{ext}.tmp"));
-        let err = |reason: String| Error::Write {
-            path: path.clone(),
-            reason,
-        };
-        let file = File::create(&tmp).map_err(|e| err(e.to_string()))?;
-        if ext == "csv" {
-            CsvWriter::new(file)
-                .finish(&mut df)
-                .map_err(|e| err(e.to_string()))?;
-        } else {
-            ParquetWriter::new(file)
-                .with_compression(ParquetCompression::Zstd(None))
-                .finish(&mut df)
-                .map_err(|e| err(e.to_string()))?;
-        }
-        std::fs::rename(&tmp, &path).map_err(|e| err(e.to_string()))?;
-        written.push(path);
-    }
-    Ok(written)
+    [Format::Csv, Format::Parquet]
+        .into_iter()
+        .map(|f| write_table(&mut df, dir, name, f))
+        .collect()
 }
 
 /// One curve of a [`Chart`]: points (x, y, optional error half-width), drawn as a line with
@@ -143,8 +122,6 @@ pub fn key_axis(key: &str) -> KeyAxis {
     }
 }
 
-const SIZE: (u32, u32) = (900, 560);
-
 fn palette(i: usize) -> RGBColor {
     const P: [RGBColor; 8] = [
         RGBColor(31, 119, 180),
@@ -176,12 +153,6 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         let span = (hi - lo).abs().max(1e-12 * hi.abs().max(1.0));
         (lo - 0.08 * span, hi + 0.08 * span)
     }
-}
-
-type DrawResult = std::result::Result<(), String>;
-
-fn e2s<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
 }
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Chart) -> DrawResult {
@@ -303,22 +274,9 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Chart) -> DrawResu
 
 /// Draws `chart` into `dir/name.svg` and `dir/name.png` (text in the embedded font).
 pub fn write_chart(dir: &Path, name: &str, chart: &Chart) -> Result<Vec<PathBuf>> {
-    register_embedded_font()?;
-    let svg = dir.join(format!("{name}.svg"));
-    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), chart).map_err(|reason| {
-        Error::Write {
-            path: svg.clone(),
-            reason,
-        }
-    })?;
-    let png = dir.join(format!("{name}.png"));
-    draw(BitMapBackend::new(&png, SIZE).into_drawing_area(), chart).map_err(|reason| {
-        Error::Write {
-            path: png.clone(),
-            reason,
-        }
-    })?;
-    Ok(vec![svg, png])
+    let mut out = Vec::new();
+    both(dir, name, &mut out, |a| draw(a, chart), |a| draw(a, chart))?;
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -3,7 +3,6 @@
 //! Files: `periods`, `wall` (one row per /wall sample), `frames` (one row per particle frame,
 //! reduced to the centre of mass and the densest slab), `energy` (one row per /energy sample).
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
@@ -11,6 +10,8 @@ use polars::prelude::*;
 use crate::analysis::Analysis;
 use crate::error::{Error, Result};
 use crate::load::Recording;
+use crate::output::write_table;
+pub use crate::output::Format;
 use crate::params::RunParams;
 
 /// Index of the period holding `step` (a boundary step belongs to the period it starts).
@@ -248,13 +249,6 @@ pub fn energy_table(rec: &Recording) -> Result<DataFrame> {
     frame(e.step.len(), cols)
 }
 
-/// File format of [`write_tables`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Format {
-    Csv,
-    Parquet,
-}
-
 /// Writes the four tables into `dir` (created if absent); returns the files written.
 pub fn write_tables(
     rec: &Recording,
@@ -266,10 +260,6 @@ pub fn write_tables(
         path: dir.to_path_buf(),
         reason: e.to_string(),
     })?;
-    let ext = match format {
-        Format::Csv => "csv",
-        Format::Parquet => "parquet",
-    };
     let mut written = Vec::new();
     for (name, mut df) in [
         ("periods", periods_table(a)?),
@@ -277,24 +267,7 @@ pub fn write_tables(
         ("frames", frames_table(rec)?),
         ("energy", energy_table(rec)?),
     ] {
-        let path = dir.join(format!("{name}.{ext}"));
-        let err = |reason: String| Error::Write {
-            path: path.clone(),
-            reason,
-        };
-        let file = File::create(&path).map_err(|e| err(e.to_string()))?;
-        match format {
-            Format::Csv => CsvWriter::new(file)
-                .finish(&mut df)
-                .map_err(|e| err(e.to_string()))?,
-            Format::Parquet => {
-                ParquetWriter::new(file)
-                    .with_compression(ParquetCompression::Zstd(None))
-                    .finish(&mut df)
-                    .map_err(|e| err(e.to_string()))?;
-            }
-        }
-        written.push(path);
+        written.push(write_table(&mut df, dir, name, format)?);
     }
     Ok(written)
 }
