@@ -11,7 +11,7 @@
 //!   the cycle (in a free decay without viscous damping, all the container loses; the container's
 //!   own drop, M v^2/2 + k x^2/2 between the ends, is `container_energy_drop`);
 //! - `eta = energy_lost / (4 M A^2 w^2)`, M the grains' mass, w = 2 pi / (the cycle's duration):
-//!   PHYSICS.md 5's efficiency of a box moving as A sin(w t), whose largest wall speed A w a
+//!   docs/physics.md 5's efficiency of a box moving as A sin(w t), whose largest wall speed A w a
 //!   nearly harmonic swing of amplitude A shares, so the two are the same measure when the
 //!   amplitude changes little within a cycle (container much heavier than the grains);
 //! - `log_decrement`: ln(A_start / A_end);

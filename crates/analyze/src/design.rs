@@ -4,7 +4,7 @@
 //! cavities' curves weighted by mass; and the search for the design whose worst efficiency over
 //! the band is highest. No engine here: the caller simulates the grid and hands over the results.
 //!
-//! The table's coordinates follow the quasi-particle model (PHYSICS.md 6): a cavity's efficiency
+//! The table's coordinates follow the quasi-particle model (docs/physics.md 6): a cavity's efficiency
 //! depends on its length L and amplitude A mostly through x = A / L_g, where L_g = L - (the
 //! grains' packed layer) is the gap the lump crosses; at fixed x it varies only slowly with A and
 //! with the grain count. So each (count, amplitude) pair of the grid holds a curve of eta against

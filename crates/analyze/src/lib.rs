@@ -1,4 +1,4 @@
-//! gdamp-analyze: replay analysis of gdamp logs (PHYSICS.md 5-7), read through gdamp-record
+//! gdamp-analyze: replay analysis of gdamp logs (docs/physics.md 5-7), read through gdamp-record
 //! only, never the engine: the scene comes from the log's metadata.
 //!
 //! - [`load`]: the log into columns (/wall, reduced /particles frames, /energy, /period);

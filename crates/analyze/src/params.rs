@@ -181,7 +181,7 @@ friction = 0.1
     #[test]
     fn seed_values_match_physics_md() {
         let p = params(&seed_meta()).unwrap();
-        // PHYSICS.md 1: M = 0.13252 kg
+        // docs/physics.md 1: M = 0.13252 kg
         let m = p.scene.total_mass();
         assert!((m - 0.13252).abs() < 5e-6, "{m}");
         let w = 2.0 * std::f64::consts::PI * 5.0;

@@ -1,4 +1,4 @@
-//! The quasi-particle (collect-and-collide) model, PHYSICS.md 6: the granulate as one
+//! The quasi-particle (collect-and-collide) model, docs/physics.md 6: the granulate as one
 //! completely inelastic lump of mass M in a gap L_g. It leaves a wall at speed A w and hits the
 //! opposite wall at drive phase phi, where phi - sin(phi) = L_g / A; then
 //! eta = (1 - cos phi)^2 / 4, valid for A >= A_0 = L_g / pi.
@@ -12,7 +12,7 @@ use gdamp_scene::scene::CavityLayout;
 use gdamp_scene::Scene;
 
 /// Random loose and random close packing of equal spheres: the range the solid fraction of a
-/// packed layer lies in (PHYSICS.md 6: 0.55 to 0.64).
+/// packed layer lies in (docs/physics.md 6: 0.55 to 0.64).
 pub const RANDOM_LOOSE_PACKING: f64 = 0.55;
 pub const RANDOM_CLOSE_PACKING: f64 = 0.64;
 /// The default estimate, the middle of that range.
@@ -300,7 +300,7 @@ mod tests {
 
     #[test]
     fn exact_values_of_physics_md() {
-        // PHYSICS.md 6: A/A_0 -> eta
+        // docs/physics.md 6: A/A_0 -> eta
         let table = [
             (1.0, 1.000),
             (1.2, 0.966),
@@ -361,7 +361,7 @@ mod tests {
 
     #[test]
     fn seed_prediction_is_near_the_thesis_optimum() {
-        // PHYSICS.md 6: the seed's A = 12.8 mm is the optimum, L_g = 40.2 mm for a ~9.8 mm layer.
+        // docs/physics.md 6: the seed's A = 12.8 mm is the optimum, L_g = 40.2 mm for a ~9.8 mm layer.
         let scene = Scene::default();
         let cavity = &scene.cavity_layout()[0];
         let loose = predict(&scene, cavity, RANDOM_LOOSE_PACKING).unwrap();

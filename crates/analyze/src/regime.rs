@@ -1,4 +1,4 @@
-//! Regime of a run (PHYSICS.md 7) from measured features of its steady periods:
+//! Regime of a run (docs/physics.md 7) from measured features of its steady periods:
 //!
 //! - `collect-and-collide`: the centre of mass swings across the gap (swing ~ 1), locked to the
 //!   drive (the harmonic fit explains most of its motion), the wall impulse arrives at fixed

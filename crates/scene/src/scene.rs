@@ -332,7 +332,7 @@ pub struct Output {
     pub snapshots_per_period: u32,
 }
 
-/// Failure detection bounds (PHYSICS.md 8).
+/// Failure detection bounds (docs/physics.md 8).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Limits {
@@ -837,7 +837,7 @@ impl Scene {
         c
     }
 
-    /// E_max = 4 M A^2 w^2 per period (PHYSICS.md 5).
+    /// E_max = 4 M A^2 w^2 per period (docs/physics.md 5).
     pub fn e_max(&self) -> f64 {
         let a = self.drive.amplitude;
         let w = self.omega();

@@ -1,4 +1,4 @@
-//! Restitution of the viscoelastic Hertz law as a function of the scaled impact speed v* (PHYSICS.md 3).
+//! Restitution of the viscoelastic Hertz law as a function of the scaled impact speed v* (docs/physics.md 3).
 //!
 //! Dimensionless collision: x'' = -x^(3/2) - v*^2 sqrt(x) x', x(0) = 0, x'(0) = 1, ends when the
 //! force reaches zero.

@@ -9,7 +9,7 @@ pub use crate::material::{impact_speed, step_hertz_time as hertz_time};
 use crate::restitution::exact_collision;
 use crate::scene::{ContactModel, Scene, DEFAULT_DT_FRACTION};
 
-/// Restitution error allowed at the default step, relative to the exact value (PHYSICS.md 3).
+/// Restitution error allowed at the default step, relative to the exact value (docs/physics.md 3).
 pub const RESTITUTION_TOLERANCE: f64 = 0.005;
 /// Tangential error allowed at the default step: of the centre's tangential velocity and of the
 /// rim speed R w after an oblique impact, against the converged values, in units of the
@@ -20,7 +20,7 @@ pub const TANGENTIAL_TOLERANCE: f64 = 0.01;
 pub const FASTEST_IMPACT: f64 = 4.0;
 /// Entry phases per collision: where within a step the surfaces meet.
 pub const ENTRY_PHASES: u32 = 4;
-/// A sticking oblique impact: tangential over normal speed (PHYSICS.md's sliding starts at
+/// A sticking oblique impact: tangential over normal speed (docs/physics.md's sliding starts at
 /// 3.5 mu (1 + e) for a sphere on a wall).
 pub const STICKING_SLOPE: f64 = 1.0 / 16.0;
 /// A sliding oblique impact: this multiple of the speed ratio where gross sliding begins.

@@ -33,7 +33,7 @@ impl TangentialLaw for TangentialHistory {
         }
     }
 
-    /// PHYSICS.md section 2, step by step: grow the spring by the step's slip, keep it in the
+    /// docs/physics.md section 2, step by step: grow the spring by the step's slip, keep it in the
     /// tangent plane, cap the spring force (not spring plus damping) at mu F_n.
     #[inline(always)]
     fn force(
