@@ -4,8 +4,7 @@
 #   tests/conformance/run.sh [LOG]
 #
 # Without LOG it writes the synthetic fixture (crates/record/examples/write_demo.rs --small).
-# Our reader's view comes from $GDAMP_INFO (default: the log_info example, which prints what
-# `gdamp info --json` prints); set GDAMP_INFO="target/debug/gdamp info" to check the CLI.
+# Our reader's view comes from $GDAMP_INFO (default: `gdamp info`, through cargo run).
 # Installs mcap and mcap-protobuf-support (PyPI) into a venv when they are missing.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -24,6 +23,6 @@ log="${1:-$out/fixture.mcap}"
 if [ $# -lt 1 ]; then
     cargo run --quiet -p gdamp-record --example write_demo -- "$log" --small
 fi
-info="${GDAMP_INFO:-cargo run --quiet -p gdamp-record --example log_info --}"
+info="${GDAMP_INFO:-cargo run --quiet -- info}"
 $info "$log" --json >"$out/info.json"
 "$py" tests/conformance/check_log.py "$log" "$out/info.json"

@@ -725,19 +725,8 @@ impl Table {
 
 /// Whole counts in proportion to `parts` that add up to `total` (largest remainders).
 pub fn share(total: usize, parts: &[usize]) -> Vec<usize> {
-    let sum: usize = parts.iter().sum();
-    let exact: Vec<f64> = parts
-        .iter()
-        .map(|&p| total as f64 * p as f64 / sum as f64)
-        .collect();
-    let mut out: Vec<usize> = exact.iter().map(|e| e.floor() as usize).collect();
-    let mut order: Vec<usize> = (0..parts.len()).collect();
-    order.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())));
-    let left = total - out.iter().sum::<usize>();
-    for &i in order.iter().take(left) {
-        out[i] += 1;
-    }
-    out
+    let weights: Vec<f64> = parts.iter().map(|&p| p as f64).collect();
+    gdamp_scene::scene::largest_remainder(total, &weights)
 }
 
 /// The thesis's three-part damper (L2/L1 = 2, L3/L1 = 3, grains shared by length) in `length`.

@@ -696,24 +696,8 @@ impl Scene {
         let counts: Vec<usize> = match c.split {
             Split::Count => c.cavities.iter().map(|c| c.count.unwrap_or(0)).collect(),
             Split::Length => {
-                let total: f64 = c.cavities.iter().map(|c| c.size[axis]).sum();
-                let exact: Vec<f64> = c
-                    .cavities
-                    .iter()
-                    .map(|c| n as f64 * c.size[axis] / total)
-                    .collect();
-                let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
-                let mut order: Vec<usize> = (0..counts.len()).collect();
-                order.sort_by(|&a, &b| {
-                    (exact[b] - exact[b].floor())
-                        .total_cmp(&(exact[a] - exact[a].floor()))
-                        .then(a.cmp(&b))
-                });
-                let short = n - counts.iter().sum::<usize>();
-                for &k in order.iter().take(short) {
-                    counts[k] += 1;
-                }
-                counts
+                let lengths: Vec<f64> = c.cavities.iter().map(|c| c.size[axis]).collect();
+                largest_remainder(n, &lengths)
             }
         };
         let mut start = -0.5 * self.cavities_length();
@@ -1141,6 +1125,25 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// `total` in whole parts in proportion to `weights`: each its floor, and what is left one each
+/// to the largest remainders (ties to the first).
+pub fn largest_remainder(total: usize, weights: &[f64]) -> Vec<usize> {
+    let sum: f64 = weights.iter().sum();
+    let exact: Vec<f64> = weights.iter().map(|w| total as f64 * w / sum).collect();
+    let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
+    let mut order: Vec<usize> = (0..counts.len()).collect();
+    order.sort_by(|&a, &b| {
+        (exact[b] - exact[b].floor())
+            .total_cmp(&(exact[a] - exact[a].floor()))
+            .then(a.cmp(&b))
+    });
+    let short = total - counts.iter().sum::<usize>();
+    for &k in order.iter().take(short) {
+        counts[k] += 1;
+    }
+    counts
 }
 
 /// Grain radii gdamp's dry, non-cohesive contact laws describe, m.
