@@ -25,5 +25,8 @@ fn every_function_the_physics_page_names_is_where_it_says() {
         checked += 1;
     }
     assert!(checked >= 20, "only {checked} functions named");
-    assert!(missing.is_empty(), "docs/physics.md names functions that are gone: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "docs/physics.md names functions that are gone: {missing:?}"
+    );
 }

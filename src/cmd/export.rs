@@ -42,7 +42,7 @@ fn container(meta: &RunMetadata, params: &RunParams) -> CliResult<(ContainerShap
         return Ok((boxes(&params.cavities), notes));
     }
     let mut scene = params.scene.clone();
-    if let Err(e) = crate::scene_args::load_meshes(&mut scene) {
+    if let Err(e) = scene.load_mesh_files() {
         notes.push(format!("the container's meshes cannot be read ({e}): the container is drawn as its bounding box"));
         return Ok((boxes(&params.cavities), notes));
     }

@@ -152,7 +152,7 @@ fn resume_point(args: &Args, log: &PathBuf) -> CliResult<(Scene, gdamp_sim::snap
         .and_then(|m| RunMetadata::from_map(m).map_err(|e| format!("{}: {e}", log.display())))?;
     // re-read as a scene to run now: checked against today's ranges
     let mut scene = Scene::from_toml(&meta.scene_toml)?;
-    crate::scene_args::load_meshes(&mut scene)?;
+    scene.load_mesh_files()?;
     if let Some(g) = &scene.container.geometry {
         // the log names its meshes by path: resuming with a changed file would be another run
         if !meta.same_meshes(&g.sources) {

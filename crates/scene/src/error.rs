@@ -18,6 +18,16 @@ pub enum SceneError {
     },
     /// The particles do not fit the container.
     Insertion(String),
+    /// The scene file cannot be read.
+    Read {
+        path: String,
+        why: String,
+    },
+    /// An error in the scene file at `path`.
+    InFile {
+        path: String,
+        error: Box<SceneError>,
+    },
 }
 
 impl fmt::Display for SceneError {
@@ -31,6 +41,8 @@ impl fmt::Display for SceneError {
             SceneError::Override(m) => write!(f, "bad --set: {m}"),
             SceneError::Invalid { key, why } => write!(f, "scene value {key}: {why}"),
             SceneError::Insertion(m) => write!(f, "cannot insert the particles: {m}"),
+            SceneError::Read { path, why } => write!(f, "cannot read scene file {path}: {why}"),
+            SceneError::InFile { path, error } => write!(f, "{path}: {error}"),
         }
     }
 }

@@ -493,11 +493,34 @@ const OPTIONAL_KEYS: &[&str] = &[
 impl Scene {
     /// Parses TOML text, applies `--set` overrides, validates.
     pub fn from_toml_with(text: &str, overrides: &[String]) -> Result<Scene, SceneError> {
+        Scene::from_toml_in(text, overrides, &MeshDirs::default())
+    }
+
+    /// As [`Scene::from_toml_with`], with relative mesh paths made relative to where each was
+    /// written: the text's to `dirs.text` (its file's directory), the overrides' to
+    /// `dirs.overrides` (a study's directory; empty: the current one).
+    pub fn from_toml_in(
+        text: &str,
+        overrides: &[String],
+        dirs: &MeshDirs,
+    ) -> Result<Scene, SceneError> {
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| SceneError::Syntax(e.message().to_string()))?;
+        let written = mesh_paths(&mut table, &mut |p| resolve(p, &dirs.text));
         for item in overrides {
             apply_override(&mut table, item)?;
         }
+        // a path an override gave, where the text had another or none
+        let mut at = 0;
+        mesh_paths(&mut table, &mut |p| {
+            let given = written.get(at).map(String::as_str) != Some(p);
+            at += 1;
+            if given {
+                resolve(p, &dirs.overrides)
+            } else {
+                p.to_string()
+            }
+        });
         check_keys(&table, "")?;
         // through text again so a type error comes with a span that names its key
         let resolved = toml::to_string(&table).map_err(|e| SceneError::Value(e.to_string()))?;
@@ -517,6 +540,45 @@ impl Scene {
         scene.resolve_cavities()?;
         scene.validate()?;
         Ok(scene)
+    }
+
+    /// A scene as a user gives it: a file (None: the seed scene) and `--set` overrides, whose
+    /// mesh paths point from `overrides_dir` (a study's directory; None: the current one);
+    /// read, checked, and its meshes read from disk.
+    pub fn load(
+        file: Option<&std::path::Path>,
+        overrides: &[String],
+        overrides_dir: Option<&std::path::Path>,
+    ) -> Result<Scene, SceneError> {
+        let text = match file {
+            Some(path) => std::fs::read_to_string(path).map_err(|e| SceneError::Read {
+                path: path.display().to_string(),
+                why: e.to_string(),
+            })?,
+            None => String::new(),
+        };
+        let located = |error: SceneError| match file {
+            Some(path) => SceneError::InFile {
+                path: path.display().to_string(),
+                error: Box::new(error),
+            },
+            None => error,
+        };
+        let dirs = MeshDirs {
+            text: file
+                .and_then(|p| p.parent())
+                .map(Into::into)
+                .unwrap_or_default(),
+            overrides: overrides_dir.map(Into::into).unwrap_or_default(),
+        };
+        let mut scene = Scene::from_toml_in(&text, overrides, &dirs).map_err(located)?;
+        scene.load_mesh_files().map_err(located)?;
+        Ok(scene)
+    }
+
+    /// Reads the meshes the scene names from disk (paths as the scene gives them).
+    pub fn load_mesh_files(&mut self) -> Result<(), SceneError> {
+        self.load_meshes(&mut |path| std::fs::read(path).map_err(|e| e.to_string()))
     }
 
     /// The scene a log recorded: its resolved text as the run wrote it, read as it was (not
@@ -1188,6 +1250,52 @@ fn positive(key: &str, v: f64) -> Result<(), SceneError> {
 }
 
 /// Applies one `KEY=VALUE` override to the scene table; VALUE is TOML (bare words become strings).
+/// Where a scene's relative mesh paths point from (empty: the current directory).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshDirs {
+    pub text: std::path::PathBuf,
+    pub overrides: std::path::PathBuf,
+}
+
+/// `path` joined to `base` when relative.
+fn resolve(path: &str, base: &std::path::Path) -> String {
+    if std::path::Path::new(path).is_relative() && !base.as_os_str().is_empty() {
+        base.join(path).to_string_lossy().into_owned()
+    } else {
+        path.to_string()
+    }
+}
+
+/// Rewrites every mesh path of a scene table (`container.mesh`, then each
+/// `container.obstacles[i].mesh`, in order) with `map`; the paths as they are now.
+fn mesh_paths(table: &mut toml::Table, map: &mut dyn FnMut(&str) -> String) -> Vec<String> {
+    let mut seen = Vec::new();
+    let Some(container) = table.get_mut("container").and_then(|c| c.as_table_mut()) else {
+        return seen;
+    };
+    let mut visit = |v: &mut toml::Value| {
+        if let Some(p) = v.as_str() {
+            let now = map(p);
+            seen.push(now.clone());
+            *v = toml::Value::String(now);
+        }
+    };
+    if let Some(m) = container.get_mut("mesh") {
+        visit(m);
+    }
+    if let Some(list) = container
+        .get_mut("obstacles")
+        .and_then(|o| o.as_array_mut())
+    {
+        for o in list {
+            if let Some(m) = o.as_table_mut().and_then(|t| t.get_mut("mesh")) {
+                visit(m);
+            }
+        }
+    }
+    seen
+}
+
 fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), SceneError> {
     let (key, raw) = item.split_once('=').ok_or_else(|| {
         SceneError::Override(format!(
@@ -1371,6 +1479,27 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mesh_paths_point_from_where_they_were_written() {
+        let text = "[container]\nmesh = \"cavity.stl\"\nobstacles = [{ mesh = \"post.stl\" }, { mesh = \"/abs/rod.stl\" }]";
+        let dirs = MeshDirs {
+            text: "scenes".into(),
+            overrides: "studies".into(),
+        };
+        let s = Scene::from_toml_in(text, &[], &dirs).unwrap();
+        assert_eq!(s.container.mesh.as_deref(), Some("scenes/cavity.stl"));
+        let o: Vec<&str> = s.container.obstacles.iter().map(|o| o.mesh.as_str()).collect();
+        assert_eq!(o, ["scenes/post.stl", "/abs/rod.stl"]);
+        // an override's path is the overrides'; the text's others stay the text's
+        let set = ["container.mesh=other.stl".to_string()];
+        let s = Scene::from_toml_in(text, &set, &dirs).unwrap();
+        assert_eq!(s.container.mesh.as_deref(), Some("studies/other.stl"));
+        assert_eq!(s.container.obstacles[0].mesh, "scenes/post.stl");
+        let set = ["container.obstacles=[{mesh=\"a.stl\"}]".to_string()];
+        let s = Scene::from_toml_in("", &set, &dirs).unwrap();
+        assert_eq!(s.container.obstacles[0].mesh, "studies/a.stl");
+    }
 
     #[test]
     fn a_description_is_kept_and_an_empty_one_leaves_the_text_as_it_was() {
