@@ -1103,7 +1103,7 @@ pub fn translate(
     }
     text.push('\n');
     text.push_str(&scene.to_toml());
-    // the one parser decides whether this is a scene; its complaint goes to the line behind the key
+    // the scene's own checks decide whether this is a scene; a complaint goes to the line behind the key
     let blame = |e: gdamp_sim::SceneError| {
         let key = match &e {
             gdamp_sim::SceneError::Invalid { key, .. }
@@ -1123,7 +1123,7 @@ pub fn translate(
         )
     };
     let scene_dir = options.scene_dir.clone().unwrap_or_default();
-    let mut checked = Scene::from_toml(&text).map_err(blame)?;
+    let mut checked = scene.checked().map_err(blame)?;
     checked
         .load_meshes(&mut |p| std::fs::read(scene_dir.join(p)).map_err(|e| e.to_string()))
         .map_err(blame)?;

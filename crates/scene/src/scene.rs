@@ -537,9 +537,15 @@ impl Scene {
             .and_then(|p| p.as_table())
             .is_some_and(|p| p.contains_key("count"));
         scene.resolve_solid_fraction(count_given)?;
-        scene.resolve_cavities()?;
-        scene.validate()?;
-        Ok(scene)
+        scene.checked()
+    }
+
+    /// A scene built in code (not parsed) resolved and checked as a parsed one is: cavities
+    /// give the container's size (and, counted, the grains), every value its range.
+    pub fn checked(mut self) -> Result<Scene, SceneError> {
+        self.resolve_cavities()?;
+        self.validate()?;
+        Ok(self)
     }
 
     /// A scene as a user gives it: a file (None: the seed scene) and `--set` overrides, whose
