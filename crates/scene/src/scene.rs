@@ -1495,7 +1495,12 @@ mod tests {
         };
         let s = Scene::from_toml_in(text, &[], &dirs).unwrap();
         assert_eq!(s.container.mesh.as_deref(), Some("scenes/cavity.stl"));
-        let o: Vec<&str> = s.container.obstacles.iter().map(|o| o.mesh.as_str()).collect();
+        let o: Vec<&str> = s
+            .container
+            .obstacles
+            .iter()
+            .map(|o| o.mesh.as_str())
+            .collect();
         assert_eq!(o, ["scenes/post.stl", "/abs/rod.stl"]);
         // an override's path is the overrides'; the text's others stay the text's
         let set = ["container.mesh=other.stl".to_string()];

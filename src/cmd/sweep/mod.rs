@@ -2,19 +2,20 @@
 //! parallel, resumable; a results table (CSV, Parquet) and a chart of eta. Keys joined by `&`
 //! in one `--vary` move together (one run per value index, not their product).
 
+mod cluster;
 mod report;
 
 use std::path::{Path, PathBuf};
 
 use gdamp_run::estimate::{preflight_sweep, unfinished};
 use gdamp_run::plan::{self, Plan, VaryGroup};
-use gdamp_run::slurm::{self, TaskId};
-use gdamp_run::sweep::{Execution, Outcome, Quiet};
-use gdamp_run::{Executor, Local, Slurm, SweepDir};
+use gdamp_run::slurm::TaskId;
+use gdamp_run::{Executor, Local, SweepDir};
 use serde::{Deserialize, Serialize};
 
 use crate::progress::Lines;
 use crate::scene_args::{CliResult, CostArgs, SceneArgs};
+use cluster::{collect, run_task, slurm_executor};
 use report::{dry_run, report};
 
 #[derive(clap::Args)]
@@ -213,56 +214,6 @@ pub fn main(mut args: Args) -> CliResult {
 
 fn absolute(p: &PathBuf) -> PathBuf {
     std::path::absolute(p).unwrap_or_else(|_| p.clone())
-}
-
-/// The Slurm executor: this gdamp runs the tasks; sbatch options from the command line, else
-/// those of the sweep's last submission.
-fn slurm_executor(args: &Args, dir: &SweepDir) -> CliResult<Slurm> {
-    let sbatch_args = if args.slurm_arg.is_empty() {
-        slurm::submissions(dir)?
-            .last()
-            .map(|s| s.sbatch_args.clone())
-            .unwrap_or_default()
-    } else {
-        args.slurm_arg.clone()
-    };
-    let program = std::env::current_exe()
-        .map_err(|e| format!("cannot tell where this gdamp is, for the tasks: {e}"))?;
-    Slurm::new(program, sbatch_args, args.runs_per_task.map(|n| n as usize))
-}
-
-/// `--collect`: the points as planned in DIR; resubmitted to Slurm where they failed, if the
-/// sweep went there.
-fn collect(args: &Args, dir: &Path) -> CliResult {
-    let sweep = SweepDir::at(dir);
-    let points = sweep.points()?;
-    let command: Option<SweepCommand> = std::fs::read_to_string(dir.join("command.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok());
-    let started = std::time::Instant::now();
-    let outcome = if args.slurm || !slurm::submissions(&sweep)?.is_empty() {
-        gdamp_run::sweep::run(dir, &points, &slurm_executor(args, &sweep)?, &Quiet)?
-    } else {
-        // a local sweep: count, run nothing
-        Outcome {
-            results: sweep.results(&points),
-            found: gdamp_run::sweep::states(&sweep, &points)?,
-            started: 0,
-            execution: Execution::Ran,
-        }
-    };
-    report(dir, &points, &outcome, command.as_ref(), started)
-}
-
-/// `--task K:I`, in a Slurm job: the task's runs, a line each on stderr (the task's output).
-fn run_task(dir: &Path, task: TaskId) -> CliResult {
-    let watch = Lines {
-        bars: None,
-        per_period: true,
-    };
-    let ran = slurm::run_task(dir, task, &watch)?;
-    eprintln!("task {task} of {}: ran {ran} runs", dir.display());
-    Ok(())
 }
 
 /// Fills what the command line leaves open from a study file.
