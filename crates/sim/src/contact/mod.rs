@@ -76,6 +76,25 @@ pub fn step_normal_force<N: NormalLaw>(
     if dt <= 0.0 {
         return law.force(xi, xi_dot);
     }
+    let (normal, xi_dot) = step_normal_law(law, xi, xi_dot, approach, dt_over_mass);
+    if may_begin_or_end(&normal, xi_dot) {
+        step_normal_edge(law, xi, xi_dot, approach, dt, dt_over_mass, normal)
+    } else {
+        normal
+    }
+}
+
+/// The part of `step_normal_force` (at dt > 0) every contact takes, without a branch: the law
+/// at the overlap rate predicted with the change of the contact's own elastic force since the
+/// last step. Returns the force and that rate.
+#[inline(always)]
+pub fn step_normal_law<N: NormalLaw>(
+    law: &N,
+    xi: f64,
+    xi_dot: f64,
+    approach: f64,
+    dt_over_mass: f64,
+) -> (NormalForce, f64) {
     let before = xi - approach;
     let own_change = law.elastic(xi)
         - if before > 0.0 {
@@ -84,7 +103,30 @@ pub fn step_normal_force<N: NormalLaw>(
             0.0
         };
     let xi_dot = xi_dot - 0.5 * own_change * dt_over_mass;
-    let normal = law.force(xi, xi_dot);
+    (law.force(xi, xi_dot), xi_dot)
+}
+
+/// Whether a contact with the law's force `normal` at the predicted rate `xi_dot` may begin
+/// or end within the step (then `step_normal_edge` decides): approaching, or receding with a
+/// force.
+#[inline(always)]
+pub fn may_begin_or_end(normal: &NormalForce, xi_dot: f64) -> bool {
+    xi_dot > 0.0 || (xi_dot < 0.0 && normal.total > 0.0)
+}
+
+/// The rest of `step_normal_force` for a contact that may begin or end within the step
+/// (`normal` and `xi_dot` from `step_normal_law`): the impulse over the part of the step the
+/// contact lasts where it begins or ends, `normal` otherwise.
+#[inline(always)]
+pub fn step_normal_edge<N: NormalLaw>(
+    law: &N,
+    xi: f64,
+    xi_dot: f64,
+    approach: f64,
+    dt: f64,
+    dt_over_mass: f64,
+    normal: NormalForce,
+) -> NormalForce {
     // surfaces that met at this step's end (the law's force is ~1e-13 of the next step's):
     // the next step begins the contact
     let met = approach * MET_AT_A_STEP;

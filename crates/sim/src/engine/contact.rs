@@ -135,128 +135,15 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         s.spins[i] + s.torques[i] * self.spin
     }
 
-    /// The contact of listed pair (i, j), or None (its history released) when apart.
+    /// Adds a contact's tangential force `out`, its torque, and its books.
     #[inline(always)]
-    pub fn pair(
-        &self,
-        i: u32,
-        j: u32,
-        s: &Kinematics,
-        history: &mut History,
-        live: &mut bool,
-        tally: &mut Tally,
-    ) -> Option<ContactForce> {
-        let (iu, ju) = (i as usize, j as usize);
-        let r = self.radius;
-        let d = s.positions[iu] - s.positions[ju];
-        let dist2 = d.norm_squared();
-        if dist2 >= 4.0 * r * r {
-            if T::ENABLED && *live {
-                if *history != History::default() {
-                    // the spring's energy is lost when the contact opens
-                    tally.tangential += history.energy;
-                    *history = History::default();
-                }
-                *live = false;
-            }
-            return None;
-        }
-        let dist = dist2.sqrt();
-        let n = d / dist;
-        let xi = 2.0 * r - dist;
-        tally.max_overlap = tally.max_overlap.max(xi);
-        tally.contacts += 1;
-        let v_rel = self.predict(s, iu) - self.predict(s, ju);
-        let xi_dot = -v_rel.dot(&n);
-        // the overlap gained over the step just taken (the half-step velocities moved the bodies)
-        let dv = s.velocities[iu] - s.velocities[ju];
-        let approach = -dv.dot(&n) * self.dt;
-        // dt / m* = 2 dt / m
-        let normal = step_normal_force(
-            &self.normal_pair,
-            xi,
-            xi_dot,
-            approach,
-            self.dt,
-            4.0 * self.kick,
-        );
-        let contact = Dissipative {
-            i,
-            j,
-            n,
-            normal: normal.total - normal.elastic,
-            arm: 0.5 * dist,
-            ..Dissipative::default()
-        };
-        let mut c = ContactForce {
-            force: n * normal.total,
-            torque: Vec3::zeros(),
-            contact,
-        };
-        if T::ENABLED {
-            *live = true;
-            // contact-point velocity: v_i - v_j - (a_i w_i + a_j w_j) x n, now (predicted) and
-            // over the step just taken (the half-step values moved the bodies)
-            let arm = c.contact.arm;
-            let v_c = v_rel - (self.predict_spin(s, iu) + self.predict_spin(s, ju)).cross(&n) * arm;
-            let moved = (dv - (s.spins[iu] + s.spins[ju]).cross(&n) * arm) * self.dt;
-            Self::add_tangential(
-                &self.tangential_pair,
-                xi,
-                approach,
-                &normal,
-                &v_c,
-                &moved,
-                history,
-                &mut c,
-                tally,
-            );
-            if self.book_before {
-                tally.book_before(&c.contact, &moved, true);
-            }
-        } else if self.book_before {
-            tally.book_before(&c.contact, &(dv * self.dt), false);
-        }
-        Some(c)
-    }
-
-    /// Adds the tangential force of a contact whose contact point moves at `v_c` now and moved
-    /// by `moved` over the step just taken (its overlap growing by `approach`), and its torque.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn add_tangential(
-        law: &T,
-        xi: f64,
-        approach: f64,
-        normal: &NormalForce,
-        v_c: &Vec3,
-        moved: &Vec3,
-        history: &mut History,
-        c: &mut ContactForce,
-        tally: &mut Tally,
-    ) {
-        let n = c.contact.n;
-        // a contact that began within this step slipped only since its surfaces met, a fraction
-        // xi / (its approach over the step) of the step: without this the spring starts with an
-        // error of order v_t dt that depends on where in a step the contact began
-        let first = *history == History::default();
-        let began = if first && approach > xi {
-            xi / approach
-        } else {
-            1.0
-        };
-        let slip = Slip {
-            step: (moved + n * approach) * began,
-            velocity: v_c - n * v_c.dot(&n),
-            first,
-        };
-        let out = law.force(xi, normal, &n, &slip, history);
-        tally.stored(&out);
+    fn add_tangential(out: &TangentialOutcome, c: &mut ContactForce, tally: &mut Tally) {
+        tally.stored(out);
         tally.sliding_contacts += out.sliding as u32;
         c.contact.tangential = out.force;
         c.contact.sliding = out.sliding;
         c.force += out.force;
-        c.torque = n.cross(&out.force) * (-c.contact.arm);
+        c.torque = c.contact.n.cross(&out.force) * (-c.contact.arm);
     }
 
     /// The contact of particle i with the wall it sees as `touch`, given how the walls move.
@@ -302,17 +189,17 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             let v_c = v_rel - self.predict_spin(s, i).cross(&n) * gap;
             let moved =
                 s.velocities[i] * self.dt - motion.step - s.spins[i].cross(&n) * (gap * self.dt);
-            Self::add_tangential(
+            let out = tangential(
                 &self.tangential_wall,
                 xi,
                 approach,
                 &normal,
+                &n,
                 &v_c,
                 &moved,
                 h,
-                &mut c,
-                tally,
             );
+            Self::add_tangential(&out, &mut c, tally);
         }
         if self.book_before {
             // the books' expression of the contact point's displacement against the wall
@@ -325,4 +212,35 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         }
         c
     }
+}
+
+/// The tangential force of a contact whose contact point moves at `v_c` now and moved by
+/// `moved` over the step just taken (its overlap growing by `approach`), its history updated.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn tangential<T: TangentialLaw>(
+    law: &T,
+    xi: f64,
+    approach: f64,
+    normal: &NormalForce,
+    n: &Vec3,
+    v_c: &Vec3,
+    moved: &Vec3,
+    history: &mut History,
+) -> TangentialOutcome {
+    // a contact that began within this step slipped only since its surfaces met, a fraction
+    // xi / (its approach over the step) of the step: without this the spring starts with an
+    // error of order v_t dt that depends on where in a step the contact began
+    let first = *history == History::default();
+    let began = if first && approach > xi {
+        xi / approach
+    } else {
+        1.0
+    };
+    let slip = Slip {
+        step: (moved + n * approach) * began,
+        velocity: v_c - n * v_c.dot(n),
+        first,
+    };
+    law.force(xi, normal, n, &slip, history)
 }

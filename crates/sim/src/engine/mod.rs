@@ -9,6 +9,7 @@ mod contact;
 mod container;
 mod integrate;
 mod lists;
+mod pair_batch;
 mod pair_forces;
 mod resume;
 mod schedule;

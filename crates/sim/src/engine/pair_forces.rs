@@ -1,7 +1,10 @@
 //! The pair stage: every listed pair's contact force, serially or, for large scenes, in
 //! fixed-size chunks on the thread pool.
 
-use super::contact::{Dissipative, Kernel, Tally};
+use std::marker::PhantomData;
+
+use super::contact::{ContactForce, Dissipative, Kernel, Tally};
+use super::pair_batch::Sink;
 use super::state::{Accumulation, Kinematics};
 use crate::contact::{NormalLaw, TangentialLaw};
 use crate::neighbor::PairList;
@@ -19,10 +22,16 @@ pub(crate) fn pair_forces<N: NormalLaw, T: TangentialLaw>(
     active: &mut Vec<Dissipative>,
     tally: &mut Tally,
 ) {
-    for (k, &[i, j]) in list.pairs.iter().enumerate() {
-        let (history, live) = (&mut list.history[k], &mut list.live[k]);
-        if let Some(c) = kernel.pair(i, j, s, history, live, tally) {
-            let (iu, ju) = (i as usize, j as usize);
+    struct Serial<'a, 'b, T> {
+        acc: &'a mut Accumulation<'b>,
+        active: &'a mut Vec<Dissipative>,
+        tangential: PhantomData<T>,
+    }
+    impl<T: TangentialLaw> Sink for Serial<'_, '_, T> {
+        #[inline(always)]
+        fn contact(&mut self, _: usize, c: ContactForce) {
+            let (iu, ju) = (c.contact.i as usize, c.contact.j as usize);
+            let acc = &mut *self.acc;
             acc.forces[iu] += c.force;
             acc.forces[ju] -= c.force;
             if T::ENABLED {
@@ -31,8 +40,35 @@ pub(crate) fn pair_forces<N: NormalLaw, T: TangentialLaw>(
             }
             acc.mark(iu);
             acc.mark(ju);
-            active.push(c.contact);
+            self.active.push(c.contact);
         }
+    }
+    let mut sink = Serial::<T> {
+        acc,
+        active,
+        tangential: PhantomData,
+    };
+    kernel.pairs(
+        &list.pairs,
+        &mut list.history,
+        &mut list.live,
+        s,
+        tally,
+        &mut sink,
+    );
+}
+
+/// The parallel stage's chunk: each pair's force and torque in its slot.
+struct Slots<'a> {
+    slots: &'a mut [(Vec3, Vec3)],
+    active: Vec<Dissipative>,
+}
+
+impl Sink for Slots<'_> {
+    #[inline(always)]
+    fn contact(&mut self, m: usize, c: ContactForce) {
+        self.slots[m] = (c.force, c.torque);
+        self.active.push(c.contact);
     }
 }
 
@@ -63,17 +99,13 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
         .zip(slots.par_chunks_mut(PAIR_CHUNK))
         .map(|(((pairs, history), live), slots)| {
             let mut part = Tally::default();
-            let mut active = Vec::new();
-            for (m, &[i, j]) in pairs.iter().enumerate() {
-                slots[m] = match kernel.pair(i, j, s, &mut history[m], &mut live[m], &mut part) {
-                    Some(c) => {
-                        active.push(c.contact);
-                        (c.force, c.torque)
-                    }
-                    None => (Vec3::zeros(), Vec3::zeros()),
-                };
-            }
-            (part, active)
+            slots.fill((Vec3::zeros(), Vec3::zeros()));
+            let mut sink = Slots {
+                slots,
+                active: Vec::new(),
+            };
+            kernel.pairs(pairs, history, live, s, &mut part, &mut sink);
+            (part, sink.active)
         })
         .collect();
     for (part, chunk_active) in chunks {

@@ -1,0 +1,437 @@
+//! The pair stage's contacts in batches, stage by stage, each stage's values laid out by
+//! component (`Lanes`), so the compiler puts the contacts of a stage side by side in the
+//! vector units: which pairs touch, their normals, their velocities, the normal law, the
+//! tangential law, then the books and the forces in pair order.
+//!
+//! Every contact's arithmetic is what a pass over it alone does, operation for operation (no
+//! fused multiply-adds, no reordered sums), so the results keep their bits; only the order in
+//! which different contacts' operations run changes. The stages that need another array
+//! (gathering a pair's velocities, its history) or a branch (a contact beginning or ending
+//! within the step) are their own scalar loops over the batch.
+
+use super::contact::{ContactForce, Dissipative, Kernel, Tally};
+use super::state::Kinematics;
+use crate::contact::{
+    may_begin_or_end, step_normal_edge, step_normal_law, History, NormalForce, NormalLaw,
+    TangentialLaw,
+};
+use crate::Vec3;
+
+/// Contacts a batch holds: enough to fill the vector units and overlap the contacts' square
+/// roots and divisions, few enough that a batch's lanes (about 13 kB) stay in the first-level
+/// cache.
+const BATCH: usize = 32;
+
+/// One value per contact of a batch, by component.
+type Lane3 = [[f64; BATCH]; 3];
+
+#[inline(always)]
+fn get(a: &Lane3, l: usize) -> Vec3 {
+    Vec3::new(a[0][l], a[1][l], a[2][l])
+}
+
+#[inline(always)]
+fn put(a: &mut Lane3, l: usize, v: Vec3) {
+    a[0][l] = v.x;
+    a[1][l] = v.y;
+    a[2][l] = v.z;
+}
+
+/// A batch's contacts as the stages fill them in.
+struct Lanes {
+    /// The pair's index in the stage's slice.
+    k: [u32; BATCH],
+    /// The centre difference x_i - x_j, then the unit normal n.
+    n: Lane3,
+    /// The squared centre distance, then the distance.
+    dist: [f64; BATCH],
+    xi: [f64; BATCH],
+    /// Predicted relative velocity, and the half-step one.
+    v_rel: Lane3,
+    dv: Lane3,
+    /// The two bodies' predicted spins summed, and their half-step spins summed.
+    spins: Lane3,
+    half_spins: Lane3,
+    /// The overlap rate (the law's prediction after the normal stage) and the overlap gained
+    /// over the step just taken.
+    xi_dot: [f64; BATCH],
+    approach: [f64; BATCH],
+    /// Contact-point velocity now, and its displacement over the step just taken.
+    v_c: Lane3,
+    moved: Lane3,
+    total: [f64; BATCH],
+    elastic: [f64; BATCH],
+    damping: [f64; BATCH],
+    /// The normal force may begin or end within the step (`may_begin_or_end`).
+    edge: [bool; BATCH],
+    /// The tangential history, gathered and then updated.
+    spring: Lane3,
+    energy: [f64; BATCH],
+    excess: [f64; BATCH],
+    tangential: Lane3,
+    stored_change: [f64; BATCH],
+    sliding: [bool; BATCH],
+    /// The contact's force on i and its torque on each.
+    force: Lane3,
+    torque: Lane3,
+    /// Its dissipative work over the half step before, normal and tangential (`book_before`).
+    before_normal: [f64; BATCH],
+    before_tangential: [f64; BATCH],
+}
+
+impl Default for Lanes {
+    fn default() -> Lanes {
+        let (z, z3) = ([0.0; BATCH], [[0.0; BATCH]; 3]);
+        Lanes {
+            k: [0; BATCH],
+            n: z3,
+            dist: z,
+            xi: z,
+            v_rel: z3,
+            dv: z3,
+            spins: z3,
+            half_spins: z3,
+            xi_dot: z,
+            approach: z,
+            v_c: z3,
+            moved: z3,
+            total: z,
+            elastic: z,
+            damping: z,
+            edge: [false; BATCH],
+            spring: z3,
+            energy: z,
+            excess: z,
+            tangential: z3,
+            stored_change: z,
+            sliding: [false; BATCH],
+            force: z3,
+            torque: z3,
+            before_normal: z,
+            before_tangential: z,
+        }
+    }
+}
+
+/// Where the pair stage's contacts go, in pair order (a trait rather than a closure, so the
+/// compiler inlines it into the AVX2 build too).
+pub(crate) trait Sink {
+    /// Contact of the stage's pair k.
+    fn contact(&mut self, k: usize, c: ContactForce);
+}
+
+impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
+    /// The contacts of listed pairs `pairs` (`history` and `live` theirs): `emit.contact(k, force)` for
+    /// each pair k in contact, in order; the histories of pairs that came apart released. The
+    /// tally is booked in pair order, as a pair-by-pair pass would book it.
+    pub fn pairs(
+        &self,
+        pairs: &[[u32; 2]],
+        history: &mut [History],
+        live: &mut [bool],
+        s: &Kinematics,
+        tally: &mut Tally,
+        emit: &mut impl Sink,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { self.pairs_avx2(pairs, history, live, s, tally, emit) };
+        }
+        self.pairs_body(pairs, history, live, s, tally, emit)
+    }
+
+    /// `pairs` compiled for AVX2 (without FMA, so the same bits as the baseline build).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn pairs_avx2(
+        &self,
+        pairs: &[[u32; 2]],
+        history: &mut [History],
+        live: &mut [bool],
+        s: &Kinematics,
+        tally: &mut Tally,
+        emit: &mut impl Sink,
+    ) {
+        self.pairs_body(pairs, history, live, s, tally, emit)
+    }
+
+    #[inline(always)]
+    fn pairs_body(
+        &self,
+        pairs: &[[u32; 2]],
+        history: &mut [History],
+        live: &mut [bool],
+        s: &Kinematics,
+        tally: &mut Tally,
+        emit: &mut impl Sink,
+    ) {
+        let b = &mut Lanes::default();
+        // pairs that came apart, each with the number of contacts found before it
+        let mut released = [(0u32, 0u32); BATCH];
+        let mut next = 0;
+        while next < pairs.len() {
+            let (mut n, mut nr) = (0, 0);
+            let reach = 4.0 * self.radius * self.radius;
+            // which pairs touch, without a branch (in a dense bed most do, at random)
+            while next < pairs.len() && n < BATCH && nr < BATCH {
+                let [i, j] = pairs[next];
+                let d = s.positions[i as usize] - s.positions[j as usize];
+                let dist2 = d.norm_squared();
+                b.k[n] = next as u32;
+                put(&mut b.n, n, d);
+                b.dist[n] = dist2;
+                let apart = dist2 >= reach;
+                released[nr] = (n as u32, next as u32);
+                nr += (T::ENABLED && apart && live[next]) as usize;
+                n += !apart as usize;
+                next += 1;
+            }
+            self.geometry(b, n);
+            self.gather(b, n, pairs, s);
+            self.kinematics(b, n);
+            self.normal(b, n);
+            if T::ENABLED {
+                for l in 0..n {
+                    let k = b.k[l] as usize;
+                    live[k] = true;
+                    let h = &history[k];
+                    put(&mut b.spring, l, h.spring);
+                    b.energy[l] = h.energy;
+                    b.excess[l] = h.excess;
+                }
+                self.tangential(b, n);
+                for l in 0..n {
+                    history[b.k[l] as usize] = History {
+                        spring: get(&b.spring, l),
+                        energy: b.energy[l],
+                        excess: b.excess[l],
+                    };
+                }
+            }
+            self.compose(b, n);
+            let mut gone = released[..nr].iter().peekable();
+            for l in 0..n {
+                while let Some(&(_, k)) = gone.next_if(|g| g.0 as usize == l) {
+                    Self::release(&mut history[k as usize], &mut live[k as usize], tally);
+                }
+                let k = b.k[l] as usize;
+                emit.contact(k, self.book(b, l, pairs[k], tally));
+            }
+            for &(_, k) in gone {
+                Self::release(&mut history[k as usize], &mut live[k as usize], tally);
+            }
+        }
+    }
+
+    /// A listed pair that is apart: the spring's energy is lost when the contact opens.
+    #[inline(always)]
+    fn release(history: &mut History, live: &mut bool, tally: &mut Tally) {
+        if *history != History::default() {
+            tally.tangential += history.energy;
+            *history = History::default();
+        }
+        *live = false;
+    }
+
+    /// Distance, normal and overlap.
+    #[inline(always)]
+    fn geometry(&self, b: &mut Lanes, n: usize) {
+        let r = self.radius;
+        for l in 0..n {
+            let dist = b.dist[l].sqrt();
+            let normal = get(&b.n, l) / dist;
+            put(&mut b.n, l, normal);
+            b.dist[l] = dist;
+            b.xi[l] = 2.0 * r - dist;
+        }
+    }
+
+    /// The two bodies' velocities and spins, predicted at this evaluation (v(n-1/2) +
+    /// F(n-1) dt/2m: damping then sees v(t), not v(t - dt/2)) and at the half step before.
+    #[inline(always)]
+    fn gather(&self, b: &mut Lanes, n: usize, pairs: &[[u32; 2]], s: &Kinematics) {
+        for l in 0..n {
+            let [i, j] = pairs[b.k[l] as usize];
+            let (i, j) = (i as usize, j as usize);
+            let predict = |i: usize| s.velocities[i] + s.forces[i] * self.kick;
+            put(&mut b.v_rel, l, predict(i) - predict(j));
+            put(&mut b.dv, l, s.velocities[i] - s.velocities[j]);
+            if T::ENABLED {
+                let predict_spin = |i: usize| s.spins[i] + s.torques[i] * self.spin;
+                put(&mut b.spins, l, predict_spin(i) + predict_spin(j));
+                put(&mut b.half_spins, l, s.spins[i] + s.spins[j]);
+            }
+        }
+    }
+
+    /// Overlap rate, the overlap gained over the step just taken (the half-step velocities
+    /// moved the bodies), and the contact point's velocity, v_i - v_j - (a_i w_i + a_j w_j) x
+    /// n, now (predicted) and over the step just taken.
+    #[inline(always)]
+    fn kinematics(&self, b: &mut Lanes, n: usize) {
+        for l in 0..n {
+            let normal = get(&b.n, l);
+            let (v_rel, dv) = (get(&b.v_rel, l), get(&b.dv, l));
+            b.xi_dot[l] = -v_rel.dot(&normal);
+            b.approach[l] = -dv.dot(&normal) * self.dt;
+            if T::ENABLED {
+                let arm = 0.5 * b.dist[l];
+                let v_c = v_rel - get(&b.spins, l).cross(&normal) * arm;
+                put(&mut b.v_c, l, v_c);
+                let moved = (dv - get(&b.half_spins, l).cross(&normal) * arm) * self.dt;
+                put(&mut b.moved, l, moved);
+            }
+        }
+    }
+
+    /// The normal law (`step_normal_force`): its common part for the whole batch, then the
+    /// contacts that may begin or end within the step one by one.
+    #[inline(always)]
+    fn normal(&self, b: &mut Lanes, n: usize) {
+        let law = &self.normal_pair;
+        // dt / m* = 2 dt / m
+        let dt_over_mass = 4.0 * self.kick;
+        let set = |b: &mut Lanes, l: usize, f: NormalForce| {
+            b.total[l] = f.total;
+            b.elastic[l] = f.elastic;
+            b.damping[l] = f.tangential_damping;
+        };
+        if self.dt <= 0.0 {
+            for l in 0..n {
+                set(b, l, law.force(b.xi[l], b.xi_dot[l]));
+            }
+            return;
+        }
+        for l in 0..n {
+            let (f, xi_dot) = step_normal_law(law, b.xi[l], b.xi_dot[l], b.approach[l], dt_over_mass);
+            set(b, l, f);
+            b.xi_dot[l] = xi_dot;
+            b.edge[l] = may_begin_or_end(&f, xi_dot);
+        }
+        let mut edges = [0u8; BATCH];
+        let mut m = 0;
+        for l in 0..n {
+            edges[m] = l as u8;
+            m += b.edge[l] as usize;
+        }
+        for &l in &edges[..m] {
+            let l = l as usize;
+            let f = NormalForce {
+                total: b.total[l],
+                elastic: b.elastic[l],
+                tangential_damping: b.damping[l],
+            };
+            let f = step_normal_edge(
+                law,
+                b.xi[l],
+                b.xi_dot[l],
+                b.approach[l],
+                self.dt,
+                dt_over_mass,
+                f,
+            );
+            set(b, l, f);
+        }
+    }
+
+    /// The tangential law on the gathered histories.
+    #[inline(always)]
+    fn tangential(&self, b: &mut Lanes, n: usize) {
+        for l in 0..n {
+            let mut h = History {
+                spring: get(&b.spring, l),
+                energy: b.energy[l],
+                excess: b.excess[l],
+            };
+            let normal = NormalForce {
+                total: b.total[l],
+                elastic: b.elastic[l],
+                tangential_damping: b.damping[l],
+            };
+            let out = super::contact::tangential(
+                &self.tangential_pair,
+                b.xi[l],
+                b.approach[l],
+                &normal,
+                &get(&b.n, l),
+                &get(&b.v_c, l),
+                &get(&b.moved, l),
+                &mut h,
+            );
+            put(&mut b.spring, l, h.spring);
+            b.energy[l] = h.energy;
+            b.excess[l] = h.excess;
+            put(&mut b.tangential, l, out.force);
+            b.stored_change[l] = out.stored_change;
+            b.sliding[l] = out.sliding;
+        }
+    }
+
+    /// Each contact's force on i, its torque, and its work over the half step before.
+    #[inline(always)]
+    fn compose(&self, b: &mut Lanes, n: usize) {
+        for l in 0..n {
+            let normal = get(&b.n, l);
+            let mut force = normal * b.total[l];
+            let dissipative = b.total[l] - b.elastic[l];
+            if T::ENABLED {
+                let t = get(&b.tangential, l);
+                force += t;
+                put(&mut b.torque, l, normal.cross(&t) * (-(0.5 * b.dist[l])));
+                let dr = get(&b.moved, l);
+                b.before_normal[l] = 0.5 * dissipative * normal.dot(&dr);
+                b.before_tangential[l] = 0.5 * t.dot(&dr);
+            } else {
+                let dr = get(&b.dv, l) * self.dt;
+                b.before_normal[l] = 0.5 * dissipative * normal.dot(&dr);
+            }
+            put(&mut b.force, l, force);
+        }
+    }
+
+    /// Contact l's books, in pair order, and its force.
+    #[inline(always)]
+    fn book(&self, b: &Lanes, l: usize, [i, j]: [u32; 2], tally: &mut Tally) -> ContactForce {
+        tally.max_overlap = tally.max_overlap.max(b.xi[l]);
+        tally.contacts += 1;
+        let sliding = T::ENABLED && b.sliding[l];
+        if T::ENABLED {
+            // energy a tangential spring takes in is not dissipated: booked out of the class
+            // it would land in
+            if sliding {
+                tally.sliding -= b.stored_change[l];
+            } else {
+                tally.tangential -= b.stored_change[l];
+            }
+            tally.sliding_contacts += sliding as u32;
+        }
+        if self.book_before {
+            tally.before[0] -= b.before_normal[l];
+            if T::ENABLED {
+                tally.before[if sliding { 2 } else { 1 }] -= b.before_tangential[l];
+            }
+        }
+        ContactForce {
+            force: get(&b.force, l),
+            torque: if T::ENABLED {
+                get(&b.torque, l)
+            } else {
+                Vec3::zeros()
+            },
+            contact: Dissipative {
+                i,
+                j,
+                n: get(&b.n, l),
+                arm: 0.5 * b.dist[l],
+                normal: b.total[l] - b.elastic[l],
+                tangential: if T::ENABLED {
+                    get(&b.tangential, l)
+                } else {
+                    Vec3::zeros()
+                },
+                sliding,
+            },
+        }
+    }
+}
