@@ -74,47 +74,41 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2
         // away; the stored velocities are the half step before (v_n = v + F dt/2m)
         let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
+            let (kick, spin) = ((sign + 1.0) * kick, (sign + 1.0) * spin);
             let i = c.i as usize;
-            let vi = v[i] + f[i] * ((sign + 1.0) * kick);
             if c.j == WALL {
-                if T::ENABLED {
-                    vi - (w[i] + tq[i] * ((sign + 1.0) * spin)).cross(&c.n) * c.arm
-                } else {
-                    vi
-                }
+                wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin)
             } else {
                 let j = c.j as usize;
-                let vj = v[j] + f[j] * ((sign + 1.0) * kick);
-                if T::ENABLED {
-                    let spins = w[i] + w[j] + (tq[i] + tq[j]) * ((sign + 1.0) * spin);
-                    vi - vj - spins.cross(&c.n) * c.arm
-                } else {
-                    vi - vj
-                }
+                let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
+                pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin)
             }
         };
         let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
         let booked = self.books.before;
-        for c in &self.books.active {
-            let class = if c.sliding { 2 } else { 1 };
-            if booked.is_none() {
+        let active = &self.books.active;
+        if booked.is_none() {
+            for c in active {
                 let mut dr_before = contact_velocity(c, -1.0) * dt;
                 if c.j == WALL {
                     dr_before -= wall_before;
                 }
-                before[0] -= 0.5 * c.normal * c.n.dot(&dr_before);
-                if T::ENABLED {
-                    before[class] -= 0.5 * c.tangential.dot(&dr_before);
-                }
+                work::<T>(&mut before, c, &dr_before);
             }
-            let mut dr_after = contact_velocity(c, 1.0) * dt;
-            if c.j == WALL {
-                dr_after -= wall_after;
-            }
-            after[0] -= 0.5 * c.normal * c.n.dot(&dr_after);
-            if T::ENABLED {
-                after[class] -= 0.5 * c.tangential.dot(&dr_after);
-            }
+        }
+        // the half step after, the pairs' records (which come first) apart from the walls'
+        let (kick, spin) = (2.0 * kick, 2.0 * spin);
+        let walls = active.partition_point(|c| c.j != WALL);
+        for c in &active[..walls] {
+            let (i, j) = (c.i as usize, c.j as usize);
+            let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
+            let velocity = pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin);
+            work::<T>(&mut after, c, &(velocity * dt));
+        }
+        for c in &active[walls..] {
+            let i = c.i as usize;
+            let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin);
+            work::<T>(&mut after, c, &(velocity * dt - wall_after));
         }
         let before = booked.unwrap_or(before);
         let acc = &mut self.books.acc;
@@ -191,5 +185,62 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             max_overlap: self.books.max_overlap,
             container: self.container.energy(dt),
         }
+    }
+}
+
+/// The contact point's velocity of a pair's record, from the bodies' velocities `vi`, `vj` and
+/// their spins and torques `[w_i, w_j, t_i, t_j]`, the spins advanced by `spin` times the torques.
+#[inline(always)]
+fn pair_velocity<T: TangentialLaw>(
+    c: &Dissipative,
+    vi: &Vec3,
+    vj: &Vec3,
+    [wi, wj, ti, tj]: [&Vec3; 4],
+    spin: f64,
+) -> Vec3 {
+    if T::ENABLED {
+        let spins = wi + wj + (ti + tj) * spin;
+        vi - vj - spins.cross(&c.n) * c.arm
+    } else {
+        vi - vj
+    }
+}
+
+/// The contact point's velocity of a wall contact's record (the wall's own velocity aside),
+/// the body's velocity and spin advanced by `kick` times its force and `spin` times its torque.
+#[inline(always)]
+fn wall_velocity<T: TangentialLaw>(
+    c: &Dissipative,
+    v: &Vec3,
+    f: &Vec3,
+    w: &Vec3,
+    t: &Vec3,
+    kick: f64,
+    spin: f64,
+) -> Vec3 {
+    let vi = v + f * kick;
+    if T::ENABLED {
+        vi - (w + t * spin).cross(&c.n) * c.arm
+    } else {
+        vi
+    }
+}
+
+/// Books a record's dissipative work over a half step in which its contact point moved by `dr`,
+/// by class (normal, tangential sticking, sliding). The class a tangential term does not go to
+/// gets zero subtracted, which leaves it as it is, to the bit: no branch on whether the contact
+/// slides.
+#[inline(always)]
+fn work<T: TangentialLaw>(sums: &mut [f64; 3], c: &Dissipative, dr: &Vec3) {
+    sums[0] -= 0.5 * c.normal * c.n.dot(dr);
+    if T::ENABLED {
+        let tangential = 0.5 * c.tangential.dot(dr);
+        let (sticking, sliding) = if c.sliding {
+            (0.0, tangential)
+        } else {
+            (tangential, 0.0)
+        };
+        sums[1] -= sticking;
+        sums[2] -= sliding;
     }
 }
