@@ -106,11 +106,34 @@ pub fn step_normal_law<N: NormalLaw>(
     (law.force(xi, xi_dot), xi_dot)
 }
 
-/// Whether a contact with the law's force `normal` at the predicted rate `xi_dot` may begin
-/// or end within the step (then `step_normal_edge` decides): approaching, or receding with a
-/// force.
+/// Whether `step_normal_edge` changes the law's force `normal` (at the predicted rate
+/// `xi_dot`, from `step_normal_law`): the contact begins or ends within the step. Its tests,
+/// without a branch, so a batch of contacts can take them side by side.
 #[inline(always)]
-pub fn may_begin_or_end(normal: &NormalForce, xi_dot: f64) -> bool {
+pub fn begins_or_ends<N: NormalLaw>(
+    law: &N,
+    xi: f64,
+    xi_dot: f64,
+    approach: f64,
+    dt: f64,
+    dt_over_mass: f64,
+    normal: &NormalForce,
+) -> bool {
+    let met = approach * MET_AT_A_STEP;
+    let begins = (xi_dot > 0.0) & (xi > met) & (xi < approach + met);
+    let push = normal.total * dt_over_mass;
+    let next = xi + (xi_dot - 0.5 * push) * dt;
+    let ends = (xi_dot < 0.0)
+        & (normal.total > 0.0)
+        & (next <= law.released(xi_dot - push))
+        & (xi - 0.5 * xi_dot * dt > law.released(xi_dot));
+    begins | ends
+}
+
+/// Whether a contact with the law's force `normal` at the predicted rate `xi_dot` may begin
+/// or end within the step: approaching, or receding with a force.
+#[inline(always)]
+fn may_begin_or_end(normal: &NormalForce, xi_dot: f64) -> bool {
     xi_dot > 0.0 || (xi_dot < 0.0 && normal.total > 0.0)
 }
 

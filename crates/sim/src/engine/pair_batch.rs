@@ -12,7 +12,7 @@
 use super::contact::{ContactForce, Dissipative, Kernel, Tally};
 use super::state::Kinematics;
 use crate::contact::{
-    may_begin_or_end, step_normal_edge, step_normal_law, History, NormalForce, NormalLaw,
+    begins_or_ends, step_normal_edge, step_normal_law, History, NormalForce, NormalLaw,
     TangentialLaw,
 };
 use crate::Vec3;
@@ -62,7 +62,7 @@ struct Lanes {
     total: [f64; BATCH],
     elastic: [f64; BATCH],
     damping: [f64; BATCH],
-    /// The normal force may begin or end within the step (`may_begin_or_end`).
+    /// The contact begins or ends within the step (`begins_or_ends`).
     edge: [bool; BATCH],
     /// The tangential history, gathered and then updated.
     spring: Lane3,
@@ -286,7 +286,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
     }
 
     /// The normal law (`step_normal_force`): its common part for the whole batch, then the
-    /// contacts that may begin or end within the step one by one.
+    /// contacts that begin or end within the step one by one.
     #[inline(always)]
     fn normal(&self, b: &mut Lanes, n: usize) {
         let law = &self.normal_pair;
@@ -307,7 +307,15 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             let (f, xi_dot) = step_normal_law(law, b.xi[l], b.xi_dot[l], b.approach[l], dt_over_mass);
             set(b, l, f);
             b.xi_dot[l] = xi_dot;
-            b.edge[l] = may_begin_or_end(&f, xi_dot);
+            b.edge[l] = begins_or_ends(
+                law,
+                b.xi[l],
+                xi_dot,
+                b.approach[l],
+                self.dt,
+                dt_over_mass,
+                &f,
+            );
         }
         let mut edges = [0u8; BATCH];
         let mut m = 0;
