@@ -18,9 +18,9 @@ use crate::contact::{
 use crate::Vec3;
 
 /// Contacts a batch holds: enough to fill the vector units and overlap the contacts' square
-/// roots and divisions, few enough that a batch's lanes (about 13 kB) stay in the first-level
+/// roots and divisions, few enough that a batch's lanes (about 26 kB) stay in the first-level
 /// cache.
-const BATCH: usize = 32;
+const BATCH: usize = 64;
 
 /// One value per contact of a batch, by component.
 type Lane3 = [[f64; BATCH]; 3];
@@ -183,7 +183,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 b.dist[n] = dist2;
                 let apart = dist2 >= reach;
                 released[nr] = (n as u32, next as u32);
-                nr += (T::ENABLED && apart && live[next]) as usize;
+                nr += (T::ENABLED & apart & live[next]) as usize;
                 n += !apart as usize;
                 next += 1;
             }
