@@ -22,6 +22,9 @@ use crate::Vec3;
 /// cache.
 const BATCH: usize = 64;
 
+/// Listed pairs the search for touching ones tests at once.
+const GROUP: usize = 4;
+
 /// One value per contact of a batch, by component.
 type Lane3 = [[f64; BATCH]; 3];
 
@@ -35,6 +38,12 @@ fn put(a: &mut Lane3, l: usize, v: Vec3) {
     a[0][l] = v.x;
     a[1][l] = v.y;
     a[2][l] = v.z;
+}
+
+thread_local! {
+    /// Each thread's batch, kept: zeroing 26 kB per stage would cost a sparse scene (the seed
+    /// has one contact in a hundred listed pairs) more than its contacts do.
+    static LANES: std::cell::RefCell<Box<Lanes>> = std::cell::RefCell::new(Box::default());
 }
 
 /// A batch's contacts as the stages fill them in.
@@ -133,19 +142,23 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally: &mut Tally,
         emit: &mut impl Sink,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { self.pairs_avx2(pairs, history, live, s, tally, emit) };
-        }
-        self.pairs_body(pairs, history, live, s, tally, emit)
+        LANES.with_borrow_mut(|b| {
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.batches_avx2(b, pairs, history, live, s, tally, emit) };
+            }
+            self.batches(b, pairs, history, live, s, tally, emit)
+        })
     }
 
-    /// `pairs` compiled for AVX2 (without FMA, so the same bits as the baseline build).
+    /// `batches` compiled for AVX2 (without FMA, so the same bits as the baseline build).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn pairs_avx2(
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn batches_avx2(
         &self,
+        b: &mut Lanes,
         pairs: &[[u32; 2]],
         history: &mut [History],
         live: &mut [bool],
@@ -153,12 +166,14 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally: &mut Tally,
         emit: &mut impl Sink,
     ) {
-        self.pairs_body(pairs, history, live, s, tally, emit)
+        self.batches(b, pairs, history, live, s, tally, emit)
     }
 
     #[inline(always)]
-    fn pairs_body(
+    #[allow(clippy::too_many_arguments)]
+    fn batches(
         &self,
+        b: &mut Lanes,
         pairs: &[[u32; 2]],
         history: &mut [History],
         live: &mut [bool],
@@ -166,25 +181,44 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         tally: &mut Tally,
         emit: &mut impl Sink,
     ) {
-        let b = &mut Lanes::default();
         // pairs that came apart, each with the number of contacts found before it
         let mut released = [(0u32, 0u32); BATCH];
         let mut next = 0;
         while next < pairs.len() {
             let (mut n, mut nr) = (0, 0);
             let reach = 4.0 * self.radius * self.radius;
-            // which pairs touch, without a branch (in a dense bed most do, at random)
+            // which pairs touch, without a branch per pair (in a dense bed most do, at
+            // random), but skipping groups where none does and none came apart (most listed
+            // pairs of a sparse scene)
+            let mut take = |b: &mut Lanes, n: &mut usize, nr: &mut usize, k: usize, d, dist2| {
+                b.k[*n] = k as u32;
+                put(&mut b.n, *n, d);
+                b.dist[*n] = dist2;
+                let apart = dist2 >= reach;
+                released[*nr] = (*n as u32, k as u32);
+                *nr += (T::ENABLED & apart & live[k]) as usize;
+                *n += !apart as usize;
+            };
+            while next + GROUP <= pairs.len() && n + GROUP <= BATCH && nr + GROUP <= BATCH {
+                let (mut d, mut dist2) = ([Vec3::zeros(); GROUP], [0.0; GROUP]);
+                let mut keep = false;
+                for m in 0..GROUP {
+                    let [i, j] = pairs[next + m];
+                    d[m] = s.positions[i as usize] - s.positions[j as usize];
+                    dist2[m] = d[m].norm_squared();
+                    keep |= !(dist2[m] >= reach) | (T::ENABLED & live[next + m]);
+                }
+                if keep {
+                    for m in 0..GROUP {
+                        take(b, &mut n, &mut nr, next + m, d[m], dist2[m]);
+                    }
+                }
+                next += GROUP;
+            }
             while next < pairs.len() && n < BATCH && nr < BATCH {
                 let [i, j] = pairs[next];
                 let d = s.positions[i as usize] - s.positions[j as usize];
-                let dist2 = d.norm_squared();
-                b.k[n] = next as u32;
-                put(&mut b.n, n, d);
-                b.dist[n] = dist2;
-                let apart = dist2 >= reach;
-                released[nr] = (n as u32, next as u32);
-                nr += (T::ENABLED & apart & live[next]) as usize;
-                n += !apart as usize;
+                take(b, &mut n, &mut nr, next, d, d.norm_squared());
                 next += 1;
             }
             self.geometry(b, n);
