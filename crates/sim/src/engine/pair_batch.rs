@@ -61,11 +61,6 @@ struct Lanes {
     /// The two bodies' predicted spins summed, and their half-step spins summed.
     spins: Lane3,
     half_spins: Lane3,
-    /// The lever arm from a centre to the contact point (half the centre distance, so friction
-    /// conserves angular momentum exactly).
-    arm: [f64; BATCH],
-    /// The contact point's displacement the books take over the half step before.
-    dr: Lane3,
     /// The overlap rate (the law's prediction after the normal stage) and the overlap gained
     /// over the step just taken.
     xi_dot: [f64; BATCH],
@@ -105,8 +100,6 @@ impl Default for Lanes {
             dv: z3,
             spins: z3,
             half_spins: z3,
-            arm: z,
-            dr: z3,
             xi_dot: z,
             approach: z,
             v_c: z3,
@@ -231,8 +224,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             self.geometry(b, n);
             self.gather(b, n, pairs, s);
             self.kinematics(b, n);
-            // dt / m* = 2 dt / m
-            self.normal(b, n, &self.normal_pair, 4.0 * self.kick);
+            self.normal(b, n);
             if T::ENABLED {
                 for l in 0..n {
                     let k = b.k[l] as usize;
@@ -242,7 +234,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                     b.energy[l] = h.energy;
                     b.excess[l] = h.excess;
                 }
-                Self::tangential(b, n, &self.tangential_pair);
+                self.tangential(b, n);
                 for l in 0..n {
                     history[b.k[l] as usize] = History {
                         spring: get(&b.spring, l),
@@ -251,14 +243,13 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                     };
                 }
             }
-            Self::compose(b, n);
+            self.compose(b, n);
             let mut gone = released[..nr].iter().peekable();
             for l in 0..n {
                 while let Some(&(_, k)) = gone.next_if(|g| g.0 as usize == l) {
                     Self::release(&mut history[k as usize], &mut live[k as usize], tally);
                 }
                 let k = b.k[l] as usize;
-                tally.contacts += 1;
                 emit.contact(k, self.book(b, l, pairs[k], tally));
             }
             for &(_, k) in gone {
@@ -318,16 +309,12 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             let (v_rel, dv) = (get(&b.v_rel, l), get(&b.dv, l));
             b.xi_dot[l] = -v_rel.dot(&normal);
             b.approach[l] = -dv.dot(&normal) * self.dt;
-            let arm = 0.5 * b.dist[l];
-            b.arm[l] = arm;
             if T::ENABLED {
+                let arm = 0.5 * b.dist[l];
                 let v_c = v_rel - get(&b.spins, l).cross(&normal) * arm;
                 put(&mut b.v_c, l, v_c);
                 let moved = (dv - get(&b.half_spins, l).cross(&normal) * arm) * self.dt;
                 put(&mut b.moved, l, moved);
-                put(&mut b.dr, l, moved);
-            } else {
-                put(&mut b.dr, l, dv * self.dt);
             }
         }
     }
@@ -335,7 +322,10 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
     /// The normal law (`step_normal_force`): its common part for the whole batch, then the
     /// contacts that begin or end within the step one by one.
     #[inline(always)]
-    fn normal(&self, b: &mut Lanes, n: usize, law: &N, dt_over_mass: f64) {
+    fn normal(&self, b: &mut Lanes, n: usize) {
+        let law = &self.normal_pair;
+        // dt / m* = 2 dt / m
+        let dt_over_mass = 4.0 * self.kick;
         let set = |b: &mut Lanes, l: usize, f: NormalForce| {
             b.total[l] = f.total;
             b.elastic[l] = f.elastic;
@@ -348,8 +338,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             return;
         }
         for l in 0..n {
-            let (f, xi_dot) =
-                step_normal_law(law, b.xi[l], b.xi_dot[l], b.approach[l], dt_over_mass);
+            let (f, xi_dot) = step_normal_law(law, b.xi[l], b.xi_dot[l], b.approach[l], dt_over_mass);
             set(b, l, f);
             b.xi_dot[l] = xi_dot;
             b.edge[l] = begins_or_ends(
@@ -390,7 +379,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
 
     /// The tangential law on the gathered histories.
     #[inline(always)]
-    fn tangential(b: &mut Lanes, n: usize, law: &T) {
+    fn tangential(&self, b: &mut Lanes, n: usize) {
         for l in 0..n {
             let mut h = History {
                 spring: get(&b.spring, l),
@@ -403,7 +392,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 tangential_damping: b.damping[l],
             };
             let out = super::contact::tangential(
-                law,
+                &self.tangential_pair,
                 b.xi[l],
                 b.approach[l],
                 &normal,
@@ -423,18 +412,21 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
 
     /// Each contact's force on i, its torque, and its work over the half step before.
     #[inline(always)]
-    fn compose(b: &mut Lanes, n: usize) {
+    fn compose(&self, b: &mut Lanes, n: usize) {
         for l in 0..n {
             let normal = get(&b.n, l);
             let mut force = normal * b.total[l];
             let dissipative = b.total[l] - b.elastic[l];
-            let dr = get(&b.dr, l);
-            b.before_normal[l] = 0.5 * dissipative * normal.dot(&dr);
             if T::ENABLED {
                 let t = get(&b.tangential, l);
                 force += t;
-                put(&mut b.torque, l, normal.cross(&t) * (-b.arm[l]));
+                put(&mut b.torque, l, normal.cross(&t) * (-(0.5 * b.dist[l])));
+                let dr = get(&b.moved, l);
+                b.before_normal[l] = 0.5 * dissipative * normal.dot(&dr);
                 b.before_tangential[l] = 0.5 * t.dot(&dr);
+            } else {
+                let dr = get(&b.dv, l) * self.dt;
+                b.before_normal[l] = 0.5 * dissipative * normal.dot(&dr);
             }
             put(&mut b.force, l, force);
         }
@@ -444,6 +436,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
     #[inline(always)]
     fn book(&self, b: &Lanes, l: usize, [i, j]: [u32; 2], tally: &mut Tally) -> ContactForce {
         tally.max_overlap = tally.max_overlap.max(b.xi[l]);
+        tally.contacts += 1;
         let sliding = T::ENABLED && b.sliding[l];
         if T::ENABLED {
             // energy a tangential spring takes in is not dissipated: booked out of the class
@@ -472,7 +465,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 i,
                 j,
                 n: get(&b.n, l),
-                arm: b.arm[l],
+                arm: 0.5 * b.dist[l],
                 normal: b.total[l] - b.elastic[l],
                 tangential: if T::ENABLED {
                     get(&b.tangential, l)
