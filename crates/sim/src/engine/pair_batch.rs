@@ -40,6 +40,20 @@ fn put(a: &mut Lane3, l: usize, v: Vec3) {
     a[2][l] = v.z;
 }
 
+/// Set by a test to make the pair stage take its baseline build on a machine with AVX2.
+#[cfg(test)]
+static BASELINE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx2() -> bool {
+    #[cfg(test)]
+    if BASELINE.load(std::sync::atomic::Ordering::Relaxed) {
+        return false;
+    }
+    std::is_x86_feature_detected!("avx2")
+}
+
 thread_local! {
     /// Each thread's batch, kept: zeroing 26 kB per stage would cost a sparse scene (the seed
     /// has one contact in a hundred listed pairs) more than its contacts do.
@@ -144,8 +158,8 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
     ) {
         LANES.with_borrow_mut(|b| {
             #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
+            if avx2() {
+                // SAFETY: the CPU supports AVX2 (checked by `avx2`).
                 return unsafe { self.batches_avx2(b, pairs, history, live, s, tally, emit) };
             }
             self.batches(b, pairs, history, live, s, tally, emit)
@@ -474,6 +488,39 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 },
                 sliding,
             },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Scene, Simulation};
+
+    fn run(keys: &[&str], baseline: bool) -> (String, u32) {
+        super::BASELINE.store(baseline, std::sync::atomic::Ordering::Relaxed);
+        let keys: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
+        let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
+        sim.steps(12_000).unwrap();
+        super::BASELINE.store(false, std::sync::atomic::Ordering::Relaxed);
+        // Debug prints every f64 in its shortest round-trip form: equal text, equal bits
+        let text = format!("{:?} {:?}", sim.snapshot(), sim.energy());
+        (text, sim.energy().contacts)
+    }
+
+    // the machines CI runs on have AVX2, so the baseline build is otherwise never run
+    #[test]
+    fn the_baseline_build_of_the_pair_stage_gives_the_avx2_builds_bits() {
+        for model in ["viscoelastic", "hertz"] {
+            // 300 grains dropped at 100 g: a pile with lasting contacts within the run
+            let keys = [
+                "particles.count=300",
+                "time.gravity=[0.0,0.0,-981.0]",
+                "drive.amplitude=0.00001",
+                &format!("contact.model=\"{model}\""),
+            ];
+            let ((avx2, contacts), (baseline, _)) = (run(&keys, false), run(&keys, true));
+            assert!(contacts > 100, "{model}: only {contacts} contacts");
+            assert!(avx2 == baseline, "{model}: the two builds differ");
         }
     }
 }
