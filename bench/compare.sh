@@ -14,7 +14,7 @@ dt=${1:-1e-7}; steps=${2:-200000}
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
 echo "machine: $(lscpu | sed -n 's/^Model name: *//p') ($(nproc) cores); load: $(uptime | sed 's/.*load average: //')"
-g=$(./target/release/gdamp bench --steps "$steps" --repeat 3 --set time.dt="$dt" | tail -1)
+g=$(${CARGO_TARGET_DIR:-target}/release/gdamp bench --steps "$steps" --repeat 3 --set time.dt="$dt" | tail -1)
 echo "gdamp:            $g"
 l5=$(bench/liggghts/run.sh "$dt" "$steps" 2>/dev/null | tail -1)
 echo "liggghts skin 5mm: $l5"
