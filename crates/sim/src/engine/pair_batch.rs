@@ -55,8 +55,8 @@ fn avx2() -> bool {
 }
 
 thread_local! {
-    /// Each thread's batch, kept: zeroing 26 kB per stage would cost a sparse scene (the seed
-    /// has one contact in a hundred listed pairs) more than its contacts do.
+    /// Each thread's batch, kept: zeroing its 26 kB at every pair stage would cost a sparse
+    /// scene (the seed has one contact in a hundred listed pairs) more than its contacts do.
     static LANES: std::cell::RefCell<Box<Lanes>> = std::cell::RefCell::new(Box::default());
 }
 
@@ -144,9 +144,9 @@ pub(crate) trait Sink {
 }
 
 impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
-    /// The contacts of listed pairs `pairs` (`history` and `live` theirs): `emit.contact(k, force)` for
-    /// each pair k in contact, in order; the histories of pairs that came apart released. The
-    /// tally is booked in pair order, as a pair-by-pair pass would book it.
+    /// The contacts of listed pairs `pairs` (`history` and `live` theirs): `emit.contact(k,
+    /// force)` for each pair k in contact, in order; the histories of pairs that came apart
+    /// released. The tally is booked in pair order, as a pair-by-pair pass would book it.
     pub fn pairs(
         &self,
         pairs: &[[u32; 2]],
