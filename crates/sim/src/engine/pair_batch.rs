@@ -511,10 +511,12 @@ mod tests {
     #[test]
     fn the_baseline_build_of_the_pair_stage_gives_the_avx2_builds_bits() {
         for model in ["viscoelastic", "hertz"] {
-            // 300 grains dropped at 100 g: a pile with lasting contacts within the run
+            // the bed's 900 grains dropped at 100 g (at the bed's step): a pile with lasting
+            // contacts within the run
             let keys = [
-                "particles.count=300",
+                "particles.count=900",
                 "time.gravity=[0.0,0.0,-981.0]",
+                "time.dt=6.3539e-7",
                 "drive.amplitude=0.00001",
                 &format!("contact.model=\"{model}\""),
             ];
