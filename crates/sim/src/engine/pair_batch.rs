@@ -1,0 +1,528 @@
+//! The pair stage's contacts in batches, stage by stage, each stage's values laid out by
+//! component (`Lanes`), so the compiler puts the contacts of a stage side by side in the
+//! vector units: which pairs touch, their normals, their velocities, the normal law, the
+//! tangential law, then the books and the forces in pair order.
+//!
+//! Every contact's arithmetic is what a pass over it alone does, operation for operation (no
+//! fused multiply-adds, no reordered sums), so the results keep their bits; only the order in
+//! which different contacts' operations run changes. The stages that need another array
+//! (gathering a pair's velocities, its history) or a branch (a contact beginning or ending
+//! within the step) are their own scalar loops over the batch.
+
+use super::contact::{ContactForce, Dissipative, Kernel, Tally};
+use super::state::Kinematics;
+use crate::contact::{
+    begins_or_ends, step_normal_edge, step_normal_law, History, NormalForce, NormalLaw,
+    TangentialLaw,
+};
+use crate::Vec3;
+
+/// Contacts a batch holds: enough to fill the vector units and overlap the contacts' square
+/// roots and divisions, few enough that a batch's lanes (about 26 kB) stay in the first-level
+/// cache.
+const BATCH: usize = 64;
+
+/// Listed pairs the search for touching ones tests at once.
+const GROUP: usize = 4;
+
+/// One value per contact of a batch, by component.
+type Lane3 = [[f64; BATCH]; 3];
+
+#[inline(always)]
+fn get(a: &Lane3, l: usize) -> Vec3 {
+    Vec3::new(a[0][l], a[1][l], a[2][l])
+}
+
+#[inline(always)]
+fn put(a: &mut Lane3, l: usize, v: Vec3) {
+    a[0][l] = v.x;
+    a[1][l] = v.y;
+    a[2][l] = v.z;
+}
+
+/// Set by a test to make the pair stage take its baseline build on a machine with AVX2.
+#[cfg(test)]
+static BASELINE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx2() -> bool {
+    #[cfg(test)]
+    if BASELINE.load(std::sync::atomic::Ordering::Relaxed) {
+        return false;
+    }
+    std::is_x86_feature_detected!("avx2")
+}
+
+thread_local! {
+    /// Each thread's batch, kept: zeroing its 26 kB at every pair stage would cost a sparse
+    /// scene (the seed has one contact in a hundred listed pairs) more than its contacts do.
+    static LANES: std::cell::RefCell<Box<Lanes>> = std::cell::RefCell::new(Box::default());
+}
+
+/// A batch's contacts as the stages fill them in.
+struct Lanes {
+    /// The pair's index in the stage's slice.
+    k: [u32; BATCH],
+    /// The centre difference x_i - x_j, then the unit normal n.
+    n: Lane3,
+    /// The squared centre distance, then the distance.
+    dist: [f64; BATCH],
+    xi: [f64; BATCH],
+    /// Predicted relative velocity, and the half-step one.
+    v_rel: Lane3,
+    dv: Lane3,
+    /// The two bodies' predicted spins summed, and their half-step spins summed.
+    spins: Lane3,
+    half_spins: Lane3,
+    /// The overlap rate (the law's prediction after the normal stage) and the overlap gained
+    /// over the step just taken.
+    xi_dot: [f64; BATCH],
+    approach: [f64; BATCH],
+    /// Contact-point velocity now, and its displacement over the step just taken.
+    v_c: Lane3,
+    moved: Lane3,
+    total: [f64; BATCH],
+    elastic: [f64; BATCH],
+    damping: [f64; BATCH],
+    /// The contact begins or ends within the step (`begins_or_ends`).
+    edge: [bool; BATCH],
+    /// The tangential history, gathered and then updated.
+    spring: Lane3,
+    energy: [f64; BATCH],
+    excess: [f64; BATCH],
+    tangential: Lane3,
+    stored_change: [f64; BATCH],
+    sliding: [bool; BATCH],
+    /// The contact's force on i and its torque on each.
+    force: Lane3,
+    torque: Lane3,
+    /// Its dissipative work over the half step before, normal and tangential (`book_before`).
+    before_normal: [f64; BATCH],
+    before_tangential: [f64; BATCH],
+}
+
+impl Default for Lanes {
+    fn default() -> Lanes {
+        let (z, z3) = ([0.0; BATCH], [[0.0; BATCH]; 3]);
+        Lanes {
+            k: [0; BATCH],
+            n: z3,
+            dist: z,
+            xi: z,
+            v_rel: z3,
+            dv: z3,
+            spins: z3,
+            half_spins: z3,
+            xi_dot: z,
+            approach: z,
+            v_c: z3,
+            moved: z3,
+            total: z,
+            elastic: z,
+            damping: z,
+            edge: [false; BATCH],
+            spring: z3,
+            energy: z,
+            excess: z,
+            tangential: z3,
+            stored_change: z,
+            sliding: [false; BATCH],
+            force: z3,
+            torque: z3,
+            before_normal: z,
+            before_tangential: z,
+        }
+    }
+}
+
+/// Where the pair stage's contacts go, in pair order (a trait rather than a closure, so the
+/// compiler inlines it into the AVX2 build too).
+pub(crate) trait Sink {
+    /// Contact of the stage's pair k.
+    fn contact(&mut self, k: usize, c: ContactForce);
+}
+
+impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
+    /// The contacts of listed pairs `pairs` (`history` and `live` theirs): `emit.contact(k,
+    /// force)` for each pair k in contact, in order; the histories of pairs that came apart
+    /// released. The tally is booked in pair order, as a pair-by-pair pass would book it.
+    pub fn pairs(
+        &self,
+        pairs: &[[u32; 2]],
+        history: &mut [History],
+        live: &mut [bool],
+        s: &Kinematics,
+        tally: &mut Tally,
+        emit: &mut impl Sink,
+    ) {
+        LANES.with_borrow_mut(|b| {
+            #[cfg(target_arch = "x86_64")]
+            if avx2() {
+                // SAFETY: the CPU supports AVX2 (checked by `avx2`).
+                return unsafe { self.batches_avx2(b, pairs, history, live, s, tally, emit) };
+            }
+            self.batches(b, pairs, history, live, s, tally, emit)
+        })
+    }
+
+    /// `batches` compiled for AVX2 (without FMA, so the same bits as the baseline build).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn batches_avx2(
+        &self,
+        b: &mut Lanes,
+        pairs: &[[u32; 2]],
+        history: &mut [History],
+        live: &mut [bool],
+        s: &Kinematics,
+        tally: &mut Tally,
+        emit: &mut impl Sink,
+    ) {
+        self.batches(b, pairs, history, live, s, tally, emit)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn batches(
+        &self,
+        b: &mut Lanes,
+        pairs: &[[u32; 2]],
+        history: &mut [History],
+        live: &mut [bool],
+        s: &Kinematics,
+        tally: &mut Tally,
+        emit: &mut impl Sink,
+    ) {
+        // pairs that came apart, each with the number of contacts found before it
+        let mut released = [(0u32, 0u32); BATCH];
+        let mut next = 0;
+        while next < pairs.len() {
+            let (mut n, mut nr) = (0, 0);
+            let reach = 4.0 * self.radius * self.radius;
+            // which pairs touch, without a branch per pair (in a dense bed most do, at
+            // random), but skipping groups where none does and none came apart (most listed
+            // pairs of a sparse scene)
+            let mut take = |b: &mut Lanes, n: &mut usize, nr: &mut usize, k: usize, d, dist2| {
+                b.k[*n] = k as u32;
+                put(&mut b.n, *n, d);
+                b.dist[*n] = dist2;
+                let apart = dist2 >= reach;
+                released[*nr] = (*n as u32, k as u32);
+                *nr += (T::ENABLED & apart & live[k]) as usize;
+                *n += !apart as usize;
+            };
+            while next + GROUP <= pairs.len() && n + GROUP <= BATCH && nr + GROUP <= BATCH {
+                let (mut d, mut dist2) = ([Vec3::zeros(); GROUP], [0.0; GROUP]);
+                let mut keep = false;
+                for m in 0..GROUP {
+                    let [i, j] = pairs[next + m];
+                    d[m] = s.positions[i as usize] - s.positions[j as usize];
+                    dist2[m] = d[m].norm_squared();
+                    keep |= !(dist2[m] >= reach) | (T::ENABLED & live[next + m]);
+                }
+                if keep {
+                    for m in 0..GROUP {
+                        take(b, &mut n, &mut nr, next + m, d[m], dist2[m]);
+                    }
+                }
+                next += GROUP;
+            }
+            while next < pairs.len() && n < BATCH && nr < BATCH {
+                let [i, j] = pairs[next];
+                let d = s.positions[i as usize] - s.positions[j as usize];
+                take(b, &mut n, &mut nr, next, d, d.norm_squared());
+                next += 1;
+            }
+            self.geometry(b, n);
+            self.gather(b, n, pairs, s);
+            self.kinematics(b, n);
+            self.normal(b, n);
+            if T::ENABLED {
+                for l in 0..n {
+                    let k = b.k[l] as usize;
+                    live[k] = true;
+                    let h = &history[k];
+                    put(&mut b.spring, l, h.spring);
+                    b.energy[l] = h.energy;
+                    b.excess[l] = h.excess;
+                }
+                self.tangential(b, n);
+                for l in 0..n {
+                    history[b.k[l] as usize] = History {
+                        spring: get(&b.spring, l),
+                        energy: b.energy[l],
+                        excess: b.excess[l],
+                    };
+                }
+            }
+            self.compose(b, n);
+            let mut gone = released[..nr].iter().peekable();
+            for l in 0..n {
+                while let Some(&(_, k)) = gone.next_if(|g| g.0 as usize == l) {
+                    Self::release(&mut history[k as usize], &mut live[k as usize], tally);
+                }
+                let k = b.k[l] as usize;
+                emit.contact(k, self.book(b, l, pairs[k], tally));
+            }
+            for &(_, k) in gone {
+                Self::release(&mut history[k as usize], &mut live[k as usize], tally);
+            }
+        }
+    }
+
+    /// A listed pair that is apart: the spring's energy is lost when the contact opens.
+    #[inline(always)]
+    fn release(history: &mut History, live: &mut bool, tally: &mut Tally) {
+        if *history != History::default() {
+            tally.tangential += history.energy;
+            *history = History::default();
+        }
+        *live = false;
+    }
+
+    /// Distance, normal and overlap.
+    #[inline(always)]
+    fn geometry(&self, b: &mut Lanes, n: usize) {
+        let r = self.radius;
+        for l in 0..n {
+            let dist = b.dist[l].sqrt();
+            let normal = get(&b.n, l) / dist;
+            put(&mut b.n, l, normal);
+            b.dist[l] = dist;
+            b.xi[l] = 2.0 * r - dist;
+        }
+    }
+
+    /// The two bodies' velocities and spins, predicted at this evaluation (v(n-1/2) +
+    /// F(n-1) dt/2m: damping then sees v(t), not v(t - dt/2)) and at the half step before.
+    #[inline(always)]
+    fn gather(&self, b: &mut Lanes, n: usize, pairs: &[[u32; 2]], s: &Kinematics) {
+        for l in 0..n {
+            let [i, j] = pairs[b.k[l] as usize];
+            let (i, j) = (i as usize, j as usize);
+            let predict = |i: usize| s.velocities[i] + s.forces[i] * self.kick;
+            put(&mut b.v_rel, l, predict(i) - predict(j));
+            put(&mut b.dv, l, s.velocities[i] - s.velocities[j]);
+            if T::ENABLED {
+                let predict_spin = |i: usize| s.spins[i] + s.torques[i] * self.spin;
+                put(&mut b.spins, l, predict_spin(i) + predict_spin(j));
+                put(&mut b.half_spins, l, s.spins[i] + s.spins[j]);
+            }
+        }
+    }
+
+    /// Overlap rate, the overlap gained over the step just taken (the half-step velocities
+    /// moved the bodies), and the contact point's velocity, v_i - v_j - (a_i w_i + a_j w_j) x
+    /// n, now (predicted) and over the step just taken.
+    #[inline(always)]
+    fn kinematics(&self, b: &mut Lanes, n: usize) {
+        for l in 0..n {
+            let normal = get(&b.n, l);
+            let (v_rel, dv) = (get(&b.v_rel, l), get(&b.dv, l));
+            b.xi_dot[l] = -v_rel.dot(&normal);
+            b.approach[l] = -dv.dot(&normal) * self.dt;
+            if T::ENABLED {
+                let arm = 0.5 * b.dist[l];
+                let v_c = v_rel - get(&b.spins, l).cross(&normal) * arm;
+                put(&mut b.v_c, l, v_c);
+                let moved = (dv - get(&b.half_spins, l).cross(&normal) * arm) * self.dt;
+                put(&mut b.moved, l, moved);
+            }
+        }
+    }
+
+    /// The normal law (`step_normal_force`): its common part for the whole batch, then the
+    /// contacts that begin or end within the step one by one.
+    #[inline(always)]
+    fn normal(&self, b: &mut Lanes, n: usize) {
+        let law = &self.normal_pair;
+        // dt / m* = 2 dt / m
+        let dt_over_mass = 4.0 * self.kick;
+        let set = |b: &mut Lanes, l: usize, f: NormalForce| {
+            b.total[l] = f.total;
+            b.elastic[l] = f.elastic;
+            b.damping[l] = f.tangential_damping;
+        };
+        if self.dt <= 0.0 {
+            for l in 0..n {
+                set(b, l, law.force(b.xi[l], b.xi_dot[l]));
+            }
+            return;
+        }
+        for l in 0..n {
+            let (f, xi_dot) = step_normal_law(law, b.xi[l], b.xi_dot[l], b.approach[l], dt_over_mass);
+            set(b, l, f);
+            b.xi_dot[l] = xi_dot;
+            b.edge[l] = begins_or_ends(
+                law,
+                b.xi[l],
+                xi_dot,
+                b.approach[l],
+                self.dt,
+                dt_over_mass,
+                &f,
+            );
+        }
+        let mut edges = [0u8; BATCH];
+        let mut m = 0;
+        for l in 0..n {
+            edges[m] = l as u8;
+            m += b.edge[l] as usize;
+        }
+        for &l in &edges[..m] {
+            let l = l as usize;
+            let f = NormalForce {
+                total: b.total[l],
+                elastic: b.elastic[l],
+                tangential_damping: b.damping[l],
+            };
+            let f = step_normal_edge(
+                law,
+                b.xi[l],
+                b.xi_dot[l],
+                b.approach[l],
+                self.dt,
+                dt_over_mass,
+                f,
+            );
+            set(b, l, f);
+        }
+    }
+
+    /// The tangential law on the gathered histories.
+    #[inline(always)]
+    fn tangential(&self, b: &mut Lanes, n: usize) {
+        for l in 0..n {
+            let mut h = History {
+                spring: get(&b.spring, l),
+                energy: b.energy[l],
+                excess: b.excess[l],
+            };
+            let normal = NormalForce {
+                total: b.total[l],
+                elastic: b.elastic[l],
+                tangential_damping: b.damping[l],
+            };
+            let out = super::contact::tangential(
+                &self.tangential_pair,
+                b.xi[l],
+                b.approach[l],
+                &normal,
+                &get(&b.n, l),
+                &get(&b.v_c, l),
+                &get(&b.moved, l),
+                &mut h,
+            );
+            put(&mut b.spring, l, h.spring);
+            b.energy[l] = h.energy;
+            b.excess[l] = h.excess;
+            put(&mut b.tangential, l, out.force);
+            b.stored_change[l] = out.stored_change;
+            b.sliding[l] = out.sliding;
+        }
+    }
+
+    /// Each contact's force on i, its torque, and its work over the half step before.
+    #[inline(always)]
+    fn compose(&self, b: &mut Lanes, n: usize) {
+        for l in 0..n {
+            let normal = get(&b.n, l);
+            let mut force = normal * b.total[l];
+            let dissipative = b.total[l] - b.elastic[l];
+            if T::ENABLED {
+                let t = get(&b.tangential, l);
+                force += t;
+                put(&mut b.torque, l, normal.cross(&t) * (-(0.5 * b.dist[l])));
+                let dr = get(&b.moved, l);
+                b.before_normal[l] = 0.5 * dissipative * normal.dot(&dr);
+                b.before_tangential[l] = 0.5 * t.dot(&dr);
+            } else {
+                let dr = get(&b.dv, l) * self.dt;
+                b.before_normal[l] = 0.5 * dissipative * normal.dot(&dr);
+            }
+            put(&mut b.force, l, force);
+        }
+    }
+
+    /// Contact l's books, in pair order, and its force.
+    #[inline(always)]
+    fn book(&self, b: &Lanes, l: usize, [i, j]: [u32; 2], tally: &mut Tally) -> ContactForce {
+        tally.max_overlap = tally.max_overlap.max(b.xi[l]);
+        tally.contacts += 1;
+        let sliding = T::ENABLED && b.sliding[l];
+        if T::ENABLED {
+            // energy a tangential spring takes in is not dissipated: booked out of the class
+            // it would land in
+            if sliding {
+                tally.sliding -= b.stored_change[l];
+            } else {
+                tally.tangential -= b.stored_change[l];
+            }
+            tally.sliding_contacts += sliding as u32;
+        }
+        if self.book_before {
+            tally.before[0] -= b.before_normal[l];
+            if T::ENABLED {
+                tally.before[if sliding { 2 } else { 1 }] -= b.before_tangential[l];
+            }
+        }
+        ContactForce {
+            force: get(&b.force, l),
+            torque: if T::ENABLED {
+                get(&b.torque, l)
+            } else {
+                Vec3::zeros()
+            },
+            contact: Dissipative {
+                i,
+                j,
+                n: get(&b.n, l),
+                arm: 0.5 * b.dist[l],
+                normal: b.total[l] - b.elastic[l],
+                tangential: if T::ENABLED {
+                    get(&b.tangential, l)
+                } else {
+                    Vec3::zeros()
+                },
+                sliding,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Scene, Simulation};
+
+    fn run(keys: &[&str], baseline: bool) -> (String, u32) {
+        super::BASELINE.store(baseline, std::sync::atomic::Ordering::Relaxed);
+        let keys: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
+        let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
+        sim.steps(12_000).unwrap();
+        super::BASELINE.store(false, std::sync::atomic::Ordering::Relaxed);
+        // Debug prints every f64 in its shortest round-trip form: equal text, equal bits
+        let text = format!("{:?} {:?}", sim.snapshot(), sim.energy());
+        (text, sim.energy().contacts)
+    }
+
+    // the machines CI runs on have AVX2, so the baseline build is otherwise never run
+    #[test]
+    fn the_baseline_build_of_the_pair_stage_gives_the_avx2_builds_bits() {
+        for model in ["viscoelastic", "hertz"] {
+            // the bed's 900 grains dropped at 100 g (at the bed's step): a pile with lasting
+            // contacts within the run
+            let keys = [
+                "particles.count=900",
+                "time.gravity=[0.0,0.0,-981.0]",
+                "time.dt=6.3539e-7",
+                "drive.amplitude=0.00001",
+                &format!("contact.model=\"{model}\""),
+            ];
+            let ((avx2, contacts), (baseline, _)) = (run(&keys, false), run(&keys, true));
+            assert!(contacts > 100, "{model}: only {contacts} contacts");
+            assert!(avx2 == baseline, "{model}: the two builds differ");
+        }
+    }
+}
