@@ -18,6 +18,11 @@ pub trait Watch {
     fn steps(&mut self, _step: u64, _end: u64) {}
     /// A period ended (and, when recorded, is flushed to the log: a kill no longer loses it).
     fn period(&mut self, _period: &PeriodSummary) {}
+    /// Asked before every period: false stops the run there, its log finished as for a failed
+    /// run (what it recorded kept, its summary written). The Python package stops on Ctrl-C.
+    fn keep_going(&mut self) -> bool {
+        true
+    }
 }
 
 /// Watches nothing.
@@ -69,7 +74,11 @@ pub fn record(
     let mut meta = metadata(sim, resumed_from);
     meta.insert(gdamp_record::cost::ESTIMATE_KEY.into(), estimate.to_json());
     recorder.writer.write_metadata(&meta)?;
-    let failure = run_plan(sim, plan, &sampling, &mut recorder).1.err();
+    let failure = run_plan_while(sim, plan, &sampling, &mut recorder, |r| {
+        r.watch.keep_going()
+    })
+    .1
+    .err();
     let Recorder {
         mut writer,
         periods,
@@ -100,6 +109,9 @@ impl<W: Watch + ?Sized> Watch for &mut W {
     fn period(&mut self, period: &PeriodSummary) {
         (**self).period(period)
     }
+    fn keep_going(&mut self) -> bool {
+        (**self).keep_going()
+    }
 }
 
 /// Runs `sim` a period at a time until `plan` is done or the simulation fails, reporting to
@@ -112,24 +124,36 @@ pub fn run_plan(
     sampling: &Sampling,
     observer: &mut dyn Observer,
 ) -> (Vec<f64>, Result<(), SimError>) {
+    run_plan_while(sim, plan, sampling, observer, |_| true)
+}
+
+/// [`run_plan`] that also stops, between periods, once `keep_going` says false (the outcome is
+/// then `Ok`: the periods run so far are all there is).
+fn run_plan_while<O: Observer + ?Sized>(
+    sim: &mut Simulation,
+    plan: &Plan,
+    sampling: &Sampling,
+    observer: &mut O,
+    mut keep_going: impl FnMut(&mut O) -> bool,
+) -> (Vec<f64>, Result<(), SimError>) {
     let mut tally = Tally {
         inner: observer,
         efficiencies: Vec::new(),
     };
     let mut outcome = Ok(());
-    while outcome.is_ok() && !plan.done(&tally.efficiencies) {
+    while outcome.is_ok() && !plan.done(&tally.efficiencies) && keep_going(tally.inner) {
         outcome = sim.run_periods(1, sampling, &mut tally);
     }
     (tally.efficiencies, outcome)
 }
 
 /// Passes everything on and keeps each period's efficiency.
-struct Tally<'a> {
-    inner: &'a mut dyn Observer,
+struct Tally<'a, O: ?Sized> {
+    inner: &'a mut O,
     efficiencies: Vec<f64>,
 }
 
-impl Observer for Tally<'_> {
+impl<O: Observer + ?Sized> Observer for Tally<'_, O> {
     fn wall(&mut self, s: &gdamp_sim::observer::WallSample) -> Result<(), ObserverError> {
         self.inner.wall(s)
     }
@@ -148,5 +172,46 @@ impl Observer for Tally<'_> {
     }
     fn progress(&mut self, step: u64, end: u64) {
         self.inner.progress(step, end)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Stops the run once it has seen `after` periods.
+    struct StopAfter {
+        after: usize,
+        seen: usize,
+    }
+
+    impl Watch for StopAfter {
+        fn period(&mut self, _period: &PeriodSummary) {
+            self.seen += 1;
+        }
+        fn keep_going(&mut self) -> bool {
+            self.seen < self.after
+        }
+    }
+
+    #[test]
+    fn a_watch_that_says_stop_ends_the_run_between_periods_with_its_log_finished() {
+        let scene =
+            gdamp_sim::Scene::from_toml(include_str!("../../../fixtures/scenes/small-fast.toml"))
+                .unwrap();
+        let dir = std::env::temp_dir().join(format!("gdamp-run-stop-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = dir.join("stopped.mcap");
+        let mut sim = Simulation::new(&scene).unwrap();
+        let mut watch = StopAfter { after: 1, seen: 0 };
+        let rec = record(&mut sim, &Plan::Periods(3), &log, None, &mut watch).unwrap();
+        assert_eq!(rec.periods.len(), 1);
+        assert!(rec.failure.is_none());
+        let reader = gdamp_record::LogReader::open(&log).unwrap();
+        assert!(reader.is_complete(), "the stopped run's log is finished");
+        assert_eq!(reader.message_count(gdamp_record::topic::PERIOD), 1);
+        let (_, analysis) = gdamp_analyze::analyse_log(&log).unwrap();
+        assert_eq!(analysis.periods.len(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
