@@ -114,8 +114,9 @@ pub struct Recording {
     pub cost: Option<crate::analysis::CostReport>,
 }
 
-/// Reads every message of one channel; a damaged channel keeps what came before the damage.
-fn read_all<T: GdampMessage>(
+/// Reads every message of one channel; a damaged channel keeps what came before the damage
+/// (and says so in `warnings`).
+pub fn read_all<T: GdampMessage>(
     msgs: Messages<'_, T>,
     warnings: &mut Vec<String>,
     mut f: impl FnMut(T),
@@ -135,9 +136,10 @@ fn read_all<T: GdampMessage>(
     }
 }
 
-/// Opens and reads the log at `path`.
-pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
-    let path = path.as_ref();
+/// Opens the log at `path` and reads what was run from its metadata: the reader, the run's
+/// parameters and the warnings so far (a log cut short). The errors `read` gives before it
+/// reads any channel.
+pub fn open(path: &Path) -> Result<(LogReader, RunParams, Vec<String>)> {
     let log = LogReader::open(path)?;
     let mut warnings = Vec::new();
     if let Some(r) = log.recovery() {
@@ -155,6 +157,13 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     })?;
     let params = RunParams::from_metadata(meta)
         .map_err(|e| Error::Scene(format!("{}: {e}", path.display())))?;
+    Ok((log, params, warnings))
+}
+
+/// Opens and reads the log at `path`.
+pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
+    let path = path.as_ref();
+    let (log, params, mut warnings) = open(path)?;
     let axis = params.scene.axis;
     let walls = &params.walls;
     let cavities = &params.cavities;
@@ -336,7 +345,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             cost: None,
         })
         .collect();
-    let cost = cost_report(&log, meta, &mut warnings);
+    let cost = cost_report(&log, &mut warnings);
     Ok(Recording {
         path,
         params,
@@ -353,12 +362,8 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
 
 /// The estimate the log's metadata carries beside what the run took (its `gdamp.cost` record,
 /// absent when the run was killed, and the file's size).
-fn cost_report(
-    log: &LogReader,
-    meta: &std::collections::BTreeMap<String, String>,
-    warnings: &mut Vec<String>,
-) -> Option<crate::analysis::CostReport> {
-    let estimate = match gdamp_record::cost::Estimate::from_metadata(meta)? {
+fn cost_report(log: &LogReader, warnings: &mut Vec<String>) -> Option<crate::analysis::CostReport> {
+    let estimate = match gdamp_record::cost::Estimate::from_metadata(log.metadata()?)? {
         Ok(e) => e,
         Err(e) => {
             warnings.push(e);
