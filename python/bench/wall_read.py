@@ -29,34 +29,50 @@ def with_gdamp(path):
 
 
 def with_mcap(path):
+    """The official reader as a careful user would write it: values gathered into flat typed
+    arrays (array.array, 8 bytes a value) and handed to numpy and polars at the end."""
+    from array import array
+
     import numpy as np
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory
 
-    scalars = {k: [] for k in ["time", "step", "position", "velocity", "work", "contacts"]}
-    vectors = {k: [] for k in ["force", "impulse"]}
-    per_wall = {k: [] for k in ["wall_force", "wall_work", "wall_impulse", "wall_contacts"]}
+    doubles = ["time", "position", "velocity", "work"]
+    flat = {k: array("d") for k in doubles + ["force", "impulse", "wall_force", "wall_work", "wall_impulse"]}
+    ints = {"step": array("Q"), "contacts": array("I"), "wall_contacts": array("I")}
+    rows = 0
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _, _, _, m in reader.iter_decoded_messages(topics=["/wall"]):
-            for k, v in scalars.items():
-                v.append(getattr(m, k))
-            for k, v in vectors.items():
-                v.append(list(getattr(m, k)))
-            for k, v in per_wall.items():
-                v.append(list(getattr(m, k)))
+            rows += 1
+            for k in doubles:
+                flat[k].append(getattr(m, k))
+            ints["step"].append(m.step)
+            ints["contacts"].append(m.contacts)
+            for k in ["force", "impulse", "wall_force", "wall_work", "wall_impulse"]:
+                flat[k].extend(getattr(m, k))
+            ints["wall_contacts"].extend(m.wall_contacts)
     units = {"time": "time_s", "position": "position_m", "velocity": "velocity_m_per_s", "work": "work_J"}
-    columns = {units.get(k, k): v for k, v in scalars.items()}
+    columns = {"time_s": np.frombuffer(flat["time"]), "step": np.frombuffer(ints["step"], dtype=np.uint64)}
+    for k in doubles[1:]:
+        columns[units[k]] = np.frombuffer(flat[k])
     for k, unit in [("force", "N"), ("impulse", "N_s")]:
-        a = np.array(vectors[k], dtype=np.float64).reshape(-1, 3)
+        a = np.frombuffer(flat[k]).reshape(rows, 3)
         for d, axis in enumerate("xyz"):
             columns[f"{k}_{axis}_{unit}"] = a[:, d]
+    columns["contacts"] = np.frombuffer(ints["contacts"], dtype=np.uint32)
     df = pl.DataFrame(columns)
     for k, unit in [("wall_force", "_N"), ("wall_work", "_J"), ("wall_impulse", "_N_s"), ("wall_contacts", "")]:
-        dtype = pl.UInt32 if k == "wall_contacts" else pl.Float64
-        width = len(per_wall[k][0]) if per_wall[k] else 0
-        df = df.with_columns(pl.Series(k + unit, per_wall[k], dtype=pl.Array(dtype, width)))
-    return df
+        values = np.frombuffer(ints[k], dtype=np.uint32) if k in ints else np.frombuffer(flat[k])
+        width = len(values) // rows if rows else 0
+        df = df.with_columns(pl.Series(k + unit, values).reshape((rows, width)))
+    return df.select(ORDER)
+
+
+# the columns in gdamp's order, so the two frames compare equal
+ORDER = ["time_s", "step", "position_m", "velocity_m_per_s", "force_x_N", "force_y_N", "force_z_N", "work_J",
+         "impulse_x_N_s", "impulse_y_N_s", "impulse_z_N_s", "contacts", "wall_force_N", "wall_work_J",
+         "wall_impulse_N_s", "wall_contacts"]
 
 
 def main():

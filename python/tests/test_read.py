@@ -2,6 +2,7 @@
 
 import json
 import math
+import pathlib
 
 import numpy as np
 import polars as pl
@@ -128,3 +129,17 @@ def test_a_corrupted_chunk_is_skipped_with_the_warning_analyze_gives(cli, fresh_
     assert gdamp.analyze(bad).warnings == expected
     for w in log.warnings:
         assert w in expected
+
+
+def test_the_wall_frame_is_the_one_the_official_mcap_reader_decodes(fresh_log):
+    """The benchmark's two ways (python/bench/wall_read.py) give equal frames: gdamp's reader
+    against the official mcap reader with protobuf decoding of the schema in the log."""
+    pytest.importorskip("mcap_protobuf")
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "bench"))
+    import wall_read
+
+    ours, theirs = wall_read.with_gdamp(fresh_log), wall_read.with_mcap(fresh_log)
+    assert ours.height > 0
+    assert ours.equals(theirs)
