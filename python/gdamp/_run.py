@@ -208,11 +208,17 @@ def sweep(scene, vary, out, periods=None, jobs=None, progress=True, max_time=864
     ``vary``: ``{"drive.amplitude": [0.01, 0.02]}`` (a range as text works too:
     ``{"drive.amplitude": "0.004..0.05:15"}``), or a list of ``--vary`` strings (keys that
     vary together joined by ``&``). ``jobs``: runs at once (default: the cores).
+
+    Ctrl-C does not stop a sweep's runs (it is acted on when the sweep returns): a run cut
+    short would be saved as finished and reused. Kill the process instead; called again, the
+    sweep reruns only the runs without a result, as ``gdamp sweep`` does.
     """
     if not isinstance(scene, Scene):
         raise TypeError(f"sweep takes a gdamp.Scene, not {type(scene).__name__}")
     if isinstance(vary, dict):
         specs = [_vary_spec(k, v) for k, v in vary.items()]
+    elif isinstance(vary, str):
+        specs = [vary]
     else:
         specs = [str(v) for v in vary]
     bar = None

@@ -95,9 +95,9 @@ def test_a_sweep_returns_the_frame_of_its_results_csv(tmp_path):
     csv = pl.read_csv(out / "results.csv", schema=df.schema)
     assert csv.equals(df, null_equal=True), f"{csv}\n{df}"
     assert (out / "eta.svg").exists()
-    # run again: every result is reused, the table is the same
-    again = gdamp.sweep(scene, {"drive.amplitude": [0.01, 0.02]}, out, periods=2, progress=False)
-    assert again.drop("wall_time_s").equals(df.drop("wall_time_s"), null_equal=True)
+    # again, as --vary text: every result is reused, the table is the same
+    again = gdamp.sweep(scene, "drive.amplitude=0.01,0.02", out, periods=2, progress=False)
+    assert again.equals(df, null_equal=True)
 
 
 def test_a_bad_vary_raises_before_anything_runs(tmp_path):
