@@ -2,6 +2,7 @@
 
 import _thread
 import json
+import signal
 import subprocess
 import sys
 import threading
@@ -55,16 +56,22 @@ def test_ctrl_c_stops_the_run_with_its_log_intact(tmp_path):
     next period's start, finishes its log and the KeyboardInterrupt goes on up."""
     log = tmp_path / "stopped.mcap"
     scene = gdamp.Scene.from_file(SMALL)
+    # Python's own Ctrl-C handler, as in a terminal or a notebook: a process started in the
+    # background (CI, `cmd &`) inherits SIGINT ignored, and interrupt_main then does nothing
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.5, _thread.interrupt_main)
-    timer.start()
     started = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        gdamp.run(scene, periods=400, log=log, progress=False)
-    timer.join()
+    try:
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            gdamp.run(scene, periods=4000, log=log, progress=False)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     stopped = gdamp.open(log)
     assert stopped.complete, "the interrupted run's log is finished"
     done = stopped.periods().height
-    assert 0 < done < 400
+    assert 0 < done < 4000
     a = gdamp.analyze(log)
     assert a.complete and done - 1 <= a.periods.height <= done
     assert time.monotonic() - started < 120
@@ -80,7 +87,7 @@ def test_a_progress_callback_that_raises_stops_the_run_and_the_error_goes_on(tmp
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        gdamp.run(gdamp.Scene.from_file(SMALL), periods=400, log=log, progress=bar)
+        gdamp.run(gdamp.Scene.from_file(SMALL), periods=4000, log=log, progress=bar)
     assert gdamp.open(log).complete
     assert gdamp.analyze(log).complete
 
