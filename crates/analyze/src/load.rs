@@ -118,8 +118,9 @@ pub struct Recording {
     pub cost: Option<CostReport>,
 }
 
-/// Reads every message of one channel; a damaged channel keeps what came before the damage.
-fn read_all<T: GdampMessage>(
+/// Reads every message of one channel; a damaged channel keeps what came before the damage
+/// (and says so in `warnings`).
+pub fn read_all<T: GdampMessage>(
     msgs: Messages<'_, T>,
     warnings: &mut Vec<String>,
     mut f: impl FnMut(T),
@@ -139,9 +140,10 @@ fn read_all<T: GdampMessage>(
     }
 }
 
-/// Opens and reads the log at `path`.
-pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
-    let path = path.as_ref();
+/// Opens the log at `path` and reads what was run from its metadata: the reader, the run's
+/// parameters and the warnings so far (a log cut short). The errors `read` gives before it
+/// reads any channel.
+pub fn open(path: &Path) -> Result<(LogReader, RunParams, Vec<String>)> {
     let log = LogReader::open(path)?;
     let mut warnings = Vec::new();
     if let Some(r) = log.recovery() {
@@ -160,6 +162,13 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     let at = |e: &dyn std::fmt::Display| Error::Scene(format!("{}: {e}", path.display()));
     let meta = RunMetadata::from_map(meta).map_err(|e| at(&e))?;
     let params = RunParams::from_metadata(&meta).map_err(|e| at(&e))?;
+    Ok((log, params, warnings))
+}
+
+/// Opens and reads the log at `path`.
+pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
+    let path = path.as_ref();
+    let (log, params, mut warnings) = open(path)?;
     let axis = params.axis();
     let walls = &params.walls;
     let cavities = &params.cavities;
@@ -341,7 +350,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             cost: None,
         })
         .collect();
-    let cost = cost_report(&log, &meta, &mut warnings);
+    let cost = cost_report(&log, &mut warnings);
     Ok(Recording {
         path,
         params,
@@ -358,11 +367,8 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
 
 /// The estimate the log's metadata carries beside what the run took (its `gdamp.cost` record,
 /// absent when the run was killed, and the file's size).
-fn cost_report(
-    log: &LogReader,
-    meta: &RunMetadata,
-    warnings: &mut Vec<String>,
-) -> Option<CostReport> {
+fn cost_report(log: &LogReader, warnings: &mut Vec<String>) -> Option<CostReport> {
+    let meta = RunMetadata::from_map(log.metadata()?).ok()?;
     let estimate = match gdamp_record::cost::Estimate::from_json(meta.estimate.as_deref()?) {
         Ok(e) => e,
         Err(e) => {

@@ -9,7 +9,7 @@ use gdamp_scene::Scene;
 use crate::error::{Error, Result};
 
 /// A recorded run: the scene plus the time grid the engine used.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct RunParams {
     pub scene: Scene,
     /// Time step, s.
@@ -24,6 +24,7 @@ pub struct RunParams {
     /// The cavities and the grains in each, as the engine laid them out (one for a plain box).
     pub cavities: Vec<CavityLayout>,
     /// The resolved scene's TOML text as logged (to match a sweep's rows to this run).
+    #[serde(skip)]
     pub scene_toml: String,
 }
 

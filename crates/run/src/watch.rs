@@ -9,6 +9,11 @@ pub trait Watch {
     fn steps(&mut self, _step: u64, _end: u64) {}
     /// A period ended (and, when recorded, is flushed to the log: a kill no longer loses it).
     fn period(&mut self, _period: &PeriodSummary) {}
+    /// Asked before every period: false stops the run there, its log finished as for a failed
+    /// run (what it recorded kept, its summary written). The Python package stops on Ctrl-C.
+    fn keep_going(&mut self) -> bool {
+        true
+    }
 }
 
 /// Watches nothing.
@@ -21,5 +26,8 @@ impl<W: Watch + ?Sized> Watch for &mut W {
     }
     fn period(&mut self, period: &PeriodSummary) {
         (**self).period(period)
+    }
+    fn keep_going(&mut self) -> bool {
+        (**self).keep_going()
     }
 }

@@ -352,7 +352,8 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             return;
         }
         for l in 0..n {
-            let (f, xi_dot) = step_normal_law(law, b.xi[l], b.xi_dot[l], b.approach[l], dt_over_mass);
+            let (f, xi_dot) =
+                step_normal_law(law, b.xi[l], b.xi_dot[l], b.approach[l], dt_over_mass);
             set(b, l, f);
             b.xi_dot[l] = xi_dot;
             b.edge[l] = begins_or_ends(
