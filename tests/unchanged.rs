@@ -142,13 +142,16 @@ fn log_digest(log: &Path) -> String {
     out
 }
 
-/// `analyze --json` with the clock's values masked and the scratch path named.
+/// `analyze --json` with the clock's values and the file size masked and the scratch path named.
 fn analysis(log: &Path) -> String {
     let path = log.display().to_string();
     let text = ok(&["analyze", path.as_str(), "--json"]);
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     if let Some(cost) = v.get_mut("cost").and_then(|c| c.as_object_mut()) {
         cost.insert("wall_time_ratio".into(), "<clock>".into());
+        // the file's size holds the checkout's path (a mesh's): its content is digested above
+        cost.insert("log_bytes".into(), "<size>".into());
+        cost.insert("log_bytes_ratio".into(), "<size>".into());
         if let Some(a) = cost.get_mut("actual").and_then(|a| a.as_object_mut()) {
             a.insert("wall_seconds".into(), "<clock>".into());
         }
