@@ -162,14 +162,7 @@ def run(scene, periods=None, log=None, progress=True, max_time=86400.0, overwrit
     log = os.fspath(log) if log is not None else f"{scene.name}.mcap"
     if os.path.exists(log) and not overwrite:
         raise FileExistsError(f"{log} exists; choose another log or pass overwrite=True")
-    bar = None
-    if progress is True:
-        bar = _Progress(scene.name, "step")
-        callback = bar.set
-    elif callable(progress):
-        callback = progress
-    else:
-        callback = None
+    bar, callback = _progress(progress, scene.name, "step")
     try:
         out = _gdamp.run(scene._scene, log, periods, callback, max_time)
     finally:
@@ -187,6 +180,17 @@ def run(scene, periods=None, log=None, progress=True, max_time=86400.0, overwrit
         error.result = result
         raise error
     return result
+
+
+def _progress(progress, name, unit):
+    """The bar (or None) and the callback for a ``progress`` argument: True for a bar, a
+    callable to be called as it is, anything else for none."""
+    if progress is True:
+        bar = _Progress(name, unit)
+        return bar, bar.set
+    if callable(progress):
+        return None, progress
+    return None, None
 
 
 def _vary_spec(key, values):
@@ -221,14 +225,7 @@ def sweep(scene, vary, out, periods=None, jobs=None, progress=True, max_time=864
         specs = [vary]
     else:
         specs = [str(v) for v in vary]
-    bar = None
-    if progress is True:
-        bar = _Progress(f"sweep {scene.name}", "run")
-        callback = bar.set
-    elif callable(progress):
-        callback = progress
-    else:
-        callback = None
+    bar, callback = _progress(progress, f"sweep {scene.name}", "run")
     try:
         table = _gdamp.sweep(scene._scene, specs, os.fspath(out), periods, jobs, callback, max_time)
     finally:

@@ -132,13 +132,13 @@ struct Log {
 impl Log {
     #[new]
     fn new(py: Python<'_>, path: PathBuf) -> PyResult<Log> {
-        let (reader, params, warnings) = py
+        let opened = py
             .detach(|| gdamp_analyze::load::open(&path))
             .map_err(log_error)?;
         Ok(Log {
-            reader,
-            params,
-            warnings,
+            reader: opened.log,
+            params: opened.params,
+            warnings: opened.warnings,
         })
     }
 

@@ -140,10 +140,19 @@ pub fn read_all<T: GdampMessage>(
     }
 }
 
-/// Opens the log at `path` and reads what was run from its metadata: the reader, the run's
-/// parameters and the warnings so far (a log cut short). The errors `read` gives before it
-/// reads any channel.
-pub fn open(path: &Path) -> Result<(LogReader, RunParams, Vec<String>)> {
+/// A log opened, before any channel is read.
+pub struct Opened {
+    pub log: LogReader,
+    /// Its `gdamp` record, and what the analysis takes from it.
+    pub meta: RunMetadata,
+    pub params: RunParams,
+    /// The warnings so far (a log cut short).
+    pub warnings: Vec<String>,
+}
+
+/// Opens the log at `path` and reads what was run from its metadata, with the errors `read`
+/// gives before it reads any channel.
+pub fn open(path: &Path) -> Result<Opened> {
     let log = LogReader::open(path)?;
     let mut warnings = Vec::new();
     if let Some(r) = log.recovery() {
@@ -162,13 +171,23 @@ pub fn open(path: &Path) -> Result<(LogReader, RunParams, Vec<String>)> {
     let at = |e: &dyn std::fmt::Display| Error::Scene(format!("{}: {e}", path.display()));
     let meta = RunMetadata::from_map(meta).map_err(|e| at(&e))?;
     let params = RunParams::from_metadata(&meta).map_err(|e| at(&e))?;
-    Ok((log, params, warnings))
+    Ok(Opened {
+        log,
+        meta,
+        params,
+        warnings,
+    })
 }
 
 /// Opens and reads the log at `path`.
 pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     let path = path.as_ref();
-    let (log, params, mut warnings) = open(path)?;
+    let Opened {
+        log,
+        meta,
+        params,
+        mut warnings,
+    } = open(path)?;
     let axis = params.axis();
     let walls = &params.walls;
     let cavities = &params.cavities;
@@ -350,7 +369,7 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             cost: None,
         })
         .collect();
-    let cost = cost_report(&log, &mut warnings);
+    let cost = cost_report(&log, &meta, &mut warnings);
     Ok(Recording {
         path,
         params,
@@ -367,8 +386,11 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
 
 /// The estimate the log's metadata carries beside what the run took (its `gdamp.cost` record,
 /// absent when the run was killed, and the file's size).
-fn cost_report(log: &LogReader, warnings: &mut Vec<String>) -> Option<CostReport> {
-    let meta = RunMetadata::from_map(log.metadata()?).ok()?;
+fn cost_report(
+    log: &LogReader,
+    meta: &RunMetadata,
+    warnings: &mut Vec<String>,
+) -> Option<CostReport> {
     let estimate = match gdamp_record::cost::Estimate::from_json(meta.estimate.as_deref()?) {
         Ok(e) => e,
         Err(e) => {
