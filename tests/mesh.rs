@@ -38,7 +38,7 @@ fn read_binary(bytes: &[u8]) -> Stl {
 }
 
 /// The fixture files and the arguments that make them (as fixtures/meshes/regenerate.sh).
-const FIXTURES: [(&str, &[&str], usize); 7] = [
+const FIXTURES: [(&str, &[&str], usize); 10] = [
     ("cube", &["cube"], 12),
     (
         "cube-subdivided",
@@ -50,6 +50,9 @@ const FIXTURES: [(&str, &[&str], usize); 7] = [
     ("sphere", &["sphere", "--subdivisions", "3"], 1280),
     ("hexagon", &["hexagon"], 20),
     ("obstacle", &["obstacle"], 12),
+    ("triangle", &["triangle"], 8),
+    ("wedge", &["wedge"], 12),
+    ("stadium", &["stadium"], 100),
 ];
 
 fn check_file(path: &std::path::Path, triangles: usize, volume_m3: f64) {

@@ -18,7 +18,9 @@ pub struct Args {
     /// grid, --subdivisions, default 8), hourglass (fig. 4.12's prism, --d1-over-d3,
     /// --d2-over-d3, 50 mm deep), sphere (an icosphere of --subdivisions levels, default 3),
     /// hexagon (a regular hexagonal prism, flat sides across the drive), obstacle (a square box
-    /// with a 10 mm post through its centre: OUT-box.stl and OUT-post.stl).
+    /// with a 10 mm post through its centre: OUT-box.stl and OUT-post.stl); not the thesis's, for
+    /// trying the model on unseen cavities: triangle (a flat side at -x, a corner at +x), wedge
+    /// (25 mm wide at -x to 75 mm at +x), stadium (a 40 mm wide box with rounded ends).
     #[arg(value_parser = parse_shape, value_name = "SHAPE")]
     shape: Shape,
     /// Output STL file [default: SHAPE.stl]. For obstacle, the two files are this path without

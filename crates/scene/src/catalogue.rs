@@ -12,16 +12,22 @@ pub enum Shape {
     Sphere,
     Hexagon,
     Obstacle,
+    Triangle,
+    Wedge,
+    Stadium,
 }
 
 impl Shape {
-    pub const ALL: [Shape; 6] = [
+    pub const ALL: [Shape; 9] = [
         Shape::Cube,
         Shape::CubeSubdivided,
         Shape::Hourglass,
         Shape::Sphere,
         Shape::Hexagon,
         Shape::Obstacle,
+        Shape::Triangle,
+        Shape::Wedge,
+        Shape::Stadium,
     ];
 
     pub fn from_name(name: &str) -> Option<Shape> {
@@ -36,6 +42,9 @@ impl Shape {
             Shape::Sphere => "sphere",
             Shape::Hexagon => "hexagon",
             Shape::Obstacle => "obstacle",
+            Shape::Triangle => "triangle",
+            Shape::Wedge => "wedge",
+            Shape::Stadium => "stadium",
         }
     }
 }
@@ -168,6 +177,32 @@ pub fn parts(shape: Shape, args: &Parameters) -> Result<Vec<Part>, String> {
                 ),
             )
         }
+        Shape::Triangle => one(
+            shapes::triangular_prism(),
+            format!(
+                "equilateral triangular prism, a flat side across the drive at -x and a corner at \
+                 +x, depth {} mm (not a thesis shape: for trying the model)",
+                mm(shapes::DEPTH)
+            ),
+        ),
+        Shape::Wedge => one(
+            shapes::wedge(),
+            format!(
+                "wedge 50 mm along x, 25 mm wide at -x widening to 75 mm at +x, depth {} mm (not a \
+                 thesis shape: for trying the model)",
+                mm(shapes::DEPTH)
+            ),
+        ),
+        Shape::Stadium => one(
+            shapes::stadium(),
+            format!(
+                "box with rounded ends, {} mm wide, ends of {} segments, depth {} mm (not a \
+                 thesis shape: for trying the model)",
+                mm(shapes::STADIUM_WIDTH),
+                shapes::STADIUM_SEGMENTS,
+                mm(shapes::DEPTH)
+            ),
+        ),
         Shape::Obstacle => {
             let o = shapes::obstacle_box();
             let side = ObstacleBox::side();

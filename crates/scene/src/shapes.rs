@@ -200,6 +200,55 @@ pub fn hexagonal_prism() -> Vec<Triangle> {
     prism(&outline, &caps, DEPTH)
 }
 
+/// Cavities the thesis does not have, for trying a model on shapes it was never fitted to
+/// (docs/model.md): each a prism of depth [`DEPTH`] and volume [`VOLUME`], driven along x.
+///
+/// An equilateral triangle in the front view with a flat side across the drive at the -x end
+/// and a corner at the +x end (an asymmetric cavity: the grains meet a wall at one end and a
+/// corner at the other). Side a from (sqrt 3 / 4) a^2 = VOLUME / DEPTH; 8 triangles.
+pub fn triangular_prism() -> Vec<Triangle> {
+    let a = (4.0 * VOLUME / DEPTH / 3f64.sqrt()).sqrt();
+    let h = a * 3f64.sqrt() / 2.0;
+    // centroid at the origin: the flat side at x = -h/3, the corner at x = 2h/3
+    let outline = [[-h / 3.0, -a / 2.0], [2.0 * h / 3.0, 0.0], [-h / 3.0, a / 2.0]];
+    prism(&outline, &[[0, 1, 2]], DEPTH)
+}
+
+/// A wedge: 50 mm along the drive, the front view a trapezoid 25 mm wide (along y) at the -x
+/// end widening linearly to 75 mm at the +x end (area 50 x 50 mm^2, the cube's); 12 triangles.
+pub fn wedge() -> Vec<Triangle> {
+    let x = CUBE_SIDE / 2.0;
+    let (narrow, wide) = (CUBE_SIDE / 4.0, 3.0 * CUBE_SIDE / 4.0);
+    let outline = [[-x, -narrow], [x, -wide], [x, wide], [-x, narrow]];
+    prism(&outline, &[[0, 1, 2], [0, 2, 3]], DEPTH)
+}
+
+/// Segments of each rounded end of [`stadium`].
+pub const STADIUM_SEGMENTS: usize = 12;
+/// Width of [`stadium`] across the drive (twice its ends' radius), m.
+pub const STADIUM_WIDTH: f64 = 0.04;
+
+/// A box with rounded ends (a stadium in the front view): 40 mm wide, its ends half-circles of
+/// radius 20 mm (each a polygon of [`STADIUM_SEGMENTS`] segments) joined by straight sides,
+/// their length chosen so that the polygon's area is VOLUME / DEPTH exactly.
+pub fn stadium() -> Vec<Triangle> {
+    let r = STADIUM_WIDTH / 2.0;
+    let n = STADIUM_SEGMENTS;
+    let ends = n as f64 * r * r * (std::f64::consts::PI / n as f64).sin();
+    let half = (VOLUME / DEPTH - ends) / (2.0 * r) / 2.0;
+    // counter-clockwise from +z: the +x end from -90° to +90°, then the -x end
+    let mut outline = Vec::with_capacity(2 * n + 2);
+    for (centre, start) in [(half, -0.5), (-half, 0.5)] {
+        for k in 0..=n {
+            let a = std::f64::consts::PI * (start + k as f64 / n as f64);
+            outline.push([centre + r * a.cos(), r * a.sin()]);
+        }
+    }
+    // convex: a fan from the first corner
+    let caps: Vec<[usize; 3]> = (1..outline.len() - 1).map(|k| [0, k, k + 1]).collect();
+    prism(&outline, &caps, DEPTH)
+}
+
 /// A prism: the polygon `outline` (counter-clockwise seen from +z) triangulated by `caps`
 /// (index triples, counter-clockwise from +z), extruded from z = -depth/2 to +depth/2.
 fn prism(outline: &[[f64; 2]], caps: &[[usize; 3]], depth: f64) -> Vec<Triangle> {
@@ -586,6 +635,9 @@ mod tests {
             ("hourglass-2".into(), hourglass(2.0, 2.0).unwrap()),
             ("hourglass-barrel".into(), hourglass(0.5, 1.3).unwrap()),
             ("hexagon".into(), hexagonal_prism()),
+            ("triangle".into(), triangular_prism()),
+            ("wedge".into(), wedge()),
+            ("stadium".into(), stadium()),
         ];
         for s in 0..=4 {
             v.push((format!("sphere-{s}"), sphere(s).unwrap()));
