@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
+use crate::profile::AxialProfile;
 use crate::surface::{Side, Surface, SurfaceErrorKind};
 use crate::triangle;
 use crate::Vec3;
@@ -153,6 +154,10 @@ pub struct MeshCavity {
     #[serde(default)]
     pub crossings: Vec<f64>,
     pub method: String,
+    /// How the free volume lies along the axis (the effective-gap model's input; logs written
+    /// before it lack it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<AxialProfile>,
 }
 
 impl Geometry {
@@ -224,6 +229,7 @@ impl Geometry {
                 centroid[2] * 1e3
             ),
             crossings: ts,
+            profile: Some(AxialProfile::of_geometry(self, axis, box_size)),
         }
     }
 }

@@ -7,6 +7,7 @@ pub mod catalogue;
 pub mod error;
 pub mod geometry;
 pub mod metadata;
+pub mod profile;
 pub mod scene;
 pub mod shapes;
 pub mod surface;
