@@ -1,9 +1,10 @@
-//! `gdamp predict`: the quasi-particle model's eta for a scene, without simulating. The layer
-//! thickness is estimated from the grains' volume at a random-packing solid fraction. A
-//! multicomponent damper gets the model per cavity and combined.
+//! `gdamp predict`: eta for a scene without simulating: the effective-gap model
+//! (docs/model.md), with its uncertainty, and the plain quasi-particle model, whose layer is the
+//! grains' volume at a random-packing solid fraction. A multicomponent damper gets both per
+//! cavity and combined.
 
 use gdamp_analyze::quasi::DEFAULT_PACKING;
-pub use gdamp_run::predict::{model, Model};
+pub use gdamp_run::predict::{effective_gap, model, Model};
 
 use crate::scene_args::{CliResult, SceneArgs};
 
@@ -22,13 +23,21 @@ pub struct Args {
 pub fn main(args: Args) -> CliResult {
     let scene = args.scene.load()?;
     let m = model(&scene, args.packing)?;
-    let text = match (&m, args.json) {
-        (Model::Box(p), true) => serde_json::to_string_pretty(p)? + "\n",
-        (Model::Cavities(p), true) => serde_json::to_string_pretty(p)? + "\n",
-        (Model::Box(p), false) => gdamp_analyze::report::render_prediction(&scene.name, p),
-        (Model::Cavities(p), false) => {
-            gdamp_analyze::report::render_cavities_prediction(&scene.name, p)
-        }
+    let gap = effective_gap(&scene, scene.drive.amplitude)?;
+    let text = if args.json {
+        // the quasi-particle model's fields as before, the effective-gap model beside them
+        let mut v = match &m {
+            Model::Box(p) => serde_json::to_value(p)?,
+            Model::Cavities(p) => serde_json::to_value(p)?,
+        };
+        v["effective_gap"] = serde_json::to_value(&gap)?;
+        serde_json::to_string_pretty(&v)? + "\n"
+    } else {
+        let quasi = match &m {
+            Model::Box(p) => gdamp_analyze::report::render_prediction(&scene.name, p),
+            Model::Cavities(p) => gdamp_analyze::report::render_cavities_prediction(&scene.name, p),
+        };
+        gdamp_analyze::report::render_effective_gap(&gap) + "\nquasi-particle model, gap from the packing:\n" + &quasi
     };
     print!("{text}");
     Ok(())

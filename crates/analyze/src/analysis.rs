@@ -109,6 +109,8 @@ pub struct Analysis {
     pub regime_features: Features,
     pub classification: Classification,
     pub quasi_particle: QuasiParticle,
+    /// The effective-gap model from the scene alone, beside the simulated eta (docs/model.md).
+    pub effective_gap: EffectiveGap,
     pub engine_check: EngineCheck,
     /// Each cavity on its own (one, the whole, for a plain box). The damper's eta above is
     /// theirs combined: E_diss the sum of their wall work, E_max from the total mass.
@@ -119,6 +121,49 @@ pub struct Analysis {
     /// What the run was estimated to cost against what it took.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost: Option<CostReport>,
+}
+
+/// The effective-gap model of the logged scene, and how far the run is from it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EffectiveGap {
+    pub eta_model: Option<f64>,
+    pub uncertainty: Option<f64>,
+    /// Simulated minus model eta.
+    pub eta_difference: Option<f64>,
+    /// Why there is no model eta.
+    pub reason: Option<String>,
+    /// Each cavity's model: its lump, the effective gap, A_0 and the peak.
+    pub prediction: Option<crate::model::DamperPrediction>,
+}
+
+impl EffectiveGap {
+    fn of(p: &crate::params::RunParams, eta_mean: Option<f64>) -> EffectiveGap {
+        let s = &p.scene;
+        if s.spring().is_some() {
+            return EffectiveGap {
+                reason: Some(
+                    "a container on a spring has no prescribed amplitude: the model is for a driven box"
+                        .into(),
+                ),
+                ..EffectiveGap::default()
+            };
+        }
+        let model = crate::model::ModelCavity::of_layout(s, &p.cavities)
+            .and_then(|c| crate::model::predict_damper(s, &c, s.drive.amplitude));
+        match model {
+            Ok(m) => EffectiveGap {
+                eta_model: Some(m.eta),
+                uncertainty: Some(m.uncertainty),
+                eta_difference: eta_mean.map(|e| e - m.eta),
+                reason: None,
+                prediction: Some(m),
+            },
+            Err(e) => EffectiveGap {
+                reason: Some(e.to_string()),
+                ..EffectiveGap::default()
+            },
+        }
+    }
 }
 
 /// One cavity of a multicomponent damper, analysed as a damper of its own.
@@ -188,6 +233,7 @@ fn mean(x: impl Iterator<Item = f64>) -> Option<f64> {
 /// Analyses a recording: the whole damper, and each cavity on its own.
 pub fn analyse(rec: &Recording) -> Analysis {
     let mut whole = analyse_one(rec);
+    whole.effective_gap = EffectiveGap::of(&rec.params, whole.eta_mean);
     whole.decay = crate::decay::decay(rec);
     whole.cost = rec.cost.clone();
     if rec.cavities.is_empty() {
@@ -446,6 +492,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
         regime_features: features,
         classification,
         quasi_particle,
+        effective_gap: EffectiveGap::default(),
         engine_check,
         periods,
         cavities: Vec::new(),

@@ -28,6 +28,7 @@ pub mod error;
 pub mod fit;
 pub mod load;
 pub mod mesh_view;
+pub mod model;
 pub mod output;
 pub mod params;
 pub mod periods;

@@ -212,6 +212,27 @@ pub fn render_text(a: &Analysis) -> String {
     for n in &q.notes {
         let _ = writeln!(s, "        note: {n}");
     }
+    let g = &a.effective_gap;
+    match (g.eta_model, &g.prediction, &g.reason) {
+        (Some(m), Some(p), _) => {
+            let gaps: Vec<String> = p
+                .cavities
+                .iter()
+                .map(|c| format!("{:.2}", c.effective_gap * 1e3))
+                .collect();
+            let _ = writeln!(
+                s,
+                "effective-gap model (docs/model.md): L_eff = {} mm, eta = {m:.4} +- {:.3}; simulated - model = {}",
+                gaps.join(", "),
+                g.uncertainty.unwrap_or(f64::NAN),
+                opt(g.eta_difference, |v| format!("{v:+.4}"))
+            );
+        }
+        (_, _, Some(reason)) => {
+            let _ = writeln!(s, "effective-gap model: none: {reason}");
+        }
+        _ => {}
+    }
     let e = &a.engine_check;
     let e_max = opt(e.e_max_relative_difference, |v| {
         format!(", E_max relative difference {v:.1e}")
@@ -385,6 +406,37 @@ pub fn render_cavities_prediction(name: &str, p: &CavitiesPrediction) -> String 
 }
 
 /// `gdamp predict` as text.
+/// The effective-gap model's answer (docs/model.md), per cavity and for the damper.
+pub fn render_effective_gap(d: &crate::model::DamperPrediction) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "effective-gap model (docs/model.md): eta = {:.3} +- {:.3}",
+        d.eta, d.uncertainty
+    );
+    for (k, p) in d.cavities.iter().enumerate() {
+        let which = if d.cavities.len() > 1 { format!("cavity {k}: ") } else { String::new() };
+        let _ = writeln!(
+            s,
+            "  {which}lump {:.0} mm^3 (packed {:.0}, a cloud {:.1} mm deep {:.0}), its centre travels \
+             L_eff = {:.2} mm; A_0 = {:.2} mm, peak at A = {:.2} mm; at A = {:.2} mm: eta {:.3} +- {:.3} \
+             ({} side)",
+            p.lump_volume * 1e9,
+            p.packed_volume * 1e9,
+            p.cloud_depth * 1e3,
+            p.cloud_volume * 1e9,
+            p.effective_gap * 1e3,
+            p.a0 * 1e3,
+            p.peak_amplitude * 1e3,
+            p.amplitude * 1e3,
+            p.eta,
+            p.uncertainty,
+            p.side
+        );
+    }
+    s
+}
+
 pub fn render_prediction(name: &str, p: &Prediction) -> String {
     let mut s = String::new();
     let _ = writeln!(

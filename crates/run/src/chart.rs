@@ -1,5 +1,5 @@
-//! The chart of a sweep: eta against its first varied key, with the quasi-particle model
-//! beside each curve, on the axis a reader expects (amplitude in mm).
+//! The chart of a sweep: eta against its first varied key, with the models beside each curve,
+//! on the axis a reader expects (amplitude in mm).
 
 use gdamp_analyze::study::{key_axis, Chart, Curve};
 use gdamp_sim::Scene;
@@ -7,8 +7,15 @@ use gdamp_sim::Scene;
 use crate::plan::{self as sweep, Combo, VaryGroup};
 use crate::RunResult;
 
+/// One model a chart draws beside the simulations: from a scene, or from a result's column.
+struct Model {
+    name: &'static str,
+    of_scene: fn(&Scene) -> Option<f64>,
+    of_result: fn(&RunResult) -> Option<f64>,
+}
+
 /// Eta against the first key, one curve per value of the other groups, with the
-/// quasi-particle model (from the scene) dashed beside each. When the first group co-varies
+/// effective-gap and the plain quasi-particle model (from the scene) dashed beside each. When the first group co-varies
 /// several keys, its first key is the x axis and the others move with it along each curve.
 /// `load` gives the sweep's scene with overrides (`KEY=VALUE`) applied, for the model.
 pub fn eta_chart(
@@ -56,54 +63,70 @@ pub fn eta_chart(
             model: false,
         });
     }
-    // the model curve, densely between the swept ends, for each group; keys that move with x
-    // are known only at the swept points, so there the model is drawn through those
+    // the models' curves, densely between the swept ends, for each group; keys that move with
+    // x are known only at the swept points, so there a model is drawn through those
     let key = &xv.key;
-    for (rest, rs) in &groups {
-        let points: Vec<(f64, f64, Option<f64>)> = if along > 1 {
-            let mut p: Vec<(f64, f64, Option<f64>)> = rs
-                .iter()
-                .filter_map(|r| Some((r.values[0].1.parse().ok()?, r.eta_quasi_particle?, None)))
-                .collect();
-            p.sort_by(|a, b| a.0.total_cmp(&b.0));
-            p
-        } else {
-            (0..=80)
-                .filter_map(|i| {
-                    let f = i as f64 / 80.0;
-                    let x = if xv.log && lo > 0.0 {
-                        (lo.ln() + f * (hi.ln() - lo.ln())).exp()
-                    } else {
-                        lo + f * (hi - lo)
-                    };
-                    let mut o = sweep::overrides(rest);
-                    o.push(format!("{key}={}", sweep::number_text(x)));
-                    let s = load(&o)?;
-                    Some((x, crate::predict::eta(&s)?, None))
-                })
-                .collect()
-        };
-        if points.is_empty() {
-            continue;
+    let models: [Model; 2] = [
+        Model {
+            name: "effective-gap model",
+            of_scene: |s| Some(crate::predict::effective_gap(s, s.drive.amplitude).ok()?.eta),
+            of_result: |r| r.eta_effective_gap,
+        },
+        Model {
+            name: "quasi-particle model (packing 0.60)",
+            of_scene: crate::predict::eta,
+            of_result: |r| r.eta_quasi_particle,
+        },
+    ];
+    for model in &models {
+        let first = curves.len();
+        for (rest, rs) in &groups {
+            let points: Vec<(f64, f64, Option<f64>)> = if along > 1 {
+                let mut p: Vec<(f64, f64, Option<f64>)> = rs
+                    .iter()
+                    .filter_map(|r| Some((r.values[0].1.parse().ok()?, (model.of_result)(r)?, None)))
+                    .collect();
+                p.sort_by(|a, b| a.0.total_cmp(&b.0));
+                p
+            } else {
+                (0..=80)
+                    .filter_map(|i| {
+                        let f = i as f64 / 80.0;
+                        let x = if xv.log && lo > 0.0 {
+                            (lo.ln() + f * (hi.ln() - lo.ln())).exp()
+                        } else {
+                            lo + f * (hi - lo)
+                        };
+                        let mut o = sweep::overrides(rest);
+                        o.push(format!("{key}={}", sweep::number_text(x)));
+                        let s = load(&o)?;
+                        Some((x, (model.of_scene)(&s)?, None))
+                    })
+                    .collect()
+            };
+            if points.is_empty() {
+                continue;
+            }
+            // a model that ignores a key (the plain one: friction, restitution): one curve
+            // where they agree
+            if let Some(same) = curves[first..]
+                .iter_mut()
+                .find(|c: &&mut Curve| c.points == points)
+            {
+                same.label = model.name.into();
+                continue;
+            }
+            let label = if rest.is_empty() {
+                model.name.to_string()
+            } else {
+                format!("{}, {}", model.name, sweep::overrides(rest).join(", "))
+            };
+            curves.push(Curve {
+                label,
+                points,
+                model: true,
+            });
         }
-        // the model ignores most keys (friction, restitution): one curve where they agree
-        if let Some(same) = curves
-            .iter_mut()
-            .find(|c: &&mut Curve| c.model && c.points == points)
-        {
-            same.label = "quasi-particle model (packing 0.60)".into();
-            continue;
-        }
-        let label = if rest.is_empty() {
-            "quasi-particle model (packing 0.60)".to_string()
-        } else {
-            format!("model, {}", sweep::overrides(rest).join(", "))
-        };
-        curves.push(Curve {
-            label,
-            points,
-            model: true,
-        });
     }
     let with: Vec<&str> = varies[0].members[1..]
         .iter()

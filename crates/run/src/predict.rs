@@ -1,5 +1,6 @@
 //! The quasi-particle model's eta for a scene, without simulating (`gdamp predict`).
 
+use gdamp_analyze::model::{predict_damper, DamperPrediction, ModelCavity};
 use gdamp_analyze::quasi::{predict, predict_cavities, CavitiesPrediction, Prediction};
 use gdamp_scene::Scene;
 
@@ -36,4 +37,11 @@ pub fn eta(scene: &Scene) -> Option<f64> {
     model(scene, gdamp_analyze::quasi::DEFAULT_PACKING)
         .ok()?
         .eta()
+}
+
+/// The effective-gap model of a scene (docs/model.md) at amplitude `amplitude`, on its cavities
+/// as the engine lays them out (a mesh scene's meshes loaded).
+pub fn effective_gap(scene: &Scene, amplitude: f64) -> Result<DamperPrediction, Error> {
+    let cavities = ModelCavity::of_layout(scene, &scene.cavity_layout())?;
+    Ok(predict_damper(scene, &cavities, amplitude)?)
 }

@@ -128,12 +128,26 @@ pub struct RunResult {
     pub eta_model_measured_gap: Option<f64>,
     /// The quasi-particle model from the scene alone (`gdamp predict`, packing 0.60).
     pub eta_quasi_particle: Option<f64>,
+    /// The effective-gap model from the scene alone (`gdamp predict`, docs/model.md) and its
+    /// uncertainty.
+    pub eta_effective_gap: Option<f64>,
+    pub eta_effective_gap_uncertainty: Option<f64>,
     pub wall_time: f64,
     pub steps: u64,
     pub periods: u32,
     pub dt: f64,
     /// The log, relative to the sweep directory.
     pub log: String,
+}
+
+impl RunResult {
+    /// The models' etas for `scene`, afresh: a table reflects the models as they are now.
+    fn take_models(&mut self, scene: &Scene) {
+        self.eta_quasi_particle = crate::predict::eta(scene);
+        let gap = crate::predict::effective_gap(scene, scene.drive.amplitude).ok();
+        self.eta_effective_gap = gap.as_ref().map(|g| g.eta);
+        self.eta_effective_gap_uncertainty = gap.map(|g| g.uncertainty);
+    }
 }
 
 /// A sweep directory: where its points' logs and results are.
@@ -285,7 +299,7 @@ impl SweepDir {
         let text = std::fs::read_to_string(self.result_path(&point.name)).ok()?;
         let mut r: RunResult = serde_json::from_str(&text).ok()?;
         (r.fingerprint == point.fingerprint).then(|| {
-            r.eta_quasi_particle = crate::predict::eta(&point.scene);
+            r.take_models(&point.scene);
             r
         })
     }
@@ -396,7 +410,7 @@ pub fn run_point(dir: &SweepDir, point: &Point, watch: &mut dyn Watch) -> Result
             }
         }
     }
-    r.eta_quasi_particle = crate::predict::eta(&point.scene);
+    r.take_models(&point.scene);
     dir.save(&r)
         .map_err(|e| format!("cannot write the result of {}: {e}", r.name))?;
     Ok(r)
@@ -654,6 +668,8 @@ pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
         f("regime_confidence", |r| r.regime_confidence),
         f("eta_quasi_particle", |r| r.eta_quasi_particle),
         f("eta_model_measured_gap", |r| r.eta_model_measured_gap),
+        f("eta_effective_gap", |r| r.eta_effective_gap),
+        f("eta_effective_gap_uncertainty", |r| r.eta_effective_gap_uncertainty),
         u("periods", |r| Some(r.periods.into())),
         u("steps", |r| Some(r.steps)),
         f("wall_time_s", |r| Some(r.wall_time)),

@@ -149,7 +149,7 @@ fn print_table(results: &[RunResult]) {
         .unwrap_or_default();
     head.extend(
         [
-            "eta_mean", "eta_std", "regime", "eta_qp", "periods", "wall_s", "status",
+            "eta_mean", "eta_std", "regime", "eta_gap", "eta_qp", "periods", "wall_s", "status",
         ]
         .map(String::from),
     );
@@ -160,6 +160,7 @@ fn print_table(results: &[RunResult]) {
             opt(r.eta_mean, 4),
             opt(r.eta_std, 4),
             r.regime.clone().unwrap_or_else(|| "-".into()),
+            opt(r.eta_effective_gap, 4),
             opt(r.eta_quasi_particle, 4),
             r.periods.to_string(),
             format!("{:.1}", r.wall_time),

@@ -1,0 +1,138 @@
+//! End-to-end: the effective-gap model (docs/model.md) through `gdamp predict`, and the
+//! committed comparison with the simulations (docs/studies/model.csv) kept true to the model as
+//! it is now.
+
+mod common;
+use common::*;
+
+fn predict(set: &[&str]) -> serde_json::Value {
+    let mut args = vec!["predict", "--json"];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    json(&ok(&args))["effective_gap"].clone()
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn mesh(name: &str) -> String {
+    format!(
+        "container.mesh={}",
+        root().join("fixtures/meshes").join(name).display()
+    )
+}
+
+#[test]
+fn a_box_gap_is_its_length_less_the_lump_and_a_wedge_is_lopsided() {
+    let seed = predict(&["drive.amplitude=0.03"]);
+    let c = &seed["cavities"][0];
+    // the box: the lump's centre half its thickness from each wall
+    let thickness = f(&c["lump_volume"]) / (0.05 * 0.05);
+    assert!((f(&c["effective_gap"]) - (0.05 - thickness)).abs() < 1e-9, "{c}");
+    assert!((f(&c["lump_centre"][0]) + 0.025 - thickness / 2.0).abs() < 1e-9, "{c}");
+    assert_eq!(c["side"], "collect-and-collide");
+    assert!(f(&seed["uncertainty"]) > 0.0);
+
+    // the wedge (25 mm wide at -x, 75 mm at +x): the lump is thinner at the wide end
+    let wedge = predict(&[&mesh("wedge.stl"), "drive.amplitude=0.03"]);
+    let w = &wedge["cavities"][0];
+    let from_low = f(&w["lump_centre"][0]) + 0.025;
+    let from_high = 0.025 - f(&w["lump_centre"][1]);
+    assert!(from_high < 0.9 * from_low, "{w}");
+    // the cube as a mesh is the box (to the f32 of STL coordinates)
+    let cube = predict(&[&mesh("cube.stl"), "drive.amplitude=0.03"]);
+    assert!((f(&cube["eta"]) - f(&seed["eta"])).abs() < 1e-6, "{cube} {seed}");
+}
+
+#[test]
+fn a_damper_of_two_cavities_weighs_them_by_mass() {
+    let p = predict(&[
+        "container.cavities=[{size=[0.05,0.05,0.05]},{size=[0.05,0.03,0.03]}]",
+        "drive.amplitude=0.03",
+    ]);
+    let c = p["cavities"].as_array().unwrap();
+    assert_eq!(c.len(), 2);
+    let (v0, v1) = (f(&c[0]["grains_volume"]), f(&c[1]["grains_volume"]));
+    let expected = (v0 * f(&c[0]["eta"]) + v1 * f(&c[1]["eta"])) / (v0 + v1);
+    assert!((f(&p["eta"]) - expected).abs() < 1e-12, "{p}");
+    // the narrow cavity's grains pack deeper: a shorter gap
+    assert!(f(&c[1]["effective_gap"]) < f(&c[0]["effective_gap"]), "{p}");
+}
+
+#[test]
+fn friction_and_fill_move_the_gap_as_the_simulations_do() {
+    let gap = |set: &[&str]| f(&predict(set)["cavities"][0]["effective_gap"]);
+    // frictionless grains leave a deeper cloud (docs/studies/amplitude.csv: the peak moves down)
+    assert!(gap(&["material.friction=0.0"]) < gap(&["material.friction=0.4"]));
+    // past the cloud, more grains mean a thicker lump
+    assert!(gap(&["particles.solid_fraction=0.4"]) < gap(&["particles.solid_fraction=0.2"]));
+    // grains that packed would not fit leave no gap: an error, not a number
+    let err = fails(&["predict", "--set", "particles.count=3500"]);
+    assert!(err.contains("no gap"), "{err}");
+}
+
+/// The scene keys of a row of docs/studies/model.csv, from its study and case.
+fn overrides(study: &str, case: &str, amplitude_mm: f64) -> Option<Vec<String>> {
+    let mut set = vec![format!("drive.amplitude={}", amplitude_mm / 1e3)];
+    match study {
+        "shapes" | "model-unseen" if case == "obstacle" => {
+            set.push(mesh("obstacle-box.stl"));
+            set.push(format!(
+                "container.obstacles=[{{mesh=\"{}\"}}]",
+                root().join("fixtures/meshes/obstacle-post.stl").display()
+            ));
+        }
+        "shapes" | "model-unseen" => set.push(mesh(&format!("{case}.stl"))),
+        "amplitude" => set.push(format!(
+            "material.friction={}",
+            case.strip_prefix("seed box friction ")?
+        )),
+        "fill" | "model-fill" => set.push(format!(
+            "particles.solid_fraction={}",
+            case.strip_prefix("box fill ")?
+        )),
+        "model-two-cavities" => set.push(
+            "container.cavities=[{size=[0.05,0.05,0.05]},{size=[0.05,0.03,0.03]}]".into(),
+        ),
+        _ => return None,
+    }
+    Some(set)
+}
+
+#[test]
+fn the_committed_comparison_is_the_model_as_it_is_now() {
+    let text = std::fs::read_to_string(root().join("docs/studies/model.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (study, case, amp, model) = (
+        col("study"),
+        col("case"),
+        col("amplitude_mm"),
+        col("eta_model"),
+    );
+    let mut checked = std::collections::BTreeSet::new();
+    for line in lines {
+        let row: Vec<&str> = line.split(',').collect();
+        // one amplitude of every case: predict runs the real program each time
+        if !checked.insert((row[study].to_string(), row[case].to_string())) {
+            continue;
+        }
+        let a: f64 = row[amp].parse().unwrap();
+        let set = overrides(row[study], row[case], a)
+            .unwrap_or_else(|| panic!("no scene for {} / {}", row[study], row[case]));
+        let set: Vec<&str> = set.iter().map(String::as_str).collect();
+        let now = f(&predict(&set)["eta"]);
+        let table: f64 = row[model].parse().unwrap();
+        assert!(
+            (now - table).abs() <= 1e-5 * table.abs().max(1e-3),
+            "{} / {} at {a} mm: the table says {table}, the model now {now}: \
+             rerun python3 docs/studies/model.py",
+            row[study],
+            row[case]
+        );
+    }
+    assert!(checked.len() >= 10, "{checked:?}");
+}
