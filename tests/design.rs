@@ -172,6 +172,40 @@ fn the_committed_seed_table_gives_the_documented_design_without_simulating() {
 }
 
 #[test]
+fn mesh_cavities_are_scored_by_the_model_and_the_best_is_simulated() {
+    let cache = common::temp("mesh-cache");
+    let c = cache.display().to_string();
+    let mut args = tiny(&c, "2");
+    for m in ["hexagon.stl", "cube.stl"] {
+        args.extend(["--mesh".into(), root().join("fixtures/meshes").join(m).display().to_string()]);
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let v = json(&String::from_utf8_lossy(&ok_output(&args).stdout));
+    let meshes = v["meshes"].as_array().unwrap();
+    assert_eq!(meshes.len(), 2, "{v}");
+    let worst = |m: &serde_json::Value| m["eta_min"].as_f64().unwrap();
+    assert!(worst(&meshes[0]) >= worst(&meshes[1]), "best first: {v}");
+    for m in meshes {
+        let curve = m["eta_curve"].as_array().unwrap();
+        // the band's scoring amplitudes, each with the model's eta and uncertainty
+        assert_eq!(curve.len(), v["amplitudes"].as_array().unwrap().len(), "{m}");
+        assert!(curve.iter().all(|p| p["uncertainty"].as_f64().unwrap() > 0.0));
+        let mean = m["eta_mean"].as_f64().unwrap();
+        assert!(worst(m) <= mean && mean <= 1.0, "{m}");
+    }
+    // the best one simulated whole at both ends of the band, the other not
+    assert!(meshes[0]["eta_simulated_min"].as_f64().is_some(), "{v}");
+    assert!(meshes[1]["eta_simulated_min"].is_null(), "{v}");
+    assert_eq!(v["mesh_runs"]["simulated"], 2, "{v}");
+    // a mesh that is no file is named
+    let mut bad = tiny(&c, "0");
+    bad.extend(["--mesh".into(), "/nonexistent/cavity.stl".into()]);
+    let bad: Vec<&str> = bad.iter().map(String::as_str).collect();
+    let err = fails_cleanly(&bad);
+    assert!(err.contains("/nonexistent/cavity.stl"), "{err}");
+}
+
+#[test]
 fn bad_flags_say_what_is_wrong() {
     let table = root().join("docs/design/table.csv").display().to_string();
     for (extra, says) in [

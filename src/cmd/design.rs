@@ -69,6 +69,11 @@ pub struct Args {
     /// Runners-up to list (distinct designs).
     #[arg(long, default_value_t = 3)]
     runners_up: usize,
+    /// A mesh cavity (STL) to weigh against the boxes, all the grains in it, scored over the
+    /// band by the effective-gap model (docs/model.md); the best is simulated whole. Repeat for
+    /// more (e.g. the thesis's shapes in fixtures/meshes/).
+    #[arg(long, value_name = "STL")]
+    mesh: Vec<PathBuf>,
     /// Charts: FILE.png/.svg (the simulated designs against their predictions),
     /// FILE-candidates (the predicted winner, runners-up and best single box), FILE-table-amplitudes
     /// and FILE-table-counts (the table against A / L_g).
@@ -100,6 +105,7 @@ pub fn main(args: Args) -> CliResult {
         jobs: args.jobs,
         runners_up: args.runners_up,
         limit: args.cost.limit(),
+        meshes: args.mesh.clone(),
     };
     let load = |extra: &[String]| -> Result<gdamp_sim::Scene, gdamp_run::Error> {
         args.scene.load_with(extra)

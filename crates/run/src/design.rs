@@ -48,6 +48,8 @@ pub struct DesignOptions {
     pub jobs: Option<usize>,
     pub runners_up: usize,
     pub limit: TimeLimit,
+    /// Mesh cavities to score by the effective-gap model beside the table's boxes.
+    pub meshes: Vec<PathBuf>,
 }
 
 /// How the design reaches its scenes and its user: the base scene with overrides applied (the
@@ -265,7 +267,7 @@ fn size_text(p: &Problem, length: f64) -> String {
 
 /// Overrides every run shares: the frequency, a run name that does not depend on the scene
 /// file's, and fewer frames (the table needs eta, not pictures; the regime still reads).
-fn common(p: &Problem, base: &Scene) -> Combo {
+pub(crate) fn common(p: &Problem, base: &Scene) -> Combo {
     let mut c: Combo = vec![
         ("name".into(), "\"design\"".into()),
         ("drive.frequency".into(), plan::number_text(p.frequency)),
@@ -316,7 +318,7 @@ fn design_combo(
 /// threads. `points`: (the values that name the run, every override). Returns the results in
 /// order, how many runs were run now and how many were reused. The base scene, the jobs and
 /// the time limit are the command's (`args`).
-fn simulate(
+pub(crate) fn simulate(
     args: &DesignOptions,
     cx: &Context,
     points: &[(Combo, Combo)],
@@ -446,6 +448,11 @@ pub struct Output {
     pub designs_searched: u64,
     pub amplitudes: Vec<f64>,
     pub designs: Vec<DesignReport>,
+    /// `--mesh` cavities scored by the effective-gap model, best first (the best simulated).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub meshes: Vec<crate::design_mesh::MeshCandidate>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh_runs: Option<Runs>,
     pub wall_time_s: f64,
 }
 
@@ -454,6 +461,7 @@ pub struct Output {
 pub fn run(args: &DesignOptions, base: &Scene, cx: &Context) -> Result<(Output, Table), Error> {
     let started = std::time::Instant::now();
     let p = problem(args, base)?;
+    crate::design_mesh::check(args, &p, &common(&p, base), cx)?;
     let cover = Coverage {
         band: p.band,
         total_count: p.count,
@@ -681,6 +689,21 @@ pub fn run(args: &DesignOptions, base: &Scene, cx: &Context) -> Result<(Output, 
             eta_curve: curve,
         });
     }
+    let (meshes, mesh_runs) = if args.meshes.is_empty() {
+        (Vec::new(), None)
+    } else {
+        let (m, r) = crate::design_mesh::candidates(
+            args,
+            &p,
+            &common(&p, base),
+            cx,
+            &amplitudes,
+            &simulated_at,
+            &plan,
+            &dir,
+        )?;
+        (m, Some(r))
+    };
     let out = Output {
         band: p.band,
         frequency: p.frequency,
@@ -699,6 +722,8 @@ pub fn run(args: &DesignOptions, base: &Scene, cx: &Context) -> Result<(Output, 
         designs_searched: found.evaluated,
         amplitudes,
         designs: reports,
+        meshes,
+        mesh_runs,
         wall_time_s: started.elapsed().as_secs_f64(),
     };
     Ok((out, table))
@@ -844,6 +869,9 @@ pub fn render(o: &Output) -> String {
             }
             s += "\n";
         }
+    }
+    if !o.meshes.is_empty() {
+        s += &crate::design_mesh::render(&o.meshes);
     }
     s += &format!("{:.1} s wall\n", o.wall_time_s);
     s
