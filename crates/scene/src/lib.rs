@@ -4,11 +4,14 @@
 //! recorder, the analysis and the command line all read a scene through this crate alone.
 
 pub mod catalogue;
+pub mod distribution;
 pub mod error;
 pub mod geometry;
 pub mod metadata;
+pub mod random;
 pub mod scene;
 pub mod shapes;
+pub mod species;
 pub mod surface;
 pub mod triangle;
 

@@ -2,7 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::distribution::{Distribution, RadiusText};
 use crate::error::SceneError;
+use crate::species::{PairSetting, Species};
 use crate::geometry::{load_one, Geometry};
 use crate::surface::Side;
 
@@ -26,6 +28,14 @@ pub struct Scene {
     pub time: Time,
     pub output: Output,
     pub limits: Limits,
+    /// Several kinds of grain in the cavity (crate::species); empty: one, `particles` and
+    /// `material`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub species: Vec<Species>,
+    /// Restitution and friction of pairs of species (and a species with "wall"); the
+    /// resolved scene lists every pair.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub pairs: Vec<PairSetting>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -220,10 +230,14 @@ pub struct SpringDrive {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(from = "ParticlesText", into = "ParticlesText")]
 pub struct Particles {
     pub count: usize,
+    /// The grains' radius, m; with a size distribution (`distribution`) or species, the
+    /// largest a grain has (what cells, skins and the container's size are checked with).
     pub radius: f64,
+    /// `particles.radius` as a distribution table instead of one value.
+    pub distribution: Option<Distribution>,
     pub density: f64,
     /// The fill as a solid fraction of the container's volume instead of a count: read, turned
     /// into `count` (the nearest whole number of grains) and left out of the resolved scene.
@@ -358,6 +372,8 @@ impl Default for Scene {
             time: Time::default(),
             output: Output::default(),
             limits: Limits::default(),
+            species: Vec::new(),
+            pairs: Vec::new(),
         }
     }
 }
@@ -393,11 +409,70 @@ impl Default for Drive {
     }
 }
 
+/// `particles` as the scene text has it: `radius` a number or a distribution table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct ParticlesText {
+    count: usize,
+    radius: RadiusText,
+    density: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    solid_fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Start::is_rest")]
+    start: Start,
+}
+
+impl Default for ParticlesText {
+    fn default() -> Self {
+        Particles::default().into()
+    }
+}
+
+impl From<ParticlesText> for Particles {
+    fn from(t: ParticlesText) -> Particles {
+        let (radius, distribution) = match t.radius {
+            RadiusText::One(r) => (r, None),
+            RadiusText::Distribution(d) => (d.range().1, Some(d)),
+        };
+        Particles {
+            count: t.count,
+            radius,
+            distribution,
+            density: t.density,
+            solid_fraction: t.solid_fraction,
+            start: t.start,
+        }
+    }
+}
+
+impl From<Particles> for ParticlesText {
+    fn from(p: Particles) -> ParticlesText {
+        ParticlesText {
+            count: p.count,
+            radius: p.radius_text(),
+            density: p.density,
+            solid_fraction: p.solid_fraction,
+            start: p.start,
+        }
+    }
+}
+
+impl Particles {
+    /// `radius` as the text gives it: the distribution, or the one value.
+    pub fn radius_text(&self) -> RadiusText {
+        match &self.distribution {
+            Some(d) => RadiusText::Distribution(d.clone()),
+            None => RadiusText::One(self.radius),
+        }
+    }
+}
+
 impl Default for Particles {
     fn default() -> Self {
         Particles {
             count: 507,
             radius: 0.002,
+            distribution: None,
             density: 7800.0,
             solid_fraction: None,
             start: Start::Rest,
@@ -473,6 +548,18 @@ pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 const OPTIONAL_KEYS: &[&str] = &[
     "description",
     "particles.solid_fraction",
+    "particles.radius.distribution",
+    "particles.radius.min",
+    "particles.radius.max",
+    "particles.radius.mean",
+    "particles.radius.std",
+    "particles.radius.median",
+    "particles.radius.sigma",
+    "particles.radius.values",
+    "particles.radius.weights",
+    "particles.radius.by",
+    "species",
+    "pairs",
     "particles.start",
     "container.cavities",
     "container.mesh",
@@ -536,7 +623,10 @@ impl Scene {
             .get("particles")
             .and_then(|p| p.as_table())
             .is_some_and(|p| p.contains_key("count"));
-        scene.resolve_solid_fraction(count_given)?;
+        scene.resolve_radii()?;
+        let counted = scene.species.iter().any(|s| s.count.is_some());
+        scene.resolve_solid_fraction(count_given || counted)?;
+        scene.resolve_species(count_given)?;
         scene.checked()
     }
 
@@ -827,19 +917,29 @@ impl Scene {
             .unwrap_or_else(|| self.top_wall_speed())
     }
 
+    /// A grain's mass, kg (where grains differ, their mean).
     pub fn particle_mass(&self) -> f64 {
+        if let Some(g) = self.grains() {
+            return g.total_mass() / g.radii.len().max(1) as f64;
+        }
         let r = self.particles.radius;
         self.particles.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
     }
 
     /// The volume of `count` of the scene's grains, m^3.
     pub fn grains_volume(&self, count: usize) -> f64 {
+        if self.grains_differ() {
+            return count as f64 * self.grain_volume();
+        }
         let r = self.particles.radius;
         count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
     }
 
     /// One grain's volume, m^3.
     pub fn grain_volume(&self) -> f64 {
+        if self.grains_differ() {
+            return self.mean_grain_volume();
+        }
         let r = self.particles.radius;
         4.0 / 3.0 * std::f64::consts::PI * r * r * r
     }
@@ -859,6 +959,9 @@ impl Scene {
 
     /// Total particle mass M.
     pub fn total_mass(&self) -> f64 {
+        if let Some(g) = self.grains() {
+            return g.total_mass();
+        }
         self.particle_mass() * self.particles.count as f64
     }
 
@@ -1119,7 +1222,7 @@ impl Scene {
         if self.limits.check_every == 0 {
             return bad("limits.check_every", "must be at least 1 step".into());
         }
-        Ok(())
+        self.validate_grains()
     }
 }
 
@@ -1227,7 +1330,7 @@ pub const MAX_SIZE_IN_RADII: f64 = 1e7;
 /// Characters a scene's description may have.
 pub const MAX_DESCRIPTION: usize = 4000;
 
-fn within(
+pub(crate) fn within(
     key: &str,
     v: f64,
     (lo, hi): (f64, f64),
@@ -1244,7 +1347,7 @@ fn within(
     }
 }
 
-fn positive(key: &str, v: f64) -> Result<(), SceneError> {
+pub(crate) fn positive(key: &str, v: f64) -> Result<(), SceneError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {

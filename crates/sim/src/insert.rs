@@ -5,28 +5,7 @@ use crate::scene::Scene;
 use crate::walls::{SceneWalls, Walls};
 use crate::Vec3;
 
-/// SplitMix64: tiny, fast, and its stream never changes with a dependency's version.
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed ^ 0x6a09_e667_f3bc_c908)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
+pub use gdamp_scene::random::Rng;
 
 /// Random sequential insertion stalls near this solid fraction (the RSA jamming limit is 0.384):
 /// beyond it, or where it stalls, grains go on a jittered lattice.

@@ -1,0 +1,531 @@
+//! Several kinds of grain in one cavity (`[[species]]`), their pair values (`[[pairs]]`), and
+//! the grains a scene resolves to: each one's species and radius, drawn from the seed.
+//!
+//! Mixing rule for a pair the scene does not give (docs/physics.md 9): restitution
+//! sqrt(e_a e_b), friction (mu_a + mu_b) / 2; a species against a wall: its `wall_restitution`
+//! and `wall_friction` (default its own restitution and friction, as for one material).
+
+use serde::{Deserialize, Serialize};
+
+use crate::distribution::RadiusText;
+use crate::error::SceneError;
+use crate::random::Rng;
+use crate::scene::{Particles, Material, Scene};
+
+/// The name a pair uses for the container's walls.
+pub const WALL: &str = "wall";
+/// Fractions of the species sum to 1 within this.
+pub const FRACTION_SUM_TOLERANCE: f64 = 1e-6;
+/// Mixed into the scene's seed for the radii's stream, so drawing radii leaves the placement's
+/// stream as it was.
+const RADII_STREAM: u64 = 0x5bd1_e995_c2b2_ae35;
+
+/// One kind of grain. A key left out is the scene's `particles` or `material` value.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Species {
+    pub name: String,
+    /// Grains of this species; or `fraction` (of `particles.count` by number) or
+    /// `mass_fraction` (of the grains' mass): read and turned into `count`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass_fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radius: Option<RadiusText>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub youngs_modulus: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poisson_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall_restitution: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wall_friction: Option<f64>,
+}
+
+/// Restitution and friction of one pair of species, or of a species and `"wall"`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PairSetting {
+    pub species: [String; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
+}
+
+/// A species resolved: every value given.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Kind {
+    pub name: String,
+    pub count: usize,
+    pub radius: RadiusText,
+    pub density: f64,
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+}
+
+/// The grains of a scene whose grains differ (several species or a size distribution).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Grains {
+    pub kinds: Vec<Kind>,
+    /// Each grain's species (an index of `kinds`) and radius, m: species by species.
+    pub species: Vec<u16>,
+    pub radii: Vec<f64>,
+    /// Restitution and friction of species a against b at `a * kinds.len() + b` (symmetric).
+    pub restitution: Vec<f64>,
+    pub friction: Vec<f64>,
+    /// Of each species against the walls.
+    pub wall_restitution: Vec<f64>,
+    pub wall_friction: Vec<f64>,
+}
+
+impl Grains {
+    pub fn mass(&self, i: usize) -> f64 {
+        let r = self.radii[i];
+        self.kinds[self.species[i] as usize].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+
+    pub fn total_mass(&self) -> f64 {
+        (0..self.radii.len()).map(|i| self.mass(i)).sum()
+    }
+
+    pub fn volume(&self) -> f64 {
+        self.radii.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r).sum()
+    }
+
+    /// The smallest radius of each species, m.
+    pub fn smallest_radii(&self) -> Vec<f64> {
+        let mut lo = vec![f64::INFINITY; self.kinds.len()];
+        for (s, r) in self.species.iter().zip(&self.radii) {
+            lo[*s as usize] = lo[*s as usize].min(*r);
+        }
+        lo
+    }
+}
+
+fn invalid(key: String, why: String) -> SceneError {
+    SceneError::Invalid { key, why }
+}
+
+/// The species as the scene resolves them: each key given (from `particles` and `material`
+/// where left out), fractions turned into counts summing to `particles.count`; returns the
+/// total count. `count_given`: the scene gave `particles.count` (else it is the counts' sum).
+pub fn resolve_species(
+    species: &mut [Species],
+    particles: &Particles,
+    material: &Material,
+    count_given: bool,
+) -> Result<usize, SceneError> {
+    let key = |k: usize, f: &str| format!("species[{k}].{f}");
+    for (k, s) in species.iter_mut().enumerate() {
+        if s.name.is_empty() || s.name == WALL {
+            return Err(invalid(key(k, "name"), format!("'{}' is not a name: give each species a name of its own (not \"{WALL}\", which names the walls in pairs)", s.name)));
+        }
+        let radius = s.radius.clone().unwrap_or_else(|| particles.radius_text());
+        s.radius = Some(radius.resolved(&key(k, "radius"))?);
+        s.density.get_or_insert(particles.density);
+        s.youngs_modulus.get_or_insert(material.youngs_modulus);
+        s.poisson_ratio.get_or_insert(material.poisson_ratio);
+        s.restitution.get_or_insert(material.restitution);
+        s.friction.get_or_insert(material.friction);
+        let e = s.restitution.unwrap_or(material.restitution);
+        s.wall_restitution.get_or_insert(material.wall_restitution.unwrap_or(e));
+        let mu = s.friction.unwrap_or(material.friction);
+        s.wall_friction.get_or_insert(mu);
+    }
+    for (k, s) in species.iter().enumerate() {
+        if species[..k].iter().any(|o| o.name == s.name) {
+            return Err(invalid(key(k, "name"), format!("'{}' names two species", s.name)));
+        }
+        let given = [s.count.is_some(), s.fraction.is_some(), s.mass_fraction.is_some()];
+        match given.iter().filter(|g| **g).count() {
+            0 => return Err(invalid(key(k, "count"), format!("species '{}' has no count: give count, fraction (of particles.count) or mass_fraction", s.name))),
+            1 => {}
+            _ => return Err(invalid(key(k, "count"), "give one of count, fraction and mass_fraction".into())),
+        }
+    }
+    let kind = |s: &Species| (s.count.is_some(), s.fraction.is_some());
+    if let Some(k) = species.iter().position(|s| kind(s) != kind(&species[0])) {
+        return Err(invalid(key(k, "count"), "give every species a count, or every one a fraction, or every one a mass_fraction".into()));
+    }
+    if species[0].count.is_some() {
+        let total: usize = species.iter().filter_map(|s| s.count).sum();
+        if count_given && total != particles.count {
+            return Err(invalid("particles.count".into(), format!("{} is not the species' counts' sum {total}: leave particles.count out or make them agree", particles.count)));
+        }
+        return Ok(total);
+    }
+    // fractions: each species' share of the number, from its mass share over its mean grain mass
+    let (shares, name): (Vec<f64>, &str) = if species[0].fraction.is_some() {
+        (species.iter().filter_map(|s| s.fraction).collect(), "fraction")
+    } else {
+        (
+            species
+                .iter()
+                .map(|s| {
+                    let r = s.radius.as_ref().map_or(f64::NAN, RadiusText::mean_cube);
+                    s.mass_fraction.unwrap_or(0.0) / (s.density.unwrap_or(1.0) * r)
+                })
+                .collect(),
+            "mass_fraction",
+        )
+    };
+    let given: Vec<f64> = species.iter().filter_map(|s| s.fraction.or(s.mass_fraction)).collect();
+    for (k, f) in given.iter().enumerate() {
+        if !(f.is_finite() && *f >= 0.0 && *f <= 1.0) {
+            return Err(invalid(key(k, name), format!("{f} is not a fraction in [0, 1]")));
+        }
+    }
+    let sum: f64 = given.iter().sum();
+    if (sum - 1.0).abs() > FRACTION_SUM_TOLERANCE {
+        return Err(invalid(key(0, name), format!("the species' {name}s sum to {sum}, not 1")));
+    }
+    let counts = crate::scene::largest_remainder(particles.count, &shares);
+    for (s, c) in species.iter_mut().zip(counts) {
+        s.count = Some(c);
+        s.fraction = None;
+        s.mass_fraction = None;
+    }
+    Ok(particles.count)
+}
+
+/// Every pair of species and every species with the wall, as given or by the mixing rule, in
+/// order (a with b for a <= b, then each with the wall); refuses a pair naming no species.
+pub fn resolve_pairs(species: &[Species], pairs: &[PairSetting]) -> Result<Vec<PairSetting>, SceneError> {
+    let index = |k: usize, name: &str| -> Result<Option<usize>, SceneError> {
+        if name == WALL {
+            return Ok(None);
+        }
+        species.iter().position(|s| s.name == name).map(Some).ok_or_else(|| {
+            invalid(format!("pairs[{k}].species"), format!("'{name}' names no species (nor \"{WALL}\")"))
+        })
+    };
+    let mut given = Vec::new();
+    for (k, p) in pairs.iter().enumerate() {
+        let (a, b) = (index(k, &p.species[0])?, index(k, &p.species[1])?);
+        let ends = match (a, b) {
+            (None, None) => return Err(invalid(format!("pairs[{k}].species"), "a pair of two walls: name a species".into())),
+            (Some(a), Some(b)) => (a.min(b), Some(a.max(b))),
+            (Some(a), None) | (None, Some(a)) => (a, None),
+        };
+        if given.iter().any(|(e, _)| *e == ends) {
+            return Err(invalid(format!("pairs[{k}].species"), "this pair is given twice".into()));
+        }
+        given.push((ends, p));
+    }
+    let value = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let mut out = Vec::new();
+    let n = species.len();
+    let pairs_in_order = (0..n).flat_map(|a| (a..n).map(move |b| (a, Some(b)))).chain((0..n).map(|a| (a, None)));
+    for ends in pairs_in_order {
+        let (a, b) = ends;
+        let (sa, given) = (&species[a], given.iter().find(|(e, _)| *e == ends).map(|(_, p)| *p));
+        let (e, mu) = match b {
+            Some(b) => {
+                let sb = &species[b];
+                ((value(sa.restitution) * value(sb.restitution)).sqrt(), 0.5 * (value(sa.friction) + value(sb.friction)))
+            }
+            None => (value(sa.wall_restitution), value(sa.wall_friction)),
+        };
+        out.push(PairSetting {
+            species: [sa.name.clone(), b.map_or(WALL.to_string(), |b| species[b].name.clone())],
+            restitution: Some(given.and_then(|p| p.restitution).unwrap_or(e)),
+            friction: Some(given.and_then(|p| p.friction).unwrap_or(mu)),
+        });
+    }
+    Ok(out)
+}
+
+impl Scene {
+    /// Whether the grains differ from each other (species, or a size distribution): the
+    /// engine then takes its per-grain path.
+    pub fn grains_differ(&self) -> bool {
+        !self.species.is_empty() || self.particles.distribution.is_some()
+    }
+
+    /// The grains of a scene whose grains differ, each one's species and radius drawn from the
+    /// scene's seed (a stream of its own); None where every grain is the same.
+    pub fn grains(&self) -> Option<Grains> {
+        if !self.grains_differ() {
+            return None;
+        }
+        let mut rng = Rng::new(self.seed ^ RADII_STREAM);
+        let p = &self.particles;
+        let m = &self.material;
+        let one = [Species {
+            name: "grains".into(),
+            count: Some(p.count),
+            radius: Some(p.radius_text()),
+            ..Species::default()
+        }];
+        let list: &[Species] = if self.species.is_empty() { &one } else { &self.species };
+        let kinds: Vec<Kind> = list
+            .iter()
+            .map(|s| Kind {
+                name: s.name.clone(),
+                count: s.count.unwrap_or(0),
+                radius: s.radius.clone().unwrap_or_else(|| p.radius_text()),
+                density: s.density.unwrap_or(p.density),
+                youngs_modulus: s.youngs_modulus.unwrap_or(m.youngs_modulus),
+                poisson_ratio: s.poisson_ratio.unwrap_or(m.poisson_ratio),
+            })
+            .collect();
+        let n = kinds.len();
+        let (mut species, mut radii) = (Vec::new(), Vec::new());
+        for (k, kind) in kinds.iter().enumerate() {
+            radii.extend(kind.radius.draw(kind.count, &mut rng));
+            species.extend(std::iter::repeat_n(k as u16, kind.count));
+        }
+        let mut g = Grains {
+            kinds,
+            species,
+            radii,
+            restitution: vec![m.restitution; n * n],
+            friction: vec![m.friction; n * n],
+            wall_restitution: vec![m.wall_restitution(); n],
+            wall_friction: vec![m.friction; n],
+        };
+        let pairs = if self.species.is_empty() {
+            Vec::new()
+        } else {
+            resolve_pairs(&self.species, &self.pairs).unwrap_or_default()
+        };
+        let at = |name: &str| list.iter().position(|s| s.name == name);
+        for pair in &pairs {
+            let (e, mu) = (pair.restitution.unwrap_or(f64::NAN), pair.friction.unwrap_or(f64::NAN));
+            match (at(&pair.species[0]), at(&pair.species[1])) {
+                (Some(a), Some(b)) => {
+                    for (x, y) in [(a, b), (b, a)] {
+                        g.restitution[x * n + y] = e;
+                        g.friction[x * n + y] = mu;
+                    }
+                }
+                (Some(a), None) => {
+                    g.wall_restitution[a] = e;
+                    g.wall_friction[a] = mu;
+                }
+                _ => {}
+            }
+        }
+        Some(g)
+    }
+}
+
+/// The number share of each species (their counts', or their fractions': by number as given,
+/// by mass over each one's mean grain mass), normalised; radii must be resolved.
+fn number_shares(species: &[Species]) -> Vec<f64> {
+    let raw: Vec<f64> = species
+        .iter()
+        .map(|s| match (s.count, s.fraction, s.mass_fraction) {
+            (Some(c), _, _) => c as f64,
+            (None, Some(f), _) => f,
+            (None, None, Some(f)) => {
+                f / (s.density.unwrap_or(1.0) * s.radius.as_ref().map_or(f64::NAN, RadiusText::mean_cube))
+            }
+            _ => 0.0,
+        })
+        .collect();
+    let sum: f64 = raw.iter().sum();
+    raw.iter().map(|x| x / sum).collect()
+}
+
+impl Scene {
+    /// A size distribution's defaults spelled out and checked (`particles.radius.*`), and
+    /// `particles.radius` made the largest radius any grain has.
+    pub(crate) fn resolve_radii(&mut self) -> Result<(), SceneError> {
+        if let Some(d) = &self.particles.distribution {
+            let d = d.resolved("particles.radius")?;
+            self.particles.radius = d.range().1;
+            self.particles.distribution = Some(d);
+        }
+        let p = self.particles.clone();
+        for (k, s) in self.species.iter_mut().enumerate() {
+            let r = s.radius.clone().unwrap_or_else(|| p.radius_text());
+            s.radius = Some(r.resolved(&format!("species[{k}].radius"))?);
+        }
+        if !self.species.is_empty() {
+            let largest = self.species.iter().filter_map(|s| s.radius.as_ref()).map(RadiusText::largest).fold(0.0, f64::max);
+            self.particles.radius = largest;
+            // the species carry their radii; `particles` keeps the largest, one value
+            self.particles.distribution = None;
+        }
+        Ok(())
+    }
+
+    /// Species resolved (`resolve_species`), their pairs listed whole (`resolve_pairs`).
+    pub(crate) fn resolve_species(&mut self, count_given: bool) -> Result<(), SceneError> {
+        if self.species.is_empty() {
+            if let Some(k) = (!self.pairs.is_empty()).then_some(0) {
+                return Err(invalid(format!("pairs[{k}]"), "pairs name species, and the scene has none: give [[species]] or leave pairs out".into()));
+            }
+            return Ok(());
+        }
+        let count = resolve_species(&mut self.species, &self.particles, &self.material, count_given)?;
+        self.particles.count = count;
+        self.pairs = resolve_pairs(&self.species, &self.pairs)?;
+        Ok(())
+    }
+
+    /// The mean volume of a grain where grains differ, m^3.
+    pub(crate) fn mean_grain_volume(&self) -> f64 {
+        let cube = if self.species.is_empty() {
+            self.particles.radius_text().mean_cube()
+        } else {
+            number_shares(&self.species)
+                .iter()
+                .zip(&self.species)
+                .map(|(p, s)| p * s.radius.as_ref().map_or(f64::NAN, RadiusText::mean_cube))
+                .sum()
+        };
+        4.0 / 3.0 * std::f64::consts::PI * cube
+    }
+
+    /// Every species' values in the ranges one material's are, each pair's restitution and
+    /// friction, and where grains that differ can go.
+    pub(crate) fn validate_grains(&self) -> Result<(), SceneError> {
+        use crate::scene::{within, DENSITY_RANGE, MAX_FRICTION, RADIUS_RANGE, YOUNGS_RANGE};
+        if !self.grains_differ() {
+            return Ok(());
+        }
+        let key = if self.species.is_empty() { "particles.radius" } else { "species" };
+        if !self.container.cavities.is_empty() || self.has_meshes() {
+            return Err(invalid(key.into(), "grains of several sizes or species go in a plain box for now (no container.cavities, no meshes)".into()));
+        }
+        let radius_ok = |k: &str, r: &RadiusText| -> Result<(), SceneError> {
+            let (lo, hi) = match r {
+                RadiusText::One(r) => (*r, *r),
+                RadiusText::Distribution(d) => d.range(),
+            };
+            for v in [lo, hi] {
+                within(k, v, RADIUS_RANGE, "m", "grains below 10 um are cohesive powders, above a metre boulders")?;
+            }
+            Ok(())
+        };
+        radius_ok("particles.radius", &self.particles.radius_text())?;
+        let value = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        for (k, s) in self.species.iter().enumerate() {
+            let key = |f: &str| format!("species[{k}].{f}");
+            if s.count.is_none() {
+                return Err(invalid(key("count"), format!("species '{}' has no count", s.name)));
+            }
+            radius_ok(&key("radius"), s.radius.as_ref().unwrap_or(&RadiusText::One(f64::NAN)))?;
+            within(&key("density"), value(s.density), DENSITY_RANGE, "kg/m^3", "solids lie between the lightest foams and osmium")?;
+            within(&key("youngs_modulus"), value(s.youngs_modulus), YOUNGS_RANGE, "Pa", "solids lie between soft gels and diamond")?;
+            let nu = value(s.poisson_ratio);
+            if !(nu > -1.0 && nu < 0.5) {
+                return Err(invalid(key("poisson_ratio"), format!("{nu} is outside (-1, 0.5)")));
+            }
+        }
+        for (k, p) in self.pairs.iter().enumerate() {
+            let (e, mu) = (value(p.restitution), value(p.friction));
+            let low = self.contact.model == crate::scene::ContactModel::Viscoelastic && e < 0.05;
+            if !(e > 0.0 && e <= 1.0) || low {
+                return Err(invalid(format!("pairs[{k}].restitution"), format!("{e} is outside (0, 1] (and at least 0.05 for the viscoelastic law)")));
+            }
+            if !(mu >= 0.0 && mu <= MAX_FRICTION) {
+                return Err(invalid(format!("pairs[{k}].friction"), format!("{mu} is outside [0, {MAX_FRICTION}]")));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::Scene;
+
+    const TWO: &str = r#"
+[particles]
+count = 400
+[[species]]
+name = "steel"
+mass_fraction = 0.5
+radius = 0.0015
+[[species]]
+name = "big"
+mass_fraction = 0.5
+radius = 0.003
+[[pairs]]
+species = ["steel", "wall"]
+restitution = 0.8
+"#;
+
+    #[test]
+    fn mass_fractions_become_counts_and_the_resolved_scene_reads_back_the_same() {
+        let s = Scene::from_toml(TWO).unwrap();
+        let counts: Vec<usize> = s.species.iter().map(|s| s.count.unwrap()).collect();
+        // equal masses of r and 2r: eight small grains to one large
+        assert_eq!(counts, vec![356, 44]);
+        assert_eq!(s.particles.count, 400);
+        assert_eq!(s.particles.radius, 0.003);
+        // every pair spelled out: steel-steel, steel-big, big-big, then each with the wall
+        assert_eq!(s.pairs.len(), 5);
+        assert_eq!(s.pairs[3].restitution, Some(0.8));
+        let again = Scene::from_toml(&s.to_toml()).unwrap();
+        assert_eq!(again, s);
+        let g = s.grains().unwrap();
+        assert_eq!(g.radii.len(), 400);
+        assert_eq!(g.wall_restitution, vec![0.8, 0.9]);
+        assert_eq!(s.grains(), again.grains());
+    }
+
+    #[test]
+    fn unlike_species_mix_by_the_documented_rule() {
+        let s = Scene::from_toml(
+            "[[species]]\nname = \"a\"\ncount = 10\nrestitution = 0.9\nfriction = 0.1\n\
+             [[species]]\nname = \"b\"\ncount = 10\nrestitution = 0.4\nfriction = 0.3\n",
+        )
+        .unwrap();
+        let g = s.grains().unwrap();
+        assert!((g.restitution[1] - 0.6).abs() < 1e-15 && g.restitution[2] == g.restitution[1]);
+        assert!((g.friction[1] - 0.2).abs() < 1e-15);
+        assert_eq!(g.wall_restitution, vec![0.9, 0.4]);
+        assert_eq!(s.particles.count, 20);
+        // a scene without the new keys resolves as it always did
+        assert!(Scene::default().grains().is_none());
+        assert!(!Scene::default().to_toml().contains("species"));
+    }
+
+    #[test]
+    fn a_distribution_from_set_draws_the_same_radii_for_a_seed() {
+        let set = |seed: u64| {
+            Scene::seed_with(&[
+                "particles.radius={distribution=\"uniform\",min=0.0015,max=0.0025}".into(),
+                format!("seed={seed}"),
+            ])
+            .unwrap()
+        };
+        let (a, b) = (set(3).grains().unwrap(), set(3).grains().unwrap());
+        assert_eq!(a.radii, b.radii);
+        assert_ne!(a.radii, set(4).grains().unwrap().radii);
+        assert_eq!(set(3).particles.radius, 0.0025);
+        let mean = a.total_mass() / 507.0;
+        assert!((set(3).particle_mass() - mean).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bad_species_are_named_by_key() {
+        let err = |t: &str| Scene::from_toml(t).unwrap_err().to_string();
+        let e = err("[[species]]\nname = \"a\"\ncount = 10\n[[species]]\nname = \"b\"\n");
+        assert!(e.contains("species[1].count") && e.contains("no count"), "{e}");
+        let e = err("[[species]]\nname = \"a\"\nfraction = 0.5\n[[species]]\nname = \"b\"\nfraction = 0.4\n");
+        assert!(e.contains("species[0].fraction") && e.contains("sum to 0.9"), "{e}");
+        let e = err("[[species]]\nname = \"a\"\ncount = 10\n[[pairs]]\nspecies = [\"a\", \"c\"]\nrestitution = 0.5\n");
+        assert!(e.contains("pairs[0].species") && e.contains("'c'"), "{e}");
+        let e = err("[[species]]\nname = \"a\"\ncount = 10\ndensity = 1e6\n");
+        assert!(e.contains("species[0].density"), "{e}");
+        let e = err("[[species]]\nname = \"a\"\ncount = 10\nradius = { distribution = \"uniform\", min = 0.003, max = 0.001 }\n");
+        assert!(e.contains("species[0].radius.min"), "{e}");
+        let e = err("[particles]\ncount = 11\n[[species]]\nname = \"a\"\ncount = 10\n");
+        assert!(e.contains("particles.count"), "{e}");
+    }
+}
