@@ -85,7 +85,7 @@ impl Observer for Recorder<'_> {
             positions: pack(f.positions),
             velocities: pack(f.velocities),
             angular_velocities: pack(f.angular_velocities),
-            radii: Vec::new(),
+            radii: f.radii.iter().map(|r| *r as f32).collect(),
             box_centre: xyz(&f.container_centre).to_vec(),
         };
         // viewers draw the container from its outline

@@ -320,6 +320,39 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// One scene of identical grains for each species, of its smallest grain and its own
+    /// values (its pair with itself and with the wall): where grains differ, the time step
+    /// and the impact checks take the most demanding of these (docs/physics.md 9: the
+    /// stiffest, lightest pair), not a mean. None where every grain is the same.
+    pub fn proxies(&self) -> Option<Vec<Scene>> {
+        let g = self.grains()?;
+        let n = g.kinds.len();
+        let smallest = g.smallest_radii();
+        Some(
+            g.kinds
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| smallest[*k].is_finite())
+                .map(|(k, kind)| {
+                    let mut s = self.clone();
+                    s.species.clear();
+                    s.pairs.clear();
+                    s.particles.distribution = None;
+                    s.particles.radius = smallest[k];
+                    s.particles.density = kind.density;
+                    s.material.youngs_modulus = kind.youngs_modulus;
+                    s.material.poisson_ratio = kind.poisson_ratio;
+                    s.material.restitution = g.restitution[k * n + k];
+                    s.material.friction = g.friction[k * n + k];
+                    s.material.wall_restitution = Some(g.wall_restitution[k]);
+                    s
+                })
+                .collect(),
+        )
+    }
+}
+
 /// The number share of each species (their counts', or their fractions': by number as given,
 /// by mass over each one's mean grain mass), normalised; radii must be resolved.
 fn number_shares(species: &[Species]) -> Vec<f64> {

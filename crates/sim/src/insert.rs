@@ -16,6 +16,9 @@ pub use gdamp_scene::scene::MAX_FILL_FRACTION;
 /// cavity its share, cavity by cavity (the order the engine expects), from one random stream.
 pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
     let mut rng = Rng::new(scene.seed);
+    if let Some(g) = scene.grains() {
+        return crate::insert_sizes::place_grains(scene, &g.radii, &mut rng);
+    }
     if scene.has_meshes() {
         return in_walls(scene, &mut rng);
     }
@@ -218,7 +221,7 @@ fn random_sequential(
 /// a box ten diameters wide (random close packing, 64%, needs a packing run); the drive or a
 /// settling start shakes it into a disordered fill within the first collisions. Err(the most
 /// sites the densest lattice holds) when it cannot hold `n`.
-fn lattice(
+pub(crate) fn lattice(
     size: [f64; 3],
     r: f64,
     n: usize,
@@ -303,7 +306,7 @@ fn lattice(
     Ok(all)
 }
 
-fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {
+pub(crate) fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {
     let range = move |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(dims[k] - 1);
     range(2).flat_map(move |z| {
         range(1).flat_map(move |y| range(0).map(move |x| (z * dims[1] + y) * dims[0] + x))

@@ -10,6 +10,7 @@ pub mod engine;
 pub mod error;
 pub mod footprint;
 pub mod insert;
+pub mod insert_sizes;
 pub mod material;
 pub mod neighbor;
 pub mod observer;

@@ -49,7 +49,24 @@ pub struct Contacts {
 }
 
 impl Contacts {
+    /// The scene's contact constants; where grains differ, those of the species whose own
+    /// contacts are the shortest (its smallest grain: `Scene::proxies`), which the time step
+    /// and the checks follow.
     pub fn of(scene: &Scene) -> Contacts {
+        let Some(proxies) = scene.proxies() else {
+            return Contacts::of_identical(scene);
+        };
+        proxies
+            .iter()
+            .map(Contacts::of_identical)
+            .min_by(|a, b| {
+                let v = a.reference_velocity;
+                a.shortest_hertz_time(v).total_cmp(&b.shortest_hertz_time(v))
+            })
+            .unwrap_or_else(|| Contacts::of_identical(scene))
+    }
+
+    fn of_identical(scene: &Scene) -> Contacts {
         let m = &scene.material;
         let r = scene.particles.radius;
         let mass = scene.particle_mass();
@@ -120,6 +137,9 @@ pub const MAX_V_STAR: f64 = 10.0;
 /// overlap xi = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), at the impact speed (the reference
 /// speed or the box's 2 A w) and at the speed of a fall across the box under gravity.
 pub fn check_impacts(scene: &Scene) -> Result<(), crate::SceneError> {
+    if let Some(proxies) = scene.proxies() {
+        return proxies.iter().try_for_each(check_impacts);
+    }
     let contacts = Contacts::of(scene);
     let g = nalgebra::Vector3::from(scene.time.gravity).norm();
     let longest = scene.container.size.iter().copied().fold(0.0, f64::max);

@@ -45,6 +45,8 @@ pub struct Frame<'a> {
     pub time: f64,
     pub step: u64,
     pub radius: f64,
+    /// Each grain's radius where grains differ (empty: every one is `radius`).
+    pub radii: &'a [f64],
     pub positions: &'a [Vec3],
     pub velocities: &'a [Vec3],
     pub angular_velocities: &'a [Vec3],

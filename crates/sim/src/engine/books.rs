@@ -2,6 +2,7 @@
 //! granulate holds, so that the balance closes and eta is measured, not inferred.
 
 use super::contact::{Dissipative, WALL};
+use super::grains::pair_velocity_of_grains;
 use super::Engine;
 use crate::contact::{NormalLaw, TangentialLaw};
 use crate::energy::{Accumulators, EnergySample};
@@ -71,13 +72,22 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let (kick, spin) = (0.5 * dt / p.mass, 0.5 * dt / p.inertia);
         let (wall_before, wall_after) = (self.motion.step, self.motion.next_step);
         let (v, f, w, tq) = (&p.velocities, &p.forces, &p.spins, &p.torques);
+        let grains = p.grains.as_deref();
+        // where grains differ, each body's own kicks (`share` of dt/m and dt/I)
+        let wall_kicks = |i: usize, share: f64| match grains {
+            None => (share * kick, share * spin),
+            Some(g) => (share * 0.5 * g.kick[i], share * 0.5 * g.spin[i]),
+        };
         // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2
         // away; the stored velocities are the half step before (v_n = v + F dt/2m)
         let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
             let (kick, spin) = ((sign + 1.0) * kick, (sign + 1.0) * spin);
             let i = c.i as usize;
             if c.j == WALL {
+                let (kick, spin) = wall_kicks(i, sign + 1.0);
                 wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin)
+            } else if let Some(g) = grains {
+                pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], 0.5 * (sign + 1.0))
             } else {
                 let j = c.j as usize;
                 let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
@@ -101,12 +111,20 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let walls = active.partition_point(|c| c.j != WALL);
         for c in &active[..walls] {
             let (i, j) = (c.i as usize, c.j as usize);
-            let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
-            let velocity = pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin);
+            let velocity = if let Some(g) = grains {
+                pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], 1.0)
+            } else {
+                let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
+                pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin)
+            };
             work::<T>(&mut after, c, &(velocity * dt));
         }
         for c in &active[walls..] {
             let i = c.i as usize;
+            let (kick, spin) = match grains {
+                None => (kick, spin),
+                Some(_) => wall_kicks(i, 2.0),
+            };
             let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin);
             work::<T>(&mut after, c, &(velocity * dt - wall_after));
         }
@@ -123,6 +141,45 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     }
 
     pub(super) fn energy(&self) -> EnergySample {
+        let p = &self.particles;
+        let dt = self.constants.dt;
+        let (kt, kr, correction, elastic_normal, potential_gravity) = match p.grains.as_deref() {
+            None => self.stored_of_identical_grains(),
+            Some(g) => self.stored_of_grains(g),
+        };
+        let t = self.time();
+        let elastic_tangential: f64 = self
+            .lists
+            .pairs
+            .history
+            .iter()
+            .chain(self.wall_contacts.history.iter())
+            .map(|h| h.energy)
+            .sum();
+        EnergySample {
+            time: t,
+            step: self.step,
+            kinetic_translational: kt,
+            kinetic_rotational: kr,
+            kinetic_verlet_correction: correction,
+            elastic_normal,
+            elastic_tangential,
+            potential_gravity,
+            dissipated_normal: self.books.acc.dissipated_normal,
+            dissipated_tangential: self.books.acc.dissipated_tangential,
+            dissipated_sliding: self.books.acc.dissipated_sliding,
+            wall_work: self.books.acc.wall_work,
+            initial_energy: self.books.acc.initial_energy,
+            contacts: self.books.contacts,
+            wall_contacts: self.books.wall_contacts,
+            max_overlap: self.books.max_overlap,
+            container: self.container.energy(dt),
+        }
+    }
+
+    /// Kinetic energy (translational, rotational, Verlet's correction), the contacts' elastic
+    /// energy and gravity's potential, of identical grains.
+    fn stored_of_identical_grains(&self) -> (f64, f64, f64, f64, f64) {
         let p = &self.particles;
         let r = p.radius;
         let dt = self.constants.dt;
@@ -150,41 +207,45 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 elastic_normal += self.normal_pair.energy(xi);
             }
         }
-        let t = self.time();
         let centre = self.motion.centre;
         for (x, &region) in p.positions.iter().zip(&p.region) {
             self.walls.within(region, &(x - centre), r, |touch| {
                 elastic_normal += self.normal_wall.energy(r - touch.gap);
             });
         }
-        let elastic_tangential: f64 = self
-            .lists
-            .pairs
-            .history
-            .iter()
-            .chain(self.wall_contacts.history.iter())
-            .map(|h| h.energy)
-            .sum();
         let potential_gravity = -p.mass * p.positions.iter().map(|x| p.gravity.dot(x)).sum::<f64>();
-        EnergySample {
-            time: t,
-            step: self.step,
-            kinetic_translational: kt,
-            kinetic_rotational: kr,
-            kinetic_verlet_correction: correction,
-            elastic_normal,
-            elastic_tangential,
-            potential_gravity,
-            dissipated_normal: self.books.acc.dissipated_normal,
-            dissipated_tangential: self.books.acc.dissipated_tangential,
-            dissipated_sliding: self.books.acc.dissipated_sliding,
-            wall_work: self.books.acc.wall_work,
-            initial_energy: self.books.acc.initial_energy,
-            contacts: self.books.contacts,
-            wall_contacts: self.books.wall_contacts,
-            max_overlap: self.books.max_overlap,
-            container: self.container.energy(dt),
+        (kt, kr, correction, elastic_normal, potential_gravity)
+    }
+
+    /// As `stored_of_identical_grains`, each grain with its own mass, radius and constants.
+    fn stored_of_grains(&self, g: &super::grains::PerGrain) -> (f64, f64, f64, f64, f64) {
+        let p = &self.particles;
+        let dt = self.constants.dt;
+        let weighted = |v: &[Vec3], w: &[f64]| -> f64 {
+            v.iter().zip(w).map(|(v, w)| v.norm_squared() * w).sum()
+        };
+        let kt = 0.5 * weighted(&p.full_velocities(dt), &g.mass);
+        let kr = 0.5 * weighted(&p.full_spins(dt), &g.inertia);
+        let inverse = |m: &[f64]| -> Vec<f64> { m.iter().map(|m| 1.0 / m).collect() };
+        let correction = -dt * dt / 8.0
+            * (weighted(&p.forces, &inverse(&g.mass)) + weighted(&p.torques, &inverse(&g.inertia)));
+        let mut elastic_normal =
+            super::grains::pair_elastic_energy::<N>(g, &self.lists.pairs.pairs, &p.positions);
+        let centre = self.motion.centre;
+        for (i, (x, &region)) in p.positions.iter().zip(&p.region).enumerate() {
+            let r = g.radius[i];
+            let law = N::new(&g.wall(i));
+            self.walls.within(region, &(x - centre), r, |touch| {
+                elastic_normal += law.energy(r - touch.gap);
+            });
         }
+        let potential_gravity = -p
+            .positions
+            .iter()
+            .zip(&g.mass)
+            .map(|(x, m)| m * p.gravity.dot(x))
+            .sum::<f64>();
+        (kt, kr, correction, elastic_normal, potential_gravity)
     }
 }
 

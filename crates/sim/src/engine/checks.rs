@@ -9,7 +9,12 @@ use crate::walls::Walls;
 impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     /// Fails when this step's largest overlap passed the scene's limit.
     pub(super) fn check_overlap(&self) -> Result<(), SimError> {
-        let radius = self.particles.radius;
+        // where grains differ, the overlap is held to the smallest grain's share
+        let radius = self
+            .particles
+            .grains
+            .as_ref()
+            .map_or(self.particles.radius, |g| g.smallest_radius);
         if self.books.max_overlap > self.scene.limits.max_overlap * radius {
             return Err(SimError::Overlap {
                 time: self.time(),

@@ -64,7 +64,7 @@ impl Tally {
 
     /// Energy a tangential spring takes in is not dissipated: book it out of the class it would land in.
     #[inline(always)]
-    fn stored(&mut self, out: &TangentialOutcome) {
+    pub(super) fn stored(&mut self, out: &TangentialOutcome) {
         if out.sliding {
             self.sliding -= out.stored_change;
         } else {
@@ -123,18 +123,6 @@ pub(crate) struct Kernel<N: NormalLaw, T: TangentialLaw> {
 }
 
 impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
-    // velocity predicted at this force evaluation, v(n-1/2) + F(n-1) dt/2m: damping then sees
-    // v(t), not v(t - dt/2), which cuts the restitution error four- to fivefold
-    #[inline(always)]
-    fn predict(&self, s: &Kinematics, i: usize) -> Vec3 {
-        s.velocities[i] + s.forces[i] * self.kick
-    }
-
-    #[inline(always)]
-    fn predict_spin(&self, s: &Kinematics, i: usize) -> Vec3 {
-        s.spins[i] + s.torques[i] * self.spin
-    }
-
     /// Adds a contact's tangential force `out`, its torque, and its books.
     #[inline(always)]
     fn add_tangential(out: &TangentialOutcome, c: &mut ContactForce, tally: &mut Tally) {
@@ -157,21 +145,29 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         history: Option<&mut History>,
         tally: &mut Tally,
     ) -> ContactForce {
+        // where grains differ, grain i's own radius, kicks and wall constants
+        let (radius, kick, spin) = match s.grains {
+            None => (self.radius, self.kick, self.spin),
+            Some(g) => (g.radius[i], 0.5 * g.kick[i], 0.5 * g.spin[i]),
+        };
+        let laws = s.grains.map(|g| {
+            let c = g.wall(i);
+            (N::new(&c), T::new(&c))
+        });
+        let (normal_law, tangential_law) = match &laws {
+            None => (&self.normal_wall, &self.tangential_wall),
+            Some((n, t)) => (n, t),
+        };
         let gap = touch.gap;
-        let xi = self.radius - gap;
+        let xi = radius - gap;
         tally.max_overlap = tally.max_overlap.max(xi);
         let n = touch.normal;
-        let v_rel = self.predict(s, i) - motion.velocity;
+        // velocity predicted at this force evaluation, v(n-1/2) + F(n-1) dt/2m: damping then
+        // sees v(t), not v(t - dt/2), which cuts the restitution error four- to fivefold
+        let v_rel = (s.velocities[i] + s.forces[i] * kick) - motion.velocity;
         let xi_dot = -v_rel.dot(&n);
         let approach = -(s.velocities[i] * self.dt - motion.step).dot(&n);
-        let normal = step_normal_force(
-            &self.normal_wall,
-            xi,
-            xi_dot,
-            approach,
-            self.dt,
-            2.0 * self.kick,
-        );
+        let normal = step_normal_force(normal_law, xi, xi_dot, approach, self.dt, 2.0 * kick);
         let contact = Dissipative {
             i: i as u32,
             j: WALL,
@@ -186,11 +182,11 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             contact,
         };
         if let (true, Some(h)) = (T::ENABLED, history) {
-            let v_c = v_rel - self.predict_spin(s, i).cross(&n) * gap;
+            let v_c = v_rel - (s.spins[i] + s.torques[i] * spin).cross(&n) * gap;
             let moved =
                 s.velocities[i] * self.dt - motion.step - s.spins[i].cross(&n) * (gap * self.dt);
             let out = tangential(
-                &self.tangential_wall,
+                tangential_law,
                 xi,
                 approach,
                 &normal,

@@ -1,5 +1,6 @@
 //! Integration: the leapfrog kick and drift of every particle, and the streaming loops they run.
 
+use super::grains::PerGrain;
 use super::state::Particles;
 use super::PARALLEL_PARTICLES;
 use crate::Vec3;
@@ -30,6 +31,11 @@ fn chunked(n: usize) -> bool {
 /// Kicks every particle by the whole step (two half kicks fused) and drifts it, and readies the
 /// accumulators of the coming evaluation. Returns the largest velocity component.
 pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) -> f64 {
+    if let Some(g) = p.grains.take() {
+        let top = grains_kick_drift(p, &g, dt, rotation);
+        p.grains = Some(g);
+        return top;
+    }
     let (kick, spin) = (dt / p.mass, dt / p.inertia);
     if p.sparse() {
         sparse_kick_drift(p, kick, spin, dt, rotation)
@@ -67,6 +73,41 @@ fn sparse_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation:
     } else {
         kernels::drift(x, v, dt);
     }
+    top
+}
+
+/// `kick_drift` where grains differ: each kicked by its own dt/m and dt/I, every one (the
+/// sparse pass's touched ones only, without gravity), its accumulators reset to its weight.
+fn grains_kick_drift(p: &mut Particles, g: &PerGrain, dt: f64, rotation: bool) -> f64 {
+    let sparse = p.sparse();
+    let kicked: Vec<usize> = if sparse {
+        p.touched.iter().map(|&i| i as usize).collect()
+    } else {
+        (0..p.len()).collect()
+    };
+    let mut top: f64 = if sparse { p.speed_bound } else { 0.0 };
+    for &i in &kicked {
+        p.velocities[i] += p.forces[i] * g.kick[i];
+        if rotation {
+            p.spins[i] += p.torques[i] * g.spin[i];
+        }
+        top = top.max(p.velocities[i].amax());
+    }
+    if sparse {
+        for &i in &p.stale_touched {
+            p.next_forces[i as usize] = Vec3::zeros();
+            p.next_torques[i as usize] = Vec3::zeros();
+        }
+    } else {
+        for i in 0..p.len() {
+            p.next_forces[i] = p.gravity * g.mass[i];
+            p.next_torques[i] = Vec3::zeros();
+        }
+    }
+    for (x, v) in p.positions.iter_mut().zip(&p.velocities) {
+        *x += v * dt;
+    }
+    p.speed_bound = top;
     top
 }
 

@@ -7,6 +7,7 @@ mod checks;
 mod constants;
 mod contact;
 mod container;
+mod grains;
 mod integrate;
 mod lists;
 mod pair_batch;
@@ -86,7 +87,10 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             .chunk_by(|a, b| a == b)
             .map(<[u32]>::len)
             .max();
-        particles.parallel_pairs = largest.unwrap_or(0) >= PARALLEL_PARTICLES;
+        particles.grains = grains::PerGrain::of(&scene, constants.dt).map(Box::new);
+        // grains that differ take the serial pair stage, contact by contact
+        particles.parallel_pairs =
+            particles.grains.is_none() && largest.unwrap_or(0) >= PARALLEL_PARTICLES;
         let container = Container::of(&scene);
         let motion = container.start(constants.dt);
         let mut engine = Engine {
@@ -112,6 +116,12 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             .rebuild(&engine.particles, &engine.walls, engine.motion.centre);
         let weight = engine.particles.weight;
         engine.particles.next_forces.fill(weight);
+        if let Some(g) = &engine.particles.grains {
+            let gravity = engine.particles.gravity;
+            for (f, m) in engine.particles.next_forces.iter_mut().zip(&g.mass) {
+                *f = gravity * *m;
+            }
+        }
         let wall_force = engine.compute_forces();
         let dt = engine.constants.dt;
         engine
@@ -119,11 +129,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             .push(&mut engine.motion, &wall_force, 0.0, dt, true);
         // from full-step to half-step velocities
         let p = &mut engine.particles;
-        let (kick, spin) = (
-            0.5 * engine.constants.dt / p.mass,
-            0.5 * engine.constants.dt / p.inertia,
-        );
         for i in 0..p.len() {
+            let (kick, spin) = p.kicks(i, engine.constants.dt, 0.5);
             p.velocities[i] -= p.forces[i] * kick;
             p.spins[i] -= p.torques[i] * spin;
         }
@@ -179,7 +186,19 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let (sparse, weight) = (self.particles.sparse(), self.particles.weight);
         let parallel = self.particles.parallel_pairs;
         let (state, mut acc) = self.particles.split(self.step);
-        if parallel {
+        if let Some(g) = state.grains {
+            let list = &mut self.lists.pairs;
+            kernel.pairs_of_grains(
+                g,
+                &list.pairs,
+                &mut list.history,
+                &mut list.live,
+                &state,
+                &mut acc,
+                &mut self.books.active,
+                &mut tally,
+            );
+        } else if parallel {
             pair_forces::pair_forces_parallel(
                 &kernel,
                 &mut self.lists.pairs,
@@ -246,9 +265,9 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             dt: if self.step == 0 { 0.0 } else { dt },
             kick: 0.5 * dt / p.mass,
             spin: 0.5 * dt / p.inertia,
-            // the parallel pair stage sums its chunks apart: the books then take the half
-            // step before from the records, in their order
-            book_before: !p.parallel_pairs,
+            // the parallel pair stage sums its chunks apart, and grains that differ have
+            // kicks of their own: the books then take the half step before from the records
+            book_before: !p.parallel_pairs && p.grains.is_none(),
         }
     }
 }

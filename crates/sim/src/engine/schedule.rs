@@ -116,6 +116,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 time: t,
                 step: s,
                 radius: p.radius,
+                radii: p.grains.as_ref().map_or(&[], |g| &g.radius),
                 positions: &p.positions,
                 velocities: &velocities,
                 angular_velocities: &spins,

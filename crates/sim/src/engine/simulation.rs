@@ -202,12 +202,6 @@ impl Simulation {
                 });
             }
         }
-        if scene.grains_differ() {
-            return Err(SceneError::Invalid {
-                key: "species".into(),
-                why: "the engine does not run grains that differ yet".into(),
-            });
-        }
         // the state's particles are the run's: E_max (so eta) counts them, not the scene's count
         let mut scene = scene.clone();
         scene.particles.count = n;

@@ -1,6 +1,7 @@
 //! The particles' state: positions, half-step velocities and spins, the forces of the last
 //! evaluation, the accumulators of the next, and which particles felt a force.
 
+use super::grains::PerGrain;
 use crate::Vec3;
 
 /// Initial particle state for scenes that place particles themselves (tests, `collide`).
@@ -42,6 +43,9 @@ pub(crate) struct Particles {
     /// Whether the pair stage takes the parallel path: some region holds at least
     /// `PARALLEL_PARTICLES` grains (chosen by size only, never by the machine).
     pub parallel_pairs: bool,
+    /// Each grain's radius, inertia and species where grains differ (None: every grain is
+    /// `radius`, `mass`, `inertia`, the scalar path).
+    pub grains: Option<Box<PerGrain>>,
 }
 
 /// Borrowed particle state one force evaluation reads.
@@ -54,6 +58,18 @@ pub(crate) struct Kinematics<'a> {
     /// Forces and torques of the previous evaluation (for the predicted velocity).
     pub forces: &'a [Vec3],
     pub torques: &'a [Vec3],
+    pub grains: Option<&'a PerGrain>,
+}
+
+impl Kinematics<'_> {
+    /// Grain i's radius (`uniform` where every grain is the same).
+    #[inline(always)]
+    pub fn radius(&self, i: usize, uniform: f64) -> f64 {
+        match self.grains {
+            None => uniform,
+            Some(g) => g.radius[i],
+        }
+    }
 }
 
 /// What one force evaluation writes: the accumulators, and the particles it touched.
@@ -78,6 +94,16 @@ impl Accumulation<'_> {
             self.touched.push(i as u32);
         }
     }
+}
+
+/// Half-step values advanced by `share` of each grain's own kick per unit rate (`kicks`).
+fn per_grain(half_step: &[Vec3], rates: &[Vec3], kicks: &[f64], share: f64) -> Vec<Vec3> {
+    half_step
+        .iter()
+        .zip(rates)
+        .zip(kicks)
+        .map(|((v, f), k)| v + f * (share * k))
+        .collect()
 }
 
 /// Half-step values advanced by half a kick: v(n-1/2) + F(n) dt/2m, the full-step values.
@@ -119,6 +145,7 @@ impl Particles {
             marks: vec![u64::MAX; n],
             speed_bound: f64::INFINITY,
             parallel_pairs: false,
+            grains: None,
         }
     }
 
@@ -141,6 +168,7 @@ impl Particles {
                 spins: &self.spins,
                 forces: &self.forces,
                 torques: &self.torques,
+                grains: self.grains.as_deref(),
             },
             Accumulation {
                 forces: &mut self.next_forces,
@@ -165,10 +193,25 @@ impl Particles {
 
     /// Velocities at the current step.
     pub fn full_velocities(&self, dt: f64) -> Vec<Vec3> {
-        half_kicked(&self.velocities, &self.forces, 0.5 * dt / self.mass)
+        match &self.grains {
+            None => half_kicked(&self.velocities, &self.forces, 0.5 * dt / self.mass),
+            Some(g) => per_grain(&self.velocities, &self.forces, &g.kick, 0.5),
+        }
     }
 
     pub fn full_spins(&self, dt: f64) -> Vec<Vec3> {
-        half_kicked(&self.spins, &self.torques, 0.5 * dt / self.inertia)
+        match &self.grains {
+            None => half_kicked(&self.spins, &self.torques, 0.5 * dt / self.inertia),
+            Some(g) => per_grain(&self.spins, &self.torques, &g.spin, 0.5),
+        }
+    }
+
+    /// Grain i's kick per unit force over `share` of a step, dt/m (and per unit torque, dt/I).
+    #[inline(always)]
+    pub fn kicks(&self, i: usize, dt: f64, share: f64) -> (f64, f64) {
+        match &self.grains {
+            None => (share * dt / self.mass, share * dt / self.inertia),
+            Some(g) => (share * g.kick[i], share * g.spin[i]),
+        }
     }
 }

@@ -82,7 +82,9 @@ pub(crate) fn wall_forces<N: NormalLaw, T: TangentialLaw, W: Walls>(
         let rel = s.positions[iu] - motion.centre;
         touches.clear();
         let mine = &listed[starts[k] as usize..starts[k + 1] as usize];
-        walls.within_listed(s.region[iu], &rel, kernel.radius, mine, |t| touches.push(t));
+        walls.within_listed(s.region[iu], &rel, s.radius(iu, kernel.radius), mine, |t| {
+            touches.push(t)
+        });
         if carries {
             // a particle's old contacts are ids[lo..hi]; a new contact takes its own history,
             // else that of an old one it has slid over from (a neighbouring feature)
