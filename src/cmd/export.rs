@@ -93,6 +93,7 @@ pub fn main(args: Args) -> CliResult {
     for c in &params.cavities {
         cavity.extend(std::iter::repeat_n(c.index as u32, c.count));
     }
+    let species = params.scene.grains().map(|g| g.species);
     let mut writer = VtkWriter::new(&args.vtk)?;
     for (seen, frame) in (0u64..).zip(log.frames(..)) {
         let frame = match frame {
@@ -103,7 +104,7 @@ pub fn main(args: Args) -> CliResult {
             }
         };
         if seen.is_multiple_of(args.every) {
-            writer.frame(&frame, &cavity, &shape)?;
+            writer.frame(&frame, &cavity, species.as_deref(), &shape)?;
         }
     }
     let (pvd, frames) = writer.finish()?;

@@ -119,6 +119,9 @@ pub struct Analysis {
     /// What the run was estimated to cost against what it took.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost: Option<CostReport>,
+    /// Where grains differ: each species, and the dissipation by contact type.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub species: Option<crate::species::SpeciesReport>,
 }
 
 /// One cavity of a multicomponent damper, analysed as a damper of its own.
@@ -190,6 +193,7 @@ pub fn analyse(rec: &Recording) -> Analysis {
     let mut whole = analyse_one(rec);
     whole.decay = crate::decay::decay(rec);
     whole.cost = rec.cost.clone();
+    whole.species = crate::species::species_report(rec, analyse_one);
     if rec.cavities.is_empty() {
         whole.cavities = vec![CavityReport::of(0, &whole)];
         return whole;
@@ -451,5 +455,6 @@ fn analyse_one(rec: &Recording) -> Analysis {
         cavities: Vec::new(),
         decay: None,
         cost: None,
+        species: None,
     }
 }

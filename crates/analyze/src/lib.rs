@@ -9,6 +9,7 @@
 //! - [`quasi`]: the quasi-particle model (also without a log: [`quasi::predict`]);
 //! - [`decay`]: a container on a spring: its decay cycle by cycle, a forced run's response;
 //! - [`design`]: a damper for a band of amplitudes: the per-cavity table, its interpolation, the search;
+//! - [`species`]: grains that differ: each species, and the dissipation by contact type;
 //! - [`analysis`]: all of it for one log; [`report`] as text;
 //! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts;
 //! - [`study`]: results tables and charts of many runs (sweeps, convergence studies).
@@ -36,6 +37,7 @@ pub mod plot_decay;
 pub mod quasi;
 pub mod regime;
 pub mod report;
+pub mod species;
 pub mod steady;
 pub mod study;
 pub mod tables;

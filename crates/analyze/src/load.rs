@@ -116,6 +116,11 @@ pub struct Recording {
     /// The run's cost: estimated before it started, and as it ran (None in logs written
     /// before estimates, or for a cavity's part).
     pub cost: Option<CostReport>,
+    /// Where grains differ: each species as a recording of its own (the whole's /wall, its
+    /// grains' frames: for its centre of mass and regime), in the scene's order.
+    pub species: Vec<(String, Recording)>,
+    /// The run's `gdamp.contacts` record: energy dissipated by contact type, and "total".
+    pub contacts: Option<std::collections::BTreeMap<String, String>>,
 }
 
 /// Reads every message of one channel; a damaged channel keeps what came before the damage
@@ -283,6 +288,14 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     let mut frames = FrameColumns::default();
     let mut cavity_frames = vec![FrameColumns::default(); cavity_wall.len()];
     let mut scratch = Vec::new();
+    // where grains differ, each species' grains: a range, as the scene lists them
+    let grains = params.scene.grains();
+    let mut species_ranges = Vec::new();
+    for k in grains.iter().flat_map(|g| &g.kinds) {
+        let first = species_ranges.last().map_or(0, |r: &std::ops::Range<usize>| r.end);
+        species_ranges.push(first..first + k.count);
+    }
+    let mut species_frames = vec![FrameColumns::default(); species_ranges.len()];
     let mut bad_frames = 0usize;
     read_all(log.frames(..), &mut warnings, |f: ParticleFrame| {
         if frames.step.last().is_some_and(|&s| s >= f.step) {
@@ -301,6 +314,11 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             c.slab_thickness.push(slab);
         };
         push(&mut frames, com, centre, slab);
+        for (columns, range) in species_frames.iter_mut().zip(&species_ranges) {
+            if let Some((com, slab)) = reduce_frame(&f, axis, range.clone(), &mut scratch) {
+                push(columns, com, centre, slab);
+            }
+        }
         for (columns, c) in cavity_frames.iter_mut().zip(cavities) {
             if let Some((com, slab)) =
                 reduce_frame(&f, axis, c.first..c.first + c.count, &mut scratch)
@@ -367,8 +385,37 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
             warnings: Vec::new(),
             cavities: Vec::new(),
             cost: None,
+            species: Vec::new(),
+            contacts: None,
         })
         .collect();
+    let species = grains
+        .iter()
+        .flat_map(|g| &g.kinds)
+        .zip(species_frames)
+        .map(|(k, frames)| {
+            let part = Recording {
+                path: path.clone(),
+                params: params.clone(),
+                wall: wall.clone(),
+                frames,
+                energy: EnergyColumns::default(),
+                periods: Vec::new(),
+                complete,
+                warnings: Vec::new(),
+                cavities: Vec::new(),
+                cost: None,
+                species: Vec::new(),
+                contacts: None,
+            };
+            (k.name.clone(), part)
+        })
+        .collect();
+    let contacts = log
+        .metadata_records()
+        .iter()
+        .find(|(name, _)| name == gdamp_record::CONTACTS_METADATA_NAME)
+        .map(|(_, m)| m.clone());
     let cost = cost_report(&log, &meta, &mut warnings);
     Ok(Recording {
         path,
@@ -381,6 +428,8 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
         warnings,
         cavities,
         cost,
+        species,
+        contacts,
     })
 }
 

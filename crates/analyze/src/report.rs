@@ -231,6 +231,9 @@ pub fn render_text(a: &Analysis) -> String {
     if let Some(d) = &a.decay {
         s.push_str(&render_decay(d));
     }
+    if let Some(r) = &a.species {
+        s.push_str(&crate::species::render(r));
+    }
     if let Some(c) = &a.cost {
         s.push_str(&render_cost(c));
     }

@@ -74,6 +74,7 @@ impl VtkWriter {
         &mut self,
         f: &ParticleFrame,
         cavity: &[u32],
+        species: Option<&[u16]>,
         shape: &ContainerShape,
     ) -> Result<()> {
         let k = self.entries.len();
@@ -122,6 +123,16 @@ impl VtkWriter {
             "Int32",
             (0..n).map(|i| cavity.get(i).copied().unwrap_or(0) as f64),
         );
+        // where grains differ: each one's species, an index of the scene's [[species]]
+        if let Some(species) = species {
+            array(
+                &mut s,
+                "species",
+                1,
+                "Int32",
+                (0..n).map(|i| species.get(i).copied().unwrap_or(0) as f64),
+            );
+        }
         s.push_str("</PointData>\n");
         footer(&mut s);
         let path = self.dir.join(&grains);

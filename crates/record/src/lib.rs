@@ -36,7 +36,7 @@ pub use error::{Error, Result};
 pub use info::{info, render_text, ChannelInfo, LastValues, LogInfo};
 pub use messages::{
     topic, DoubleArray, EnergySample, GdampMessage, ParticleFrame, PeriodSummary, Snapshot,
-    UintArray, WallSample, COST_METADATA_NAME, METADATA_NAME,
+    UintArray, WallSample, CONTACTS_METADATA_NAME, COST_METADATA_NAME, METADATA_NAME,
 };
 pub use reader::{LogReader, Messages, Recovery};
 pub use writer::{BoxShape, Compression, LogStats, LogWriter, WriterOptions, PROFILE};

@@ -18,6 +18,10 @@ pub mod topic {
 pub const METADATA_NAME: &str = "gdamp";
 /// The metadata record a finished run writes last: what it cost (steps, wall time).
 pub const COST_METADATA_NAME: &str = "gdamp.cost";
+/// The metadata record a finished run whose grains differ writes before its cost: the energy
+/// dissipated by contact type ("a-b", "a-wall", J) and their whole ("total": the energy
+/// books' dissipated sum at the run's end).
+pub const CONTACTS_METADATA_NAME: &str = "gdamp.contacts";
 
 /// A message type of the gdamp schema, with the topic it is written on.
 pub trait GdampMessage: prost::Message + Default + Sized {

@@ -449,6 +449,13 @@ impl LogWriter {
         Ok(())
     }
 
+    /// Each grain's species (an index of the scene's species), so the Foxglove scene draws
+    /// each species in a colour of its own (`SPECIES_COLOURS`, in turn).
+    pub fn set_species(&mut self, species: &[u16]) {
+        self.scene.species = species.to_vec();
+        self.scene.update.entities.clear();
+    }
+
     /// Mesh walls (corner triples in frame `box`, m) that every later scene update draws with
     /// the boxes, moving with the container.
     pub fn set_mesh(&mut self, triangles: &[[[f64; 3]; 3]]) {
@@ -565,6 +572,26 @@ const STEEL: Color = Color {
     b: 0.78,
     a: 1.0,
 };
+/// The colours of species 1, 2, ... (species 0 is `STEEL`): distinct hues of like lightness.
+const SPECIES_COLOURS: [[f64; 3]; 5] = [
+    [0.85, 0.45, 0.25],
+    [0.3, 0.65, 0.45],
+    [0.55, 0.4, 0.8],
+    [0.85, 0.75, 0.3],
+    [0.35, 0.7, 0.85],
+];
+
+/// The sphere colour of a grain of `species` (None or 0: steel-grey).
+fn species_colour(species: Option<u16>) -> Color {
+    match species {
+        None | Some(0) => STEEL,
+        Some(k) => {
+            let [r, g, b] = SPECIES_COLOURS[(k as usize - 1) % SPECIES_COLOURS.len()];
+            Color { r, g, b, a: 1.0 }
+        }
+    }
+}
+
 const GLASS: Color = Color {
     r: 0.35,
     g: 0.55,
@@ -585,6 +612,8 @@ struct SceneCache {
     boxes: Vec<BoxShape>,
     /// Mesh walls in frame `box`, corner triples, m.
     triangles: Vec<[[f64; 3]; 3]>,
+    /// Each grain's species where grains differ (empty: every grain steel-grey).
+    species: Vec<u16>,
 }
 
 impl SceneCache {
@@ -610,7 +639,7 @@ impl SceneCache {
                     orientation: Some(identity()),
                 }),
                 size: Some(vec3([0.0; 3])),
-                color: Some(STEEL),
+                color: Some(species_colour(self.species.get(spheres.len()).copied())),
             });
         }
         for (k, (s, p)) in spheres.iter_mut().zip(positions).enumerate() {

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use gdamp_record::{LogWriter, WriterOptions, COST_METADATA_NAME};
+use gdamp_record::{LogWriter, WriterOptions, CONTACTS_METADATA_NAME, COST_METADATA_NAME};
 use gdamp_sim::observer::{Observer, ObserverError, PeriodSummary, Sampling};
 use gdamp_sim::snapshot::Snapshot;
 use gdamp_sim::{SimError, Simulation};
@@ -51,6 +51,9 @@ pub fn record(
     let sampling = sim.sampling();
     let mut recorder = Recorder::new(writer, &sampling);
     recorder.watch = Box::new(watch);
+    if let Some(g) = sim.scene().grains() {
+        recorder.writer.set_species(&g.species);
+    }
     recorder.planned_end =
         sim.step_index() + (plan.max_periods() as f64 * sim.constants().steps_per_period) as u64;
     let first_step = sim.step_index();
@@ -68,6 +71,14 @@ pub fn record(
         periods,
         ..
     } = recorder;
+    if let Some(parts) = sim.dissipated_by_contact() {
+        let e = sim.energy();
+        let whole = e.dissipated_normal + e.dissipated_tangential + e.dissipated_sliding;
+        let mut record: std::collections::BTreeMap<String, String> =
+            parts.into_iter().map(|(name, d)| (name, d.to_string())).collect();
+        record.insert("total".into(), whole.to_string());
+        writer.write_metadata_named(CONTACTS_METADATA_NAME, &record)?;
+    }
     // what the run cost, beside what it was estimated to cost
     let cost = RunCost {
         steps: sim.step_index() - first_step,

@@ -243,6 +243,15 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.counters.insert("contacts".into(), s.contacts as u64);
     m.counters
         .insert("wall_contacts".into(), s.wall_contacts as u64);
+    // only grains that differ keep books by contact type (other logs are as before)
+    for (name, v) in [
+        ("dissipated_by_contact", &s.dissipated_by_contact),
+        ("pending_by_contact", &s.pending_by_contact),
+    ] {
+        if !v.is_empty() {
+            m.put_rows(name, &v.iter().map(|x| [*x]).collect::<Vec<[f64; 1]>>());
+        }
+    }
     m
 }
 
@@ -319,7 +328,12 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         .iter()
         .map(|p| [p[0] as u32, p[1] as u32])
         .collect();
+    let by_contact = |name: &str| -> Vec<f64> {
+        m.rows::<1>(name).map_or(Vec::new(), |r| r.iter().map(|x| x[0]).collect())
+    };
     Ok(Snapshot {
+        dissipated_by_contact: by_contact("dissipated_by_contact"),
+        pending_by_contact: by_contact("pending_by_contact"),
         step: m.step,
         time: m.time,
         dt: scalar("dt")?,

@@ -43,6 +43,12 @@ pub struct Snapshot {
     pub contacts: u32,
     pub wall_contacts: u32,
     pub max_overlap: f64,
+    /// Where grains differ: the dissipated energy by contact type since t = 0 and its pending
+    /// half step (empty otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dissipated_by_contact: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pending_by_contact: Vec<f64>,
     /// The container's state when it is a body on a spring (None for the prescribed drive).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub container: Option<crate::drive::ContainerState>,

@@ -129,3 +129,30 @@ fn a_polydisperse_run_resumes_bit_identically() {
     let e = whole.energy();
     assert!(e.dissipated_normal > 0.0 && e.wall_work > 0.0, "{e:?}");
 }
+
+#[test]
+fn steel_with_a_third_of_its_grains_glass_books_its_dissipation_by_contact_type() {
+    let s = scene(
+        "[[species]]\nname = \"steel\"\nfraction = 0.7\n[[species]]\nname = \"glass\"\nfraction = 0.3\n\
+         density = 2500.0\nyoungs_modulus = 63e9\npoisson_ratio = 0.23\n",
+        &[],
+    );
+    assert_eq!(s.species.iter().map(|k| k.count.unwrap()).collect::<Vec<_>>(), vec![355, 152]);
+    let mut sim = Simulation::new(&s).unwrap();
+    let mut periods = Etas(Vec::new());
+    sim.run_periods(3, &sim.sampling(), &mut periods).unwrap();
+    let e = sim.energy();
+    let by = sim.dissipated_by_contact().unwrap();
+    let names: Vec<&str> = by.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["steel-steel", "steel-glass", "glass-glass", "steel-wall", "glass-wall"]);
+    let total = e.dissipated_normal + e.dissipated_tangential + e.dissipated_sliding;
+    let sum: f64 = by.iter().map(|(_, d)| d).sum();
+    assert!(by.iter().all(|(_, d)| *d > 0.0), "{by:?}");
+    assert!((sum - total).abs() <= 1e-9 * total, "parts {sum:e}, whole {total:e}");
+    assert!(periods.0.iter().all(|eta| *eta > 0.0));
+    // and a resumed run goes on with the same books
+    let mut resumed = Simulation::resume(&s, &sim.snapshot()).unwrap();
+    sim.steps(2000).unwrap();
+    resumed.steps(2000).unwrap();
+    assert_eq!(sim.dissipated_by_contact(), resumed.dissipated_by_contact());
+}

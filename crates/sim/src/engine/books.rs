@@ -32,6 +32,12 @@ pub(crate) struct Books {
     pub sliding_contacts: u32,
     /// Largest overlap since the last energy sample.
     pub max_overlap: f64,
+    /// Where grains differ: the dissipated energy by contact type (`PerGrain::contact_type`)
+    /// since t = 0, its part over the coming half step, and the tangential springs' energy by
+    /// type at the last evaluation (their change is the springs' share of the dissipation).
+    pub by_contact: Vec<f64>,
+    pub pending_by_contact: Vec<f64>,
+    pub springs_by_contact: Vec<f64>,
 }
 
 impl Books {
@@ -138,6 +144,51 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         acc.pending_normal = after[0];
         acc.pending_tangential = after[1];
         acc.pending_sliding = after[2];
+        if grains.is_some() {
+            self.book_by_contact(first);
+        }
+    }
+
+    /// `book_dissipation`'s work of the records again, summed by contact type.
+    fn book_by_contact(&mut self, first: bool) {
+        let dt = self.constants.dt;
+        let p = &self.particles;
+        let Some(g) = p.grains.as_deref() else {
+            return;
+        };
+        let (v, f, w, tq) = (&p.velocities, &p.forces, &p.spins, &p.torques);
+        let (wall_before, wall_after) = (self.motion.step, self.motion.next_step);
+        let types = g.contact_types();
+        let (mut before, mut after) = (vec![0.0; types], vec![0.0; types]);
+        for c in &self.books.active {
+            let t = g.contact_type(c.i, c.j);
+            let (mut sums_before, mut sums_after) = ([0.0; 3], [0.0; 3]);
+            for (share, sums) in [(0.0, &mut sums_before), (1.0, &mut sums_after)] {
+                let i = c.i as usize;
+                let velocity = if c.j == WALL {
+                    let (kick, spin) = (share * g.kick[i], share * g.spin[i]);
+                    wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin)
+                } else {
+                    pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], share)
+                };
+                let mut dr = velocity * dt;
+                if c.j == WALL {
+                    dr -= if share == 0.0 { wall_before } else { wall_after };
+                }
+                work::<T>(sums, c, &dr);
+            }
+            before[t] += sums_before.iter().sum::<f64>();
+            after[t] += sums_after.iter().sum::<f64>();
+        }
+        let b = &mut self.books;
+        b.by_contact.resize(types, 0.0);
+        b.pending_by_contact.resize(types, 0.0);
+        if !first {
+            for t in 0..types {
+                b.by_contact[t] += b.pending_by_contact[t] + before[t];
+            }
+        }
+        b.pending_by_contact = after;
     }
 
     pub(super) fn energy(&self) -> EnergySample {

@@ -139,6 +139,54 @@ impl PerGrain {
         self.constants(&self.walls[self.species[i] as usize], self.mass[i], self.radius[i])
     }
 
+    /// Contact types: each pair of species (a, b), a <= b, at a n + b, and each species with
+    /// the walls at n^2 + a (entries a > b stay empty).
+    pub fn contact_types(&self) -> usize {
+        self.kinds * self.kinds + self.kinds
+    }
+
+    /// The contact type of a record (`j` a grain or `WALL`).
+    #[inline]
+    pub fn contact_type(&self, i: u32, j: u32) -> usize {
+        let si = self.species[i as usize] as usize;
+        if j == super::contact::WALL {
+            return self.kinds * self.kinds + si;
+        }
+        let sj = self.species[j as usize] as usize;
+        si.min(sj) * self.kinds + si.max(sj)
+    }
+
+    /// Each contact type's name from the species' names ("a-b", "a-wall"), None for the
+    /// empty entries.
+    pub fn contact_names(&self, names: &[String]) -> Vec<Option<String>> {
+        let n = self.kinds;
+        (0..self.contact_types())
+            .map(|t| match (t / n, t % n) {
+                (a, b) if a < n && a <= b => Some(format!("{}-{}", names[a], names[b])),
+                (a, _) if a < n => None,
+                _ => Some(format!("{}-wall", names[t - n * n])),
+            })
+            .collect()
+    }
+
+    /// The tangential springs' energy by contact type: the pair list's and the walls'.
+    pub fn springs_by_type(
+        &self,
+        pairs: &[[u32; 2]],
+        history: &[History],
+        wall_ids: &[(u32, u32)],
+        wall_history: &[History],
+    ) -> Vec<f64> {
+        let mut out = vec![0.0; self.contact_types()];
+        for (&[i, j], h) in pairs.iter().zip(history) {
+            out[self.contact_type(i, j)] += h.energy;
+        }
+        for (&(i, _), h) in wall_ids.iter().zip(wall_history) {
+            out[self.contact_type(i, super::contact::WALL)] += h.energy;
+        }
+        out
+    }
+
     /// The lever arms of i and j to their contact point at centre distance `dist`: shared in
     /// proportion to the radii, so they sum to the distance and friction conserves angular
     /// momentum exactly (equal grains: half each, as the scalar path).

@@ -250,6 +250,19 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         books.wall_contacts = wall_contacts;
         books.max_overlap = tally.max_overlap;
         books.before = kernel.book_before.then_some(tally.before);
+        if let Some(g) = &self.particles.grains {
+            // the springs' share of this evaluation, by contact type: what they held before
+            // less what they hold now (released springs hold nothing)
+            let list = &self.lists.pairs;
+            let (ids, history) = (&self.wall_contacts.ids, &self.wall_contacts.history);
+            let now = g.springs_by_type(&list.pairs, &list.history, ids, history);
+            books.by_contact.resize(now.len(), 0.0);
+            books.springs_by_contact.resize(now.len(), 0.0);
+            for (t, e) in now.iter().enumerate() {
+                books.by_contact[t] += books.springs_by_contact[t] - e;
+            }
+            books.springs_by_contact = now;
+        }
         self.particles.finish_evaluation();
         self.books.wall_force.iter().sum()
     }

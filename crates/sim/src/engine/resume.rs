@@ -43,6 +43,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             wall_contacts: self.books.wall_contacts,
             max_overlap: self.books.max_overlap,
             container: self.container.state(),
+            dissipated_by_contact: self.books.by_contact.clone(),
+            pending_by_contact: self.books.pending_by_contact.clone(),
         }
     }
 
@@ -121,6 +123,13 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         self.books.contacts = s.contacts;
         self.books.wall_contacts = s.wall_contacts;
         self.books.max_overlap = s.max_overlap;
+        self.books.by_contact.clone_from(&s.dissipated_by_contact);
+        self.books.pending_by_contact.clone_from(&s.pending_by_contact);
+        if let Some(g) = &self.particles.grains {
+            let list = &self.lists.pairs;
+            let (ids, history) = (&self.wall_contacts.ids, &self.wall_contacts.history);
+            self.books.springs_by_contact = g.springs_by_type(&list.pairs, &list.history, ids, history);
+        }
         super::integrate::refresh_speed_bound(&mut self.particles);
         Ok(())
     }

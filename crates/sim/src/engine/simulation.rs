@@ -37,6 +37,7 @@ trait Stepper: Send {
     fn periods_done(&self) -> u64;
     fn sliding_contacts(&self) -> u32;
     fn walls(&self) -> Vec<WallInfo>;
+    fn dissipated_by_contact(&self) -> Option<Vec<(String, f64)>>;
 }
 
 impl<N: NormalLaw, T: TangentialLaw, W: Walls> Stepper for Engine<N, T, W> {
@@ -97,6 +98,19 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Stepper for Engine<N, T, W> {
         (0..self.walls.count() as u32)
             .map(|w| self.walls.info(w))
             .collect()
+    }
+    fn dissipated_by_contact(&self) -> Option<Vec<(String, f64)>> {
+        let g = self.particles.grains.as_ref()?;
+        let kinds = self.scene.grains()?.kinds;
+        let names: Vec<String> = kinds.into_iter().map(|k| k.name).collect();
+        let by = &self.books.by_contact;
+        Some(
+            g.contact_names(&names)
+                .into_iter()
+                .enumerate()
+                .filter_map(|(t, name)| Some((name?, by.get(t).copied().unwrap_or(0.0))))
+                .collect(),
+        )
     }
 }
 
@@ -332,6 +346,13 @@ impl Simulation {
     }
     pub fn energy(&self) -> EnergySample {
         self.engine.energy()
+    }
+
+    /// Where grains differ: the energy dissipated since t = 0 by contact type, each pair of
+    /// species ("a-b") and each species with the walls ("a-wall"), J; their sum is the
+    /// energy books' dissipated total. None where every grain is the same.
+    pub fn dissipated_by_contact(&self) -> Option<Vec<(String, f64)>> {
+        self.engine.dissipated_by_contact()
     }
     pub fn wall_sample(&self) -> WallSample {
         self.engine.wall_sample()
