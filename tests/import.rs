@@ -416,3 +416,22 @@ fn bad_scripts_fail_with_the_line() {
     let err = fails_cleanly(&["import", &script("bench/liggghts/seed.in"), "--var", "dt"]);
     assert!(err.contains("NAME=VALUE"), "{err}");
 }
+
+/// Two templates of one material in a discrete distribution (bench/liggghts/bidisperse.in, the
+/// seed's script with r = 1.5 mm and 3 mm at mass fractions 0.5 / 0.5, 400 grains) become a
+/// discrete size distribution by mass, and the scene runs.
+#[test]
+fn a_bidisperse_script_imports_as_a_discrete_distribution_by_mass() {
+    let (out, t, notes) = import("bench/liggghts/bidisperse.in", &[], "bidisperse.toml");
+    let radius = get(&t, "particles.radius");
+    let r = radius.as_table().expect("a distribution table");
+    assert_eq!(r["distribution"].as_str(), Some("discrete"));
+    let values: Vec<f64> = r["values"].as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect();
+    assert_eq!(values, [0.0015, 0.003]);
+    assert_eq!(r["by"].as_str(), Some("mass"));
+    assert_eq!(num(&t, "particles.count"), 400.0);
+    assert!(notes.iter().any(|n| n.2.contains("discrete distribution by mass")), "{notes:?}");
+    let log = temp("bidisperse.mcap");
+    let run = ok(&["run", out.to_str().unwrap(), "--periods", "1", "-o", log.to_str().unwrap()]);
+    assert!(run.contains("mean eta"), "{run}");
+}

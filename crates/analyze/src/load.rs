@@ -370,46 +370,32 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     }
     let complete = log.is_complete();
     let path = path.display().to_string();
+    // a part of the run (a cavity, a species): its walls' samples and its grains' frames alone
+    let part = |params: RunParams, wall: WallColumns, frames: FrameColumns| Recording {
+        path: path.clone(),
+        params,
+        wall,
+        frames,
+        energy: EnergyColumns::default(),
+        periods: Vec::new(),
+        complete,
+        warnings: Vec::new(),
+        cavities: Vec::new(),
+        cost: None,
+        species: Vec::new(),
+        contacts: None,
+    };
     let cavities = cavity_wall
         .into_iter()
         .zip(cavity_frames)
         .zip(&params.cavities)
-        .map(|((wall, frames), c)| Recording {
-            path: path.clone(),
-            params: params.cavity(c.index),
-            wall,
-            frames,
-            energy: EnergyColumns::default(),
-            periods: Vec::new(),
-            complete,
-            warnings: Vec::new(),
-            cavities: Vec::new(),
-            cost: None,
-            species: Vec::new(),
-            contacts: None,
-        })
+        .map(|((wall, frames), c)| part(params.cavity(c.index), wall, frames))
         .collect();
     let species = grains
         .iter()
         .flat_map(|g| &g.kinds)
         .zip(species_frames)
-        .map(|(k, frames)| {
-            let part = Recording {
-                path: path.clone(),
-                params: params.clone(),
-                wall: wall.clone(),
-                frames,
-                energy: EnergyColumns::default(),
-                periods: Vec::new(),
-                complete,
-                warnings: Vec::new(),
-                cavities: Vec::new(),
-                cost: None,
-                species: Vec::new(),
-                contacts: None,
-            };
-            (k.name.clone(), part)
-        })
+        .map(|(k, frames)| (k.name.clone(), part(params.clone(), wall.clone(), frames)))
         .collect();
     let contacts = log
         .metadata_records()

@@ -68,6 +68,8 @@ struct Insertion {
     line: usize,
     command: String,
     templates: Vec<String>,
+    /// The templates' mass fractions.
+    weights: Vec<f64>,
     amount: Amount,
     region: Option<String>,
     seed: u64,
@@ -139,7 +141,8 @@ struct State {
     atom_types: usize,
     properties: HashMap<String, Property>,
     templates: HashMap<String, Template>,
-    distributions: HashMap<String, (usize, Vec<String>)>,
+    /// Each distribution's line, templates and their weights (mass fractions, as LIGGGHTS reads them).
+    distributions: HashMap<String, (usize, Vec<String>, Vec<f64>)>,
     insertions: Vec<Insertion>,
     meshes: HashMap<String, Mesh>,
     mesh_order: Vec<String>,
@@ -719,16 +722,16 @@ impl State {
                 if pairs.len() < 2 * n {
                     return Err(format!("particledistribution/discrete names {n} template(s) but gives {} word(s) for them", pairs.len()));
                 }
-                let mut names = Vec::new();
+                let (mut names, mut weights) = (Vec::new(), Vec::new());
                 for k in 0..n {
                     let t = &pairs[2 * k];
                     if !self.templates.contains_key(t) {
                         return Err(format!("particledistribution/discrete names template '{t}', which no fix particletemplate/sphere defines"));
                     }
-                    number(&pairs[2 * k + 1], "a template's fraction")?;
+                    weights.push(number(&pairs[2 * k + 1], "a template's fraction")?);
                     names.push(t.clone());
                 }
-                self.distributions.insert(id.clone(), (self.line, names));
+                self.distributions.insert(id.clone(), (self.line, names, weights));
             }
             "insert/pack" | "insert/rate/region" => {
                 let seed =
@@ -737,7 +740,7 @@ impl State {
                 let dist = after(rest, "distributiontemplate", 1)?
                     .ok_or(format!("{style} needs a distributiontemplate"))?[0]
                     .clone();
-                let (_, templates) = self.distributions.get(&dist).cloned().ok_or_else(|| {
+                let (_, templates, weights) = self.distributions.get(&dist).cloned().ok_or_else(|| {
                     format!("distributiontemplate '{dist}' is not a fix particledistribution/discrete defined above")
                 })?;
                 let count_key = ["particles_in_region", "number_particles", "nparticles"];
@@ -783,6 +786,7 @@ impl State {
                     line: self.line,
                     command: self.command.clone(),
                     templates,
+                    weights,
                     amount,
                     region,
                     seed: seed.parse().unwrap_or(1),
@@ -1159,14 +1163,23 @@ impl State {
         };
         let ins = ins.clone();
         let mut template: Option<Template> = None;
-        for t in &ins.templates {
-            let t = self.templates[t].clone();
+        // the distribution's radii and their mass fractions, equal radii merged
+        let (mut radii, mut fractions): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+        for (name, w) in ins.templates.iter().zip(&ins.weights) {
+            let t = self.templates[name].clone();
             if let Some(first) = &template {
-                if first.radius != t.radius || first.density != t.density {
-                    return Self::fail(ins.line, "the distribution mixes grain sizes or densities: gdamp's grains are all alike");
+                if first.density != t.density || first.atom_type != t.atom_type {
+                    return Self::fail(ins.line, "the distribution mixes atom types or densities: the import maps templates of one material (one atom type and density) into a size distribution; give several species in the gdamp scene ([[species]])");
                 }
             }
-            template = Some(t);
+            match radii.iter().position(|r| *r == t.radius) {
+                Some(k) => fractions[k] += w,
+                None => {
+                    radii.push(t.radius);
+                    fractions.push(*w);
+                }
+            }
+            template = template.or(Some(t));
         }
         let t = template.expect("a distribution names a template");
         self.origins.extend([
@@ -1176,7 +1189,36 @@ impl State {
         ]);
         scene.particles.radius = t.radius;
         scene.particles.density = t.density;
-        let mass = t.density * 4.0 / 3.0 * std::f64::consts::PI * t.radius.powi(3);
+        let mut mass = t.density * 4.0 / 3.0 * std::f64::consts::PI * t.radius.powi(3);
+        if radii.len() > 1 {
+            let sum: f64 = fractions.iter().sum();
+            let weights: Vec<f64> = fractions.iter().map(|w| w / sum).collect();
+            // a grain's mean mass by number: mass fractions w_k of grains of mass m_k
+            let grain = |r: f64| t.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+            mass = 1.0 / radii.iter().zip(&weights).map(|(r, w)| w / grain(*r)).sum::<f64>();
+            self.note_at(
+                ins.line,
+                &ins.command,
+                NoteKind::Changed,
+                format!(
+                    "the templates' radii {:?} m at mass fractions {:?}: particles.radius a discrete distribution by mass",
+                    radii, weights
+                ),
+            );
+            scene.particles.radius = radii.iter().copied().fold(0.0, f64::max);
+            scene.particles.distribution = Some(gdamp_scene::distribution::Distribution {
+                distribution: gdamp_scene::distribution::Law::Discrete,
+                min: None,
+                max: None,
+                mean: None,
+                std: None,
+                median: None,
+                sigma: None,
+                values: radii.clone(),
+                weights,
+                by: Some(gdamp_scene::distribution::WeightBy::Mass),
+            });
+        }
         let region_volume = |r: &Option<String>| -> Option<f64> {
             let (_, _, b) = self.regions.get(r.as_ref()?)?;
             let b = b.as_ref()?;
