@@ -435,3 +435,31 @@ fn a_bidisperse_script_imports_as_a_discrete_distribution_by_mass() {
     let run = ok(&["run", out.to_str().unwrap(), "--periods", "1", "-o", log.to_str().unwrap()]);
     assert!(run.contains("mean eta"), "{run}");
 }
+
+/// The bidisperse check: the script imported and run at LIGGGHTS's step (2e-6 s, 12
+/// periods after the first) gives LIGGGHTS's own eta within 5%, and within three standard
+/// errors of the difference (bench/liggghts/results/eta_bidisperse_dt2e-6.txt).
+#[test]
+fn a_bidisperse_script_gives_liggghts_eta() {
+    let vars = ["--var", "dt=2e-6", "--var", "nsteps=1200000", "--var", "diss=1"];
+    let (out, _, _) = import("bench/liggghts/bidisperse.in", &vars, "bidisperse-run.toml");
+    let log = temp("bidisperse-run.mcap");
+    let stdout = ok(&["run", out.to_str().unwrap(), "--periods", "13", "-o", log.to_str().unwrap(), "--set", "output.frames_per_period=2"]);
+    let ours: Vec<f64> = stdout
+        .lines()
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split_whitespace().collect();
+            let k: usize = c.first()?.parse().ok()?;
+            (c.len() == 5 && k >= 1).then(|| c[4].parse().unwrap())
+        })
+        .collect();
+    let theirs: Vec<f64> = liggghts_eta("bench/liggghts/results/eta_bidisperse_dt2e-6.txt")
+        .into_iter()
+        .map(|p| p.1)
+        .collect();
+    assert_eq!((ours.len(), theirs.len()), (12, 12), "{stdout}");
+    let ((m1, s1), (m2, s2)) = (mean_sd(&ours), mean_sd(&theirs));
+    let se = (s1 * s1 + s2 * s2).sqrt() / 12f64.sqrt();
+    assert!((m1 - m2).abs() < 0.05 * m2, "gdamp {m1:.4} against LIGGGHTS {m2:.4}");
+    assert!((m1 - m2).abs() < 3.0 * se, "gdamp {m1:.4} (sd {s1:.4}) against LIGGGHTS {m2:.4} (sd {s2:.4})");
+}
