@@ -156,3 +156,22 @@ fn steel_with_a_third_of_its_grains_glass_books_its_dissipation_by_contact_type(
     resumed.steps(2000).unwrap();
     assert_eq!(sim.dissipated_by_contact(), resumed.dissipated_by_contact());
 }
+
+#[test]
+fn a_polydisperse_fill_beyond_what_can_be_placed_says_the_fraction_reached() {
+    let s = scene("", &["particles.count=1300", "particles.radius={distribution=\"uniform\",min=0.0015,max=0.003}"]);
+    let err = Simulation::new(&s).err().expect("placed what cannot be placed").to_string();
+    assert!(err.contains("reached a solid fraction of") && err.contains("asked") && err.contains("particles.count"), "{err}");
+    // a fill random placement reaches is placed, no two grains overlapping
+    let s = scene("", &["particles.count=300", "particles.radius={distribution=\"uniform\",min=0.0015,max=0.003}"]);
+    let g = s.grains().unwrap();
+    let x = gdamp_sim::insert::random_positions(&s).unwrap();
+    for i in 0..x.len() {
+        for j in 0..i {
+            assert!((x[i] - x[j]).norm() >= g.radii[i] + g.radii[j], "{i} and {j} overlap");
+        }
+        for k in 0..3 {
+            assert!(x[i][k].abs() <= 0.5 * s.container.size[k] - g.radii[i]);
+        }
+    }
+}
