@@ -426,13 +426,30 @@ fn a_bidisperse_script_imports_as_a_discrete_distribution_by_mass() {
     let radius = get(&t, "particles.radius");
     let r = radius.as_table().expect("a distribution table");
     assert_eq!(r["distribution"].as_str(), Some("discrete"));
-    let values: Vec<f64> = r["values"].as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect();
+    let values: Vec<f64> = r["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
     assert_eq!(values, [0.0015, 0.003]);
     assert_eq!(r["by"].as_str(), Some("mass"));
     assert_eq!(num(&t, "particles.count"), 400.0);
-    assert!(notes.iter().any(|n| n.2.contains("discrete distribution by mass")), "{notes:?}");
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.2.contains("discrete distribution by mass")),
+        "{notes:?}"
+    );
     let log = temp("bidisperse.mcap");
-    let run = ok(&["run", out.to_str().unwrap(), "--periods", "1", "-o", log.to_str().unwrap()]);
+    let run = ok(&[
+        "run",
+        out.to_str().unwrap(),
+        "--periods",
+        "1",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
     assert!(run.contains("mean eta"), "{run}");
 }
 
@@ -441,10 +458,26 @@ fn a_bidisperse_script_imports_as_a_discrete_distribution_by_mass() {
 /// errors of the difference (bench/liggghts/results/eta_bidisperse_dt2e-6.txt).
 #[test]
 fn a_bidisperse_script_gives_liggghts_eta() {
-    let vars = ["--var", "dt=2e-6", "--var", "nsteps=1200000", "--var", "diss=1"];
+    let vars = [
+        "--var",
+        "dt=2e-6",
+        "--var",
+        "nsteps=1200000",
+        "--var",
+        "diss=1",
+    ];
     let (out, _, _) = import("bench/liggghts/bidisperse.in", &vars, "bidisperse-run.toml");
     let log = temp("bidisperse-run.mcap");
-    let stdout = ok(&["run", out.to_str().unwrap(), "--periods", "13", "-o", log.to_str().unwrap(), "--set", "output.frames_per_period=2"]);
+    let stdout = ok(&[
+        "run",
+        out.to_str().unwrap(),
+        "--periods",
+        "13",
+        "-o",
+        log.to_str().unwrap(),
+        "--set",
+        "output.frames_per_period=2",
+    ]);
     let ours: Vec<f64> = stdout
         .lines()
         .filter_map(|l| {
@@ -460,6 +493,12 @@ fn a_bidisperse_script_gives_liggghts_eta() {
     assert_eq!((ours.len(), theirs.len()), (12, 12), "{stdout}");
     let ((m1, s1), (m2, s2)) = (mean_sd(&ours), mean_sd(&theirs));
     let se = (s1 * s1 + s2 * s2).sqrt() / 12f64.sqrt();
-    assert!((m1 - m2).abs() < 0.05 * m2, "gdamp {m1:.4} against LIGGGHTS {m2:.4}");
-    assert!((m1 - m2).abs() < 3.0 * se, "gdamp {m1:.4} (sd {s1:.4}) against LIGGGHTS {m2:.4} (sd {s2:.4})");
+    assert!(
+        (m1 - m2).abs() < 0.05 * m2,
+        "gdamp {m1:.4} against LIGGGHTS {m2:.4}"
+    );
+    assert!(
+        (m1 - m2).abs() < 3.0 * se,
+        "gdamp {m1:.4} (sd {s1:.4}) against LIGGGHTS {m2:.4} (sd {s2:.4})"
+    );
 }

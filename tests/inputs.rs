@@ -343,24 +343,43 @@ fn grains_that_differ_run_analyse_and_export_from_their_fixtures() {
     assert!(out.contains("distribution = \"lognormal\""), "{out}");
     let two = common::fixture("two-species.toml");
     let out = common::ok(&["scene", two.as_str()]);
-    assert!(out.contains("count = 355") && out.contains("count = 152"), "{out}");
+    assert!(
+        out.contains("count = 355") && out.contains("count = 152"),
+        "{out}"
+    );
     let log = common::temp("two-species.mcap");
     let log = log.to_str().unwrap();
     common::ok(&["run", two.as_str(), "--periods", "2", "-o", log]);
-    let json: serde_json::Value = serde_json::from_str(&common::ok(&["analyze", log, "--json"])).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&common::ok(&["analyze", log, "--json"])).unwrap();
     let species = &json["species"];
-    let names: Vec<&str> = species["species"].as_array().unwrap().iter().map(|s| s["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> = species["species"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
     assert_eq!(names, ["steel", "glass"]);
     let contacts = species["contacts"].as_array().unwrap();
     assert_eq!(contacts.len(), 5, "{species}");
-    assert!(species["parts_mismatch"].as_f64().unwrap().abs() < 1e-9, "{species}");
+    assert!(
+        species["parts_mismatch"].as_f64().unwrap().abs() < 1e-9,
+        "{species}"
+    );
     let text = common::ok(&["analyze", log]);
-    assert!(text.contains("dissipated by contact type") && text.contains("steel-glass"), "{text}");
+    assert!(
+        text.contains("dissipated by contact type") && text.contains("steel-glass"),
+        "{text}"
+    );
     let vtk = common::temp("two-species-vtk");
     common::ok(&["export", log, "--vtk", vtk.to_str().unwrap(), "--force"]);
     let first = std::fs::read_to_string(vtk.join("particles_000000.vtu")).unwrap();
     assert!(first.contains("Name=\"species\""), "no species array");
-    let err = common::fails(&["scene", "--set", "particles.radius={distribution=\"uniform\",min=0.003,max=0.002}"]);
+    let err = common::fails(&[
+        "scene",
+        "--set",
+        "particles.radius={distribution=\"uniform\",min=0.003,max=0.002}",
+    ]);
     assert!(err.contains("particles.radius.min"), "{err}");
     let err = common::fails(&["scene", "--set", "species=[{name=\"a\"}]"]);
     assert!(err.contains("species[0].count"), "{err}");

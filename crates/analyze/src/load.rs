@@ -292,7 +292,9 @@ pub fn read(path: impl AsRef<Path>) -> Result<Recording> {
     let grains = params.scene.grains();
     let mut species_ranges = Vec::new();
     for k in grains.iter().flat_map(|g| &g.kinds) {
-        let first = species_ranges.last().map_or(0, |r: &std::ops::Range<usize>| r.end);
+        let first = species_ranges
+            .last()
+            .map_or(0, |r: &std::ops::Range<usize>| r.end);
         species_ranges.push(first..first + k.count);
     }
     let mut species_frames = vec![FrameColumns::default(); species_ranges.len()];

@@ -45,7 +45,10 @@ pub struct SpeciesReport {
 
 /// The species report of a recording whose grains differ (None otherwise); `part` analyses
 /// one species' recording.
-pub fn species_report(rec: &Recording, part: impl Fn(&Recording) -> Analysis) -> Option<SpeciesReport> {
+pub fn species_report(
+    rec: &Recording,
+    part: impl Fn(&Recording) -> Analysis,
+) -> Option<SpeciesReport> {
     let grains = rec.params.scene.grains()?;
     let total_mass = grains.total_mass();
     let mut mass = vec![0.0; grains.kinds.len()];
@@ -58,7 +61,10 @@ pub fn species_report(rec: &Recording, part: impl Fn(&Recording) -> Analysis) ->
         .zip(grains.kinds.iter().zip(mass))
         .map(|((name, r), (kind, mass))| {
             let a = part(r);
-            let first = a.com_fit.as_ref().and_then(|f| f.harmonics.first().map(|h| h.amplitude));
+            let first = a
+                .com_fit
+                .as_ref()
+                .and_then(|f| f.harmonics.first().map(|h| h.amplitude));
             SpeciesPart {
                 name: name.clone(),
                 particles: kind.count,
@@ -91,7 +97,9 @@ pub fn species_report(rec: &Recording, part: impl Fn(&Recording) -> Analysis) ->
     let sum: f64 = contacts.iter().map(|c| c.dissipated).sum();
     Some(SpeciesReport {
         species,
-        parts_mismatch: total.filter(|_| !contacts.is_empty()).map(|t| (sum - t) / t),
+        parts_mismatch: total
+            .filter(|_| !contacts.is_empty())
+            .map(|t| (sum - t) / t),
         contacts,
         dissipated_total: total,
     })
@@ -116,10 +124,19 @@ pub fn render(r: &SpeciesReport) -> String {
     if !r.contacts.is_empty() {
         s.push_str("dissipated by contact type (whole run):\n");
         for c in &r.contacts {
-            s.push_str(&format!("  {:<24} {:.6e} J  {:5.1}%\n", c.contact, c.dissipated, 100.0 * c.share));
+            s.push_str(&format!(
+                "  {:<24} {:.6e} J  {:5.1}%\n",
+                c.contact,
+                c.dissipated,
+                100.0 * c.share
+            ));
         }
         if let (Some(t), Some(m)) = (r.dissipated_total, r.parts_mismatch) {
-            s.push_str(&format!("  {:<24} {t:.6e} J  (the parts sum to it within {:.1e} of it)\n", "total", m.abs()));
+            s.push_str(&format!(
+                "  {:<24} {t:.6e} J  (the parts sum to it within {:.1e} of it)\n",
+                "total",
+                m.abs()
+            ));
         }
     }
     s

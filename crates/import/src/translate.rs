@@ -731,7 +731,8 @@ impl State {
                     weights.push(number(&pairs[2 * k + 1], "a template's fraction")?);
                     names.push(t.clone());
                 }
-                self.distributions.insert(id.clone(), (self.line, names, weights));
+                self.distributions
+                    .insert(id.clone(), (self.line, names, weights));
             }
             "insert/pack" | "insert/rate/region" => {
                 let seed =
@@ -1195,7 +1196,12 @@ impl State {
             let weights: Vec<f64> = fractions.iter().map(|w| w / sum).collect();
             // a grain's mean mass by number: mass fractions w_k of grains of mass m_k
             let grain = |r: f64| t.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
-            mass = 1.0 / radii.iter().zip(&weights).map(|(r, w)| w / grain(*r)).sum::<f64>();
+            mass = 1.0
+                / radii
+                    .iter()
+                    .zip(&weights)
+                    .map(|(r, w)| w / grain(*r))
+                    .sum::<f64>();
             self.note_at(
                 ins.line,
                 &ins.command,

@@ -74,8 +74,10 @@ pub fn record(
     if let Some(parts) = sim.dissipated_by_contact() {
         let e = sim.energy();
         let whole = e.dissipated_normal + e.dissipated_tangential + e.dissipated_sliding;
-        let mut record: std::collections::BTreeMap<String, String> =
-            parts.into_iter().map(|(name, d)| (name, d.to_string())).collect();
+        let mut record: std::collections::BTreeMap<String, String> = parts
+            .into_iter()
+            .map(|(name, d)| (name, d.to_string()))
+            .collect();
         record.insert("total".into(), whole.to_string());
         writer.write_metadata_named(CONTACTS_METADATA_NAME, &record)?;
     }

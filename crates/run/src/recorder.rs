@@ -329,7 +329,8 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         .map(|p| [p[0] as u32, p[1] as u32])
         .collect();
     let by_contact = |name: &str| -> Vec<f64> {
-        m.rows::<1>(name).map_or(Vec::new(), |r| r.iter().map(|x| x[0]).collect())
+        m.rows::<1>(name)
+            .map_or(Vec::new(), |r| r.iter().map(|x| x[0]).collect())
     };
     Ok(Snapshot {
         dissipated_by_contact: by_contact("dissipated_by_contact"),

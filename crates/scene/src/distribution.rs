@@ -130,9 +130,7 @@ impl Distribution {
         let sub = |k: &str| format!("{key}.{k}");
         let law = self.law_name();
         let need = |v: Option<f64>, k: &str| {
-            v.ok_or_else(|| {
-                invalid(&sub(k), format!("a {law} distribution needs {k}"))
-            })
+            v.ok_or_else(|| invalid(&sub(k), format!("a {law} distribution needs {k}")))
         };
         let unused = |given: bool, k: &str| -> Result<(), SceneError> {
             if given {
@@ -147,7 +145,10 @@ impl Distribution {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(invalid(&sub(k), format!("{v} must be a positive length in m")))
+                Err(invalid(
+                    &sub(k),
+                    format!("{v} must be a positive length in m"),
+                ))
             }
         };
         match d.distribution {
@@ -221,12 +222,19 @@ impl Distribution {
                     unused(given, k)?;
                 }
                 if d.values.is_empty() {
-                    return Err(invalid(&sub("values"), "a discrete distribution needs values (radii, m)".into()));
+                    return Err(invalid(
+                        &sub("values"),
+                        "a discrete distribution needs values (radii, m)".into(),
+                    ));
                 }
                 if d.weights.len() != d.values.len() {
                     return Err(invalid(
                         &sub("weights"),
-                        format!("{} weights for {} values: give one weight per value", d.weights.len(), d.values.len()),
+                        format!(
+                            "{} weights for {} values: give one weight per value",
+                            d.weights.len(),
+                            d.values.len()
+                        ),
                     ));
                 }
                 for (k, v) in d.values.iter().enumerate() {
@@ -234,7 +242,10 @@ impl Distribution {
                 }
                 for (k, w) in d.weights.iter().enumerate() {
                     if !(w.is_finite() && *w >= 0.0) {
-                        return Err(invalid(&sub(&format!("weights[{k}]")), format!("{w} is not a weight >= 0")));
+                        return Err(invalid(
+                            &sub(&format!("weights[{k}]")),
+                            format!("{w} is not a weight >= 0"),
+                        ));
                     }
                 }
                 let sum: f64 = d.weights.iter().sum();
@@ -255,7 +266,10 @@ impl Distribution {
             positive(lo, "min")?;
             positive(hi, "max")?;
             if lo >= hi {
-                return Err(invalid(&sub("min"), format!("min {lo:e} m is not below max {hi:e} m")));
+                return Err(invalid(
+                    &sub("min"),
+                    format!("min {lo:e} m is not below max {hi:e} m"),
+                ));
             }
         }
         Ok(d)
@@ -317,7 +331,13 @@ impl Distribution {
         let (mut mass, mut cube) = (0.0, 0.0);
         for k in 0..=MOMENT_INTERVALS {
             let r = lo + k as f64 * h;
-            let w = if k == 0 || k == MOMENT_INTERVALS { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if k == 0 || k == MOMENT_INTERVALS {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             let p = w * self.density(r);
             mass += p;
             cube += p * r * r * r;
@@ -363,9 +383,10 @@ mod tests {
 
     #[test]
     fn discrete_weights_by_mass_become_number_fractions_by_the_grains_volume() {
-        let d = table("distribution = \"discrete\"\nvalues = [0.0015, 0.003]\nweights = [0.5, 0.5]")
-            .resolved("particles.radius")
-            .unwrap();
+        let d =
+            table("distribution = \"discrete\"\nvalues = [0.0015, 0.003]\nweights = [0.5, 0.5]")
+                .resolved("particles.radius")
+                .unwrap();
         assert_eq!(d.by, Some(WeightBy::Mass));
         let p = d.number_fractions();
         // equal masses: eight small grains for each large one
@@ -373,14 +394,19 @@ mod tests {
         let radii = d.draw(900, &mut Rng::new(1));
         assert_eq!(radii.iter().filter(|r| **r == 0.0015).count(), 800);
         let by_number = table("distribution = \"discrete\"\nvalues = [0.0015, 0.003]\nweights = [0.5, 0.5]\nby = \"number\"");
-        assert_eq!(by_number.resolved("k").unwrap().number_fractions(), vec![0.5, 0.5]);
+        assert_eq!(
+            by_number.resolved("k").unwrap().number_fractions(),
+            vec![0.5, 0.5]
+        );
     }
 
     #[test]
     fn truncated_laws_stay_in_their_window_and_a_seed_gives_the_same_radii() {
-        let d = table("distribution = \"lognormal\"\nmedian = 0.002\nsigma = 0.3\nmin = 0.0015\nmax = 0.003")
-            .resolved("particles.radius")
-            .unwrap();
+        let d = table(
+            "distribution = \"lognormal\"\nmedian = 0.002\nsigma = 0.3\nmin = 0.0015\nmax = 0.003",
+        )
+        .resolved("particles.radius")
+        .unwrap();
         let a = d.draw(2000, &mut Rng::new(7));
         assert!(a.iter().all(|r| (0.0015..=0.003).contains(r)));
         assert_eq!(a, d.draw(2000, &mut Rng::new(7)));
@@ -388,17 +414,30 @@ mod tests {
         let m = a.iter().map(|r| r * r * r).sum::<f64>() / a.len() as f64;
         let sd = (a.iter().map(|r| (r * r * r - m).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
         assert!((m - d.mean_cube()).abs() < 4.0 * sd / (a.len() as f64).sqrt());
-        let n = table("distribution = \"normal\"\nmean = 0.002\nstd = 0.0002").resolved("k").unwrap();
+        let n = table("distribution = \"normal\"\nmean = 0.002\nstd = 0.0002")
+            .resolved("k")
+            .unwrap();
         assert_eq!(n.range(), (0.002 - 3.0 * 0.0002, 0.002 + 3.0 * 0.0002));
     }
 
     #[test]
     fn bad_distributions_are_named_by_key() {
-        let err = |t: &str| table(t).resolved("particles.radius").unwrap_err().to_string();
+        let err = |t: &str| {
+            table(t)
+                .resolved("particles.radius")
+                .unwrap_err()
+                .to_string()
+        };
         let e = err("distribution = \"uniform\"\nmin = 0.003\nmax = 0.002");
-        assert!(e.contains("particles.radius.min") && e.contains("not below max"), "{e}");
+        assert!(
+            e.contains("particles.radius.min") && e.contains("not below max"),
+            "{e}"
+        );
         let e = err("distribution = \"discrete\"\nvalues = [0.001, 0.002]\nweights = [0.5, 0.4]");
-        assert!(e.contains("particles.radius.weights") && e.contains("sum to 0.9"), "{e}");
+        assert!(
+            e.contains("particles.radius.weights") && e.contains("sum to 0.9"),
+            "{e}"
+        );
         let e = err("distribution = \"discrete\"\nvalues = [0.001, 0.002]\nweights = [1.0]");
         assert!(e.contains("particles.radius.weights"), "{e}");
         let e = err("distribution = \"normal\"\nmean = 0.001\nstd = 0.001");
@@ -406,6 +445,9 @@ mod tests {
         let e = err("distribution = \"lognormal\"\nmedian = 0.002");
         assert!(e.contains("particles.radius.sigma"), "{e}");
         let e = err("distribution = \"uniform\"\nmin = 0.001\nmax = 0.002\nmean = 0.0015");
-        assert!(e.contains("particles.radius.mean") && e.contains("leave it out"), "{e}");
+        assert!(
+            e.contains("particles.radius.mean") && e.contains("leave it out"),
+            "{e}"
+        );
     }
 }

@@ -4,8 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::distribution::{Distribution, RadiusText};
 use crate::error::SceneError;
-use crate::species::{PairSetting, Species};
 use crate::geometry::{load_one, Geometry};
+use crate::species::{PairSetting, Species};
 use crate::surface::Side;
 
 /// A complete scene. Every field has a default; the defaults are the seed scene (thesis table 3.1).

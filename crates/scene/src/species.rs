@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::distribution::RadiusText;
 use crate::error::SceneError;
 use crate::random::Rng;
-use crate::scene::{Particles, Material, Scene};
+use crate::scene::{Material, Particles, Scene};
 
 /// The name a pair uses for the container's walls.
 pub const WALL: &str = "wall";
@@ -99,7 +99,10 @@ impl Grains {
     }
 
     pub fn volume(&self) -> f64 {
-        self.radii.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r).sum()
+        self.radii
+            .iter()
+            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+            .sum()
     }
 
     /// The smallest radius of each species, m.
@@ -138,15 +141,23 @@ pub fn resolve_species(
         s.restitution.get_or_insert(material.restitution);
         s.friction.get_or_insert(material.friction);
         let e = s.restitution.unwrap_or(material.restitution);
-        s.wall_restitution.get_or_insert(material.wall_restitution.unwrap_or(e));
+        s.wall_restitution
+            .get_or_insert(material.wall_restitution.unwrap_or(e));
         let mu = s.friction.unwrap_or(material.friction);
         s.wall_friction.get_or_insert(mu);
     }
     for (k, s) in species.iter().enumerate() {
         if species[..k].iter().any(|o| o.name == s.name) {
-            return Err(invalid(key(k, "name"), format!("'{}' names two species", s.name)));
+            return Err(invalid(
+                key(k, "name"),
+                format!("'{}' names two species", s.name),
+            ));
         }
-        let given = [s.count.is_some(), s.fraction.is_some(), s.mass_fraction.is_some()];
+        let given = [
+            s.count.is_some(),
+            s.fraction.is_some(),
+            s.mass_fraction.is_some(),
+        ];
         match given.iter().filter(|g| **g).count() {
             0 => return Err(invalid(key(k, "count"), format!("species '{}' has no count: give count, fraction (of particles.count) or mass_fraction", s.name))),
             1 => {}
@@ -155,7 +166,11 @@ pub fn resolve_species(
     }
     let kind = |s: &Species| (s.count.is_some(), s.fraction.is_some());
     if let Some(k) = species.iter().position(|s| kind(s) != kind(&species[0])) {
-        return Err(invalid(key(k, "count"), "give every species a count, or every one a fraction, or every one a mass_fraction".into()));
+        return Err(invalid(
+            key(k, "count"),
+            "give every species a count, or every one a fraction, or every one a mass_fraction"
+                .into(),
+        ));
     }
     if species[0].count.is_some() {
         let total: usize = species.iter().filter_map(|s| s.count).sum();
@@ -166,7 +181,10 @@ pub fn resolve_species(
     }
     // fractions: each species' share of the number, from its mass share over its mean grain mass
     let (shares, name): (Vec<f64>, &str) = if species[0].fraction.is_some() {
-        (species.iter().filter_map(|s| s.fraction).collect(), "fraction")
+        (
+            species.iter().filter_map(|s| s.fraction).collect(),
+            "fraction",
+        )
     } else {
         (
             species
@@ -179,15 +197,24 @@ pub fn resolve_species(
             "mass_fraction",
         )
     };
-    let given: Vec<f64> = species.iter().filter_map(|s| s.fraction.or(s.mass_fraction)).collect();
+    let given: Vec<f64> = species
+        .iter()
+        .filter_map(|s| s.fraction.or(s.mass_fraction))
+        .collect();
     for (k, f) in given.iter().enumerate() {
         if !(f.is_finite() && *f >= 0.0 && *f <= 1.0) {
-            return Err(invalid(key(k, name), format!("{f} is not a fraction in [0, 1]")));
+            return Err(invalid(
+                key(k, name),
+                format!("{f} is not a fraction in [0, 1]"),
+            ));
         }
     }
     let sum: f64 = given.iter().sum();
     if (sum - 1.0).abs() > FRACTION_SUM_TOLERANCE {
-        return Err(invalid(key(0, name), format!("the species' {name}s sum to {sum}, not 1")));
+        return Err(invalid(
+            key(0, name),
+            format!("the species' {name}s sum to {sum}, not 1"),
+        ));
     }
     let counts = crate::scene::largest_remainder(particles.count, &shares);
     for (s, c) in species.iter_mut().zip(counts) {
@@ -200,44 +227,73 @@ pub fn resolve_species(
 
 /// Every pair of species and every species with the wall, as given or by the mixing rule, in
 /// order (a with b for a <= b, then each with the wall); refuses a pair naming no species.
-pub fn resolve_pairs(species: &[Species], pairs: &[PairSetting]) -> Result<Vec<PairSetting>, SceneError> {
+pub fn resolve_pairs(
+    species: &[Species],
+    pairs: &[PairSetting],
+) -> Result<Vec<PairSetting>, SceneError> {
     let index = |k: usize, name: &str| -> Result<Option<usize>, SceneError> {
         if name == WALL {
             return Ok(None);
         }
-        species.iter().position(|s| s.name == name).map(Some).ok_or_else(|| {
-            invalid(format!("pairs[{k}].species"), format!("'{name}' names no species (nor \"{WALL}\")"))
-        })
+        species
+            .iter()
+            .position(|s| s.name == name)
+            .map(Some)
+            .ok_or_else(|| {
+                invalid(
+                    format!("pairs[{k}].species"),
+                    format!("'{name}' names no species (nor \"{WALL}\")"),
+                )
+            })
     };
     let mut given = Vec::new();
     for (k, p) in pairs.iter().enumerate() {
         let (a, b) = (index(k, &p.species[0])?, index(k, &p.species[1])?);
         let ends = match (a, b) {
-            (None, None) => return Err(invalid(format!("pairs[{k}].species"), "a pair of two walls: name a species".into())),
+            (None, None) => {
+                return Err(invalid(
+                    format!("pairs[{k}].species"),
+                    "a pair of two walls: name a species".into(),
+                ))
+            }
             (Some(a), Some(b)) => (a.min(b), Some(a.max(b))),
             (Some(a), None) | (None, Some(a)) => (a, None),
         };
         if given.iter().any(|(e, _)| *e == ends) {
-            return Err(invalid(format!("pairs[{k}].species"), "this pair is given twice".into()));
+            return Err(invalid(
+                format!("pairs[{k}].species"),
+                "this pair is given twice".into(),
+            ));
         }
         given.push((ends, p));
     }
     let value = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let mut out = Vec::new();
     let n = species.len();
-    let pairs_in_order = (0..n).flat_map(|a| (a..n).map(move |b| (a, Some(b)))).chain((0..n).map(|a| (a, None)));
+    let pairs_in_order = (0..n)
+        .flat_map(|a| (a..n).map(move |b| (a, Some(b))))
+        .chain((0..n).map(|a| (a, None)));
     for ends in pairs_in_order {
         let (a, b) = ends;
-        let (sa, given) = (&species[a], given.iter().find(|(e, _)| *e == ends).map(|(_, p)| *p));
+        let (sa, given) = (
+            &species[a],
+            given.iter().find(|(e, _)| *e == ends).map(|(_, p)| *p),
+        );
         let (e, mu) = match b {
             Some(b) => {
                 let sb = &species[b];
-                ((value(sa.restitution) * value(sb.restitution)).sqrt(), 0.5 * (value(sa.friction) + value(sb.friction)))
+                (
+                    (value(sa.restitution) * value(sb.restitution)).sqrt(),
+                    0.5 * (value(sa.friction) + value(sb.friction)),
+                )
             }
             None => (value(sa.wall_restitution), value(sa.wall_friction)),
         };
         out.push(PairSetting {
-            species: [sa.name.clone(), b.map_or(WALL.to_string(), |b| species[b].name.clone())],
+            species: [
+                sa.name.clone(),
+                b.map_or(WALL.to_string(), |b| species[b].name.clone()),
+            ],
             restitution: Some(given.and_then(|p| p.restitution).unwrap_or(e)),
             friction: Some(given.and_then(|p| p.friction).unwrap_or(mu)),
         });
@@ -267,7 +323,11 @@ impl Scene {
             radius: Some(p.radius_text()),
             ..Species::default()
         }];
-        let list: &[Species] = if self.species.is_empty() { &one } else { &self.species };
+        let list: &[Species] = if self.species.is_empty() {
+            &one
+        } else {
+            &self.species
+        };
         let kinds: Vec<Kind> = list
             .iter()
             .map(|s| Kind {
@@ -301,7 +361,10 @@ impl Scene {
         };
         let at = |name: &str| list.iter().position(|s| s.name == name);
         for pair in &pairs {
-            let (e, mu) = (pair.restitution.unwrap_or(f64::NAN), pair.friction.unwrap_or(f64::NAN));
+            let (e, mu) = (
+                pair.restitution.unwrap_or(f64::NAN),
+                pair.friction.unwrap_or(f64::NAN),
+            );
             match (at(&pair.species[0]), at(&pair.species[1])) {
                 (Some(a), Some(b)) => {
                     for (x, y) in [(a, b), (b, a)] {
@@ -362,7 +425,8 @@ fn number_shares(species: &[Species]) -> Vec<f64> {
             (Some(c), _, _) => c as f64,
             (None, Some(f), _) => f,
             (None, None, Some(f)) => {
-                f / (s.density.unwrap_or(1.0) * s.radius.as_ref().map_or(f64::NAN, RadiusText::mean_cube))
+                f / (s.density.unwrap_or(1.0)
+                    * s.radius.as_ref().map_or(f64::NAN, RadiusText::mean_cube))
             }
             _ => 0.0,
         })
@@ -386,7 +450,12 @@ impl Scene {
             s.radius = Some(r.resolved(&format!("species[{k}].radius"))?);
         }
         if !self.species.is_empty() {
-            let largest = self.species.iter().filter_map(|s| s.radius.as_ref()).map(RadiusText::largest).fold(0.0, f64::max);
+            let largest = self
+                .species
+                .iter()
+                .filter_map(|s| s.radius.as_ref())
+                .map(RadiusText::largest)
+                .fold(0.0, f64::max);
             self.particles.radius = largest;
             // the species carry their radii; `particles` keeps the largest, one value
             self.particles.distribution = None;
@@ -402,7 +471,12 @@ impl Scene {
             }
             return Ok(());
         }
-        let count = resolve_species(&mut self.species, &self.particles, &self.material, count_given)?;
+        let count = resolve_species(
+            &mut self.species,
+            &self.particles,
+            &self.material,
+            count_given,
+        )?;
         self.particles.count = count;
         self.pairs = resolve_pairs(&self.species, &self.pairs)?;
         Ok(())
@@ -429,7 +503,11 @@ impl Scene {
         if !self.grains_differ() {
             return Ok(());
         }
-        let key = if self.species.is_empty() { "particles.radius" } else { "species" };
+        let key = if self.species.is_empty() {
+            "particles.radius"
+        } else {
+            "species"
+        };
         if !self.container.cavities.is_empty() || self.has_meshes() {
             return Err(invalid(key.into(), "grains of several sizes or species go in a plain box for now (no container.cavities, no meshes)".into()));
         }
@@ -439,7 +517,13 @@ impl Scene {
                 RadiusText::Distribution(d) => d.range(),
             };
             for v in [lo, hi] {
-                within(k, v, RADIUS_RANGE, "m", "grains below 10 um are cohesive powders, above a metre boulders")?;
+                within(
+                    k,
+                    v,
+                    RADIUS_RANGE,
+                    "m",
+                    "grains below 10 um are cohesive powders, above a metre boulders",
+                )?;
             }
             Ok(())
         };
@@ -448,24 +532,51 @@ impl Scene {
         for (k, s) in self.species.iter().enumerate() {
             let key = |f: &str| format!("species[{k}].{f}");
             if s.count.is_none() {
-                return Err(invalid(key("count"), format!("species '{}' has no count", s.name)));
+                return Err(invalid(
+                    key("count"),
+                    format!("species '{}' has no count", s.name),
+                ));
             }
-            radius_ok(&key("radius"), s.radius.as_ref().unwrap_or(&RadiusText::One(f64::NAN)))?;
-            within(&key("density"), value(s.density), DENSITY_RANGE, "kg/m^3", "solids lie between the lightest foams and osmium")?;
-            within(&key("youngs_modulus"), value(s.youngs_modulus), YOUNGS_RANGE, "Pa", "solids lie between soft gels and diamond")?;
+            radius_ok(
+                &key("radius"),
+                s.radius.as_ref().unwrap_or(&RadiusText::One(f64::NAN)),
+            )?;
+            within(
+                &key("density"),
+                value(s.density),
+                DENSITY_RANGE,
+                "kg/m^3",
+                "solids lie between the lightest foams and osmium",
+            )?;
+            within(
+                &key("youngs_modulus"),
+                value(s.youngs_modulus),
+                YOUNGS_RANGE,
+                "Pa",
+                "solids lie between soft gels and diamond",
+            )?;
             let nu = value(s.poisson_ratio);
             if !(nu > -1.0 && nu < 0.5) {
-                return Err(invalid(key("poisson_ratio"), format!("{nu} is outside (-1, 0.5)")));
+                return Err(invalid(
+                    key("poisson_ratio"),
+                    format!("{nu} is outside (-1, 0.5)"),
+                ));
             }
         }
         for (k, p) in self.pairs.iter().enumerate() {
             let (e, mu) = (value(p.restitution), value(p.friction));
             let low = self.contact.model == crate::scene::ContactModel::Viscoelastic && e < 0.05;
             if !(e > 0.0 && e <= 1.0) || low {
-                return Err(invalid(format!("pairs[{k}].restitution"), format!("{e} is outside (0, 1] (and at least 0.05 for the viscoelastic law)")));
+                return Err(invalid(
+                    format!("pairs[{k}].restitution"),
+                    format!("{e} is outside (0, 1] (and at least 0.05 for the viscoelastic law)"),
+                ));
             }
             if !(mu >= 0.0 && mu <= MAX_FRICTION) {
-                return Err(invalid(format!("pairs[{k}].friction"), format!("{mu} is outside [0, {MAX_FRICTION}]")));
+                return Err(invalid(
+                    format!("pairs[{k}].friction"),
+                    format!("{mu} is outside [0, {MAX_FRICTION}]"),
+                ));
             }
         }
         Ok(())
@@ -549,9 +660,15 @@ restitution = 0.8
     fn bad_species_are_named_by_key() {
         let err = |t: &str| Scene::from_toml(t).unwrap_err().to_string();
         let e = err("[[species]]\nname = \"a\"\ncount = 10\n[[species]]\nname = \"b\"\n");
-        assert!(e.contains("species[1].count") && e.contains("no count"), "{e}");
+        assert!(
+            e.contains("species[1].count") && e.contains("no count"),
+            "{e}"
+        );
         let e = err("[[species]]\nname = \"a\"\nfraction = 0.5\n[[species]]\nname = \"b\"\nfraction = 0.4\n");
-        assert!(e.contains("species[0].fraction") && e.contains("sum to 0.9"), "{e}");
+        assert!(
+            e.contains("species[0].fraction") && e.contains("sum to 0.9"),
+            "{e}"
+        );
         let e = err("[[species]]\nname = \"a\"\ncount = 10\n[[pairs]]\nspecies = [\"a\", \"c\"]\nrestitution = 0.5\n");
         assert!(e.contains("pairs[0].species") && e.contains("'c'"), "{e}");
         let e = err("[[species]]\nname = \"a\"\ncount = 10\ndensity = 1e6\n");

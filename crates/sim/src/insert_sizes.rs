@@ -16,9 +16,16 @@ pub fn place_grains(scene: &Scene, radii: &[f64], rng: &mut Rng) -> Result<Vec<V
     let n = radii.len();
     let largest = radii.iter().copied().fold(0.0, f64::max);
     let box_volume: f64 = size.iter().product();
-    let volume: f64 = radii.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r).sum();
+    let volume: f64 = radii
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+        .sum();
     let asked = volume / box_volume;
-    let key = if scene.species.is_empty() { "particles.count" } else { "species" };
+    let key = if scene.species.is_empty() {
+        "particles.count"
+    } else {
+        "species"
+    };
     if asked > MAX_FILL_FRACTION {
         return Err(SceneError::Insertion(format!(
             "{n} grains of {volume:.3e} m^3 fill {:.1}% of the box; gdamp places fills up to {:.0}%: \
@@ -54,7 +61,10 @@ fn at_random(size: [f64; 3], radii: &[f64], rng: &mut Rng) -> Result<Vec<Vec3>, 
     let largest = radii.iter().copied().fold(0.0, f64::max);
     // cells one largest diameter wide: two grains that touch are in neighbouring cells
     let cell = 2.0 * largest;
-    let dims: Vec<usize> = size.iter().map(|s| ((s / cell).ceil() as usize).max(1)).collect();
+    let dims: Vec<usize> = size
+        .iter()
+        .map(|s| ((s / cell).ceil() as usize).max(1))
+        .collect();
     let cell_of = |p: &Vec3| -> [usize; 3] {
         let c = |k: usize| (((p[k] + 0.5 * size[k]) / cell) as usize).min(dims[k] - 1);
         [c(0), c(1), c(2)]

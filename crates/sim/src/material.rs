@@ -61,7 +61,8 @@ impl Contacts {
             .map(Contacts::of_identical)
             .min_by(|a, b| {
                 let v = a.reference_velocity;
-                a.shortest_hertz_time(v).total_cmp(&b.shortest_hertz_time(v))
+                a.shortest_hertz_time(v)
+                    .total_cmp(&b.shortest_hertz_time(v))
             })
             .unwrap_or_else(|| Contacts::of_identical(scene))
     }

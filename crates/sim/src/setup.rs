@@ -14,7 +14,10 @@ use crate::timestep::default_time_step;
 pub fn time_step_of(scene: &Scene) -> f64 {
     // where grains differ: the step each species' smallest grains need, the finest of them
     if let Some(proxies) = scene.proxies() {
-        return proxies.iter().map(time_step_of).fold(f64::INFINITY, f64::min);
+        return proxies
+            .iter()
+            .map(time_step_of)
+            .fold(f64::INFINITY, f64::min);
     }
     let contacts = Contacts::of(scene);
     time_step(scene, &contacts).unwrap_or_else(|| default_time_step(scene, &contacts))

@@ -8,7 +8,11 @@ use gdamp_sim::restitution::pade_3_6;
 use gdamp_sim::{Scene, Simulation, Vec3};
 
 fn scene(text: &str, extra: &[&str]) -> Scene {
-    Scene::from_toml_with(text, &extra.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap()
+    Scene::from_toml_with(
+        text,
+        &extra.iter().map(|s| s.to_string()).collect::<Vec<_>>(),
+    )
+    .unwrap()
 }
 
 const STEEL_AND_GLASS: &str = r#"
@@ -31,11 +35,24 @@ friction = 0.3
 
 #[test]
 fn unlike_grains_rebound_at_their_pair_restitution_and_keep_their_momenta() {
-    let s = scene(STEEL_AND_GLASS, &["drive.amplitude=0", "contact.reference_velocity=1", "container.size=[0.2,0.2,0.2]"]);
+    let s = scene(
+        STEEL_AND_GLASS,
+        &[
+            "drive.amplitude=0",
+            "contact.reference_velocity=1",
+            "container.size=[0.2,0.2,0.2]",
+        ],
+    );
     let g = s.grains().unwrap();
-    let (m, r) = ((0..2).map(|i| g.mass(i)).collect::<Vec<_>>(), g.radii.clone());
+    let (m, r) = (
+        (0..2).map(|i| g.mass(i)).collect::<Vec<_>>(),
+        g.radii.clone(),
+    );
     let head_on = State {
-        positions: vec![Vec3::new(-r[0] * 1.05, 0.0, 0.0), Vec3::new(r[1] * 1.05, 0.0, 0.0)],
+        positions: vec![
+            Vec3::new(-r[0] * 1.05, 0.0, 0.0),
+            Vec3::new(r[1] * 1.05, 0.0, 0.0),
+        ],
         velocities: vec![Vec3::new(0.5, 0.0, 0.0), Vec3::new(-0.5, 0.0, 0.0)],
         angular_velocities: vec![],
     };
@@ -46,10 +63,16 @@ fn unlike_grains_rebound_at_their_pair_restitution_and_keep_their_momenta() {
     let e = (v[1][0] - v[0][0]) / 1.0;
     assert!((e - 0.7).abs() < 0.005, "restitution {e}");
     let (before, after) = (0.5 * (m[0] - m[1]), v[0][0] * m[0] + v[1][0] * m[1]);
-    assert!((after - before).abs() < 1e-12 * before.abs(), "momentum {before} -> {after}");
+    assert!(
+        (after - before).abs() < 1e-12 * before.abs(),
+        "momentum {before} -> {after}"
+    );
     // an oblique, spinning impact: friction acts with unequal lever arms
     let oblique = State {
-        positions: vec![Vec3::new(-r[0] * 1.01, -0.8 * r[0], 0.0), Vec3::new(r[1] * 1.01, 0.8 * r[0], 0.0)],
+        positions: vec![
+            Vec3::new(-r[0] * 1.01, -0.8 * r[0], 0.0),
+            Vec3::new(r[1] * 1.01, 0.8 * r[0], 0.0),
+        ],
         velocities: vec![Vec3::new(0.5, 0.1, 0.05), Vec3::new(-0.5, 0.0, -0.1)],
         angular_velocities: vec![Vec3::new(10.0, -40.0, 90.0), Vec3::new(0.0, 30.0, -20.0)],
     };
@@ -58,7 +81,8 @@ fn unlike_grains_rebound_at_their_pair_restitution_and_keep_their_momenta() {
         let l: Vec3 = (0..2)
             .map(|i| {
                 let x = sim.positions()[i];
-                x.cross(&(sim.velocities()[i] * m[i])) + sim.angular_velocities()[i] * (0.4 * m[i] * r[i] * r[i])
+                x.cross(&(sim.velocities()[i] * m[i]))
+                    + sim.angular_velocities()[i] * (0.4 * m[i] * r[i] * r[i])
             })
             .sum();
         (p, l)
@@ -67,14 +91,24 @@ fn unlike_grains_rebound_at_their_pair_restitution_and_keep_their_momenta() {
     let (p0, l0) = momenta(&sim);
     sim.steps(30_000).unwrap();
     let books = sim.energy();
-    assert!(books.dissipated_tangential + books.dissipated_sliding > 0.0, "friction never acted");
+    assert!(
+        books.dissipated_tangential + books.dissipated_sliding > 0.0,
+        "friction never acted"
+    );
     let (p1, l1) = momenta(&sim);
-    assert!((p1 - p0).norm() < 1e-12 * p0.norm().max(1e-3), "{p0} -> {p1}");
+    assert!(
+        (p1 - p0).norm() < 1e-12 * p0.norm().max(1e-3),
+        "{p0} -> {p1}"
+    );
     assert!((l1 - l0).norm() < 1e-10 * l0.norm(), "{l0} -> {l1}");
     let lost = books.dissipated_normal + books.dissipated_tangential + books.dissipated_sliding;
     // unequal masses leave a first-order residual in the books (0.55% of the initial
     // energy at the default step, 0.1% at a quarter of it; equal ones: 0.16%, 0.001%)
-    assert!(books.balance_error().abs() < 0.01 * books.initial_energy, "balance off by {:e} of {lost:e}: {books:?}", books.balance_error());
+    assert!(
+        books.balance_error().abs() < 0.01 * books.initial_energy,
+        "balance off by {:e} of {lost:e}: {books:?}",
+        books.balance_error()
+    );
     // the law's restitution for the pair's constants at 1 m/s is what the scene asked
     assert!((pade_3_6(0.0) - 1.0).abs() < 1e-12);
 }
@@ -113,12 +147,21 @@ fn two_identical_species_give_the_seed_eta_within_three_standard_errors() {
     let two = etas(&split, 12);
     let ((a, sa), (b, sb)) = (mean_and_stderr(&seed), mean_and_stderr(&two));
     let within = 3.0 * (sa * sa + sb * sb).sqrt();
-    assert!((a - b).abs() < within, "seed eta {a:.4} +- {sa:.4}, two species {b:.4} +- {sb:.4}");
+    assert!(
+        (a - b).abs() < within,
+        "seed eta {a:.4} +- {sa:.4}, two species {b:.4} +- {sb:.4}"
+    );
 }
 
 #[test]
 fn a_polydisperse_run_resumes_bit_identically() {
-    let s = scene("", &["particles.radius={distribution=\"lognormal\",median=0.002,sigma=0.2}", "time.gravity=[0.0,0.0,-9.81]"]);
+    let s = scene(
+        "",
+        &[
+            "particles.radius={distribution=\"lognormal\",median=0.002,sigma=0.2}",
+            "time.gravity=[0.0,0.0,-9.81]",
+        ],
+    );
     let mut whole = Simulation::new(&s).unwrap();
     whole.steps(60_000).unwrap();
     let mut first = Simulation::new(&s).unwrap();
@@ -137,18 +180,36 @@ fn steel_with_a_third_of_its_grains_glass_books_its_dissipation_by_contact_type(
          density = 2500.0\nyoungs_modulus = 63e9\npoisson_ratio = 0.23\n",
         &[],
     );
-    assert_eq!(s.species.iter().map(|k| k.count.unwrap()).collect::<Vec<_>>(), vec![355, 152]);
+    assert_eq!(
+        s.species
+            .iter()
+            .map(|k| k.count.unwrap())
+            .collect::<Vec<_>>(),
+        vec![355, 152]
+    );
     let mut sim = Simulation::new(&s).unwrap();
     let mut periods = Etas(Vec::new());
     sim.run_periods(3, &sim.sampling(), &mut periods).unwrap();
     let e = sim.energy();
     let by = sim.dissipated_by_contact().unwrap();
     let names: Vec<&str> = by.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names, ["steel-steel", "steel-glass", "glass-glass", "steel-wall", "glass-wall"]);
+    assert_eq!(
+        names,
+        [
+            "steel-steel",
+            "steel-glass",
+            "glass-glass",
+            "steel-wall",
+            "glass-wall"
+        ]
+    );
     let total = e.dissipated_normal + e.dissipated_tangential + e.dissipated_sliding;
     let sum: f64 = by.iter().map(|(_, d)| d).sum();
     assert!(by.iter().all(|(_, d)| *d > 0.0), "{by:?}");
-    assert!((sum - total).abs() <= 1e-9 * total, "parts {sum:e}, whole {total:e}");
+    assert!(
+        (sum - total).abs() <= 1e-9 * total,
+        "parts {sum:e}, whole {total:e}"
+    );
     assert!(periods.0.iter().all(|eta| *eta > 0.0));
     // and a resumed run goes on with the same books
     let mut resumed = Simulation::resume(&s, &sim.snapshot()).unwrap();
@@ -159,16 +220,39 @@ fn steel_with_a_third_of_its_grains_glass_books_its_dissipation_by_contact_type(
 
 #[test]
 fn a_polydisperse_fill_beyond_what_can_be_placed_says_the_fraction_reached() {
-    let s = scene("", &["particles.count=1300", "particles.radius={distribution=\"uniform\",min=0.0015,max=0.003}"]);
-    let err = Simulation::new(&s).err().expect("placed what cannot be placed").to_string();
-    assert!(err.contains("reached a solid fraction of") && err.contains("asked") && err.contains("particles.count"), "{err}");
+    let s = scene(
+        "",
+        &[
+            "particles.count=1300",
+            "particles.radius={distribution=\"uniform\",min=0.0015,max=0.003}",
+        ],
+    );
+    let err = Simulation::new(&s)
+        .err()
+        .expect("placed what cannot be placed")
+        .to_string();
+    assert!(
+        err.contains("reached a solid fraction of")
+            && err.contains("asked")
+            && err.contains("particles.count"),
+        "{err}"
+    );
     // a fill random placement reaches is placed, no two grains overlapping
-    let s = scene("", &["particles.count=300", "particles.radius={distribution=\"uniform\",min=0.0015,max=0.003}"]);
+    let s = scene(
+        "",
+        &[
+            "particles.count=300",
+            "particles.radius={distribution=\"uniform\",min=0.0015,max=0.003}",
+        ],
+    );
     let g = s.grains().unwrap();
     let x = gdamp_sim::insert::random_positions(&s).unwrap();
     for i in 0..x.len() {
         for j in 0..i {
-            assert!((x[i] - x[j]).norm() >= g.radii[i] + g.radii[j], "{i} and {j} overlap");
+            assert!(
+                (x[i] - x[j]).norm() >= g.radii[i] + g.radii[j],
+                "{i} and {j} overlap"
+            );
         }
         for k in 0..3 {
             assert!(x[i][k].abs() <= 0.5 * s.container.size[k] - g.radii[i]);

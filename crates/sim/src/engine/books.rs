@@ -173,7 +173,11 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 };
                 let mut dr = velocity * dt;
                 if c.j == WALL {
-                    dr -= if share == 0.0 { wall_before } else { wall_after };
+                    dr -= if share == 0.0 {
+                        wall_before
+                    } else {
+                        wall_after
+                    };
                 }
                 work::<T>(sums, c, &dr);
             }

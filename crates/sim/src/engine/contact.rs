@@ -185,16 +185,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             let v_c = v_rel - (s.spins[i] + s.torques[i] * spin).cross(&n) * gap;
             let moved =
                 s.velocities[i] * self.dt - motion.step - s.spins[i].cross(&n) * (gap * self.dt);
-            let out = tangential(
-                tangential_law,
-                xi,
-                approach,
-                &normal,
-                &n,
-                &v_c,
-                &moved,
-                h,
-            );
+            let out = tangential(tangential_law, xi, approach, &normal, &n, &v_c, &moved, h);
             Self::add_tangential(&out, &mut c, tally);
         }
         if self.book_before {

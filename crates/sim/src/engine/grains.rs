@@ -92,11 +92,21 @@ impl PerGrain {
         let walls = (0..n)
             .map(|a| {
                 let (youngs, shear) = effective_moduli(material(a), material(a));
-                constants(youngs, shear, g.wall_restitution[a], g.wall_friction[a], nominal[a])
+                constants(
+                    youngs,
+                    shear,
+                    g.wall_restitution[a],
+                    g.wall_friction[a],
+                    nominal[a],
+                )
             })
             .collect();
         let mass: Vec<f64> = (0..g.radii.len()).map(|i| g.mass(i)).collect();
-        let inertia: Vec<f64> = mass.iter().zip(&g.radii).map(|(m, r)| 0.4 * m * r * r).collect();
+        let inertia: Vec<f64> = mass
+            .iter()
+            .zip(&g.radii)
+            .map(|(m, r)| 0.4 * m * r * r)
+            .collect();
         Some(PerGrain {
             kick: mass.iter().map(|m| dt / m).collect(),
             spin: inertia.iter().map(|i| dt / i).collect(),
@@ -130,13 +140,21 @@ impl PerGrain {
         let (si, sj) = (self.species[i] as usize, self.species[j] as usize);
         let (ri, rj) = (self.radius[i], self.radius[j]);
         let (mi, mj) = (self.mass[i], self.mass[j]);
-        self.constants(&self.pairs[si * self.kinds + sj], mi * mj / (mi + mj), ri * rj / (ri + rj))
+        self.constants(
+            &self.pairs[si * self.kinds + sj],
+            mi * mj / (mi + mj),
+            ri * rj / (ri + rj),
+        )
     }
 
     /// The constants of grain i against a wall.
     #[inline]
     pub fn wall(&self, i: usize) -> PairConstants {
-        self.constants(&self.walls[self.species[i] as usize], self.mass[i], self.radius[i])
+        self.constants(
+            &self.walls[self.species[i] as usize],
+            self.mass[i],
+            self.radius[i],
+        )
     }
 
     /// Contact types: each pair of species (a, b), a <= b, at a n + b, and each species with
@@ -234,7 +252,8 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             let pc = g.pair(iu, ju);
             let law = N::new(&pc);
             let (ki, kj) = (0.5 * g.kick[iu], 0.5 * g.kick[ju]);
-            let v_rel = (s.velocities[iu] + s.forces[iu] * ki) - (s.velocities[ju] + s.forces[ju] * kj);
+            let v_rel =
+                (s.velocities[iu] + s.forces[iu] * ki) - (s.velocities[ju] + s.forces[ju] * kj);
             let dv = s.velocities[iu] - s.velocities[ju];
             let xi_dot = -v_rel.dot(&n);
             let approach = -dv.dot(&n) * self.dt;
@@ -254,7 +273,16 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                 let predicted = |i: usize| s.spins[i] + s.torques[i] * (0.5 * g.spin[i]);
                 let v_c = v_rel - (predicted(iu) * ai + predicted(ju) * aj).cross(&n);
                 let moved = (dv - (s.spins[iu] * ai + s.spins[ju] * aj).cross(&n)) * self.dt;
-                let out = tangential(&T::new(&pc), xi, approach, &normal, &n, &v_c, &moved, &mut history[k]);
+                let out = tangential(
+                    &T::new(&pc),
+                    xi,
+                    approach,
+                    &normal,
+                    &n,
+                    &v_c,
+                    &moved,
+                    &mut history[k],
+                );
                 tally.stored(&out);
                 tally.sliding_contacts += out.sliding as u32;
                 contact.tangential = out.force;
@@ -297,7 +325,11 @@ pub(super) fn pair_velocity_of_grains<T: TangentialLaw>(
 }
 
 /// The elastic energy of the listed pairs' contacts where grains differ, J.
-pub(super) fn pair_elastic_energy<N: NormalLaw>(g: &PerGrain, pairs: &[[u32; 2]], x: &[Vec3]) -> f64 {
+pub(super) fn pair_elastic_energy<N: NormalLaw>(
+    g: &PerGrain,
+    pairs: &[[u32; 2]],
+    x: &[Vec3],
+) -> f64 {
     let mut sum = 0.0;
     for &[i, j] in pairs {
         let (i, j) = (i as usize, j as usize);

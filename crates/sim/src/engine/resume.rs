@@ -124,11 +124,14 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         self.books.wall_contacts = s.wall_contacts;
         self.books.max_overlap = s.max_overlap;
         self.books.by_contact.clone_from(&s.dissipated_by_contact);
-        self.books.pending_by_contact.clone_from(&s.pending_by_contact);
+        self.books
+            .pending_by_contact
+            .clone_from(&s.pending_by_contact);
         if let Some(g) = &self.particles.grains {
             let list = &self.lists.pairs;
             let (ids, history) = (&self.wall_contacts.ids, &self.wall_contacts.history);
-            self.books.springs_by_contact = g.springs_by_type(&list.pairs, &list.history, ids, history);
+            self.books.springs_by_contact =
+                g.springs_by_type(&list.pairs, &list.history, ids, history);
         }
         super::integrate::refresh_speed_bound(&mut self.particles);
         Ok(())
