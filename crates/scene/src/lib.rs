@@ -7,6 +7,7 @@ pub mod catalogue;
 pub mod distribution;
 pub mod error;
 pub mod geometry;
+pub mod grains;
 pub mod metadata;
 pub mod random;
 pub mod scene;

@@ -9,16 +9,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::distribution::RadiusText;
 use crate::error::SceneError;
-use crate::random::Rng;
 use crate::scene::{Material, Particles, Scene};
 
 /// The name a pair uses for the container's walls.
 pub const WALL: &str = "wall";
 /// Fractions of the species sum to 1 within this.
 pub const FRACTION_SUM_TOLERANCE: f64 = 1e-6;
-/// Mixed into the scene's seed for the radii's stream, so drawing radii leaves the placement's
-/// stream as it was.
-const RADII_STREAM: u64 = 0x5bd1_e995_c2b2_ae35;
 
 /// One kind of grain. A key left out is the scene's `particles` or `material` value.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -60,59 +56,6 @@ pub struct PairSetting {
     pub restitution: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub friction: Option<f64>,
-}
-
-/// A species resolved: every value given.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Kind {
-    pub name: String,
-    pub count: usize,
-    pub radius: RadiusText,
-    pub density: f64,
-    pub youngs_modulus: f64,
-    pub poisson_ratio: f64,
-}
-
-/// The grains of a scene whose grains differ (several species or a size distribution).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Grains {
-    pub kinds: Vec<Kind>,
-    /// Each grain's species (an index of `kinds`) and radius, m: species by species.
-    pub species: Vec<u16>,
-    pub radii: Vec<f64>,
-    /// Restitution and friction of species a against b at `a * kinds.len() + b` (symmetric).
-    pub restitution: Vec<f64>,
-    pub friction: Vec<f64>,
-    /// Of each species against the walls.
-    pub wall_restitution: Vec<f64>,
-    pub wall_friction: Vec<f64>,
-}
-
-impl Grains {
-    pub fn mass(&self, i: usize) -> f64 {
-        let r = self.radii[i];
-        self.kinds[self.species[i] as usize].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
-    }
-
-    pub fn total_mass(&self) -> f64 {
-        (0..self.radii.len()).map(|i| self.mass(i)).sum()
-    }
-
-    pub fn volume(&self) -> f64 {
-        self.radii
-            .iter()
-            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
-            .sum()
-    }
-
-    /// The smallest radius of each species, m.
-    pub fn smallest_radii(&self) -> Vec<f64> {
-        let mut lo = vec![f64::INFINITY; self.kinds.len()];
-        for (s, r) in self.species.iter().zip(&self.radii) {
-            lo[*s as usize] = lo[*s as usize].min(*r);
-        }
-        lo
-    }
 }
 
 fn invalid(key: String, why: String) -> SceneError {
@@ -301,121 +244,6 @@ pub fn resolve_pairs(
     Ok(out)
 }
 
-impl Scene {
-    /// Whether the grains differ from each other (species, or a size distribution): the
-    /// engine then takes its per-grain path.
-    pub fn grains_differ(&self) -> bool {
-        !self.species.is_empty() || self.particles.distribution.is_some()
-    }
-
-    /// The grains of a scene whose grains differ, each one's species and radius drawn from the
-    /// scene's seed (a stream of its own); None where every grain is the same.
-    pub fn grains(&self) -> Option<Grains> {
-        if !self.grains_differ() {
-            return None;
-        }
-        let mut rng = Rng::new(self.seed ^ RADII_STREAM);
-        let p = &self.particles;
-        let m = &self.material;
-        let one = [Species {
-            name: "grains".into(),
-            count: Some(p.count),
-            radius: Some(p.radius_text()),
-            ..Species::default()
-        }];
-        let list: &[Species] = if self.species.is_empty() {
-            &one
-        } else {
-            &self.species
-        };
-        let kinds: Vec<Kind> = list
-            .iter()
-            .map(|s| Kind {
-                name: s.name.clone(),
-                count: s.count.unwrap_or(0),
-                radius: s.radius.clone().unwrap_or_else(|| p.radius_text()),
-                density: s.density.unwrap_or(p.density),
-                youngs_modulus: s.youngs_modulus.unwrap_or(m.youngs_modulus),
-                poisson_ratio: s.poisson_ratio.unwrap_or(m.poisson_ratio),
-            })
-            .collect();
-        let n = kinds.len();
-        let (mut species, mut radii) = (Vec::new(), Vec::new());
-        for (k, kind) in kinds.iter().enumerate() {
-            radii.extend(kind.radius.draw(kind.count, &mut rng));
-            species.extend(std::iter::repeat_n(k as u16, kind.count));
-        }
-        let mut g = Grains {
-            kinds,
-            species,
-            radii,
-            restitution: vec![m.restitution; n * n],
-            friction: vec![m.friction; n * n],
-            wall_restitution: vec![m.wall_restitution(); n],
-            wall_friction: vec![m.friction; n],
-        };
-        let pairs = if self.species.is_empty() {
-            Vec::new()
-        } else {
-            resolve_pairs(&self.species, &self.pairs).unwrap_or_default()
-        };
-        let at = |name: &str| list.iter().position(|s| s.name == name);
-        for pair in &pairs {
-            let (e, mu) = (
-                pair.restitution.unwrap_or(f64::NAN),
-                pair.friction.unwrap_or(f64::NAN),
-            );
-            match (at(&pair.species[0]), at(&pair.species[1])) {
-                (Some(a), Some(b)) => {
-                    for (x, y) in [(a, b), (b, a)] {
-                        g.restitution[x * n + y] = e;
-                        g.friction[x * n + y] = mu;
-                    }
-                }
-                (Some(a), None) => {
-                    g.wall_restitution[a] = e;
-                    g.wall_friction[a] = mu;
-                }
-                _ => {}
-            }
-        }
-        Some(g)
-    }
-}
-
-impl Scene {
-    /// One scene of identical grains for each species, of its smallest grain and its own
-    /// values (its pair with itself and with the wall): where grains differ, the time step
-    /// and the impact checks take the most demanding of these (docs/physics.md 9: the
-    /// stiffest, lightest pair), not a mean. None where every grain is the same.
-    pub fn proxies(&self) -> Option<Vec<Scene>> {
-        let g = self.grains()?;
-        let n = g.kinds.len();
-        let smallest = g.smallest_radii();
-        Some(
-            g.kinds
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| smallest[*k].is_finite())
-                .map(|(k, kind)| {
-                    let mut s = self.clone();
-                    s.species.clear();
-                    s.pairs.clear();
-                    s.particles.distribution = None;
-                    s.particles.radius = smallest[k];
-                    s.particles.density = kind.density;
-                    s.material.youngs_modulus = kind.youngs_modulus;
-                    s.material.poisson_ratio = kind.poisson_ratio;
-                    s.material.restitution = g.restitution[k * n + k];
-                    s.material.friction = g.friction[k * n + k];
-                    s.material.wall_restitution = Some(g.wall_restitution[k]);
-                    s
-                })
-                .collect(),
-        )
-    }
-}
-
 /// The number share of each species (their counts', or their fractions': by number as given,
 /// by mass over each one's mean grain mass), normalised; radii must be resolved.
 fn number_shares(species: &[Species]) -> Vec<f64> {
@@ -580,102 +408,5 @@ impl Scene {
             }
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use crate::scene::Scene;
-
-    const TWO: &str = r#"
-[particles]
-count = 400
-[[species]]
-name = "steel"
-mass_fraction = 0.5
-radius = 0.0015
-[[species]]
-name = "big"
-mass_fraction = 0.5
-radius = 0.003
-[[pairs]]
-species = ["steel", "wall"]
-restitution = 0.8
-"#;
-
-    #[test]
-    fn mass_fractions_become_counts_and_the_resolved_scene_reads_back_the_same() {
-        let s = Scene::from_toml(TWO).unwrap();
-        let counts: Vec<usize> = s.species.iter().map(|s| s.count.unwrap()).collect();
-        // equal masses of r and 2r: eight small grains to one large
-        assert_eq!(counts, vec![356, 44]);
-        assert_eq!(s.particles.count, 400);
-        assert_eq!(s.particles.radius, 0.003);
-        // every pair spelled out: steel-steel, steel-big, big-big, then each with the wall
-        assert_eq!(s.pairs.len(), 5);
-        assert_eq!(s.pairs[3].restitution, Some(0.8));
-        let again = Scene::from_toml(&s.to_toml()).unwrap();
-        assert_eq!(again, s);
-        let g = s.grains().unwrap();
-        assert_eq!(g.radii.len(), 400);
-        assert_eq!(g.wall_restitution, vec![0.8, 0.9]);
-        assert_eq!(s.grains(), again.grains());
-    }
-
-    #[test]
-    fn unlike_species_mix_by_the_documented_rule() {
-        let s = Scene::from_toml(
-            "[[species]]\nname = \"a\"\ncount = 10\nrestitution = 0.9\nfriction = 0.1\n\
-             [[species]]\nname = \"b\"\ncount = 10\nrestitution = 0.4\nfriction = 0.3\n",
-        )
-        .unwrap();
-        let g = s.grains().unwrap();
-        assert!((g.restitution[1] - 0.6).abs() < 1e-15 && g.restitution[2] == g.restitution[1]);
-        assert!((g.friction[1] - 0.2).abs() < 1e-15);
-        assert_eq!(g.wall_restitution, vec![0.9, 0.4]);
-        assert_eq!(s.particles.count, 20);
-        // a scene without the new keys resolves as it always did
-        assert!(Scene::default().grains().is_none());
-        assert!(!Scene::default().to_toml().contains("species"));
-    }
-
-    #[test]
-    fn a_distribution_from_set_draws_the_same_radii_for_a_seed() {
-        let set = |seed: u64| {
-            Scene::seed_with(&[
-                "particles.radius={distribution=\"uniform\",min=0.0015,max=0.0025}".into(),
-                format!("seed={seed}"),
-            ])
-            .unwrap()
-        };
-        let (a, b) = (set(3).grains().unwrap(), set(3).grains().unwrap());
-        assert_eq!(a.radii, b.radii);
-        assert_ne!(a.radii, set(4).grains().unwrap().radii);
-        assert_eq!(set(3).particles.radius, 0.0025);
-        let mean = a.total_mass() / 507.0;
-        assert!((set(3).particle_mass() - mean).abs() < 1e-15);
-    }
-
-    #[test]
-    fn bad_species_are_named_by_key() {
-        let err = |t: &str| Scene::from_toml(t).unwrap_err().to_string();
-        let e = err("[[species]]\nname = \"a\"\ncount = 10\n[[species]]\nname = \"b\"\n");
-        assert!(
-            e.contains("species[1].count") && e.contains("no count"),
-            "{e}"
-        );
-        let e = err("[[species]]\nname = \"a\"\nfraction = 0.5\n[[species]]\nname = \"b\"\nfraction = 0.4\n");
-        assert!(
-            e.contains("species[0].fraction") && e.contains("sum to 0.9"),
-            "{e}"
-        );
-        let e = err("[[species]]\nname = \"a\"\ncount = 10\n[[pairs]]\nspecies = [\"a\", \"c\"]\nrestitution = 0.5\n");
-        assert!(e.contains("pairs[0].species") && e.contains("'c'"), "{e}");
-        let e = err("[[species]]\nname = \"a\"\ncount = 10\ndensity = 1e6\n");
-        assert!(e.contains("species[0].density"), "{e}");
-        let e = err("[[species]]\nname = \"a\"\ncount = 10\nradius = { distribution = \"uniform\", min = 0.003, max = 0.001 }\n");
-        assert!(e.contains("species[0].radius.min"), "{e}");
-        let e = err("[particles]\ncount = 11\n[[species]]\nname = \"a\"\ncount = 10\n");
-        assert!(e.contains("particles.count"), "{e}");
     }
 }
