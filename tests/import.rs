@@ -230,6 +230,18 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
     (m, v.sqrt())
 }
 
+/// The eta per period `gdamp run` printed, periods 1.. (the first, a transient, left out).
+fn printed_etas(stdout: &str) -> Vec<f64> {
+    stdout
+        .lines()
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split_whitespace().collect();
+            let k: usize = c.first()?.parse().ok()?;
+            (c.len() == 5 && k >= 1).then(|| c[4].parse().unwrap())
+        })
+        .collect()
+}
+
 /// Runs the imported scene and checks its eta over periods 1.. against LIGGGHTS's: the means
 /// agree within three standard errors of their difference (each side's own period noise).
 fn runs_like_liggghts(scene: &std::path::Path, set: &[&str], periods: usize, reference: &str) {
@@ -257,14 +269,7 @@ fn runs_like_liggghts(scene: &std::path::Path, set: &[&str], periods: usize, ref
     args.extend_from_slice(&quiet);
     args.extend_from_slice(set);
     let stdout = ok(&args);
-    let ours: Vec<f64> = stdout
-        .lines()
-        .filter_map(|l| {
-            let c: Vec<&str> = l.split_whitespace().collect();
-            let k: usize = c.first()?.parse().ok()?;
-            (c.len() == 5 && k >= 1).then(|| c[4].parse().unwrap())
-        })
-        .collect();
+    let ours = printed_etas(&stdout);
     assert_eq!(ours.len(), periods - 1, "{stdout}");
     let theirs: Vec<f64> = liggghts_eta(reference)
         .into_iter()
@@ -478,14 +483,7 @@ fn a_bidisperse_script_gives_liggghts_eta() {
         "--set",
         "output.frames_per_period=2",
     ]);
-    let ours: Vec<f64> = stdout
-        .lines()
-        .filter_map(|l| {
-            let c: Vec<&str> = l.split_whitespace().collect();
-            let k: usize = c.first()?.parse().ok()?;
-            (c.len() == 5 && k >= 1).then(|| c[4].parse().unwrap())
-        })
-        .collect();
+    let ours = printed_etas(&stdout);
     let theirs: Vec<f64> = liggghts_eta("bench/liggghts/results/eta_bidisperse_dt2e-6.txt")
         .into_iter()
         .map(|p| p.1)
