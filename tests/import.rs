@@ -230,6 +230,18 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
     (m, v.sqrt())
 }
 
+/// The eta per period `gdamp run` printed, periods 1.. (the first, a transient, left out).
+fn printed_etas(stdout: &str) -> Vec<f64> {
+    stdout
+        .lines()
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split_whitespace().collect();
+            let k: usize = c.first()?.parse().ok()?;
+            (c.len() == 5 && k >= 1).then(|| c[4].parse().unwrap())
+        })
+        .collect()
+}
+
 /// Runs the imported scene and checks its eta over periods 1.. against LIGGGHTS's: the means
 /// agree within three standard errors of their difference (each side's own period noise).
 fn runs_like_liggghts(scene: &std::path::Path, set: &[&str], periods: usize, reference: &str) {
@@ -257,14 +269,7 @@ fn runs_like_liggghts(scene: &std::path::Path, set: &[&str], periods: usize, ref
     args.extend_from_slice(&quiet);
     args.extend_from_slice(set);
     let stdout = ok(&args);
-    let ours: Vec<f64> = stdout
-        .lines()
-        .filter_map(|l| {
-            let c: Vec<&str> = l.split_whitespace().collect();
-            let k: usize = c.first()?.parse().ok()?;
-            (c.len() == 5 && k >= 1).then(|| c[4].parse().unwrap())
-        })
-        .collect();
+    let ours = printed_etas(&stdout);
     assert_eq!(ours.len(), periods - 1, "{stdout}");
     let theirs: Vec<f64> = liggghts_eta(reference)
         .into_iter()
@@ -415,4 +420,83 @@ fn bad_scripts_fail_with_the_line() {
     }
     let err = fails_cleanly(&["import", &script("bench/liggghts/seed.in"), "--var", "dt"]);
     assert!(err.contains("NAME=VALUE"), "{err}");
+}
+
+/// Two templates of one material in a discrete distribution (bench/liggghts/bidisperse.in, the
+/// seed's script with r = 1.5 mm and 3 mm at mass fractions 0.5 / 0.5, 400 grains) become a
+/// discrete size distribution by mass, and the scene runs.
+#[test]
+fn a_bidisperse_script_imports_as_a_discrete_distribution_by_mass() {
+    let (out, t, notes) = import("bench/liggghts/bidisperse.in", &[], "bidisperse.toml");
+    let radius = get(&t, "particles.radius");
+    let r = radius.as_table().expect("a distribution table");
+    assert_eq!(r["distribution"].as_str(), Some("discrete"));
+    let values: Vec<f64> = r["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
+    assert_eq!(values, [0.0015, 0.003]);
+    assert_eq!(r["by"].as_str(), Some("mass"));
+    assert_eq!(num(&t, "particles.count"), 400.0);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.2.contains("discrete distribution by mass")),
+        "{notes:?}"
+    );
+    let log = temp("bidisperse.mcap");
+    let run = ok(&[
+        "run",
+        out.to_str().unwrap(),
+        "--periods",
+        "1",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert!(run.contains("mean eta"), "{run}");
+}
+
+/// The bidisperse check: the script imported and run at LIGGGHTS's step (2e-6 s, 12
+/// periods after the first) gives LIGGGHTS's own eta within 5%, and within three standard
+/// errors of the difference (bench/liggghts/results/eta_bidisperse_dt2e-6.txt).
+#[test]
+fn a_bidisperse_script_gives_liggghts_eta() {
+    let vars = [
+        "--var",
+        "dt=2e-6",
+        "--var",
+        "nsteps=1200000",
+        "--var",
+        "diss=1",
+    ];
+    let (out, _, _) = import("bench/liggghts/bidisperse.in", &vars, "bidisperse-run.toml");
+    let log = temp("bidisperse-run.mcap");
+    let stdout = ok(&[
+        "run",
+        out.to_str().unwrap(),
+        "--periods",
+        "13",
+        "-o",
+        log.to_str().unwrap(),
+        "--set",
+        "output.frames_per_period=2",
+    ]);
+    let ours = printed_etas(&stdout);
+    let theirs: Vec<f64> = liggghts_eta("bench/liggghts/results/eta_bidisperse_dt2e-6.txt")
+        .into_iter()
+        .map(|p| p.1)
+        .collect();
+    assert_eq!((ours.len(), theirs.len()), (12, 12), "{stdout}");
+    let ((m1, s1), (m2, s2)) = (mean_sd(&ours), mean_sd(&theirs));
+    let se = (s1 * s1 + s2 * s2).sqrt() / 12f64.sqrt();
+    assert!(
+        (m1 - m2).abs() < 0.05 * m2,
+        "gdamp {m1:.4} against LIGGGHTS {m2:.4}"
+    );
+    assert!(
+        (m1 - m2).abs() < 3.0 * se,
+        "gdamp {m1:.4} (sd {s1:.4}) against LIGGGHTS {m2:.4} (sd {s2:.4})"
+    );
 }

@@ -121,6 +121,9 @@ pub struct Analysis {
     /// What the run was estimated to cost against what it took.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost: Option<CostReport>,
+    /// Where grains differ: each species, and the dissipation by contact type.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub species: Option<crate::species::SpeciesReport>,
 }
 
 /// The effective-gap model of the logged scene, and how far the run is from it.
@@ -236,6 +239,7 @@ pub fn analyse(rec: &Recording) -> Analysis {
     whole.effective_gap = EffectiveGap::of(&rec.params, whole.eta_mean);
     whole.decay = crate::decay::decay(rec);
     whole.cost = rec.cost.clone();
+    whole.species = crate::species::species_report(rec, analyse_one);
     if rec.cavities.is_empty() {
         whole.cavities = vec![CavityReport::of(0, &whole)];
         return whole;
@@ -498,5 +502,6 @@ fn analyse_one(rec: &Recording) -> Analysis {
         cavities: Vec::new(),
         decay: None,
         cost: None,
+        species: None,
     }
 }

@@ -110,7 +110,12 @@ pub fn predict_gap(scene: &Scene, cavity: &ModelCavity, amplitude: f64) -> Resul
             total * 1e9
         )));
     }
-    let diameter = 2.0 * scene.particles.radius;
+    // grains that differ (species, a size distribution): the diameter of their mean volume
+    let diameter = if scene.grains_differ() {
+        2.0 * (3.0 * scene.grain_volume() / (4.0 * std::f64::consts::PI)).cbrt()
+    } else {
+        2.0 * scene.particles.radius
+    };
     let mu = scene.material.friction;
     let cloud_depth =
         diameter * (CLOUD_DIAMETERS + CLOUD_DIAMETERS_SMOOTH * (-mu / CLOUD_FRICTION_SCALE).exp());
@@ -227,6 +232,20 @@ mod tests {
         smooth.material.friction = 0.0;
         let g = |s: &Scene| predict_gap(s, &seed_cavity(s)[0], 0.03).unwrap().effective_gap;
         assert!(g(&smooth) < g(&rough));
+    }
+
+    #[test]
+    fn a_size_distribution_is_read_through_its_mean_grain() {
+        let one = Scene::default();
+        let spread = Scene::seed_with(&[
+            "particles.radius={distribution=\"uniform\",min=0.0015,max=0.0025}".into(),
+        ])
+        .unwrap();
+        let p = |s: &Scene| predict_gap(s, &seed_cavity(s)[0], 0.03).unwrap();
+        let (a, b) = (p(&one), p(&spread));
+        // the grains' volume and the cloud follow the distribution's mean grain
+        assert!((b.grains_volume - spread.grains_volume(507)).abs() < 1e-15);
+        assert!(b.cloud_depth != a.cloud_depth && b.effective_gap.is_finite());
     }
 
     #[test]

@@ -4,12 +4,16 @@
 //! recorder, the analysis and the command line all read a scene through this crate alone.
 
 pub mod catalogue;
+pub mod distribution;
 pub mod error;
 pub mod geometry;
+pub mod grains;
 pub mod metadata;
 pub mod profile;
+pub mod random;
 pub mod scene;
 pub mod shapes;
+pub mod species;
 pub mod surface;
 pub mod triangle;
 

@@ -5,28 +5,7 @@ use crate::scene::Scene;
 use crate::walls::{SceneWalls, Walls};
 use crate::Vec3;
 
-/// SplitMix64: tiny, fast, and its stream never changes with a dependency's version.
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed ^ 0x6a09_e667_f3bc_c908)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
+pub use gdamp_scene::random::Rng;
 
 /// Random sequential insertion stalls near this solid fraction (the RSA jamming limit is 0.384):
 /// beyond it, or where it stalls, grains go on a jittered lattice.
@@ -37,6 +16,9 @@ pub use gdamp_scene::scene::MAX_FILL_FRACTION;
 /// cavity its share, cavity by cavity (the order the engine expects), from one random stream.
 pub fn random_positions(scene: &Scene) -> Result<Vec<Vec3>, SceneError> {
     let mut rng = Rng::new(scene.seed);
+    if let Some(g) = scene.grains() {
+        return crate::insert_sizes::place_grains(scene, &g.radii, &mut rng);
+    }
     if scene.has_meshes() {
         return in_walls(scene, &mut rng);
     }
@@ -239,7 +221,7 @@ fn random_sequential(
 /// a box ten diameters wide (random close packing, 64%, needs a packing run); the drive or a
 /// settling start shakes it into a disordered fill within the first collisions. Err(the most
 /// sites the densest lattice holds) when it cannot hold `n`.
-fn lattice(
+pub(crate) fn lattice(
     size: [f64; 3],
     r: f64,
     n: usize,
@@ -324,7 +306,7 @@ fn lattice(
     Ok(all)
 }
 
-fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {
+pub(crate) fn neighbours(c: [usize; 3], dims: &[usize]) -> impl Iterator<Item = usize> + '_ {
     let range = move |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(dims[k] - 1);
     range(2).flat_map(move |z| {
         range(1).flat_map(move |y| range(0).map(move |x| (z * dims[1] + y) * dims[0] + x))

@@ -2,6 +2,7 @@
 //! granulate holds, so that the balance closes and eta is measured, not inferred.
 
 use super::contact::{Dissipative, WALL};
+use super::grains::pair_velocity_of_grains;
 use super::Engine;
 use crate::contact::{NormalLaw, TangentialLaw};
 use crate::energy::{Accumulators, EnergySample};
@@ -31,6 +32,12 @@ pub(crate) struct Books {
     pub sliding_contacts: u32,
     /// Largest overlap since the last energy sample.
     pub max_overlap: f64,
+    /// Where grains differ: the dissipated energy by contact type (`PerGrain::contact_type`)
+    /// since t = 0, its part over the coming half step, and the tangential springs' energy by
+    /// type at the last evaluation (their change is the springs' share of the dissipation).
+    pub by_contact: Vec<f64>,
+    pub pending_by_contact: Vec<f64>,
+    pub springs_by_contact: Vec<f64>,
 }
 
 impl Books {
@@ -71,13 +78,22 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let (kick, spin) = (0.5 * dt / p.mass, 0.5 * dt / p.inertia);
         let (wall_before, wall_after) = (self.motion.step, self.motion.next_step);
         let (v, f, w, tq) = (&p.velocities, &p.forces, &p.spins, &p.torques);
+        let grains = p.grains.as_deref();
+        // where grains differ, each body's own kicks (`share` of dt/m and dt/I)
+        let wall_kicks = |i: usize, share: f64| match grains {
+            None => (share * kick, share * spin),
+            Some(g) => (share * 0.5 * g.kick[i], share * 0.5 * g.spin[i]),
+        };
         // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2
         // away; the stored velocities are the half step before (v_n = v + F dt/2m)
         let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
             let (kick, spin) = ((sign + 1.0) * kick, (sign + 1.0) * spin);
             let i = c.i as usize;
             if c.j == WALL {
+                let (kick, spin) = wall_kicks(i, sign + 1.0);
                 wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin)
+            } else if let Some(g) = grains {
+                pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], 0.5 * (sign + 1.0))
             } else {
                 let j = c.j as usize;
                 let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
@@ -101,12 +117,20 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let walls = active.partition_point(|c| c.j != WALL);
         for c in &active[..walls] {
             let (i, j) = (c.i as usize, c.j as usize);
-            let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
-            let velocity = pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin);
+            let velocity = if let Some(g) = grains {
+                pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], 1.0)
+            } else {
+                let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
+                pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin)
+            };
             work::<T>(&mut after, c, &(velocity * dt));
         }
         for c in &active[walls..] {
             let i = c.i as usize;
+            let (kick, spin) = match grains {
+                None => (kick, spin),
+                Some(_) => wall_kicks(i, 2.0),
+            };
             let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin);
             work::<T>(&mut after, c, &(velocity * dt - wall_after));
         }
@@ -120,9 +144,97 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         acc.pending_normal = after[0];
         acc.pending_tangential = after[1];
         acc.pending_sliding = after[2];
+        if grains.is_some() {
+            self.book_by_contact(first);
+        }
+    }
+
+    /// `book_dissipation`'s work of the records again, summed by contact type.
+    fn book_by_contact(&mut self, first: bool) {
+        let dt = self.constants.dt;
+        let p = &self.particles;
+        let Some(g) = p.grains.as_deref() else {
+            return;
+        };
+        let (v, f, w, tq) = (&p.velocities, &p.forces, &p.spins, &p.torques);
+        let (wall_before, wall_after) = (self.motion.step, self.motion.next_step);
+        let types = g.contact_types();
+        let (mut before, mut after) = (vec![0.0; types], vec![0.0; types]);
+        for c in &self.books.active {
+            let t = g.contact_type(c.i, c.j);
+            let (mut sums_before, mut sums_after) = ([0.0; 3], [0.0; 3]);
+            for (share, sums) in [(0.0, &mut sums_before), (1.0, &mut sums_after)] {
+                let i = c.i as usize;
+                let velocity = if c.j == WALL {
+                    let (kick, spin) = (share * g.kick[i], share * g.spin[i]);
+                    wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin)
+                } else {
+                    pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], share)
+                };
+                let mut dr = velocity * dt;
+                if c.j == WALL {
+                    dr -= if share == 0.0 {
+                        wall_before
+                    } else {
+                        wall_after
+                    };
+                }
+                work::<T>(sums, c, &dr);
+            }
+            before[t] += sums_before.iter().sum::<f64>();
+            after[t] += sums_after.iter().sum::<f64>();
+        }
+        let b = &mut self.books;
+        b.by_contact.resize(types, 0.0);
+        b.pending_by_contact.resize(types, 0.0);
+        if !first {
+            for t in 0..types {
+                b.by_contact[t] += b.pending_by_contact[t] + before[t];
+            }
+        }
+        b.pending_by_contact = after;
     }
 
     pub(super) fn energy(&self) -> EnergySample {
+        let p = &self.particles;
+        let dt = self.constants.dt;
+        let (kt, kr, correction, elastic_normal, potential_gravity) = match p.grains.as_deref() {
+            None => self.stored_of_identical_grains(),
+            Some(g) => self.stored_of_grains(g),
+        };
+        let t = self.time();
+        let elastic_tangential: f64 = self
+            .lists
+            .pairs
+            .history
+            .iter()
+            .chain(self.wall_contacts.history.iter())
+            .map(|h| h.energy)
+            .sum();
+        EnergySample {
+            time: t,
+            step: self.step,
+            kinetic_translational: kt,
+            kinetic_rotational: kr,
+            kinetic_verlet_correction: correction,
+            elastic_normal,
+            elastic_tangential,
+            potential_gravity,
+            dissipated_normal: self.books.acc.dissipated_normal,
+            dissipated_tangential: self.books.acc.dissipated_tangential,
+            dissipated_sliding: self.books.acc.dissipated_sliding,
+            wall_work: self.books.acc.wall_work,
+            initial_energy: self.books.acc.initial_energy,
+            contacts: self.books.contacts,
+            wall_contacts: self.books.wall_contacts,
+            max_overlap: self.books.max_overlap,
+            container: self.container.energy(dt),
+        }
+    }
+
+    /// Kinetic energy (translational, rotational, Verlet's correction), the contacts' elastic
+    /// energy and gravity's potential, of identical grains.
+    fn stored_of_identical_grains(&self) -> (f64, f64, f64, f64, f64) {
         let p = &self.particles;
         let r = p.radius;
         let dt = self.constants.dt;
@@ -150,41 +262,45 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 elastic_normal += self.normal_pair.energy(xi);
             }
         }
-        let t = self.time();
         let centre = self.motion.centre;
         for (x, &region) in p.positions.iter().zip(&p.region) {
             self.walls.within(region, &(x - centre), r, |touch| {
                 elastic_normal += self.normal_wall.energy(r - touch.gap);
             });
         }
-        let elastic_tangential: f64 = self
-            .lists
-            .pairs
-            .history
-            .iter()
-            .chain(self.wall_contacts.history.iter())
-            .map(|h| h.energy)
-            .sum();
         let potential_gravity = -p.mass * p.positions.iter().map(|x| p.gravity.dot(x)).sum::<f64>();
-        EnergySample {
-            time: t,
-            step: self.step,
-            kinetic_translational: kt,
-            kinetic_rotational: kr,
-            kinetic_verlet_correction: correction,
-            elastic_normal,
-            elastic_tangential,
-            potential_gravity,
-            dissipated_normal: self.books.acc.dissipated_normal,
-            dissipated_tangential: self.books.acc.dissipated_tangential,
-            dissipated_sliding: self.books.acc.dissipated_sliding,
-            wall_work: self.books.acc.wall_work,
-            initial_energy: self.books.acc.initial_energy,
-            contacts: self.books.contacts,
-            wall_contacts: self.books.wall_contacts,
-            max_overlap: self.books.max_overlap,
-            container: self.container.energy(dt),
+        (kt, kr, correction, elastic_normal, potential_gravity)
+    }
+
+    /// As `stored_of_identical_grains`, each grain with its own mass, radius and constants.
+    fn stored_of_grains(&self, g: &super::grains::PerGrain) -> (f64, f64, f64, f64, f64) {
+        let p = &self.particles;
+        let dt = self.constants.dt;
+        let weighted = |v: &[Vec3], w: &[f64]| -> f64 {
+            v.iter().zip(w).map(|(v, w)| v.norm_squared() * w).sum()
+        };
+        let kt = 0.5 * weighted(&p.full_velocities(dt), &g.mass);
+        let kr = 0.5 * weighted(&p.full_spins(dt), &g.inertia);
+        let inverse = |m: &[f64]| -> Vec<f64> { m.iter().map(|m| 1.0 / m).collect() };
+        let correction = -dt * dt / 8.0
+            * (weighted(&p.forces, &inverse(&g.mass)) + weighted(&p.torques, &inverse(&g.inertia)));
+        let mut elastic_normal =
+            super::grains::pair_elastic_energy::<N>(g, &self.lists.pairs.pairs, &p.positions);
+        let centre = self.motion.centre;
+        for (i, (x, &region)) in p.positions.iter().zip(&p.region).enumerate() {
+            let r = g.radius[i];
+            let law = N::new(&g.wall(i));
+            self.walls.within(region, &(x - centre), r, |touch| {
+                elastic_normal += law.energy(r - touch.gap);
+            });
         }
+        let potential_gravity = -p
+            .positions
+            .iter()
+            .zip(&g.mass)
+            .map(|(x, m)| m * p.gravity.dot(x))
+            .sum::<f64>();
+        (kt, kr, correction, elastic_normal, potential_gravity)
     }
 }
 
