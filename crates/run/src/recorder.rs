@@ -2,6 +2,7 @@
 
 use gdamp_record::{messages as msg, BoxShape, LogWriter};
 use gdamp_scene::metadata::{EngineConstants, Resumed, RunMetadata, Tangential};
+use gdamp_sim::drive::{BaseBooks, ContainerState, StructureState};
 use gdamp_sim::energy::{Accumulators, EnergySample};
 use gdamp_sim::observer::{Frame, Observer, ObserverError, PeriodSummary, Sampling, WallSample};
 use gdamp_sim::snapshot::Snapshot;
@@ -228,9 +229,14 @@ pub fn snapshot_message(s: &Snapshot) -> msg::Snapshot {
     m.put_rows("box_reference", &[s.box_reference]);
     let pairs: Vec<[u64; 2]> = s.pairs.iter().map(|p| [p[0] as u64, p[1] as u64]).collect();
     m.put_uint_rows("pairs", &pairs);
-    // only a container on a spring has a state of its own (a sine drive's log is as before)
+    // only a carried container has a state of its own (a sine drive's log is as before): a
+    // row per mode, and the ground's books under base excitation
     if let Some(c) = &s.container {
-        m.put_rows("container", &[c.values()]);
+        let rows: Vec<[f64; 10]> = c.modes.iter().map(|m| m.values()).collect();
+        m.put_rows("container", &rows);
+        if let Some(b) = &c.base {
+            m.put_rows("base_books", &[[b.wall_force, b.wall_work]]);
+        }
     }
     for (name, v) in ACCUMULATORS.iter().zip(accumulator_values(&s.accumulators)) {
         m.scalars.insert(name.to_string(), v);
@@ -347,10 +353,16 @@ pub fn snapshot_from_message(m: &msg::Snapshot) -> Result<Snapshot, String> {
         contacts: counter("contacts")? as u32,
         wall_contacts: counter("wall_contacts")? as u32,
         max_overlap: scalar("max_overlap")?,
-        container: m
-            .rows::<10>("container")
-            .and_then(|r| r.first())
-            .map(gdamp_sim::drive::ContainerState::from_values),
+        container: m.rows::<10>("container").map(|rows| StructureState {
+            modes: rows.iter().map(ContainerState::from_values).collect(),
+            base: m
+                .rows::<2>("base_books")
+                .and_then(|r| r.first())
+                .map(|b| BaseBooks {
+                    wall_force: b[0],
+                    wall_work: b[1],
+                }),
+        }),
     })
 }
 

@@ -9,6 +9,7 @@ pub mod geometry;
 pub mod metadata;
 pub mod scene;
 pub mod shapes;
+pub mod structure;
 pub mod surface;
 pub mod triangle;
 

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
 use crate::geometry::{load_one, Geometry};
+use crate::structure::{Mode, Structure, StructureDrive};
 use crate::surface::Side;
 
 /// A complete scene. Every field has a default; the defaults are the seed scene (thesis table 3.1).
@@ -20,6 +21,9 @@ pub struct Scene {
     pub seed: u64,
     pub container: Container,
     pub drive: Drive,
+    /// The host structure's modes (`drive.kind = "structure"` only; absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure: Option<Structure>,
     pub particles: Particles,
     pub material: Material,
     pub contact: Contact,
@@ -197,6 +201,8 @@ pub enum DriveKind {
     Sine,
     /// A container of its own mass on a spring, moved by the grains (free decay, forced response).
     Spring,
+    /// A container on a host structure of several modes (`[structure]`, docs/physics.md 10).
+    Structure,
 }
 
 impl DriveKind {
@@ -352,6 +358,7 @@ impl Default for Scene {
             seed: 1,
             container: Container::default(),
             drive: Drive::default(),
+            structure: None,
             particles: Particles::default(),
             material: Material::default(),
             contact: Contact::default(),
@@ -486,6 +493,12 @@ const OPTIONAL_KEYS: &[&str] = &[
     "drive.kind",
     "drive.mass",
     "material.wall_restitution",
+    "structure.base_amplitude",
+    "structure.damping_ratios",
+    "structure.frequencies",
+    "structure.masses",
+    "structure.mounting",
+    "structure.participation",
     "time.dt",
     "time.dt_fraction",
 ];
@@ -537,6 +550,12 @@ impl Scene {
             .and_then(|p| p.as_table())
             .is_some_and(|p| p.contains_key("count"));
         scene.resolve_solid_fraction(count_given)?;
+        let frequency_given = table
+            .get("drive")
+            .and_then(|d| d.as_table())
+            .and_then(|d| d.get("frequency"))
+            .and_then(|f| f.as_float().or_else(|| f.as_integer().map(|i| i as f64)));
+        scene.resolve_structure_frequency(frequency_given)?;
         scene.checked()
     }
 
@@ -879,11 +898,66 @@ impl Scene {
         })
     }
 
+    /// The structure carrying the container: its modes and excitation (a spring is one mode with
+    /// the container at its antinode); None for the prescribed sine.
+    pub fn structure(&self) -> Option<StructureDrive> {
+        let d = &self.drive;
+        let modes = match (d.kind, &self.structure) {
+            (DriveKind::Sine, _) => return None,
+            (DriveKind::Structure, Some(s)) => s.modes(),
+            _ => {
+                let spring = self.spring()?;
+                vec![Mode {
+                    mass: spring.mass,
+                    stiffness: spring.stiffness,
+                    damping: spring.damping,
+                    mounting: 1.0,
+                    participation: 0.0,
+                }]
+            }
+        };
+        Some(StructureDrive {
+            modes,
+            force: d.force.unwrap_or(0.0),
+            forcing_omega: 2.0 * std::f64::consts::PI * d.forcing_frequency.unwrap_or(0.0),
+            base_amplitude: self
+                .structure
+                .as_ref()
+                .and_then(|s| s.base_amplitude)
+                .unwrap_or(0.0),
+        })
+    }
+
+    /// A structure's periods are its first mode's: `drive.frequency` is set from
+    /// `structure.frequencies[0]` (the scene may give it only as that value).
+    fn resolve_structure_frequency(&mut self, given: Option<f64>) -> Result<(), SceneError> {
+        if self.drive.kind != DriveKind::Structure {
+            return Ok(());
+        }
+        let Some(first) = self
+            .structure
+            .as_ref()
+            .and_then(|s| s.frequencies.first().copied())
+        else {
+            return Ok(());
+        };
+        if given.is_some_and(|f| f != first) {
+            return Err(SceneError::Invalid {
+                key: "drive.frequency".into(),
+                why: format!(
+                    "a structure counts its periods at its first mode's frequency, structure.frequencies[0] = {first} Hz; leave drive.frequency out (the forcing's is drive.forcing_frequency)"
+                ),
+            });
+        }
+        self.drive.frequency = first;
+        Ok(())
+    }
+
     /// The container's origin at t = 0: at rest at the origin for the sine (x(0) = 0), released
-    /// from `drive.amplitude` for the spring.
+    /// from `drive.amplitude` for the spring and the structure.
     pub fn initial_centre(&self) -> [f64; 3] {
         let mut c = [0.0; 3];
-        if self.drive.kind == DriveKind::Spring {
+        if matches!(self.drive.kind, DriveKind::Spring | DriveKind::Structure) {
             c[self.drive.axis.index()] = self.drive.amplitude;
         }
         c
@@ -1109,10 +1183,10 @@ impl Scene {
                     "a settled start needs gravity to settle in; give time.gravity (e.g. [0.0, 0.0, -9.81])".into(),
                 );
             }
-            if self.drive.kind == DriveKind::Spring {
+            if self.drive.kind != DriveKind::Sine {
                 return bad(
                     "particles.start",
-                    "a settled start is for the prescribed drive; a container on a spring starts as released".into(),
+                    "a settled start is for the prescribed drive; a container on a spring or a structure starts as released".into(),
                 );
             }
         }
@@ -1139,12 +1213,62 @@ impl Scene {
             ("drive.force", d.force),
             ("drive.forcing_frequency", d.forcing_frequency),
         ];
+        if d.kind != DriveKind::Structure && self.structure.is_some() {
+            return bad(
+                "structure",
+                "describes a host structure; set drive.kind = \"structure\" to mount the container on it".into(),
+            );
+        }
         match d.kind {
             DriveKind::Sine => {
                 if let Some((key, _)) = spring_keys.iter().find(|(_, v)| v.is_some()) {
                     return bad(
                         key,
                         "belongs to a spring drive; set drive.kind = \"spring\" (the sine drive is prescribed)".into(),
+                    );
+                }
+            }
+            DriveKind::Structure => {
+                for key in ["drive.mass", "drive.damping_ratio"] {
+                    let given = if key == "drive.mass" {
+                        d.mass
+                    } else {
+                        d.damping_ratio
+                    };
+                    if given.is_some() {
+                        return bad(
+                            key,
+                            "belongs to a spring drive; a structure's modes are structure.masses, structure.frequencies, structure.damping_ratios".into(),
+                        );
+                    }
+                }
+                let Some(structure) = &self.structure else {
+                    return bad(
+                        "structure",
+                        "drive.kind = \"structure\" needs a [structure] section: masses, frequencies, mounting (one entry per mode)".into(),
+                    );
+                };
+                self.validate_forcing()?;
+                structure.validate(d.forcing_frequency.is_some())?;
+                if d.frequency != structure.frequencies[0] {
+                    return bad(
+                        "drive.frequency",
+                        format!(
+                            "is {} Hz but a structure counts its periods at structure.frequencies[0] = {} Hz",
+                            d.frequency, structure.frequencies[0]
+                        ),
+                    );
+                }
+                if structure.mounting[0] == 0.0 && d.amplitude != 0.0 {
+                    return bad(
+                        "drive.amplitude",
+                        "releases the structure in its first mode, but the container sits at that mode's node (structure.mounting[0] = 0): give 0".into(),
+                    );
+                }
+                if structure.base_amplitude.is_none() && d.force.is_none() && d.amplitude == 0.0 {
+                    return bad(
+                        "drive.amplitude",
+                        "the structure starts at rest with nothing to move it: give a release amplitude, drive.force or structure.base_amplitude".into(),
                     );
                 }
             }
@@ -1167,31 +1291,44 @@ impl Scene {
                         );
                     }
                 }
-                match (d.force, d.forcing_frequency) {
-                    (Some(f), Some(w)) => {
-                        if !f.is_finite() {
-                            return bad("drive.force", format!("{f} is not a force in N"));
-                        }
-                        positive("drive.forcing_frequency", w)?;
-                    }
-                    (Some(_), None) => {
-                        return bad(
-                            "drive.forcing_frequency",
-                            "drive.force needs the frequency it acts at, in Hz".into(),
-                        )
-                    }
-                    (None, Some(_)) => {
-                        return bad(
-                            "drive.force",
-                            "drive.forcing_frequency is given without a force amplitude in N"
-                                .into(),
-                        )
-                    }
-                    (None, None) => {}
-                }
+                self.validate_forcing()?;
             }
         }
         Ok(())
+    }
+
+    /// `drive.force` and `drive.forcing_frequency` (a spring's or a structure's): a force needs
+    /// its frequency.
+    fn validate_forcing(&self) -> Result<(), SceneError> {
+        let d = &self.drive;
+        let bad = |key: &str, why: &str| {
+            Err(SceneError::Invalid {
+                key: key.to_string(),
+                why: why.to_string(),
+            })
+        };
+        let base = self
+            .structure
+            .as_ref()
+            .is_some_and(|s| s.base_amplitude.is_some());
+        match (d.force, d.forcing_frequency) {
+            (Some(f), Some(w)) => {
+                if !f.is_finite() {
+                    return bad("drive.force", &format!("{f} is not a force in N"));
+                }
+                positive("drive.forcing_frequency", w)
+            }
+            (Some(_), None) => bad(
+                "drive.forcing_frequency",
+                "drive.force needs the frequency it acts at, in Hz",
+            ),
+            (None, Some(w)) if base => positive("drive.forcing_frequency", w),
+            (None, Some(_)) => bad(
+                "drive.force",
+                "drive.forcing_frequency is given without a force amplitude in N",
+            ),
+            (None, None) => Ok(()),
+        }
     }
 }
 

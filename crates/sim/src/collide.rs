@@ -172,6 +172,11 @@ pub fn collide(scene: &Scene, impact: &Impact, dt: f64) -> Result<CollisionRepor
     // a box at rest, large enough that only the intended contact happens; same A and dt as the scene
     let mut s = scene.clone();
     s.drive.amplitude = 0.0;
+    // a structure's ground stands still in the rig, as a spring's does
+    if let Some(structure) = &mut s.structure {
+        structure.base_amplitude = None;
+        structure.participation.clear();
+    }
     s.contact.reference_velocity = Some(constants.contacts.reference_velocity);
     s.time.dt = Some(dt);
     s.time.dt_fraction = None;

@@ -105,15 +105,58 @@ impl ContainerState {
     }
 }
 
-/// Where the container of `scene` is at a snapshot: the spring's recorded position, or the
+/// The books of the ground's motion under base excitation: the grains' wall force over the
+/// ground's displacement is work that enters the system from outside.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BaseBooks {
+    /// The walls' force on the grains along the drive axis at the last step, N.
+    pub wall_force: f64,
+    /// Its exact (trapezoid) work over the ground's displacement since t = 0, J.
+    pub wall_work: f64,
+}
+
+/// The state of a container carried by a structure: one [`ContainerState`] per mode (its
+/// modal coordinate as `position`; a spring's one mode is the container itself), and the
+/// ground's books under base excitation.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StructureState {
+    pub modes: Vec<ContainerState>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<BaseBooks>,
+}
+
+/// The ground's displacement under base excitation at time t (0 without).
+#[inline]
+pub fn ground(s: &crate::structure::StructureDrive, t: f64) -> f64 {
+    s.base_amplitude * (s.forcing_omega * t).sin()
+}
+
+/// The container's displacement from the modal coordinates: sum_k phi_k q_k, summed from the
+/// first term (so a spring's one mode with phi = 1 gives its coordinate's bits).
+#[inline]
+pub fn mounted(
+    modes: &[crate::structure::Mode],
+    states: &[ContainerState],
+    value: impl Fn(&ContainerState) -> f64,
+) -> f64 {
+    let mut terms = modes.iter().zip(states).map(|(m, c)| m.mounting * value(c));
+    let first = terms.next().unwrap_or(0.0);
+    terms.fold(first, |sum, x| sum + x)
+}
+
+/// Where the container of `scene` is at a snapshot: the structure's recorded position, or the
 /// sine at the snapshot's time.
-pub fn centre_at(scene: &Scene, step: u64, dt: f64, container: Option<&ContainerState>) -> Vec3 {
-    match container {
-        Some(c) => {
+pub fn centre_at(scene: &Scene, step: u64, dt: f64, container: Option<&StructureState>) -> Vec3 {
+    match (container, scene.structure()) {
+        (Some(c), Some(s)) => {
             let mut v = Vec3::zeros();
-            v[scene.drive.axis.index()] = c.position;
+            let mut x = mounted(&s.modes, &c.modes, |m| m.position);
+            if s.base_amplitude != 0.0 {
+                x += ground(&s, step as f64 * dt);
+            }
+            v[scene.drive.axis.index()] = x;
             v
         }
-        None => Drive::of(scene).centre(step as f64 * dt),
+        _ => Drive::of(scene).centre(step as f64 * dt),
     }
 }

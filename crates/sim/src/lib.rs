@@ -20,7 +20,7 @@ pub mod timestep;
 pub mod walls;
 
 // what a damper is lives in the scene crate; the engine names it as its own
-pub use gdamp_scene::{geometry, metadata, scene, shapes, Vec3};
+pub use gdamp_scene::{geometry, metadata, scene, shapes, structure, Vec3};
 
 pub use engine::Simulation;
 pub use error::{SceneError, SimError};

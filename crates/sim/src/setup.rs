@@ -128,7 +128,7 @@ impl Simulation {
         if scene.particles.start == Start::Settled {
             positions = settled(scene, dt, positions)?;
         }
-        if scene.spring().is_some() {
+        if scene.structure().is_some() {
             let origin = crate::Vec3::from(scene.initial_centre());
             positions.iter_mut().for_each(|x| *x += origin);
         }

@@ -43,9 +43,10 @@ pub struct Snapshot {
     pub contacts: u32,
     pub wall_contacts: u32,
     pub max_overlap: f64,
-    /// The container's state when it is a body on a spring (None for the prescribed drive).
+    /// The container's state when a spring or a structure carries it (None for the prescribed
+    /// drive).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub container: Option<crate::drive::ContainerState>,
+    pub container: Option<crate::drive::StructureState>,
 }
 
 pub(crate) fn pack(v: &[Vec3]) -> Vec<[f64; 3]> {

@@ -15,6 +15,7 @@ mod resume;
 mod schedule;
 mod simulation;
 mod state;
+mod structure;
 mod wall_forces;
 
 pub use constants::Constants;
