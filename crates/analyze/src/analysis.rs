@@ -116,6 +116,9 @@ pub struct Analysis {
     /// A container on a spring: its decay cycle by cycle (and a forced run's response).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub decay: Option<crate::decay::Decay>,
+    /// A forced or base-excited spring or structure: the steady response per mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub response: Option<crate::response::SteadyResponse>,
     /// What the run was estimated to cost against what it took.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost: Option<CostReport>,
@@ -189,6 +192,7 @@ fn mean(x: impl Iterator<Item = f64>) -> Option<f64> {
 pub fn analyse(rec: &Recording) -> Analysis {
     let mut whole = analyse_one(rec);
     whole.decay = crate::decay::decay(rec);
+    whole.response = crate::response::steady_response(rec);
     whole.cost = rec.cost.clone();
     if rec.cavities.is_empty() {
         whole.cavities = vec![CavityReport::of(0, &whole)];
@@ -450,6 +454,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
         periods,
         cavities: Vec::new(),
         decay: None,
+        response: None,
         cost: None,
     }
 }

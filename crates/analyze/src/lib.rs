@@ -8,6 +8,7 @@
 //! - [`regime`]: collect-and-collide, gaseous or clumped, from measured features;
 //! - [`quasi`]: the quasi-particle model (also without a log: [`quasi::predict`]);
 //! - [`decay`]: a container on a spring: its decay cycle by cycle, a forced run's response;
+//! - [`response`]: a forced or base-excited structure: its steady response per mode;
 //! - [`design`]: a damper for a band of amplitudes: the per-cavity table, its interpolation, the search;
 //! - [`analysis`]: all of it for one log; [`report`] as text;
 //! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts;
@@ -36,6 +37,7 @@ pub mod plot_decay;
 pub mod quasi;
 pub mod regime;
 pub mod report;
+pub mod response;
 pub mod steady;
 pub mod study;
 pub mod tables;

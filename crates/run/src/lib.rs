@@ -35,6 +35,7 @@ pub mod plan;
 pub mod predict;
 pub mod record;
 pub mod recorder;
+pub mod response_table;
 pub mod slurm;
 pub mod sweep;
 pub mod watch;

@@ -134,6 +134,9 @@ pub struct RunResult {
     pub dt: f64,
     /// The log, relative to the sweep directory.
     pub log: String,
+    /// A forced or base-excited structure's steady response (absent for every other run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub response: Option<gdamp_analyze::response::SteadyResponse>,
 }
 
 /// A sweep directory: where its points' logs and results are.
@@ -390,6 +393,7 @@ pub fn run_point(dir: &SweepDir, point: &Point, watch: &mut dyn Watch) -> Result
                 r.regime = Some(a.regime.clone());
                 r.regime_confidence = Some(a.regime_confidence);
                 r.eta_model_measured_gap = a.quasi_particle.eta_model;
+                r.response = a.response;
             }
             Err(e) => {
                 r.error.get_or_insert_with(|| format!("analysis: {e}"));
@@ -663,6 +667,9 @@ pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
         s("error", |r| r.error.clone()),
         s("log", |r| Some(r.log.clone())),
     ]);
+    if results.iter().any(|r| r.response.is_some()) {
+        cols.extend(crate::response_table::columns(results));
+    }
     cols
 }
 

@@ -46,6 +46,15 @@ pub fn report(
             },
             _ => eprintln!("no chart: {} has no command.json", dir.display()),
         }
+        if let (Some(v), Some(c)) = (&varies, command) {
+            use gdamp_run::response_table::{response_chart, Drawn};
+            let load = |o: &[String]| c.scene_args().load_with(o).ok();
+            for (name, drawn) in [("response", Drawn::Amplitude), ("phase", Drawn::Phase)] {
+                if let Some(ch) = response_chart(&load, v, &results, drawn) {
+                    written.extend(write_chart(dir, name, &ch)?);
+                }
+            }
+        }
         print_table(&results);
     }
     if on_slurm {
