@@ -27,6 +27,7 @@ pub mod design;
 pub mod design_charts;
 pub mod error;
 pub mod fit;
+pub mod harmonic;
 pub mod load;
 pub mod mesh_view;
 pub mod output;

@@ -33,6 +33,7 @@ pub mod estimate;
 pub mod local;
 pub mod plan;
 pub mod predict;
+pub mod predict_response;
 pub mod record;
 pub mod recorder;
 pub mod response_table;
