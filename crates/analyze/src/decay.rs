@@ -61,6 +61,13 @@ pub struct Cycle {
     pub e_max: f64,
     pub eta: f64,
     pub log_decrement: f64,
+    /// Equivalent viscous damping of the cycle (docs/physics.md 10): the decay's, from its log
+    /// decrement, delta / sqrt(4 pi^2 + delta^2) (the container's own damping included); the
+    /// grains' alone as a viscous coefficient, c_eq = energy_lost / (pi w A^2) (N s/m), and as
+    /// the ratio it adds to the spring, c_eq / (2 m w_n).
+    pub decay_damping_ratio: f64,
+    pub equivalent_damping: f64,
+    pub equivalent_damping_ratio: f64,
     pub regime: String,
     pub regime_confidence: f64,
 }
@@ -219,6 +226,8 @@ fn measure_cycle(
     let e_max = 4.0 * s.total_mass() * amplitude * amplitude * omega * omega;
     let energy_lost = w.work[i1] - w.work[i0];
     let eta = energy_lost / e_max;
+    let c_eq = energy_lost / (PI * omega * amplitude * amplitude);
+    let spring = s.spring()?;
     let window = Window {
         index: index as u32,
         step_start: start.step,
@@ -245,6 +254,12 @@ fn measure_cycle(
         e_max,
         eta,
         log_decrement: (a0 / a2).ln(),
+        decay_damping_ratio: {
+            let delta = (a0 / a2).ln();
+            delta / (4.0 * PI * PI + delta * delta).sqrt()
+        },
+        equivalent_damping: c_eq,
+        equivalent_damping_ratio: c_eq / (2.0 * spring.mass * rec.params.scene.omega()),
         regime,
         regime_confidence,
     })
