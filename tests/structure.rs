@@ -10,12 +10,22 @@ fn results(dir: &std::path::Path) -> Vec<Vec<(String, String)>> {
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
     lines
-        .map(|l| header.iter().cloned().zip(l.split(',').map(String::from)).collect())
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
         .collect()
 }
 
 fn number(row: &[(String, String)], key: &str) -> f64 {
-    let v = &row.iter().find(|(k, _)| k == key).unwrap_or_else(|| panic!("no {key}")).1;
+    let v = &row
+        .iter()
+        .find(|(k, _)| k == key)
+        .unwrap_or_else(|| panic!("no {key}"))
+        .1;
     v.parse().unwrap_or_else(|_| panic!("{key} = {v}"))
 }
 
@@ -58,14 +68,21 @@ fn the_empty_structure_answers_as_its_analytic_frf_to_the_force_and_to_the_groun
         for row in &rows {
             let (a, a0) = (number(row, "amplitude"), number(row, "amplitude_empty"));
             assert!((a / a0 - 1.0).abs() < 2e-3, "{name}: {a} against {a0}");
-            let (p, p0) = (number(row, "phase_lag_deg"), number(row, "phase_lag_empty_deg"));
+            let (p, p0) = (
+                number(row, "phase_lag_deg"),
+                number(row, "phase_lag_empty_deg"),
+            );
             assert!((p - p0).abs() < 0.2, "{name}: lag {p} against {p0}");
             assert_eq!(text(row, "response_steady"), "yes", "{name}");
             // the one grain never met a wall: the modes are the empty structure's
             assert_eq!(number(row, "grains_force"), 0.0, "{name}");
             for k in ["mode1", "mode2"] {
                 let m = number(row, &format!("{k}_amplitude"));
-                assert_eq!(m, number(row, &format!("{k}_amplitude_empty")), "{name} {k}");
+                assert_eq!(
+                    m,
+                    number(row, &format!("{k}_amplitude_empty")),
+                    "{name} {k}"
+                );
             }
         }
         for chart in ["response.svg", "response.png", "phase.svg", "phase.png"] {
@@ -79,10 +96,95 @@ fn bad_structures_are_named_by_key() {
     let scene = fixture("empty-structure.toml");
     for (set, key) in [
         ("structure.masses=[2.0, 0.0]", "structure.masses"),
-        ("structure.damping_ratios=[0.1, -0.05]", "structure.damping_ratios"),
+        (
+            "structure.damping_ratios=[0.1, -0.05]",
+            "structure.damping_ratios",
+        ),
         ("structure.mounting=[1.0, -0.6, 0.2]", "structure.mounting"),
     ] {
         let err = fails_cleanly(&["scene", &scene, "--set", set]);
         assert!(err.contains(key), "{set}: {err}");
+    }
+}
+
+/// The vertex of the parabola through the largest point and its neighbours: (frequency, peak).
+fn peak(points: &[(f64, f64)]) -> (f64, f64) {
+    let i = (0..points.len())
+        .max_by(|&a, &b| points[a].1.total_cmp(&points[b].1))
+        .unwrap();
+    if i == 0 || i + 1 == points.len() {
+        return points[i];
+    }
+    let ((x0, y0), (x1, y1), (x2, y2)) = (points[i - 1], points[i], points[i + 1]);
+    // Lagrange through three points, its derivative's zero
+    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+    let c = y0 - a * x0 * x0 - b * x0;
+    let x = -b / (2.0 * a);
+    (x, a * x * x + b * x + c)
+}
+
+#[test]
+fn harmonic_balance_predicts_the_forced_seed_damper_s_response_curve() {
+    // forced.toml at 7 frequencies and two force levels, against the prediction from the
+    // prescribed-drive eta(A) table of docs/spring (the same damper at the same restitution)
+    let frequencies = "4.0,4.5,4.75,5.0,5.25,5.5,6.0";
+    let dir = temp("forced-response");
+    let _ = std::fs::remove_dir_all(&dir);
+    ok(&[
+        "sweep",
+        &fixture("forced.toml"),
+        "--vary",
+        &format!("drive.forcing_frequency={frequencies}"),
+        "--vary",
+        "drive.force=15,30",
+        "-o",
+        dir.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    let rows = results(&dir);
+    let table = root().join("docs/spring/prescribed.csv");
+    for force in [15.0, 30.0] {
+        let mut simulated: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| number(r, "drive.force") == force)
+            .map(|r| (number(r, "drive.forcing_frequency"), number(r, "amplitude")))
+            .collect();
+        simulated.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let predicted = json(&ok(&[
+            "predict",
+            &fixture("forced.toml"),
+            "--set",
+            &format!("drive.force={force}"),
+            "--response",
+            table.to_str().unwrap(),
+            "--frequencies",
+            frequencies,
+            "--json",
+        ]));
+        let predicted: Vec<(f64, f64)> = predicted
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| {
+                let roots = b["roots"].as_array().unwrap();
+                (
+                    b["forcing_frequency"].as_f64().unwrap(),
+                    roots.last().unwrap()["amplitude"].as_f64().unwrap(),
+                )
+            })
+            .collect();
+        let (fs, a_s) = peak(&simulated);
+        let (fp, a_p) = peak(&predicted);
+        assert!(
+            (a_p / a_s - 1.0).abs() < 0.10,
+            "{force} N: peak {a_p} predicted against {a_s} simulated"
+        );
+        assert!(
+            (fp / fs - 1.0).abs() < 0.02,
+            "{force} N: peak at {fp} Hz predicted against {fs} Hz"
+        );
     }
 }
