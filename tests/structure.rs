@@ -188,3 +188,65 @@ fn harmonic_balance_predicts_the_forced_seed_damper_s_response_curve() {
         );
     }
 }
+
+#[test]
+fn equivalent_damping_from_a_free_decay_and_from_a_forced_run_agree_at_the_same_amplitude() {
+    // the forced seed damper at resonance settles near 21 mm; a free decay of the same damper
+    // and container from 24 mm passes through it
+    let forced = temp("forced-c-eq.mcap");
+    ok(&[
+        "run",
+        &fixture("forced.toml"),
+        "-o",
+        forced.to_str().unwrap(),
+        "--force",
+    ]);
+    let r = json(&ok(&["analyze", "--json", forced.to_str().unwrap()]));
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{k}: {v}"));
+    let response = &r["response"];
+    let (amplitude, c_forced) = (f(response, "amplitude"), f(response, "equivalent_damping"));
+    let forced_noise = f(response, "equivalent_damping_change").abs() * c_forced;
+    let decay = temp("decay-c-eq.mcap");
+    ok(&[
+        "run",
+        &fixture("free-decay.toml"),
+        "--set",
+        "drive.amplitude=0.024",
+        "--periods",
+        "9",
+        "-o",
+        decay.to_str().unwrap(),
+        "--force",
+    ]);
+    let d = json(&ok(&["analyze", "--json", decay.to_str().unwrap()]));
+    // the first cycle forms the lump; the rest against a line in A, its scatter the noise
+    let cycles: Vec<(f64, f64)> = d["decay"]["cycles"].as_array().unwrap()[1..]
+        .iter()
+        .map(|c| (f(c, "amplitude"), f(c, "equivalent_damping")))
+        .collect();
+    assert!(cycles.len() >= 6, "{d}");
+    let n = cycles.len() as f64;
+    let (ma, mc) = (
+        cycles.iter().map(|c| c.0).sum::<f64>() / n,
+        cycles.iter().map(|c| c.1).sum::<f64>() / n,
+    );
+    let slope = cycles.iter().map(|c| (c.0 - ma) * (c.1 - mc)).sum::<f64>()
+        / cycles.iter().map(|c| (c.0 - ma).powi(2)).sum::<f64>();
+    let scatter = (cycles
+        .iter()
+        .map(|c| (c.1 - mc - slope * (c.0 - ma)).powi(2))
+        .sum::<f64>()
+        / (n - 2.0))
+        .sqrt();
+    let (lo, hi) = (cycles.last().unwrap().0, cycles[0].0);
+    assert!(
+        lo < amplitude && amplitude < hi,
+        "{amplitude} outside {lo}..{hi}"
+    );
+    let c_decay = mc + slope * (amplitude - ma);
+    let noise = scatter.hypot(forced_noise);
+    assert!(
+        (c_decay - c_forced).abs() < 3.0 * noise.max(0.01 * c_forced),
+        "at {amplitude} m: decay {c_decay} +- {scatter}, forced {c_forced} +- {forced_noise}"
+    );
+}

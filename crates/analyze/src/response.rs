@@ -52,6 +52,9 @@ pub struct SteadyResponse {
     /// c_eq as a damping ratio of the first mode, c_eq / (2 m_1 w_1) per unit mounting
     /// (the ratio it adds to the mode), at the container's amplitude.
     pub equivalent_damping_ratio: f64,
+    /// c_eq's relative change between the window's halves (its noise, or a drift).
+    #[serde(default)]
+    pub equivalent_damping_change: f64,
     /// |X_fitted - X_modes| / |X|: the modes rebuilt from the force against the container's
     /// own fit (small: the force harmonic is right).
     pub container_mismatch: f64,
@@ -171,6 +174,7 @@ pub fn steady_response(rec: &Recording) -> Option<SteadyResponse> {
     let ratio = div(grains, container);
     let first = d.modes[0];
     let c_eq = -ratio.1 / w;
+    let c_eq_change = change(&|x, g| -div(g, x).1 / w);
     Some(SteadyResponse {
         forcing_frequency: w / (2.0 * PI),
         frequency_ratio: w / first.omega(),
@@ -186,6 +190,7 @@ pub fn steady_response(rec: &Recording) -> Option<SteadyResponse> {
         equivalent_mass: ratio.0 / (w * w),
         equivalent_damping_ratio: c_eq * first.mounting * first.mounting
             / (2.0 * first.mass * first.omega()),
+        equivalent_damping_change: c_eq_change,
         container_mismatch: modulus((
             container.0 - rebuilt.container.0 * rebuilt.container.1.to_radians().cos(),
             container.1 + rebuilt.container.0 * rebuilt.container.1.to_radians().sin(),
