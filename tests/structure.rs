@@ -250,3 +250,48 @@ fn equivalent_damping_from_a_free_decay_and_from_a_forced_run_agree_at_the_same_
         "at {amplitude} m: decay {c_decay} +- {scatter}, forced {c_forced} +- {forced_noise}"
     );
 }
+
+#[test]
+fn design_for_a_structure_scores_boxes_and_simulates_the_winner_on_it() {
+    let cache = temp("design-structure");
+    let out = json(&ok(&[
+        "design",
+        &fixture("two-modes.toml"),
+        "--structure",
+        "--table",
+        root().join("docs/design/table.csv").to_str().unwrap(),
+        "--max-periods",
+        "6",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--json",
+    ]));
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{k}: {v}"));
+    let (winner, scene_box) = (&out["winner"], &out["scene_box"]);
+    // the winner's predicted peak is the least of all scored, below the empty structure's
+    assert!(
+        f(winner, "peak_amplitude") <= f(scene_box, "peak_amplitude"),
+        "{out}"
+    );
+    assert!(
+        f(winner, "peak_amplitude") < f(&out, "empty_peak_amplitude"),
+        "{out}"
+    );
+    for r in out["runners_up"].as_array().unwrap() {
+        assert!(
+            f(r, "peak_amplitude") >= f(winner, "peak_amplitude"),
+            "{out}"
+        );
+    }
+    // both were simulated on the structure
+    assert!(f(winner, "simulated_amplitude") > 0.0, "{out}");
+    assert!(f(scene_box, "simulated_amplitude") > 0.0, "{out}");
+    // a prescribed drive has no structure to design for
+    let err = fails_cleanly(&[
+        "design",
+        "--structure",
+        "--table",
+        root().join("docs/design/table.csv").to_str().unwrap(),
+    ]);
+    assert!(err.contains("drive.kind"), "{err}");
+}

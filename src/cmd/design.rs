@@ -17,8 +17,17 @@ pub struct Args {
     #[command(flatten)]
     cost: CostArgs,
     /// The band of amplitudes to cover, m: A_MIN..A_MAX (e.g. 0.01..0.07).
-    #[arg(long, value_name = "A_MIN..A_MAX")]
-    band: String,
+    #[arg(
+        long,
+        value_name = "A_MIN..A_MAX",
+        required_unless_present = "structure"
+    )]
+    band: Option<String>,
+    /// Instead of a band: the one-box damper (length, fill) that minimises the scene's
+    /// structure's resonant amplitude at its force level, on --table's eta, the winner and the
+    /// scene's box simulated on the structure (`--max-periods` periods each, in --cache).
+    #[arg(long, requires = "table", conflicts_with = "band")]
+    structure: bool,
     /// Drive frequency, Hz (default: the scene's).
     #[arg(long)]
     frequency: Option<f64>,
@@ -81,8 +90,33 @@ pub struct Args {
 
 pub fn main(args: Args) -> CliResult {
     let base = args.scene.load()?;
+    let load = |extra: &[String]| -> Result<gdamp_sim::Scene, gdamp_run::Error> {
+        args.scene.load_with(extra)
+    };
+    let cx = Context {
+        load: &load,
+        say: &|line| eprintln!("{line}"),
+    };
+    if args.structure {
+        let table = args.table.as_deref().expect("clap requires --table");
+        let d = gdamp_run::design_structure::design(
+            &base,
+            table,
+            args.max_length,
+            args.length_step,
+            args.max_periods,
+            &args.cache.join("structure"),
+            &cx,
+        )?;
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&d)?);
+        } else {
+            print!("{}", gdamp_run::design_structure::render(&d));
+        }
+        return Ok(());
+    }
     let options = DesignOptions {
-        band: parse_band(&args.band)?,
+        band: parse_band(args.band.as_deref().unwrap_or_default())?,
         frequency: args.frequency,
         mass: args.mass,
         count: args.count,
@@ -100,13 +134,6 @@ pub fn main(args: Args) -> CliResult {
         jobs: args.jobs,
         runners_up: args.runners_up,
         limit: args.cost.limit(),
-    };
-    let load = |extra: &[String]| -> Result<gdamp_sim::Scene, gdamp_run::Error> {
-        args.scene.load_with(extra)
-    };
-    let cx = Context {
-        load: &load,
-        say: &|line| eprintln!("{line}"),
     };
     let (out, table) = run(&options, &base, &cx)?;
     if let Some(path) = &args.plot {

@@ -29,6 +29,7 @@ pub mod bench;
 pub mod chart;
 pub mod converge;
 pub mod design;
+pub mod design_structure;
 pub mod estimate;
 pub mod local;
 pub mod plan;
