@@ -17,26 +17,8 @@ pub fn eta_chart(
     results: &[RunResult],
 ) -> Option<Chart> {
     let xv = varies[0].first();
-    // the pairs of the first group come first in every result's values
     let along = varies[0].members.len();
-    let xs: Vec<f64> = xv
-        .values
-        .iter()
-        .map(|v| v.parse().ok())
-        .collect::<Option<_>>()?;
-    let (lo, hi) = xs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    let mut groups: Vec<(Combo, Vec<&RunResult>)> = Vec::new();
-    for r in results {
-        let rest: Combo = r.values[along..].to_vec();
-        match groups.iter_mut().find(|g| g.0 == rest) {
-            Some(g) => g.1.push(r),
-            None => groups.push((rest, vec![r])),
-        }
-    }
+    let ((lo, hi), groups) = span_and_groups(varies, results)?;
     let mut curves = Vec::new();
     for (rest, rs) in &groups {
         let label = if rest.is_empty() {
@@ -130,4 +112,34 @@ pub fn eta_chart(
         marks: Vec::new(),
         legend_top: false,
     })
+}
+
+/// The first varied key's swept span (None unless its values are numbers), and the results
+/// grouped by the values of the other varied keys, in order of first appearance (a curve each).
+pub fn span_and_groups<'a>(
+    varies: &[VaryGroup],
+    results: &'a [RunResult],
+) -> Option<((f64, f64), Vec<(Combo, Vec<&'a RunResult>)>)> {
+    // the pairs of the first group come first in every result's values
+    let along = varies[0].members.len();
+    let xs: Vec<f64> = varies[0]
+        .first()
+        .values
+        .iter()
+        .map(|v| v.parse().ok())
+        .collect::<Option<_>>()?;
+    let span = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let mut groups: Vec<(Combo, Vec<&RunResult>)> = Vec::new();
+    for r in results {
+        let rest: Combo = r.values[along..].to_vec();
+        match groups.iter_mut().find(|g| g.0 == rest) {
+            Some(g) => g.1.push(r),
+            None => groups.push((rest, vec![r])),
+        }
+    }
+    Some((span, groups))
 }

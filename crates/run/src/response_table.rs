@@ -6,7 +6,7 @@
 use gdamp_analyze::study::{Chart, Curve, ResultColumn};
 use gdamp_sim::Scene;
 
-use crate::plan::{self as sweep, Combo, VaryGroup};
+use crate::plan::{self as sweep, VaryGroup};
 use crate::RunResult;
 
 /// The response columns (null for a run without a response).
@@ -86,21 +86,7 @@ pub fn response_chart(
     if xv.key != "drive.forcing_frequency" || results.iter().all(|r| r.response.is_none()) {
         return None;
     }
-    let along = varies[0].members.len();
-    let xs: Vec<f64> = xv.values.iter().filter_map(|v| v.parse().ok()).collect();
-    let (lo, hi) = xs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    let mut groups: Vec<(Combo, Vec<&RunResult>)> = Vec::new();
-    for r in results {
-        let rest: Combo = r.values[along..].to_vec();
-        match groups.iter_mut().find(|g| g.0 == rest) {
-            Some(g) => g.1.push(r),
-            None => groups.push((rest, vec![r])),
-        }
-    }
+    let ((lo, hi), groups) = crate::chart::span_and_groups(varies, results)?;
     let value = |a: f64, lag: f64| match drawn {
         Drawn::Amplitude => a * 1e3,
         Drawn::Phase => lag,
