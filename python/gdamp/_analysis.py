@@ -37,6 +37,8 @@ class Analysis:
     engine_check: dict
     cavities: pl.DataFrame
     decay: Optional[dict] = None
+    #: a forced or base-excited spring or structure: its steady response per mode
+    response: Optional[dict] = None
     cost: Optional[dict] = None
     #: keys of the JSON report this version of the package has no field for (none, normally)
     other: dict = dataclasses.field(default_factory=dict)
