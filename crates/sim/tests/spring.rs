@@ -1,28 +1,15 @@
 //! A container of its own mass on a spring (`drive.kind = "spring"`): it swings as a mass on a
 //! spring should, the grains push it, and the books of grains and container close together.
 
-use gdamp_sim::engine::State;
-use gdamp_sim::{Scene, Simulation, Vec3};
+mod common;
+use common::empty;
+use gdamp_sim::{Scene, Simulation};
 use std::f64::consts::PI;
 
 fn scene(extra: &[&str]) -> Scene {
     let mut o: Vec<String> = vec!["drive.kind=spring".into()];
     o.extend(extra.iter().map(|s| s.to_string()));
     Scene::seed_with(&o).unwrap()
-}
-
-/// One grain resting at the container's centre, out of reach of every wall while the container
-/// swings less than the gap (23 mm each side): the container alone.
-fn empty(s: &Scene) -> Simulation {
-    let centre = Vec3::from(s.initial_centre());
-    Simulation::with_state(
-        s,
-        State {
-            positions: vec![centre],
-            ..State::default()
-        },
-    )
-    .unwrap()
 }
 
 /// The container's own books: what it holds now minus at the start, against the work done on

@@ -2,8 +2,9 @@
 //! the spring to the bit, the empty structure answers as its modal equations do, and the books
 //! of grains and structure close together, with an applied force and with the ground shaking.
 
-use gdamp_sim::engine::State;
-use gdamp_sim::{Scene, Simulation, Vec3};
+mod common;
+use common::empty;
+use gdamp_sim::{Scene, Simulation};
 use std::f64::consts::PI;
 
 fn scene(extra: &[&str]) -> Scene {
@@ -16,19 +17,6 @@ fn structure(modes: &str, extra: &[&str]) -> Scene {
     o.extend(modes.split(';').map(|s| s.trim().to_string()));
     o.extend(extra.iter().map(|s| s.to_string()));
     Scene::seed_with(&o).unwrap()
-}
-
-/// One grain resting at the container's centre, out of every wall's reach: the structure alone.
-fn empty(s: &Scene) -> Simulation {
-    let centre = Vec3::from(s.initial_centre());
-    Simulation::with_state(
-        s,
-        State {
-            positions: vec![centre],
-            ..State::default()
-        },
-    )
-    .unwrap()
 }
 
 /// The structure's own books, and the system's (grains + structure).
