@@ -9,6 +9,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 use crate::decay::PrescribedPoint;
+use crate::response::{div, mul};
 use gdamp_scene::structure::StructureDrive;
 
 /// One root of the balance at one frequency.
@@ -50,15 +51,6 @@ pub fn eta_at(points: &[PrescribedPoint], a: f64) -> (f64, bool) {
 }
 
 type C = (f64, f64);
-
-fn mul(a: C, b: C) -> C {
-    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
-}
-
-fn div(a: C, b: C) -> C {
-    let d = b.0 * b.0 + b.1 * b.1;
-    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
-}
 
 /// The balance at angular frequency w for grains of mass `grains_mass` with table `eta`.
 pub fn balance(

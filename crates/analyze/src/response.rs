@@ -83,11 +83,12 @@ fn phasor_with_drift(t: &[f64], u: &[f64], w: f64) -> Option<(f64, f64)> {
     (s.is_finite() && c.is_finite()).then_some((s, c))
 }
 
-fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+/// Complex product and quotient of phasors (re, im).
+pub(crate) fn mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
 }
 
-fn div(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+pub(crate) fn div(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     let d = b.0 * b.0 + b.1 * b.1;
     ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
 }
