@@ -114,12 +114,15 @@ pub fn eta_chart(
     })
 }
 
+/// Results grouped by the values of the other varied keys.
+pub type Groups<'a> = Vec<(Combo, Vec<&'a RunResult>)>;
+
 /// The first varied key's swept span (None unless its values are numbers), and the results
 /// grouped by the values of the other varied keys, in order of first appearance (a curve each).
 pub fn span_and_groups<'a>(
     varies: &[VaryGroup],
     results: &'a [RunResult],
-) -> Option<((f64, f64), Vec<(Combo, Vec<&'a RunResult>)>)> {
+) -> Option<((f64, f64), Groups<'a>)> {
     // the pairs of the first group come first in every result's values
     let along = varies[0].members.len();
     let xs: Vec<f64> = varies[0]
@@ -133,7 +136,7 @@ pub fn span_and_groups<'a>(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
             (a.min(x), b.max(x))
         });
-    let mut groups: Vec<(Combo, Vec<&RunResult>)> = Vec::new();
+    let mut groups: Groups = Vec::new();
     for r in results {
         let rest: Combo = r.values[along..].to_vec();
         match groups.iter_mut().find(|g| g.0 == rest) {

@@ -2,8 +2,8 @@
 //! coordinate integrated in the engine's leapfrog form on the grains' step grid, the container
 //! where the modes and the ground put it (docs/physics.md 10).
 //!
-//! Mode k, relative to the ground: m_k q_k'' = phi_k (F sin(w t) - W) - k_k q_k - c_k q_k'
-//! + Gamma_k m_k A_b w^2 sin(w t), W the walls' force on the grains; the container is at
+//! Mode k, relative to the ground: m_k q_k'' = phi_k (F sin(w t) - W) - k_k q_k - c_k q_k' +
+//! Gamma_k m_k A_b w^2 sin(w t), W the walls' force on the grains; the container is at
 //! x_b(t) + sum_k phi_k q_k. The expressions are ordered so that one mode with phi = 1 and a
 //! fixed ground computes the spring's operations exactly (multiplying by 1 is exact).
 //! Books: each mode's forcing (the applied force and the ground's inertial load) and viscous
