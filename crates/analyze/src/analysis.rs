@@ -118,6 +118,9 @@ pub struct Analysis {
     /// A container on a spring: its decay cycle by cycle (and a forced run's response).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub decay: Option<crate::decay::Decay>,
+    /// A forced or base-excited spring or structure: the steady response per mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub response: Option<crate::response::SteadyResponse>,
     /// What the run was estimated to cost against what it took.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost: Option<CostReport>,
@@ -142,10 +145,11 @@ pub struct EffectiveGap {
 impl EffectiveGap {
     fn of(p: &crate::params::RunParams, eta_mean: Option<f64>) -> EffectiveGap {
         let s = &p.scene;
-        if s.spring().is_some() {
+        if !s.drive.kind.is_sine() {
             return EffectiveGap {
                 reason: Some(
-                    "a container on a spring has no prescribed amplitude: the model is for a driven box"
+                    "a container on a spring or a structure has no prescribed amplitude: the model is \
+                     for a driven box (its eta(A) feeds `gdamp predict --response`)"
                         .into(),
                 ),
                 ..EffectiveGap::default()
@@ -238,6 +242,7 @@ pub fn analyse(rec: &Recording) -> Analysis {
     let mut whole = analyse_one(rec);
     whole.effective_gap = EffectiveGap::of(&rec.params, whole.eta_mean);
     whole.decay = crate::decay::decay(rec);
+    whole.response = crate::response::steady_response(rec);
     whole.cost = rec.cost.clone();
     whole.species = crate::species::species_report(rec, analyse_one);
     if rec.cavities.is_empty() {
@@ -501,6 +506,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
         periods,
         cavities: Vec::new(),
         decay: None,
+        response: None,
         cost: None,
         species: None,
     }

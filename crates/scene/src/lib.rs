@@ -14,6 +14,7 @@ pub mod random;
 pub mod scene;
 pub mod shapes;
 pub mod species;
+pub mod structure;
 pub mod surface;
 pub mod triangle;
 
