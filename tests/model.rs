@@ -71,6 +71,11 @@ fn friction_and_fill_move_the_gap_as_the_simulations_do() {
     // grains that packed would not fit leave no gap: an error, not a number
     let err = fails(&["predict", "--set", "particles.count=3500"]);
     assert!(err.contains("no gap"), "{err}");
+    // a container on a structure has no prescribed amplitude: no number, a reason, the rest kept
+    let structure = root().join("fixtures/scenes/two-modes.toml").display().to_string();
+    let v = json(&ok(&["predict", &structure, "--json"]));
+    let reason = v["effective_gap"]["reason"].as_str().unwrap();
+    assert!(reason.contains("prescribed drive") && v["effective_gap"]["eta"].is_null(), "{v}");
 }
 
 /// The scene keys of a row of docs/studies/model.csv, from its study and case.

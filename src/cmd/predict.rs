@@ -110,21 +110,33 @@ pub fn main(args: Args) -> CliResult {
     }
     let scene = args.scene.load()?;
     let m = model(&scene, args.packing)?;
-    let gap = effective_gap(&scene, scene.drive.amplitude)?;
+    // a prescribed drive's failure is the command's error; a carried container (spring,
+    // structure) has no prescribed amplitude, and the model says so beside the rest
+    let gap = effective_gap(&scene, scene.drive.amplitude).map_err(|e| e.to_string());
+    if let (true, Err(e)) = (scene.drive.kind.is_sine(), &gap) {
+        return Err(e.clone().into());
+    }
     let text = if args.json {
         // the quasi-particle model's fields as before, the effective-gap model beside them
         let mut v = match &m {
             Model::Box(p) => serde_json::to_value(p)?,
             Model::Cavities(p) => serde_json::to_value(p)?,
         };
-        v["effective_gap"] = serde_json::to_value(&gap)?;
+        v["effective_gap"] = match &gap {
+            Ok(g) => serde_json::to_value(g)?,
+            Err(reason) => serde_json::json!({ "reason": reason }),
+        };
         serde_json::to_string_pretty(&v)? + "\n"
     } else {
         let quasi = match &m {
             Model::Box(p) => gdamp_analyze::report::render_prediction(&scene.name, p),
             Model::Cavities(p) => gdamp_analyze::report::render_cavities_prediction(&scene.name, p),
         };
-        gdamp_analyze::report::render_effective_gap(&gap) + "\nquasi-particle model, gap from the packing:\n" + &quasi
+        let gap = match &gap {
+            Ok(g) => gdamp_analyze::report::render_effective_gap(g),
+            Err(reason) => format!("effective-gap model: none: {reason}\n"),
+        };
+        gap + "\nquasi-particle model, gap from the packing:\n" + &quasi
     };
     print!("{text}");
     Ok(())
