@@ -34,12 +34,16 @@ class Analysis:
     regime_features: dict
     classification: dict
     quasi_particle: dict
+    #: the effective-gap model beside the simulated eta (docs/model.md)
+    effective_gap: dict
     engine_check: dict
     cavities: pl.DataFrame
     decay: Optional[dict] = None
     #: a forced or base-excited spring or structure: its steady response per mode
     response: Optional[dict] = None
     cost: Optional[dict] = None
+    #: grains that differ: each species, and the dissipation by contact type
+    species: Optional[dict] = None
     #: keys of the JSON report this version of the package has no field for (none, normally)
     other: dict = dataclasses.field(default_factory=dict)
     _json: dict = dataclasses.field(default_factory=dict, repr=False, compare=False)
