@@ -6,7 +6,7 @@ row's scene (the study's base scene, its `set`, the row's varied values), and wr
 docs/studies/model.csv (simulated, predicted and the difference per point), one chart per
 cavity in docs/model/, and a summary per cavity against the targets of issue 25.
 
-    cargo build && python3 docs/studies/model.py            # about a minute
+    cargo build && python3 docs/studies/model.py            # 15 s: a predict per point
 
 The model lives in Rust (crates/analyze/src/model.rs); this script only tabulates and draws.
 """
