@@ -177,7 +177,10 @@ fn mesh_cavities_are_scored_by_the_model_and_the_best_is_simulated() {
     let c = cache.display().to_string();
     let mut args = tiny(&c, "2");
     for m in ["hexagon.stl", "cube.stl"] {
-        args.extend(["--mesh".into(), root().join("fixtures/meshes").join(m).display().to_string()]);
+        args.extend([
+            "--mesh".into(),
+            root().join("fixtures/meshes").join(m).display().to_string(),
+        ]);
     }
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let v = json(&String::from_utf8_lossy(&ok_output(&args).stdout));
@@ -188,8 +191,14 @@ fn mesh_cavities_are_scored_by_the_model_and_the_best_is_simulated() {
     for m in meshes {
         let curve = m["eta_curve"].as_array().unwrap();
         // the band's scoring amplitudes, each with the model's eta and uncertainty
-        assert_eq!(curve.len(), v["amplitudes"].as_array().unwrap().len(), "{m}");
-        assert!(curve.iter().all(|p| p["uncertainty"].as_f64().unwrap() > 0.0));
+        assert_eq!(
+            curve.len(),
+            v["amplitudes"].as_array().unwrap().len(),
+            "{m}"
+        );
+        assert!(curve
+            .iter()
+            .all(|p| p["uncertainty"].as_f64().unwrap() > 0.0));
         let mean = m["eta_mean"].as_f64().unwrap();
         assert!(worst(m) <= mean && mean <= 1.0, "{m}");
     }

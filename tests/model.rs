@@ -30,8 +30,14 @@ fn a_box_gap_is_its_length_less_the_lump_and_a_wedge_is_lopsided() {
     let c = &seed["cavities"][0];
     // the box: the lump's centre half its thickness from each wall
     let thickness = f(&c["lump_volume"]) / (0.05 * 0.05);
-    assert!((f(&c["effective_gap"]) - (0.05 - thickness)).abs() < 1e-9, "{c}");
-    assert!((f(&c["lump_centre"][0]) + 0.025 - thickness / 2.0).abs() < 1e-9, "{c}");
+    assert!(
+        (f(&c["effective_gap"]) - (0.05 - thickness)).abs() < 1e-9,
+        "{c}"
+    );
+    assert!(
+        (f(&c["lump_centre"][0]) + 0.025 - thickness / 2.0).abs() < 1e-9,
+        "{c}"
+    );
     assert_eq!(c["side"], "collect-and-collide");
     assert!(f(&seed["uncertainty"]) > 0.0);
 
@@ -43,7 +49,10 @@ fn a_box_gap_is_its_length_less_the_lump_and_a_wedge_is_lopsided() {
     assert!(from_high < 0.9 * from_low, "{w}");
     // the cube as a mesh is the box (to the f32 of STL coordinates)
     let cube = predict(&[&mesh("cube.stl"), "drive.amplitude=0.03"]);
-    assert!((f(&cube["eta"]) - f(&seed["eta"])).abs() < 1e-6, "{cube} {seed}");
+    assert!(
+        (f(&cube["eta"]) - f(&seed["eta"])).abs() < 1e-6,
+        "{cube} {seed}"
+    );
 }
 
 #[test]
@@ -72,10 +81,16 @@ fn friction_and_fill_move_the_gap_as_the_simulations_do() {
     let err = fails(&["predict", "--set", "particles.count=3500"]);
     assert!(err.contains("no gap"), "{err}");
     // a container on a structure has no prescribed amplitude: no number, a reason, the rest kept
-    let structure = root().join("fixtures/scenes/two-modes.toml").display().to_string();
+    let structure = root()
+        .join("fixtures/scenes/two-modes.toml")
+        .display()
+        .to_string();
     let v = json(&ok(&["predict", &structure, "--json"]));
     let reason = v["effective_gap"]["reason"].as_str().unwrap();
-    assert!(reason.contains("prescribed drive") && v["effective_gap"]["eta"].is_null(), "{v}");
+    assert!(
+        reason.contains("prescribed drive") && v["effective_gap"]["eta"].is_null(),
+        "{v}"
+    );
 }
 
 /// The scene keys of a row of docs/studies/model.csv, from its study and case.
@@ -98,9 +113,9 @@ fn overrides(study: &str, case: &str, amplitude_mm: f64) -> Option<Vec<String>> 
             "particles.solid_fraction={}",
             case.strip_prefix("box fill ")?
         )),
-        "model-two-cavities" => set.push(
-            "container.cavities=[{size=[0.05,0.05,0.05]},{size=[0.05,0.03,0.03]}]".into(),
-        ),
+        "model-two-cavities" => {
+            set.push("container.cavities=[{size=[0.05,0.05,0.05]},{size=[0.05,0.03,0.03]}]".into())
+        }
         _ => return None,
     }
     Some(set)

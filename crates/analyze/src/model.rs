@@ -128,11 +128,14 @@ pub fn predict_gap(scene: &Scene, cavity: &ModelCavity, amplitude: f64) -> Resul
     let lump_volume = (packed_volume.powf(p) + cloud_volume.powf(p))
         .powf(1.0 / p)
         .min(total * (1.0 - 1e-9));
-    let lump_centre = [End::Low, End::High].map(|end| cavity.profile.end_centroid(lump_volume, end));
+    let lump_centre =
+        [End::Low, End::High].map(|end| cavity.profile.end_centroid(lump_volume, end));
     let effective_gap = lump_centre[1] - lump_centre[0];
     let a0 = optimum_amplitude(effective_gap);
     let peak_amplitude = PEAK_OVER_A0 * a0;
-    let at_peak = model_eta(effective_gap, peak_amplitude).eta().unwrap_or(0.0);
+    let at_peak = model_eta(effective_gap, peak_amplitude)
+        .eta()
+        .unwrap_or(0.0);
     let (eta, uncertainty, side) = if amplitude > peak_amplitude {
         let eta = model_eta(effective_gap, amplitude).eta().unwrap_or(0.0);
         (eta, SPREAD_ABOVE, "collect-and-collide")
@@ -230,7 +233,11 @@ mod tests {
         let rough = Scene::default();
         let mut smooth = Scene::default();
         smooth.material.friction = 0.0;
-        let g = |s: &Scene| predict_gap(s, &seed_cavity(s)[0], 0.03).unwrap().effective_gap;
+        let g = |s: &Scene| {
+            predict_gap(s, &seed_cavity(s)[0], 0.03)
+                .unwrap()
+                .effective_gap
+        };
         assert!(g(&smooth) < g(&rough));
     }
 

@@ -418,7 +418,11 @@ pub fn render_effective_gap(d: &crate::model::DamperPrediction) -> String {
         d.eta, d.uncertainty
     );
     for (k, p) in d.cavities.iter().enumerate() {
-        let which = if d.cavities.len() > 1 { format!("cavity {k}: ") } else { String::new() };
+        let which = if d.cavities.len() > 1 {
+            format!("cavity {k}: ")
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
             "  {which}lump {:.0} mm^3 (packed {:.0}, a cloud {:.1} mm deep {:.0}), its centre travels \

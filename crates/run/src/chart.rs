@@ -51,7 +51,13 @@ pub fn eta_chart(
     let models: [Model; 2] = [
         Model {
             name: "effective-gap model",
-            of_scene: |s| Some(crate::predict::effective_gap(s, s.drive.amplitude).ok()?.eta),
+            of_scene: |s| {
+                Some(
+                    crate::predict::effective_gap(s, s.drive.amplitude)
+                        .ok()?
+                        .eta,
+                )
+            },
             of_result: |r| r.eta_effective_gap,
         },
         Model {
@@ -66,7 +72,9 @@ pub fn eta_chart(
             let points: Vec<(f64, f64, Option<f64>)> = if along > 1 {
                 let mut p: Vec<(f64, f64, Option<f64>)> = rs
                     .iter()
-                    .filter_map(|r| Some((r.values[0].1.parse().ok()?, (model.of_result)(r)?, None)))
+                    .filter_map(|r| {
+                        Some((r.values[0].1.parse().ok()?, (model.of_result)(r)?, None))
+                    })
                     .collect();
                 p.sort_by(|a, b| a.0.total_cmp(&b.0));
                 p

@@ -56,8 +56,10 @@ pub fn check(
 ) -> Result<(), Error> {
     for mesh in &args.meshes {
         let name = mesh.display().to_string();
-        (cx.load)(&plan::overrides(&mesh_combo(p, common, &name, p.band.min).1))
-            .map_err(|e| format!("--mesh {name}: {e}"))?;
+        (cx.load)(&plan::overrides(
+            &mesh_combo(p, common, &name, p.band.min).1,
+        ))
+        .map_err(|e| format!("--mesh {name}: {e}"))?;
     }
     Ok(())
 }

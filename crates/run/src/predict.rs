@@ -43,9 +43,11 @@ pub fn eta(scene: &Scene) -> Option<f64> {
 /// as the engine lays them out (a mesh scene's meshes loaded).
 pub fn effective_gap(scene: &Scene, amplitude: f64) -> Result<DamperPrediction, Error> {
     if !scene.drive.kind.is_sine() {
-        return Err("the effective-gap model is for a prescribed drive (drive.kind = \"sine\"); a \
+        return Err(
+            "the effective-gap model is for a prescribed drive (drive.kind = \"sine\"); a \
                     container on a spring or a structure: gdamp predict --response"
-            .into());
+                .into(),
+        );
     }
     let cavities = ModelCavity::of_layout(scene, &scene.cavity_layout())?;
     Ok(predict_damper(scene, &cavities, amplitude)?)

@@ -673,7 +673,9 @@ pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
         f("eta_quasi_particle", |r| r.eta_quasi_particle),
         f("eta_model_measured_gap", |r| r.eta_model_measured_gap),
         f("eta_effective_gap", |r| r.eta_effective_gap),
-        f("eta_effective_gap_uncertainty", |r| r.eta_effective_gap_uncertainty),
+        f("eta_effective_gap_uncertainty", |r| {
+            r.eta_effective_gap_uncertainty
+        }),
         u("periods", |r| Some(r.periods.into())),
         u("steps", |r| Some(r.steps)),
         f("wall_time_s", |r| Some(r.wall_time)),

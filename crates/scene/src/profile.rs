@@ -307,7 +307,10 @@ mod tests {
         for s in [-0.03, -0.025, -0.01, 0.0, 0.007, 0.025, 0.04] {
             let (v, m) = mesh.below(s);
             let (pv, pm) = plain.below(s);
-            assert!((v - pv).abs() < 1e-15 && (m - pm).abs() < 1e-16, "{s}: {v} {pv} {m} {pm}");
+            assert!(
+                (v - pv).abs() < 1e-15 && (m - pm).abs() < 1e-16,
+                "{s}: {v} {pv} {m} {pm}"
+            );
         }
         assert!(close(plain.total().0, 1.25e-4, 1e-12));
         // a layer of 10 mm at each end: centres 5 mm from the walls, 40 mm apart
@@ -319,7 +322,11 @@ mod tests {
     #[test]
     fn the_table_reads_back_the_exact_profile() {
         // the sphere's section is not linear between planes: Hermite is close, not exact
-        for (tris, tol) in [(shapes::cube(), 1e-12), (shapes::wedge(), 1e-12), (shapes::sphere(3).unwrap(), 2e-5)] {
+        for (tris, tol) in [
+            (shapes::cube(), 1e-12),
+            (shapes::wedge(), 1e-12),
+            (shapes::sphere(3).unwrap(), 2e-5),
+        ] {
             let p = profile(tris.clone());
             let points: Vec<[Vec3; 3]> = tris
                 .iter()

@@ -210,7 +210,11 @@ pub fn triangular_prism() -> Vec<Triangle> {
     let a = (4.0 * VOLUME / DEPTH / 3f64.sqrt()).sqrt();
     let h = a * 3f64.sqrt() / 2.0;
     // centroid at the origin: the flat side at x = -h/3, the corner at x = 2h/3
-    let outline = [[-h / 3.0, -a / 2.0], [2.0 * h / 3.0, 0.0], [-h / 3.0, a / 2.0]];
+    let outline = [
+        [-h / 3.0, -a / 2.0],
+        [2.0 * h / 3.0, 0.0],
+        [-h / 3.0, a / 2.0],
+    ];
     prism(&outline, &[[0, 1, 2]], DEPTH)
 }
 
