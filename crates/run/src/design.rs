@@ -461,7 +461,7 @@ pub struct Output {
 pub fn run(args: &DesignOptions, base: &Scene, cx: &Context) -> Result<(Output, Table), Error> {
     let started = std::time::Instant::now();
     let p = problem(args, base)?;
-    crate::design_mesh::check(args, &p, &common(&p, base), cx)?;
+    let mesh_scenes = crate::design_mesh::load(args, &p, &common(&p, base), cx)?;
     let cover = Coverage {
         band: p.band,
         total_count: p.count,
@@ -694,6 +694,7 @@ pub fn run(args: &DesignOptions, base: &Scene, cx: &Context) -> Result<(Output, 
     } else {
         let (m, r) = crate::design_mesh::candidates(
             args,
+            &mesh_scenes,
             &p,
             &common(&p, base),
             cx,

@@ -47,28 +47,33 @@ fn mesh_combo(p: &Problem, common: &Combo, mesh: &str, amplitude: f64) -> (Combo
     (varied, all)
 }
 
-/// Reads every `--mesh` as a scene before anything is simulated: a bad file is said first.
-pub fn check(
+/// Every `--mesh` as a scene holding all the grains, read before anything is simulated: a bad
+/// file is said first, and each mesh is read once (the model takes the amplitude apart).
+pub fn load(
     args: &DesignOptions,
     p: &Problem,
     common: &Combo,
     cx: &crate::design::Context,
-) -> Result<(), Error> {
-    for mesh in &args.meshes {
-        let name = mesh.display().to_string();
-        (cx.load)(&plan::overrides(
-            &mesh_combo(p, common, &name, p.band.min).1,
-        ))
-        .map_err(|e| format!("--mesh {name}: {e}"))?;
-    }
-    Ok(())
+) -> Result<Vec<(String, Scene)>, Error> {
+    args.meshes
+        .iter()
+        .map(|mesh| {
+            let name = mesh.display().to_string();
+            let scene = (cx.load)(&plan::overrides(
+                &mesh_combo(p, common, &name, p.band.min).1,
+            ))
+            .map_err(|e| format!("--mesh {name}: {e}"))?;
+            Ok((name, scene))
+        })
+        .collect()
 }
 
-/// Scores every `--mesh` over `amplitudes` with the model, best first, and simulates the best
-/// at `simulated_at`.
+/// Scores every mesh (as [`load`] read them) over `amplitudes` with the model, best first, and
+/// simulates the best at `simulated_at`.
 #[allow(clippy::too_many_arguments)]
 pub fn candidates(
     args: &DesignOptions,
+    meshes: &[(String, Scene)],
     p: &Problem,
     common: &Combo,
     cx: &crate::design::Context,
@@ -78,14 +83,11 @@ pub fn candidates(
     dir: &std::path::Path,
 ) -> Result<(Vec<MeshCandidate>, Runs), Error> {
     let mut found = Vec::new();
-    for mesh in &args.meshes {
-        let name = mesh.display().to_string();
+    for (name, scene) in meshes {
         let mut curve = Vec::new();
         let mut reason = None;
         for &a in amplitudes {
-            let scene: Scene = (cx.load)(&plan::overrides(&mesh_combo(p, common, &name, a).1))
-                .map_err(|e| format!("--mesh {name}: {e}"))?;
-            match crate::predict::effective_gap(&scene, a) {
+            match crate::predict::effective_gap(scene, a) {
                 Ok(m) => curve.push(MeshCurvePoint {
                     amplitude: a,
                     eta_model: m.eta,
@@ -104,7 +106,7 @@ pub fn candidates(
             .iter()
             .min_by(|a, b| a.eta_model.total_cmp(&b.eta_model));
         found.push(MeshCandidate {
-            mesh: name,
+            mesh: name.clone(),
             eta_min: worst.map(|w| w.eta_model),
             uncertainty_at_min: worst.map(|w| w.uncertainty),
             eta_mean: (!curve.is_empty())
