@@ -1,7 +1,7 @@
 //! The run a log records, as the analysis needs it: the scene (read by the scene crate, never by
 //! hand), the time grid, and the container's walls and cavities as the engine laid them out.
 
-use gdamp_scene::geometry::MeshCavity;
+use gdamp_scene::mesh_cavity::MeshCavity;
 use gdamp_scene::metadata::{RunMetadata, WallInfo};
 use gdamp_scene::scene::CavityLayout;
 use gdamp_scene::Scene;

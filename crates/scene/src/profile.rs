@@ -148,14 +148,7 @@ impl Walls {
             shell = Some((a, b, area));
             (lo, hi) = (a, b);
         }
-        let closed = geometry.into_iter().flat_map(|g| {
-            g.cavity
-                .iter()
-                .chain(&g.obstacles)
-                .map(|s| &s.surface)
-                .filter(|s| s.side != Facing::Both)
-        });
-        for s in closed {
+        for s in geometry.into_iter().flat_map(Geometry::closed) {
             for f in &s.facets {
                 // normals point at the grains: out of the free volume is the other way
                 facets.push((f.corners, -f.normal[axis]));
