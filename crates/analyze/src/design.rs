@@ -725,7 +725,7 @@ impl Table {
 /// Whole counts in proportion to `parts` that add up to `total` (largest remainders).
 pub fn share(total: usize, parts: &[usize]) -> Vec<usize> {
     let weights: Vec<f64> = parts.iter().map(|&p| p as f64).collect();
-    gdamp_scene::scene::largest_remainder(total, &weights)
+    gdamp_scene::distribution::largest_remainder(total, &weights)
 }
 
 /// The thesis's three-part damper (L2/L1 = 2, L3/L1 = 3, grains shared by length) in `length`.

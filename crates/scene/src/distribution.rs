@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::SceneError;
+use crate::error::{invalid, SceneError};
 use crate::random::Rng;
 
 /// A radius as a scene gives it: one value, or a table naming a distribution.
@@ -102,13 +102,6 @@ impl RadiusText {
             RadiusText::One(r) => Ok(RadiusText::One(*r)),
             RadiusText::Distribution(d) => d.resolved(key).map(RadiusText::Distribution),
         }
-    }
-}
-
-fn invalid(key: &str, why: String) -> SceneError {
-    SceneError::Invalid {
-        key: key.to_string(),
-        why,
     }
 }
 
@@ -349,7 +342,7 @@ impl Distribution {
     /// continuous laws drawn (the truncated ones by rejection).
     pub fn draw(&self, n: usize, rng: &mut Rng) -> Vec<f64> {
         if self.distribution == Law::Discrete {
-            let counts = crate::scene::largest_remainder(n, &self.number_fractions());
+            let counts = largest_remainder(n, &self.number_fractions());
             return self
                 .values
                 .iter()
@@ -371,6 +364,25 @@ impl Distribution {
         }
         out
     }
+}
+
+/// `total` in whole parts in proportion to `weights`: each its floor, and what is left one each
+/// to the largest remainders (ties to the first).
+pub fn largest_remainder(total: usize, weights: &[f64]) -> Vec<usize> {
+    let sum: f64 = weights.iter().sum();
+    let exact: Vec<f64> = weights.iter().map(|w| total as f64 * w / sum).collect();
+    let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
+    let mut order: Vec<usize> = (0..counts.len()).collect();
+    order.sort_by(|&a, &b| {
+        (exact[b] - exact[b].floor())
+            .total_cmp(&(exact[a] - exact[a].floor()))
+            .then(a.cmp(&b))
+    });
+    let short = total - counts.iter().sum::<usize>();
+    for &k in order.iter().take(short) {
+        counts[k] += 1;
+    }
+    counts
 }
 
 #[cfg(test)]

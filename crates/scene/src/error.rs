@@ -48,3 +48,11 @@ impl fmt::Display for SceneError {
 }
 
 impl std::error::Error for SceneError {}
+
+/// A scene value that is wrong: its key and why, with what to give instead.
+pub(crate) fn invalid(key: impl Into<String>, why: String) -> SceneError {
+    SceneError::Invalid {
+        key: key.into(),
+        why,
+    }
+}

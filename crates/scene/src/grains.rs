@@ -5,9 +5,12 @@
 use serde::Serialize;
 
 use crate::distribution::RadiusText;
+use crate::error::{invalid, SceneError};
+use crate::limits::{within, DENSITY_RANGE, MAX_FRICTION, RADIUS_RANGE, YOUNGS_RANGE};
+use crate::material::ContactModel;
 use crate::random::Rng;
 use crate::scene::Scene;
-use crate::species::{resolve_pairs, Species};
+use crate::species::{number_shares, resolve_pairs, resolve_species, Species};
 
 /// Mixed into the scene's seed for the radii's stream, so drawing radii leaves the placement's
 /// stream as it was.
@@ -178,5 +181,152 @@ impl Scene {
                 })
                 .collect(),
         )
+    }
+}
+
+impl Scene {
+    /// A size distribution's defaults spelled out and checked (`particles.radius.*`), and
+    /// `particles.radius` made the largest radius any grain has.
+    pub(crate) fn resolve_radii(&mut self) -> Result<(), SceneError> {
+        if let Some(d) = &self.particles.distribution {
+            let d = d.resolved("particles.radius")?;
+            self.particles.radius = d.range().1;
+            self.particles.distribution = Some(d);
+        }
+        let p = self.particles.clone();
+        for (k, s) in self.species.iter_mut().enumerate() {
+            let r = s.radius.clone().unwrap_or_else(|| p.radius_text());
+            s.radius = Some(r.resolved(&format!("species[{k}].radius"))?);
+        }
+        if !self.species.is_empty() {
+            let largest = self
+                .species
+                .iter()
+                .filter_map(|s| s.radius.as_ref())
+                .map(RadiusText::largest)
+                .fold(0.0, f64::max);
+            self.particles.radius = largest;
+            // the species carry their radii; `particles` keeps the largest, one value
+            self.particles.distribution = None;
+        }
+        Ok(())
+    }
+
+    /// Species resolved (`resolve_species`), their pairs listed whole (`resolve_pairs`).
+    pub(crate) fn resolve_species(&mut self, count_given: bool) -> Result<(), SceneError> {
+        if self.species.is_empty() {
+            if let Some(k) = (!self.pairs.is_empty()).then_some(0) {
+                return Err(invalid(format!("pairs[{k}]"), "pairs name species, and the scene has none: give [[species]] or leave pairs out".into()));
+            }
+            return Ok(());
+        }
+        let count = resolve_species(
+            &mut self.species,
+            &self.particles,
+            &self.material,
+            count_given,
+        )?;
+        self.particles.count = count;
+        self.pairs = resolve_pairs(&self.species, &self.pairs)?;
+        Ok(())
+    }
+
+    /// The mean volume of a grain where grains differ, m^3.
+    pub(crate) fn mean_grain_volume(&self) -> f64 {
+        let cube = if self.species.is_empty() {
+            self.particles.radius_text().mean_cube()
+        } else {
+            number_shares(&self.species)
+                .iter()
+                .zip(&self.species)
+                .map(|(p, s)| p * s.radius.as_ref().map_or(f64::NAN, RadiusText::mean_cube))
+                .sum()
+        };
+        4.0 / 3.0 * std::f64::consts::PI * cube
+    }
+
+    /// Every species' values in the ranges one material's are, each pair's restitution and
+    /// friction, and where grains that differ can go.
+    pub(crate) fn validate_grains(&self) -> Result<(), SceneError> {
+        if !self.grains_differ() {
+            return Ok(());
+        }
+        let key = if self.species.is_empty() {
+            "particles.radius"
+        } else {
+            "species"
+        };
+        if !self.container.cavities.is_empty() || self.has_meshes() {
+            return Err(invalid(key, "grains of several sizes or species go in a plain box for now (no container.cavities, no meshes)".into()));
+        }
+        let radius_ok = |k: &str, r: &RadiusText| -> Result<(), SceneError> {
+            let (lo, hi) = match r {
+                RadiusText::One(r) => (*r, *r),
+                RadiusText::Distribution(d) => d.range(),
+            };
+            for v in [lo, hi] {
+                within(
+                    k,
+                    v,
+                    RADIUS_RANGE,
+                    "m",
+                    "grains below 10 um are cohesive powders, above a metre boulders",
+                )?;
+            }
+            Ok(())
+        };
+        radius_ok("particles.radius", &self.particles.radius_text())?;
+        let value = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        for (k, s) in self.species.iter().enumerate() {
+            let key = |f: &str| format!("species[{k}].{f}");
+            if s.count.is_none() {
+                return Err(invalid(
+                    key("count"),
+                    format!("species '{}' has no count", s.name),
+                ));
+            }
+            radius_ok(
+                &key("radius"),
+                s.radius.as_ref().unwrap_or(&RadiusText::One(f64::NAN)),
+            )?;
+            within(
+                &key("density"),
+                value(s.density),
+                DENSITY_RANGE,
+                "kg/m^3",
+                "solids lie between the lightest foams and osmium",
+            )?;
+            within(
+                &key("youngs_modulus"),
+                value(s.youngs_modulus),
+                YOUNGS_RANGE,
+                "Pa",
+                "solids lie between soft gels and diamond",
+            )?;
+            let nu = value(s.poisson_ratio);
+            if !(nu > -1.0 && nu < 0.5) {
+                return Err(invalid(
+                    key("poisson_ratio"),
+                    format!("{nu} is outside (-1, 0.5)"),
+                ));
+            }
+        }
+        for (k, p) in self.pairs.iter().enumerate() {
+            let (e, mu) = (value(p.restitution), value(p.friction));
+            let low = self.contact.model == ContactModel::Viscoelastic && e < 0.05;
+            if !(e > 0.0 && e <= 1.0) || low {
+                return Err(invalid(
+                    format!("pairs[{k}].restitution"),
+                    format!("{e} is outside (0, 1] (and at least 0.05 for the viscoelastic law)"),
+                ));
+            }
+            if !(mu >= 0.0 && mu <= MAX_FRICTION) {
+                return Err(invalid(
+                    format!("pairs[{k}].friction"),
+                    format!("{mu} is outside [0, {MAX_FRICTION}]"),
+                ));
+            }
+        }
+        Ok(())
     }
 }

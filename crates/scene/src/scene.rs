@@ -2,9 +2,15 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::distribution::{Distribution, RadiusText};
+use crate::distribution::largest_remainder;
 use crate::error::SceneError;
 use crate::geometry::{load_one, Geometry};
+use crate::limits::{
+    positive, within, DENSITY_RANGE, MAX_DESCRIPTION, MAX_FRICTION, MAX_SIZE_IN_RADII,
+    RADIUS_RANGE, YOUNGS_RANGE,
+};
+pub use crate::material::{Contact, ContactModel, Material};
+pub use crate::particles::{Particles, Start};
 use crate::species::{PairSetting, Species};
 use crate::structure::{Mode, Structure, StructureDrive};
 use crate::surface::Side;
@@ -130,7 +136,7 @@ pub struct CavityLayout {
     pub count: usize,
     /// For a cavity with meshes, how the quasi-particle model sees it (`size` is its bounding box).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mesh: Option<crate::geometry::MeshCavity>,
+    pub mesh: Option<crate::mesh_cavity::MeshCavity>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -236,95 +242,6 @@ pub struct SpringDrive {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(from = "ParticlesText", into = "ParticlesText")]
-pub struct Particles {
-    pub count: usize,
-    /// The grains' radius, m; with a size distribution (`distribution`) or species, the
-    /// largest a grain has (what cells, skins and the container's size are checked with).
-    pub radius: f64,
-    /// `particles.radius` as a distribution table instead of one value.
-    pub distribution: Option<Distribution>,
-    pub density: f64,
-    /// The fill as a solid fraction of the container's volume instead of a count: read, turned
-    /// into `count` (the nearest whole number of grains) and left out of the resolved scene.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub solid_fraction: Option<f64>,
-    /// How the grains start: at rest where they were placed, or poured and settled under
-    /// `time.gravity` with the box still, before the drive begins.
-    #[serde(skip_serializing_if = "Start::is_rest")]
-    pub start: Start,
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Start {
-    /// At rest where placed (random, or a jittered lattice for dense fills).
-    #[default]
-    Rest,
-    /// Placed, then fallen and come to rest under gravity in the still box (the usual start of
-    /// an experiment on the ground).
-    Settled,
-}
-
-impl Start {
-    pub fn is_rest(&self) -> bool {
-        *self == Start::Rest
-    }
-}
-
-/// One material for particles and walls.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Material {
-    pub youngs_modulus: f64,
-    pub poisson_ratio: f64,
-    pub restitution: f64,
-    pub friction: f64,
-    /// Restitution of grain-wall contacts when it differs from grain pairs' (absent:
-    /// `restitution`): LIGGGHTS's `hertz/stiffness` damps a wall contact with the grain's mass,
-    /// a pair with half of it, so one gamman gives two restitutions (`gdamp import`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub wall_restitution: Option<f64>,
-}
-
-impl Material {
-    /// Restitution of grain-wall contacts.
-    pub fn wall_restitution(&self) -> f64 {
-        self.wall_restitution.unwrap_or(self.restitution)
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ContactModel {
-    /// Brilliantov's viscoelastic Hertz (the seed's model): restitution depends on impact speed.
-    Viscoelastic,
-    /// LIGGGHTS `model hertz`: damping chosen so restitution is the same at every speed.
-    Hertz,
-}
-
-impl ContactModel {
-    pub fn name(self) -> &'static str {
-        match self {
-            ContactModel::Viscoelastic => "viscoelastic",
-            ContactModel::Hertz => "hertz",
-        }
-    }
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Contact {
-    pub model: ContactModel,
-    /// Impact speed (m/s) at which the viscoelastic model gives exactly `material.restitution`.
-    /// Absent: the largest relative wall speed of the scene, 2 * amplitude * omega.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reference_velocity: Option<f64>,
-    /// Verlet-list skin as a fraction of the particle radius.
-    pub skin: f64,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Time {
     /// Time step, s. Exclusive with `dt_fraction`.
@@ -412,99 +329,6 @@ impl Default for Drive {
             damping_ratio: None,
             force: None,
             forcing_frequency: None,
-        }
-    }
-}
-
-/// `particles` as the scene text has it: `radius` a number or a distribution table.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-struct ParticlesText {
-    count: usize,
-    radius: RadiusText,
-    density: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    solid_fraction: Option<f64>,
-    #[serde(skip_serializing_if = "Start::is_rest")]
-    start: Start,
-}
-
-impl Default for ParticlesText {
-    fn default() -> Self {
-        Particles::default().into()
-    }
-}
-
-impl From<ParticlesText> for Particles {
-    fn from(t: ParticlesText) -> Particles {
-        let (radius, distribution) = match t.radius {
-            RadiusText::One(r) => (r, None),
-            RadiusText::Distribution(d) => (d.range().1, Some(d)),
-        };
-        Particles {
-            count: t.count,
-            radius,
-            distribution,
-            density: t.density,
-            solid_fraction: t.solid_fraction,
-            start: t.start,
-        }
-    }
-}
-
-impl From<Particles> for ParticlesText {
-    fn from(p: Particles) -> ParticlesText {
-        ParticlesText {
-            count: p.count,
-            radius: p.radius_text(),
-            density: p.density,
-            solid_fraction: p.solid_fraction,
-            start: p.start,
-        }
-    }
-}
-
-impl Particles {
-    /// `radius` as the text gives it: the distribution, or the one value.
-    pub fn radius_text(&self) -> RadiusText {
-        match &self.distribution {
-            Some(d) => RadiusText::Distribution(d.clone()),
-            None => RadiusText::One(self.radius),
-        }
-    }
-}
-
-impl Default for Particles {
-    fn default() -> Self {
-        Particles {
-            count: 507,
-            radius: 0.002,
-            distribution: None,
-            density: 7800.0,
-            solid_fraction: None,
-            start: Start::Rest,
-        }
-    }
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Material {
-            youngs_modulus: 203e9,
-            poisson_ratio: 0.3,
-            restitution: 0.9,
-            friction: 0.1,
-            wall_restitution: None,
-        }
-    }
-}
-
-impl Default for Contact {
-    fn default() -> Self {
-        Contact {
-            model: ContactModel::Viscoelastic,
-            reference_velocity: None,
-            skin: 0.1,
         }
     }
 }
@@ -1444,66 +1268,6 @@ impl Scene {
             ),
             (None, None) => Ok(()),
         }
-    }
-}
-
-/// `total` in whole parts in proportion to `weights`: each its floor, and what is left one each
-/// to the largest remainders (ties to the first).
-pub fn largest_remainder(total: usize, weights: &[f64]) -> Vec<usize> {
-    let sum: f64 = weights.iter().sum();
-    let exact: Vec<f64> = weights.iter().map(|w| total as f64 * w / sum).collect();
-    let mut counts: Vec<usize> = exact.iter().map(|x| x.floor() as usize).collect();
-    let mut order: Vec<usize> = (0..counts.len()).collect();
-    order.sort_by(|&a, &b| {
-        (exact[b] - exact[b].floor())
-            .total_cmp(&(exact[a] - exact[a].floor()))
-            .then(a.cmp(&b))
-    });
-    let short = total - counts.iter().sum::<usize>();
-    for &k in order.iter().take(short) {
-        counts[k] += 1;
-    }
-    counts
-}
-
-/// Grain radii gdamp's dry, non-cohesive contact laws describe, m.
-pub const RADIUS_RANGE: (f64, f64) = (1e-5, 1.0);
-/// Densities of solids, kg/m^3.
-pub const DENSITY_RANGE: (f64, f64) = (10.0, 3e4);
-/// Young's moduli of solids, Pa.
-pub const YOUNGS_RANGE: (f64, f64) = (1e3, 2e12);
-/// A friction coefficient above which no impact slides.
-pub const MAX_FRICTION: f64 = 10.0;
-/// The container's largest extent in grain radii that positions resolve a contact at.
-pub const MAX_SIZE_IN_RADII: f64 = 1e7;
-/// Characters a scene's description may have.
-pub const MAX_DESCRIPTION: usize = 4000;
-
-pub(crate) fn within(
-    key: &str,
-    v: f64,
-    (lo, hi): (f64, f64),
-    unit: &str,
-    why: &str,
-) -> Result<(), SceneError> {
-    if v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(SceneError::Invalid {
-            key: key.into(),
-            why: format!("{v:e} {unit} is outside [{lo:e}, {hi:e}] {unit}: {why}"),
-        })
-    }
-}
-
-pub(crate) fn positive(key: &str, v: f64) -> Result<(), SceneError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SceneError::Invalid {
-            key: key.into(),
-            why: format!("{v} must be a positive number"),
-        })
     }
 }
 
