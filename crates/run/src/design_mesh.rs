@@ -5,7 +5,7 @@
 
 use serde::Serialize;
 
-use crate::design::{simulate, DesignOptions, Problem, Runs};
+use crate::design_problem::{simulate, Context, DesignOptions, Problem, Runs};
 use crate::plan::{self, Combo, Plan};
 use crate::Error;
 use gdamp_sim::Scene;
@@ -53,7 +53,7 @@ pub fn load(
     args: &DesignOptions,
     p: &Problem,
     common: &Combo,
-    cx: &crate::design::Context,
+    cx: &Context,
 ) -> Result<Vec<(String, Scene)>, Error> {
     args.meshes
         .iter()
@@ -76,7 +76,7 @@ pub fn candidates(
     meshes: &[(String, Scene)],
     p: &Problem,
     common: &Combo,
-    cx: &crate::design::Context,
+    cx: &Context,
     amplitudes: &[f64],
     simulated_at: &[f64],
     plan: &Plan,

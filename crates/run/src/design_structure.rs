@@ -12,7 +12,7 @@ use gdamp_analyze::design::{amplitude_levels, Band, Cell, Table};
 use gdamp_analyze::harmonic::balance;
 use gdamp_scene::Scene;
 
-use crate::design::{Context, MAX_FILL};
+use crate::design_problem::{Context, MAX_FILL};
 use crate::plan::{number_text, Plan};
 use crate::sweep::{self, Point, Quiet, SweepDir};
 use crate::{Error, Local};

@@ -30,6 +30,7 @@ pub mod chart;
 pub mod converge;
 pub mod design;
 pub mod design_mesh;
+pub mod design_problem;
 pub mod design_structure;
 pub mod estimate;
 pub mod local;
