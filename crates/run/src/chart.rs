@@ -5,6 +5,7 @@ use gdamp_analyze::study::{key_axis, Chart, Curve};
 use gdamp_sim::Scene;
 
 use crate::plan::{self as sweep, Combo, VaryGroup};
+use crate::sweep::RunStatus;
 use crate::RunResult;
 
 /// One model a chart draws beside the simulations: from a scene, or from a result's column.
@@ -37,6 +38,7 @@ pub fn eta_chart(
             label,
             points: rs
                 .iter()
+                .filter(|r| r.status != RunStatus::Failed)
                 .filter_map(|r| {
                     let x: f64 = r.values[0].1.parse().ok()?;
                     Some((x, r.eta_mean?, r.eta_std))
@@ -144,12 +146,22 @@ pub fn eta_chart(
             p.0 *= axis.scale;
         }
     }
+    let mut title = if with.is_empty() {
+        format!("eta against {}", quantity(key))
+    } else {
+        format!("eta against {} (with {})", quantity(key), with.join(", "))
+    };
+    // a failed run's eta is of the periods before it stopped: not a point of the curve
+    let failed = results
+        .iter()
+        .filter(|r| r.status == RunStatus::Failed)
+        .count();
+    if failed > 0 {
+        let runs = if failed == 1 { "run" } else { "runs" };
+        title += &format!(" ({failed} failed {runs} not drawn: results.csv says why)");
+    }
     Some(Chart {
-        title: if with.is_empty() {
-            format!("eta against {}", quantity(key))
-        } else {
-            format!("eta against {} (with {})", quantity(key), with.join(", "))
-        },
+        title,
         x_label: axis.label,
         y_label: "eta (steady mean)".into(),
         log_x: xv.log,
@@ -191,4 +203,50 @@ pub fn span_and_groups<'a>(
         }
     }
     Some((span, groups))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::parse_group;
+
+    #[test]
+    fn a_failed_run_is_no_point_of_its_curve_and_the_title_says_so() {
+        let varies = vec![parse_group("drive.amplitude=0.01,0.02,0.03").unwrap()];
+        let results: Vec<RunResult> = ["0.01", "0.02", "0.03"]
+            .iter()
+            .enumerate()
+            .map(|(i, a)| RunResult {
+                values: vec![("drive.amplitude".into(), a.to_string())],
+                eta_mean: Some(0.5 + 0.1 * i as f64),
+                // the middle one stopped after a period: its eta is not a steady one
+                status: if i == 1 {
+                    RunStatus::Failed
+                } else {
+                    RunStatus::Ok
+                },
+                ..RunResult::default()
+            })
+            .collect();
+        let chart = eta_chart(&|_| None, &varies, &results).unwrap();
+        let simulated: Vec<f64> = chart.curves[0].points.iter().map(|p| p.0).collect();
+        assert_eq!(simulated, vec![10.0, 30.0], "amplitudes drawn, mm");
+        assert!(
+            chart
+                .title
+                .ends_with("(1 failed run not drawn: results.csv says why)"),
+            "{}",
+            chart.title
+        );
+        let all_ok: Vec<RunResult> = results
+            .into_iter()
+            .map(|r| RunResult {
+                status: RunStatus::Ok,
+                ..r
+            })
+            .collect();
+        let chart = eta_chart(&|_| None, &varies, &all_ok).unwrap();
+        assert_eq!(chart.curves[0].points.len(), 3);
+        assert_eq!(chart.title, "eta against amplitude A");
+    }
 }
