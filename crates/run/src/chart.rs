@@ -160,6 +160,7 @@ pub fn eta_chart(
         let runs = if failed == 1 { "run" } else { "runs" };
         title += &format!(" ({failed} failed {runs} not drawn: results.csv says why)");
     }
+    let legend_top = legend_goes_on_top(&curves, xv.log);
     Some(Chart {
         title,
         x_label: axis.label,
@@ -168,8 +169,44 @@ pub fn eta_chart(
         log_y: false,
         curves,
         marks: Vec::new(),
-        legend_top: false,
+        legend_top,
     })
+}
+
+/// The legend's corner on the right: the upper one when more of what is drawn lies in the
+/// lower right than in the upper right (a model's dense curve counts a tenth a point).
+fn legend_goes_on_top(curves: &[Curve], log_x: bool) -> bool {
+    let at = |x: f64| {
+        if log_x {
+            x.max(f64::MIN_POSITIVE).ln()
+        } else {
+            x
+        }
+    };
+    let points = || {
+        curves
+            .iter()
+            .flat_map(|c| c.points.iter().map(move |p| (c.model, p)))
+    };
+    let span = |v: &mut dyn Iterator<Item = f64>| {
+        v.filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            })
+    };
+    let (x0, x1) = span(&mut points().map(|(_, p)| at(p.0)));
+    let (y0, y1) = span(&mut points().map(|(_, p)| p.1));
+    let (mut low, mut high) = (0.0, 0.0);
+    for (model, p) in points() {
+        let (x, y) = ((at(p.0) - x0) / (x1 - x0), (p.1 - y0) / (y1 - y0));
+        let weight = if model { 0.1 } else { 1.0 };
+        if x > 0.55 && y < 0.4 {
+            low += weight;
+        } else if x > 0.55 && y > 0.6 {
+            high += weight;
+        }
+    }
+    low > high
 }
 
 /// Results grouped by the values of the other varied keys.
@@ -248,5 +285,18 @@ mod tests {
         let chart = eta_chart(&|_| None, &varies, &all_ok).unwrap();
         assert_eq!(chart.curves[0].points.len(), 3);
         assert_eq!(chart.title, "eta against amplitude A");
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_curves_leave_room() {
+        let curve = |points: Vec<(f64, f64, Option<f64>)>| Curve {
+            points,
+            ..Curve::default()
+        };
+        // rising: the upper right is taken, the lower right free
+        let rising = curve(vec![(1.0, 0.2, None), (2.0, 0.5, None), (3.0, 0.9, None)]);
+        assert!(!legend_goes_on_top(&[rising], false));
+        let falling = curve(vec![(1.0, 0.9, None), (2.0, 0.5, None), (3.0, 0.2, None)]);
+        assert!(legend_goes_on_top(&[falling], false));
     }
 }
