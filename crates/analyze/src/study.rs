@@ -150,6 +150,11 @@ pub fn key_axis(key: &str) -> KeyAxis {
 /// One key's value as a legend writes it, in the axis's unit: `amplitude A = 18.5 mm`,
 /// `species[1] grain radius = 2 mm`; a value that is not a number stays `KEY=VALUE`.
 pub fn key_value_text(key: &str, value: &str) -> String {
+    if key == "container.cavities" {
+        if let Some(text) = cavities_text(value) {
+            return text;
+        }
+    }
     let Ok(x) = value.trim().parse::<f64>() else {
         return format!("{key}={value}");
     };
@@ -161,6 +166,57 @@ pub fn key_value_text(key: &str, value: &str) -> String {
     let digits = format!("{:.4}", x * axis.scale);
     let digits = digits.trim_end_matches('0').trim_end_matches('.');
     format!("{name} = {digits}{unit}")
+}
+
+/// A list of cavities as a reader names it: `2 cavities, 60 + 120 mm along x` where they differ
+/// along one side only, their whole sizes otherwise, and their grains where the list gives them.
+/// None for what is not a list of `{size = [x, y, z], ...}` tables.
+fn cavities_text(value: &str) -> Option<String> {
+    let table: toml::Table = toml::from_str(&format!("v = {value}")).ok()?;
+    let list = table.get("v")?.as_array().filter(|l| !l.is_empty())?;
+    let mut sizes = Vec::new();
+    let mut counts = Vec::new();
+    for cavity in list {
+        let cavity = cavity.as_table()?;
+        let size = cavity.get("size")?.as_array()?;
+        let mm: Option<Vec<f64>> = size.iter().map(|v| Some(number(v)? * 1e3)).collect();
+        let mm = mm.filter(|m| m.len() == 3)?;
+        sizes.push([mm[0], mm[1], mm[2]]);
+        if let Some(c) = cavity.get("count") {
+            counts.push(number(c)?);
+        }
+    }
+    let mm = |x: f64| {
+        let t = format!("{x:.2}");
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    let n = sizes.len();
+    let mut text = format!("{n} {}", if n == 1 { "cavity" } else { "cavities" });
+    let differ: Vec<usize> = (0..3)
+        .filter(|&i| sizes.iter().any(|s| s[i] != sizes[0][i]))
+        .collect();
+    let whole = |s: &[f64; 3]| format!("{} x {} x {}", mm(s[0]), mm(s[1]), mm(s[2]));
+    match differ.as_slice() {
+        [] => text += &format!(" of {} mm", whole(&sizes[0])),
+        [i] => {
+            let sides: Vec<String> = sizes.iter().map(|s| mm(s[*i])).collect();
+            text += &format!(", {} mm along {}", sides.join(" + "), ["x", "y", "z"][*i]);
+        }
+        _ => {
+            let all: Vec<String> = sizes.iter().map(whole).collect();
+            text += &format!(", {} mm", all.join(" + "));
+        }
+    }
+    if counts.len() == n {
+        let grains: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
+        text += &format!(" ({} grains)", grains.join(" + "));
+    }
+    Some(text)
+}
+
+/// A TOML number, integer or float.
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 
 fn palette(i: usize) -> RGBColor {
@@ -360,9 +416,33 @@ mod tests {
             super::key_value_text("material.friction", "0.1"),
             "friction coefficient mu = 0.1"
         );
+        // a list of cavities by what differs between them (the parts study's legend)
+        assert_eq!(
+            super::key_value_text(
+                "container.cavities",
+                "[{size=[0.06,0.05,0.05]},{size=[0.12,0.05,0.05]}]"
+            ),
+            "2 cavities, 60 + 120 mm along x"
+        );
         assert_eq!(
             super::key_value_text("container.cavities", "[{size=[0.05,0.05,0.05]}]"),
-            "container.cavities=[{size=[0.05,0.05,0.05]}]"
+            "1 cavity of 50 x 50 x 50 mm"
+        );
+        assert_eq!(
+            super::key_value_text(
+                "container.cavities",
+                "[{size=[0.05,0.05,0.05],count=300},{size=[0.05,0.03,0.03],count=100}]"
+            ),
+            "2 cavities, 50 x 50 x 50 + 50 x 30 x 30 mm (300 + 100 grains)"
+        );
+        // what is not a list of sized cavities is shown as written
+        assert_eq!(
+            super::key_value_text("container.cavities", "[]"),
+            "container.cavities=[]"
+        );
+        assert_eq!(
+            super::key_value_text("container.cavities", "[]x"),
+            "container.cavities=[]x"
         );
         // an unknown key is shown as written, unscaled
         let other = super::key_axis("container.cavities");
