@@ -2,7 +2,6 @@
 //! crates and prints.
 
 mod cmd;
-mod progress;
 mod scene_args;
 
 use clap::{Parser, Subcommand};

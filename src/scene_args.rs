@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use gdamp_scene::source::SceneSource;
 use gdamp_sim::Scene;
 
 #[derive(clap::Args, Clone, Debug)]
@@ -19,19 +20,22 @@ pub struct SceneArgs {
 pub type CliResult<T = ()> = Result<T, Box<dyn std::error::Error>>;
 
 impl SceneArgs {
+    /// The scene as the arguments name it.
+    pub fn source(&self) -> SceneSource {
+        SceneSource {
+            scene: self.scene.clone(),
+            set: self.set.clone(),
+            mesh_base: self.mesh_base.clone(),
+        }
+    }
+
     pub fn load(&self) -> CliResult<Scene> {
         self.load_with(&[])
     }
 
     /// Loads the scene; `extra` overrides come after the user's.
     pub fn load_with(&self, extra: &[String]) -> CliResult<Scene> {
-        let mut overrides = self.set.clone();
-        overrides.extend_from_slice(extra);
-        Ok(Scene::load(
-            self.scene.as_deref(),
-            &overrides,
-            self.mesh_base.as_deref(),
-        )?)
+        Ok(self.source().load_with(extra)?)
     }
 }
 

@@ -36,11 +36,15 @@ pub mod local;
 pub mod plan;
 pub mod predict;
 pub mod predict_response;
+pub mod progress;
 pub mod record;
 pub mod recorder;
 pub mod response_table;
 pub mod slurm;
 pub mod sweep;
+pub mod sweep_command;
+pub mod sweep_report;
+pub mod sweep_run;
 pub mod watch;
 
 pub use local::Local;

@@ -54,6 +54,26 @@ impl Slurm {
             runs_per_task,
         })
     }
+
+    /// The executor of the sweep in `dir` whose tasks run this program: `sbatch_args`, or
+    /// without any those of the sweep's last submission.
+    pub fn for_sweep(
+        dir: &SweepDir,
+        sbatch_args: &[String],
+        runs_per_task: Option<usize>,
+    ) -> Result<Slurm, Error> {
+        let sbatch_args = if sbatch_args.is_empty() {
+            submissions(dir)?
+                .last()
+                .map(|s| s.sbatch_args.clone())
+                .unwrap_or_default()
+        } else {
+            sbatch_args.to_vec()
+        };
+        let program = std::env::current_exe()
+            .map_err(|e| format!("cannot tell where this gdamp is, for the tasks: {e}"))?;
+        Slurm::new(program, sbatch_args, runs_per_task)
+    }
 }
 
 /// One array task of one submission: `K:I`, what `--task` takes.

@@ -13,6 +13,7 @@ pub mod profile;
 pub mod random;
 pub mod scene;
 pub mod shapes;
+pub mod source;
 pub mod species;
 pub mod structure;
 pub mod surface;

@@ -3,16 +3,10 @@
 
 use std::io::IsTerminal;
 
-use gdamp_run::record::{Unwatched, Watch};
-use gdamp_run::sweep::{Point, SweepWatch};
-use gdamp_run::RunResult;
 use gdamp_sim::observer::PeriodSummary;
 
-/// A number to `digits` places, or "-".
-pub fn opt(x: Option<f64>, digits: usize) -> String {
-    x.map(|v| format!("{v:.digits$}"))
-        .unwrap_or_else(|| "-".into())
-}
+use crate::record::{Unwatched, Watch};
+use crate::sweep::{Point, RunResult, SweepWatch};
 
 /// The sweep's progress on a terminal: a bar per running run above one over every period to
 /// run; a line per finished run either way (and, in a Slurm task, per period).
@@ -45,6 +39,21 @@ impl Lines {
         Lines {
             bars,
             per_period: false,
+        }
+    }
+
+    /// No bars: a line per finished run, and with `per_period` per period (a Slurm task).
+    pub fn plain(per_period: bool) -> Lines {
+        Lines {
+            bars: None,
+            per_period,
+        }
+    }
+
+    /// Takes the bars off the terminal once the sweep is over.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bars {
+            b.overall.finish_and_clear();
         }
     }
 
@@ -150,7 +159,7 @@ impl SweepWatch for Lines {
                     None => format!(
                         "done {}: eta {} in {} periods, {:.1} s",
                         r.name,
-                        opt(r.eta_mean, 4),
+                        r.eta_mean.map_or("-".into(), |e| format!("{e:.4}")),
                         r.periods,
                         r.wall_time
                     ),
