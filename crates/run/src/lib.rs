@@ -40,6 +40,7 @@ pub mod progress;
 pub mod record;
 pub mod recorder;
 pub mod response_table;
+pub mod resume;
 pub mod slurm;
 pub mod sweep;
 pub mod sweep_command;

@@ -1,9 +1,11 @@
-//! Progress a user watches: a sweep's bars on a terminal (a bar per running run above one over
-//! every period), or a line per run and, in a Slurm task, per period.
+//! Progress a user watches: one run's bar on a terminal (else a line per period), a sweep's
+//! bars (a bar per running run above one over every period), or a line per run and, in a
+//! Slurm task, per period.
 
 use std::io::IsTerminal;
 
 use gdamp_sim::observer::PeriodSummary;
+use gdamp_sim::Simulation;
 
 use crate::record::{Unwatched, Watch};
 use crate::sweep::{Point, RunResult, SweepWatch};
@@ -169,5 +171,65 @@ impl SweepWatch for Lines {
             Err(e) => format!("lost {}: {e}", point.name),
         };
         self.line(line);
+    }
+}
+
+/// One run's progress: a bar of its steps on a terminal; else a line per period flushed to the
+/// log.
+pub struct RunProgress {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl RunProgress {
+    /// A bar over the `periods` to run when stderr is a terminal.
+    pub fn for_terminal(sim: &Simulation, periods: u32) -> RunProgress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let spp = sim.constants().steps_per_period;
+            let dt = sim.dt();
+            let bar = indicatif::ProgressBar::new((periods as f64 * spp) as u64);
+            let style = indicatif::ProgressStyle::with_template(
+                "{bar:30} period {msg} | {human_pos}/{human_len} steps | {per_sec} | ETA {eta}",
+            )
+            .expect("static template");
+            bar.set_style(style.with_key(
+                "msg",
+                move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let step = s.pos() as f64;
+                    let _ = write!(w, "{:.2} (t = {:.4} s)", step / spp, step * dt);
+                },
+            ));
+            bar
+        });
+        RunProgress { bar }
+    }
+
+    /// Takes the bar off the terminal once the run is over.
+    pub fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+impl Watch for RunProgress {
+    fn steps(&mut self, step: u64, end: u64) {
+        if let Some(bar) = &self.bar {
+            bar.set_length(end);
+            bar.set_position(step);
+        }
+    }
+
+    fn period(&mut self, p: &PeriodSummary) {
+        if self.bar.is_none() {
+            // stderr may be gone (a closed pipe): the run goes on regardless
+            use std::io::Write as _;
+            let _ = writeln!(
+                std::io::stderr(),
+                "period {} ends at t = {} s: eta {:.4} (flushed to the log)",
+                p.index,
+                p.t_end,
+                p.efficiency
+            );
+        }
     }
 }

@@ -33,6 +33,39 @@ impl Recording {
     pub fn efficiencies(&self) -> Vec<f64> {
         self.periods.iter().map(|p| p.efficiency).collect()
     }
+
+    /// Every period's times, dissipated work and efficiency, a line each, and the mean
+    /// efficiency over the last half of them; nothing without a period.
+    pub fn periods_table(&self) -> String {
+        let periods = &self.periods;
+        if periods.is_empty() {
+            return String::new();
+        }
+        let mut text = format!(
+            "{:>6} {:>10} {:>10} {:>12} {:>10}\n",
+            "period", "t_start", "t_end", "E_diss [J]", "eta"
+        );
+        for p in periods {
+            text += &format!(
+                "{:>6} {:>10.4} {:>10.4} {:>12.5e} {:>10.4}\n",
+                p.index, p.t_start, p.t_end, p.work, p.efficiency
+            );
+        }
+        let tail = &periods[periods.len() / 2..];
+        let mean = tail.iter().map(|p| p.efficiency).sum::<f64>() / tail.len() as f64;
+        text + &format!("mean eta over the last {} periods: {mean:.4}\n", tail.len())
+    }
+
+    /// The log at `log`: its size, the run's wall time and the time per step, one line.
+    pub fn summary(&self, log: &Path) -> String {
+        format!(
+            "log {} ({:.1} MB), {:.1} s wall, {:.2} us/step",
+            log.display(),
+            self.log_bytes as f64 / 1e6,
+            self.wall_time,
+            self.wall_time * 1e6 / (self.steps.max(1)) as f64
+        )
+    }
 }
 
 /// Runs `sim` until `plan` is done and records it as a new log at `log` (replacing any file
