@@ -27,6 +27,7 @@
 
 pub mod bench;
 pub mod chart;
+pub mod collision;
 pub mod converge;
 pub mod design;
 pub mod design_mesh;
