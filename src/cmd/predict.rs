@@ -4,7 +4,10 @@
 //! cavity and combined.
 
 use gdamp_analyze::quasi::DEFAULT_PACKING;
-pub use gdamp_run::predict::{effective_gap, model, Model};
+use gdamp_run::predict::predict_scene;
+use gdamp_run::predict_response::{
+    frequencies, predict_response, render_balances, write_response_chart,
+};
 
 use crate::scene_args::{CliResult, SceneArgs};
 
@@ -34,70 +37,16 @@ pub struct Args {
 }
 
 fn response(args: &Args, table: &std::path::Path) -> CliResult {
-    use gdamp_run::predict_response::{predict_response, response_chart, simulated_curve};
     let scene = args.scene.load()?;
-    let spec = format!("drive.forcing_frequency={}", args.frequencies);
-    let vary = gdamp_run::plan::parse_vary(&spec).map_err(|e| format!("--frequencies: {e}"))?;
-    let frequencies: Vec<f64> = vary
-        .values
-        .iter()
-        .map(|v| {
-            v.parse::<f64>()
-                .map_err(|_| format!("--frequencies: {v} is not a number of Hz"))
-        })
-        .collect::<Result<_, _>>()?;
-    let balances = predict_response(&scene, table, &frequencies)?;
+    let balances = predict_response(&scene, table, &frequencies(&args.frequencies)?)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&balances)?);
     } else {
-        println!("forcing Hz  empty mm  predicted mm (every root)  eta   c_eq N s/m");
-        for b in &balances {
-            let roots: Vec<String> = b
-                .roots
-                .iter()
-                .map(|r| {
-                    format!(
-                        "{:.3}{}",
-                        r.amplitude * 1e3,
-                        if r.extrapolated { "*" } else { "" }
-                    )
-                })
-                .collect();
-            let last = b.roots.last();
-            println!(
-                "{:>10.4}  {:>8.3}  {:<26}  {:.3}  {:.3}",
-                b.forcing_frequency,
-                b.amplitude_empty * 1e3,
-                roots.join(", "),
-                last.map_or(f64::NAN, |r| r.eta),
-                last.map_or(f64::NAN, |r| r.equivalent_damping),
-            );
-        }
-        println!("(* eta extrapolated beyond the table's amplitudes)");
+        print!("{}", render_balances(&balances));
     }
     if let Some(plot) = &args.plot {
-        let simulated = match &args.simulated {
-            Some(p) => simulated_curve(p, &scene)?,
-            None => Vec::new(),
-        };
-        let label = match (
-            scene.drive.force,
-            scene.structure.as_ref().and_then(|s| s.base_amplitude),
-        ) {
-            (Some(f), _) if f != 0.0 => format!("F = {f} N"),
-            (_, Some(a)) => format!("A_b = {} mm", a * 1e3),
-            _ => String::new(),
-        };
-        let chart = response_chart(&balances, &simulated, &label);
-        let dir = plot
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(std::path::Path::new("."));
-        let name = plot
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("response");
-        for w in gdamp_analyze::study::write_chart(dir, name, &chart)? {
+        let simulated = args.simulated.as_deref();
+        for w in write_response_chart(plot, &balances, simulated, &scene)? {
             eprintln!("wrote {}", w.display());
         }
     }
@@ -109,34 +58,11 @@ pub fn main(args: Args) -> CliResult {
         return response(&args, table);
     }
     let scene = args.scene.load()?;
-    let m = model(&scene, args.packing)?;
-    // a prescribed drive's failure is the command's error; a carried container (spring,
-    // structure) has no prescribed amplitude, and the model says so beside the rest
-    let gap = effective_gap(&scene, scene.drive.amplitude).map_err(|e| e.to_string());
-    if let (true, Err(e)) = (scene.drive.kind.is_sine(), &gap) {
-        return Err(e.clone().into());
-    }
+    let predicted = predict_scene(&scene, args.packing)?;
     let text = if args.json {
-        // the quasi-particle model's fields as before, the effective-gap model beside them
-        let mut v = match &m {
-            Model::Box(p) => serde_json::to_value(p)?,
-            Model::Cavities(p) => serde_json::to_value(p)?,
-        };
-        v["effective_gap"] = match &gap {
-            Ok(g) => serde_json::to_value(g)?,
-            Err(reason) => serde_json::json!({ "reason": reason }),
-        };
-        serde_json::to_string_pretty(&v)? + "\n"
+        predicted.json()?
     } else {
-        let quasi = match &m {
-            Model::Box(p) => gdamp_analyze::report::render_prediction(&scene.name, p),
-            Model::Cavities(p) => gdamp_analyze::report::render_cavities_prediction(&scene.name, p),
-        };
-        let gap = match &gap {
-            Ok(g) => gdamp_analyze::report::render_effective_gap(g),
-            Err(reason) => format!("effective-gap model: none: {reason}\n"),
-        };
-        gap + "\nquasi-particle model, gap from the packing:\n" + &quasi
+        predicted.text(&scene.name)
     };
     print!("{text}");
     Ok(())

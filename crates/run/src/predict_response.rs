@@ -2,14 +2,29 @@
 //! amplitude-dependent viscous damper of a prescribed-drive eta(A) table, by harmonic balance
 //! (`gdamp_analyze::harmonic`), and its chart beside a simulated sweep's curve.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use gdamp_analyze::decay::read_prescribed;
 use gdamp_analyze::harmonic::{balance, Balance};
-use gdamp_analyze::study::{Chart, Curve, Marks};
+use gdamp_analyze::study::{write_chart, Chart, Curve, Marks};
 use gdamp_scene::Scene;
 
 use crate::Error;
+
+/// The forcing frequencies of `--frequencies`, Hz: a list or START..STOP:N.
+pub fn frequencies(spec: &str) -> Result<Vec<f64>, Error> {
+    let spec = format!("drive.forcing_frequency={spec}");
+    let vary = crate::plan::parse_vary(&spec).map_err(|e| format!("--frequencies: {e}"))?;
+    let frequencies = vary
+        .values
+        .iter()
+        .map(|v| {
+            v.parse::<f64>()
+                .map_err(|_| format!("--frequencies: {v} is not a number of Hz"))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(frequencies)
+}
 
 /// The balance at each forcing frequency (Hz) for `scene`'s structure and grains, from the
 /// prescribed-drive sweep table at `table` (its `drive.amplitude` and `eta_mean` columns).
@@ -131,4 +146,66 @@ pub fn response_chart(balances: &[Balance], simulated: &[(f64, f64)], label: &st
         curves,
         marks,
     }
+}
+
+/// The balance at each forcing frequency: the empty structure's amplitude, every root's (those
+/// whose eta is extrapolated beyond the table starred), the largest root's eta and damping.
+pub fn render_balances(balances: &[Balance]) -> String {
+    let mut text =
+        "forcing Hz  empty mm  predicted mm (every root)  eta   c_eq N s/m\n".to_string();
+    for b in balances {
+        let roots: Vec<String> = b
+            .roots
+            .iter()
+            .map(|r| {
+                format!(
+                    "{:.3}{}",
+                    r.amplitude * 1e3,
+                    if r.extrapolated { "*" } else { "" }
+                )
+            })
+            .collect();
+        let last = b.roots.last();
+        text += &format!(
+            "{:>10.4}  {:>8.3}  {:<26}  {:.3}  {:.3}\n",
+            b.forcing_frequency,
+            b.amplitude_empty * 1e3,
+            roots.join(", "),
+            last.map_or(f64::NAN, |r| r.eta),
+            last.map_or(f64::NAN, |r| r.equivalent_damping),
+        );
+    }
+    text + "(* eta extrapolated beyond the table's amplitudes)\n"
+}
+
+/// Draws the predicted response beside the simulated sweep's curve in `simulated` (a
+/// results.csv), if any, as `plot`.svg and .png; the files written.
+pub fn write_response_chart(
+    plot: &Path,
+    balances: &[Balance],
+    simulated: Option<&Path>,
+    scene: &Scene,
+) -> Result<Vec<PathBuf>, Error> {
+    let simulated = match simulated {
+        Some(p) => simulated_curve(p, scene)?,
+        None => Vec::new(),
+    };
+    let label = match (
+        scene.drive.force,
+        scene.structure.as_ref().and_then(|s| s.base_amplitude),
+    ) {
+        (Some(f), _) if f != 0.0 => format!("F = {f} N"),
+        (_, Some(a)) => format!("A_b = {} mm", a * 1e3),
+        _ => String::new(),
+    };
+    let chart = response_chart(balances, &simulated, &label);
+    let dir = plot
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = plot
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("response");
+    Ok(write_chart(dir, name, &chart)?)
 }
