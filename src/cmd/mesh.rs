@@ -1,13 +1,11 @@
 //! `gdamp mesh`: the thesis's chapter-4.2 cavities (fig. 4.12–4.14) at the seed cube's volume as
 //! STL files, in metres, and optionally a front view (x–y) as SVG.
 
-use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use gdamp_analyze::mesh_view::front_view_svg;
-use gdamp_scene::catalogue::{self, mm, Parameters, Shape};
-use gdamp_scene::shapes::{self, Triangle};
+use gdamp_scene::catalogue::{self, Parameters, Shape};
+use gdamp_scene::shapes::Triangle;
 
 use crate::scene_args::CliResult;
 
@@ -48,17 +46,6 @@ pub struct Args {
     force: bool,
 }
 
-/// `base` with `suffix` put before its `.stl` (added if missing).
-fn with_suffix(base: &Path, suffix: &str) -> PathBuf {
-    let stem = match base.extension() {
-        Some(e) if e.eq_ignore_ascii_case("stl") => base.with_extension(""),
-        _ => base.to_path_buf(),
-    };
-    let mut name = stem.into_os_string();
-    name.push(format!("{suffix}.stl"));
-    PathBuf::from(name)
-}
-
 pub fn main(args: Args) -> CliResult {
     let parameters = Parameters {
         subdivisions: args.subdivisions,
@@ -70,19 +57,9 @@ pub fn main(args: Args) -> CliResult {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.stl", args.shape.name())));
-    let paths: Vec<PathBuf> = parts
-        .iter()
-        .map(|p| {
-            if p.suffix.is_empty() {
-                base.clone()
-            } else {
-                with_suffix(&base, p.suffix)
-            }
-        })
-        .chain(args.svg.clone())
-        .collect();
+    let paths = catalogue::part_paths(&parts, &base);
     if !args.force {
-        if let Some(p) = paths.iter().find(|p| p.exists()) {
+        if let Some(p) = paths.iter().chain(&args.svg).find(|p| p.exists()) {
             return Err(format!(
                 "{} exists; choose another --out/--svg or pass --force to overwrite it",
                 p.display()
@@ -92,42 +69,14 @@ pub fn main(args: Args) -> CliResult {
     }
     let mut report = String::new();
     for (part, path) in parts.iter().zip(&paths) {
-        let name = format!("{}{}", args.shape.name(), part.suffix);
-        let header = format!("gdamp mesh {name}: metres, {}", part.what);
-        let file = std::fs::File::create(path)
-            .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-        let mut w = std::io::BufWriter::new(file);
-        if args.ascii {
-            shapes::write_ascii_stl(&mut w, &name, &part.mesh)?;
-        } else {
-            shapes::write_binary_stl(&mut w, &header, &part.mesh)?;
-        }
-        w.flush()
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        let (lo, hi) = shapes::bounding_box(&part.mesh);
-        writeln!(
-            report,
-            "wrote {} ({} STL, metres): {} triangles, volume {:.3} mm^3\n  bounding box x [{}, {}] \
-             y [{}, {}] z [{}, {}] mm\n  {}",
-            path.display(),
-            if args.ascii { "ASCII" } else { "binary" },
-            part.mesh.len(),
-            shapes::volume(&part.mesh) * 1e9,
-            mm(lo[0]),
-            mm(hi[0]),
-            mm(lo[1]),
-            mm(hi[1]),
-            mm(lo[2]),
-            mm(hi[2]),
-            part.what
-        )?;
+        report += &catalogue::write_part(args.shape, part, path, args.ascii)?;
     }
     if let Some(svg) = &args.svg {
         let meshes: Vec<&[Triangle]> = parts.iter().map(|p| p.mesh.as_slice()).collect();
         let title = parameters.title(args.shape);
         std::fs::write(svg, front_view_svg(&title, &meshes))
             .map_err(|e| format!("cannot write {}: {e}", svg.display()))?;
-        writeln!(report, "wrote {} (front view)", svg.display())?;
+        report += &format!("wrote {} (front view)\n", svg.display());
     }
     print!("{report}");
     Ok(())

@@ -1,6 +1,9 @@
 //! The thesis's chapter-4.2 cavities (fig. 4.12-4.14) by name, at the seed cube's volume, each
 //! with a sentence that says what it is: what `gdamp mesh` writes.
 
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
 use crate::shapes::{self, Hourglass, ObstacleBox, Triangle};
 
 /// The cavities `gdamp mesh` makes.
@@ -82,6 +85,61 @@ pub struct Part {
     pub suffix: &'static str,
     pub mesh: Vec<Triangle>,
     pub what: String,
+}
+
+/// Where each of `parts` goes: `base` for a part without a suffix, else `base` with the
+/// suffix put before its `.stl` (added if missing).
+pub fn part_paths(parts: &[Part], base: &Path) -> Vec<PathBuf> {
+    let with_suffix = |suffix: &str| {
+        let stem = match base.extension() {
+            Some(e) if e.eq_ignore_ascii_case("stl") => base.with_extension(""),
+            _ => base.to_path_buf(),
+        };
+        let mut name = stem.into_os_string();
+        name.push(format!("{suffix}.stl"));
+        PathBuf::from(name)
+    };
+    parts
+        .iter()
+        .map(|p| match p.suffix {
+            "" => base.to_path_buf(),
+            suffix => with_suffix(suffix),
+        })
+        .collect()
+}
+
+/// Writes `part` of `shape` as an STL file at `path`, in metres (ASCII or binary); what it
+/// wrote, for the user: its triangles, volume and bounding box.
+pub fn write_part(shape: Shape, part: &Part, path: &Path, ascii: bool) -> Result<String, String> {
+    let name = format!("{}{}", shape.name(), part.suffix);
+    let header = format!("gdamp mesh {name}: metres, {}", part.what);
+    let file = std::fs::File::create(path)
+        .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    let written = if ascii {
+        shapes::write_ascii_stl(&mut w, &name, &part.mesh)
+    } else {
+        shapes::write_binary_stl(&mut w, &header, &part.mesh)
+    };
+    written.map_err(|e| e.to_string())?;
+    w.flush()
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let (lo, hi) = shapes::bounding_box(&part.mesh);
+    Ok(format!(
+        "wrote {} ({} STL, metres): {} triangles, volume {:.3} mm^3\n  bounding box x [{}, {}] \
+         y [{}, {}] z [{}, {}] mm\n  {}\n",
+        path.display(),
+        if ascii { "ASCII" } else { "binary" },
+        part.mesh.len(),
+        shapes::volume(&part.mesh) * 1e9,
+        mm(lo[0]),
+        mm(hi[0]),
+        mm(lo[1]),
+        mm(hi[1]),
+        mm(lo[2]),
+        mm(hi[2]),
+        part.what
+    ))
 }
 
 pub fn mm(x: f64) -> String {
@@ -229,6 +287,31 @@ pub fn parts(shape: Shape, args: &Parameters) -> Result<Vec<Part>, String> {
                     mesh: o.post,
                 },
             ])
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lone_part_takes_the_path_and_the_obstacles_parts_their_suffixes() {
+        let cube = parts(Shape::Cube, &Parameters::default()).unwrap();
+        assert_eq!(
+            part_paths(&cube, Path::new("c.stl")),
+            [PathBuf::from("c.stl")]
+        );
+        let obstacle = parts(Shape::Obstacle, &Parameters::default()).unwrap();
+        for base in ["out/o.stl", "out/o.STL", "out/o"] {
+            assert_eq!(
+                part_paths(&obstacle, Path::new(base)),
+                [
+                    PathBuf::from("out/o-box.stl"),
+                    PathBuf::from("out/o-post.stl")
+                ],
+                "{base}"
+            );
         }
     }
 }
