@@ -2,11 +2,7 @@
 
 use std::path::PathBuf;
 
-use gdamp_analyze::params::RunParams;
-use gdamp_analyze::vtk::{ContainerShape, VtkWriter};
-use gdamp_record::LogReader;
-use gdamp_scene::scene::CavityLayout;
-use gdamp_scene::RunMetadata;
+use gdamp_analyze::export::export_vtk;
 
 use crate::scene_args::CliResult;
 
@@ -26,47 +22,6 @@ pub struct Args {
     force: bool,
 }
 
-/// The walls as the run had them: its meshes (from the files the log names, checked against
-/// their digests) or its boxes (from the log's cavities).
-fn container(meta: &RunMetadata, params: &RunParams) -> CliResult<(ContainerShape, Vec<String>)> {
-    let mut notes = Vec::new();
-    let boxes = |cavities: &[CavityLayout]| {
-        ContainerShape::boxes(
-            &cavities
-                .iter()
-                .map(|c| (c.centre, c.size))
-                .collect::<Vec<_>>(),
-        )
-    };
-    if meta.meshes.is_none() {
-        return Ok((boxes(&params.cavities), notes));
-    }
-    let mut scene = params.scene.clone();
-    if let Err(e) = scene.load_mesh_files() {
-        notes.push(format!("the container's meshes cannot be read ({e}): the container is drawn as its bounding box"));
-        return Ok((boxes(&params.cavities), notes));
-    }
-    if let Some(g) = &scene.container.geometry {
-        if !meta.same_meshes(&g.sources) {
-            notes.push("the mesh files differ from the ones the run used (their digests in the log's `meshes`): drawn as they are now".into());
-        }
-        let mut shape = ContainerShape::default();
-        if g.cavity.is_none() {
-            shape = boxes(&params.cavities);
-        }
-        for s in g.cavity.iter().chain(&g.obstacles) {
-            shape.triangles.extend(
-                s.surface
-                    .facets
-                    .iter()
-                    .map(|f| f.corners.map(|p| [p[0], p[1], p[2]])),
-            );
-        }
-        return Ok((shape, notes));
-    }
-    Ok((boxes(&params.cavities), notes))
-}
-
 pub fn main(args: Args) -> CliResult {
     if args.vtk.join("run.pvd").exists() && !args.force {
         return Err(format!(
@@ -75,45 +30,15 @@ pub fn main(args: Args) -> CliResult {
         )
         .into());
     }
-    let log = LogReader::open(&args.log)?;
-    let meta = log.metadata().ok_or_else(|| {
-        format!(
-            "{} has no gdamp metadata record: it was not written by gdamp run",
-            args.log.display()
-        )
-    })?;
-    let at = |e: &dyn std::fmt::Display| format!("{}: {e}", args.log.display());
-    let meta = RunMetadata::from_map(meta).map_err(|e| at(&e))?;
-    let params = RunParams::from_metadata(&meta).map_err(|e| at(&e))?;
-    let (shape, notes) = container(&meta, &params)?;
-    for n in notes {
-        eprintln!("warning: {n}");
-    }
-    let mut cavity = Vec::new();
-    for c in &params.cavities {
-        cavity.extend(std::iter::repeat_n(c.index as u32, c.count));
-    }
-    let species = params.scene.grains().map(|g| g.species);
-    let mut writer = VtkWriter::new(&args.vtk)?;
-    for (seen, frame) in (0u64..).zip(log.frames(..)) {
-        let frame = match frame {
-            Ok(f) => f,
-            Err(e) => {
-                eprintln!("warning: frames stop at damage: {e}");
-                break;
-            }
-        };
-        if seen.is_multiple_of(args.every) {
-            writer.frame(&frame, &cavity, species.as_deref(), &shape)?;
-        }
-    }
-    let (pvd, frames) = writer.finish()?;
+    let warn = |w: &str| eprintln!("warning: {w}");
+    let e = export_vtk(&args.log, &args.vtk, args.every, &warn)?;
     println!(
-        "wrote {frames} frames of {} grains and the container ({} triangles) to {}; open {} in ParaView",
-        cavity.len(),
-        shape.triangles.len(),
+        "wrote {} frames of {} grains and the container ({} triangles) to {}; open {} in ParaView",
+        e.frames,
+        e.grains,
+        e.triangles,
         args.vtk.display(),
-        pvd.display()
+        e.pvd.display()
     );
     Ok(())
 }

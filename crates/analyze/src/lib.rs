@@ -13,6 +13,7 @@
 //! - [`species`]: grains that differ: each species, and the dissipation by contact type;
 //! - [`analysis`]: all of it for one log; [`report`] as text;
 //! - [`tables`]: polars tables to CSV / Parquet; [`plot`]: SVG and PNG charts;
+//! - [`export`]: a log's frames for ParaView ([`vtk`]);
 //! - [`study`]: results tables and charts of many runs (sweeps, convergence studies).
 //!
 //! ```no_run
@@ -27,6 +28,7 @@ pub mod decay;
 pub mod design;
 pub mod design_charts;
 pub mod error;
+pub mod export;
 pub mod fit;
 pub mod harmonic;
 pub mod load;
