@@ -27,6 +27,7 @@
 
 pub mod bench;
 pub mod chart;
+pub mod collision;
 pub mod converge;
 pub mod design;
 pub mod design_mesh;
@@ -37,11 +38,16 @@ pub mod local;
 pub mod plan;
 pub mod predict;
 pub mod predict_response;
+pub mod progress;
 pub mod record;
 pub mod recorder;
 pub mod response_table;
+pub mod resume;
 pub mod slurm;
 pub mod sweep;
+pub mod sweep_command;
+pub mod sweep_report;
+pub mod sweep_run;
 pub mod watch;
 
 pub use local::Local;
