@@ -138,9 +138,35 @@ fn module_uses(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
         })
         .collect();
     let names: BTreeSet<&str> = texts.keys().map(String::as_str).collect();
+    // what the crate's root re-exports (`pub use sweep::{RunResult, Point};`): crate::RunResult
+    // is sweep's
+    let mut reexported: BTreeMap<String, String> = BTreeMap::new();
+    for line in texts.get("").map_or("", String::as_str).lines() {
+        let Some(rest) = line.trim().strip_prefix("pub use ") else {
+            continue;
+        };
+        let rest = rest.trim_end_matches(';');
+        let Some((module, items)) = rest.split_once("::") else {
+            continue;
+        };
+        if !names.contains(module) {
+            continue;
+        }
+        for item in items.trim_matches(|c| c == '{' || c == '}').split(',') {
+            let item = item.trim();
+            let name = item.rsplit(" as ").next().unwrap_or(item);
+            let name = name.rsplit("::").next().unwrap_or(name).trim();
+            if !name.is_empty() {
+                reexported.insert(name.to_string(), module.to_string());
+            }
+        }
+    }
     // the longest module a path names: crate::engine::books::Tally is engine::books
     let resolve = |path: &str| -> Option<String> {
         let segments: Vec<&str> = path.split("::").collect();
+        if let Some(module) = reexported.get(segments[0]) {
+            return Some(module.clone());
+        }
         (1..=segments.len())
             .rev()
             .map(|k| segments[..k].join("::"))

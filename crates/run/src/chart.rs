@@ -5,8 +5,7 @@ use gdamp_analyze::study::{key_axis, Chart, Curve};
 use gdamp_sim::Scene;
 
 use crate::plan::{self as sweep, Combo, VaryGroup};
-use crate::sweep::RunStatus;
-use crate::RunResult;
+use crate::run_result::{RunResult, RunStatus};
 
 /// One model a chart draws beside the simulations: from a scene, or from a result's column.
 struct Model {

@@ -344,7 +344,7 @@ pub(crate) fn simulate(
     }
     let local = Local::new(jobs);
     let found = crate::SweepDir::at(dir).results(&all);
-    let to_run = crate::estimate::unfinished(&all, &found);
+    let to_run = crate::sweep::unfinished(&all, &found);
     let todo = to_run.clone().count();
     if todo > 0 {
         let threads = local.threads(todo);

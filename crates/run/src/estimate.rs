@@ -688,19 +688,6 @@ pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
         )
 }
 
-/// The points of a sweep without a result (`found`, as `SweepDir::results` gives it), as
-/// `preflight_sweep` takes its runs.
-pub fn unfinished<'a>(
-    points: &'a [crate::Point],
-    found: &'a [Option<crate::RunResult>],
-) -> impl Iterator<Item = (&'a str, &'a Scene, u32)> + Clone {
-    points
-        .iter()
-        .zip(found)
-        .filter(|(_, r)| r.is_none())
-        .map(|(p, _)| (p.name.as_str(), &p.scene, p.plan.max_periods()))
-}
-
 /// A sweep's cost: the runs it has left to do, `jobs` at a time.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepEstimate {

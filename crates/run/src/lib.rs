@@ -43,6 +43,7 @@ pub mod record;
 pub mod recorder;
 pub mod response_table;
 pub mod resume;
+pub mod run_result;
 pub mod slurm;
 pub mod sweep;
 pub mod sweep_command;

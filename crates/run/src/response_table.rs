@@ -7,7 +7,7 @@ use gdamp_analyze::study::{Chart, Curve, ResultColumn};
 use gdamp_sim::Scene;
 
 use crate::plan::{self as sweep, VaryGroup};
-use crate::RunResult;
+use crate::run_result::RunResult;
 
 /// The response columns (null for a run without a response).
 pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::plan::Plan;
 use crate::record::{record, Unwatched, Watch};
+pub use crate::run_result::{RunResult, RunStatus};
 use crate::Error;
 
 /// One run of a sweep: a scene, how long it goes, and the name of its files.
@@ -85,71 +86,6 @@ fn fingerprint(scene: &Scene, plan: &Plan) -> String {
         resolved,
         serde_json::to_string(plan).expect("a plan serialises")
     )
-}
-
-/// Whether a run went to the end of its plan.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RunStatus {
-    #[default]
-    Ok,
-    /// The simulation stopped with an error (see `error_kind`); what it ran is in the log.
-    Failed,
-}
-
-impl RunStatus {
-    pub fn name(self) -> &'static str {
-        match self {
-            RunStatus::Ok => "ok",
-            RunStatus::Failed => "failed",
-        }
-    }
-}
-
-/// What one run gave: written to `runs/NAME.json` once its log is finished.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct RunResult {
-    pub name: String,
-    pub values: Vec<(String, String)>,
-    /// The resolved scene and the plan: a result for anything else is stale and rerun.
-    pub fingerprint: String,
-    pub status: RunStatus,
-    pub error: Option<String>,
-    pub error_kind: Option<String>,
-    pub suggested_dt: Option<f64>,
-    pub eta_mean: Option<f64>,
-    pub eta_std: Option<f64>,
-    pub eta_stderr: Option<f64>,
-    pub steady_from: Option<u32>,
-    pub regime: Option<String>,
-    pub regime_confidence: Option<f64>,
-    /// The quasi-particle model with the gap measured in the run (null where not applicable).
-    pub eta_model_measured_gap: Option<f64>,
-    /// The quasi-particle model from the scene alone (`gdamp predict`, packing 0.60).
-    pub eta_quasi_particle: Option<f64>,
-    /// The effective-gap model from the scene alone (`gdamp predict`, docs/model.md) and its
-    /// uncertainty.
-    pub eta_effective_gap: Option<f64>,
-    pub eta_effective_gap_uncertainty: Option<f64>,
-    pub wall_time: f64,
-    pub steps: u64,
-    pub periods: u32,
-    pub dt: f64,
-    /// The log, relative to the sweep directory.
-    pub log: String,
-    /// A forced or base-excited structure's steady response (absent for every other run).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub response: Option<gdamp_analyze::response::SteadyResponse>,
-}
-
-impl RunResult {
-    /// The models' etas for `scene`, afresh: a table reflects the models as they are now.
-    fn take_models(&mut self, scene: &Scene) {
-        self.eta_quasi_particle = crate::predict::eta(scene);
-        let gap = crate::predict::effective_gap(scene, scene.drive.amplitude).ok();
-        self.eta_effective_gap = gap.as_ref().map(|g| g.eta);
-        self.eta_effective_gap_uncertainty = gap.map(|g| g.uncertainty);
-    }
 }
 
 /// A sweep directory: where its points' logs and results are.
@@ -324,6 +260,19 @@ impl SweepDir {
             &columns(results),
         )?)
     }
+}
+
+/// The points of a sweep without a result (`found`, as `SweepDir::results` gives it), as
+/// `preflight_sweep` takes its runs.
+pub fn unfinished<'a>(
+    points: &'a [Point],
+    found: &'a [Option<RunResult>],
+) -> impl Iterator<Item = (&'a str, &'a Scene, u32)> + Clone {
+    points
+        .iter()
+        .zip(found)
+        .filter(|(_, r)| r.is_none())
+        .map(|(p, _)| (p.name.as_str(), &p.scene, p.plan.max_periods()))
 }
 
 /// Names must be distinct file names: two points with one name would share their files.

@@ -4,9 +4,10 @@
 
 use std::path::Path;
 
-use crate::estimate::{preflight_sweep, unfinished, TimeLimit};
+use crate::estimate::{preflight_sweep, TimeLimit};
 use crate::progress::Lines;
 use crate::slurm::{submissions, Slurm};
+use crate::sweep::unfinished;
 use crate::sweep::{run, states, Execution, Executor, Outcome, Quiet, SweepDir};
 use crate::sweep_command::{Sweep, SweepCommand};
 use crate::sweep_report::{report, Console};
