@@ -17,6 +17,8 @@ fi
 dt=$1; steps=$2; shift 2
 here=$(cd "$(dirname "$0")" && pwd)
 bin=${LIGGGHTS:-liggghts}
+# without it a comparison would print gdamp's side alone, as if LIGGGHTS had not been asked
+command -v "$bin" >/dev/null || { echo "error: '$bin' not found: apt-get install liggghts (or set LIGGGHTS=path)" >&2; exit 1; }
 work=$(mktemp -d /tmp/liggghts-run.XXXXXX)
 input=${INPUT:-seed.in}
 cp "$here/$input" "$work/"
