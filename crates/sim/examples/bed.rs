@@ -3,15 +3,14 @@
 // then STEPS steps timed (thread CPU time), three times. The settled state is cached in
 // FILE (default /tmp/gdamp-bed.state) so that a profiler sees only the timed steps:
 // cargo run --release -p gdamp-sim --example bed -- [STEPS] [FILE] [KEY=VALUE...]
-use gdamp_sim::engine::State;
-use gdamp_sim::{Scene, Simulation, Vec3};
+use gdamp_sim::{Scene, Simulation};
 
 #[path = "common/cpu.rs"]
 mod cpu;
 use cpu::cpu_seconds;
 #[path = "common/state.rs"]
 mod state;
-use state::{read, write};
+use state::{formed, read, write};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,14 +33,7 @@ fn main() {
     let state = read(&file, scene.particles.count).unwrap_or_else(|| {
         let mut sim = Simulation::new(&scene).unwrap();
         sim.steps((0.15 / sim.dt()).round() as u64).unwrap();
-        // the timed runs start with the container at its origin: carry the grains with it
-        let mut origin = Vec3::zeros();
-        origin[scene.drive.axis.index()] = sim.wall_sample().position;
-        let s = State {
-            positions: sim.positions().iter().map(|x| x - origin).collect(),
-            velocities: sim.velocities(),
-            angular_velocities: sim.angular_velocities(),
-        };
+        let s = formed(&sim, &scene);
         write(&file, &s);
         s
     });

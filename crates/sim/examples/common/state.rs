@@ -47,3 +47,16 @@ pub fn read(file: &str, n: usize) -> Option<State> {
         angular_velocities: v(2),
     })
 }
+
+/// A formed run's state for timed runs that start with the container at its origin: the
+/// grains carried with it.
+#[allow(dead_code)]
+pub fn formed(sim: &gdamp_sim::Simulation, scene: &gdamp_sim::Scene) -> State {
+    let mut origin = Vec3::zeros();
+    origin[scene.drive.axis.index()] = sim.wall_sample().position;
+    State {
+        positions: sim.positions().iter().map(|x| x - origin).collect(),
+        velocities: sim.velocities(),
+        angular_velocities: sim.angular_velocities(),
+    }
+}

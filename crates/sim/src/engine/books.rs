@@ -42,6 +42,8 @@ pub(crate) struct Books {
     pub springs_now: Vec<f64>,
     pub before_by_contact: Vec<f64>,
     pub after_by_contact: Vec<f64>,
+    /// Scratch of the parallel pass: each record's work terms before and after.
+    pub terms: Vec<[[f64; 3]; 2]>,
 }
 
 impl Accumulators {
@@ -123,7 +125,28 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         };
         let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
         let booked = self.books.before;
-        let active = &self.books.active;
+        let (active, terms) = (&self.books.active, &mut self.books.terms);
+        if booked.is_none() && p.parallel_pairs {
+            // large scenes: each record's terms on the pool, then summed in order
+            let drs = |c: &Dissipative| {
+                let (mut before, mut after) = (
+                    contact_velocity(c, -1.0) * dt,
+                    contact_velocity(c, 1.0) * dt,
+                );
+                if c.j == WALL {
+                    before -= wall_before;
+                    after -= wall_after;
+                }
+                (before, after)
+            };
+            terms_in_parallel::<T>(terms, active, drs);
+            for [b, a] in terms.iter() {
+                subtract::<T>(&mut before, b);
+                subtract::<T>(&mut after, a);
+            }
+            self.books.acc.close_half_steps(&before, &after, first);
+            return;
+        }
         if booked.is_none() {
             for c in active {
                 let mut dr_before = contact_velocity(c, -1.0) * dt;
@@ -298,21 +321,61 @@ pub(super) fn wall_velocity<T: TangentialLaw>(
     }
 }
 
+/// A record's dissipative work over a half step in which its contact point moved by `dr`, by
+/// class (normal, tangential sticking, sliding), as the books subtract it (`work`). The class
+/// a tangential term does not go to gets zero: no branch on whether the contact slides.
+#[inline(always)]
+pub(super) fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 3] {
+    let normal = 0.5 * c.normal * c.n.dot(dr);
+    if !T::ENABLED {
+        return [normal, 0.0, 0.0];
+    }
+    let tangential = 0.5 * c.tangential.dot(dr);
+    if c.sliding {
+        [normal, 0.0, tangential]
+    } else {
+        [normal, tangential, 0.0]
+    }
+}
+
+/// Books a record's work terms (`work_terms`) into `sums`: the class a term does not go to
+/// gets zero subtracted, which leaves it as it is, to the bit.
+#[inline(always)]
+pub(super) fn subtract<T: TangentialLaw>(sums: &mut [f64; 3], terms: &[f64; 3]) {
+    sums[0] -= terms[0];
+    if T::ENABLED {
+        sums[1] -= terms[1];
+        sums[2] -= terms[2];
+    }
+}
+
 /// Books a record's dissipative work over a half step in which its contact point moved by `dr`,
-/// by class (normal, tangential sticking, sliding). The class a tangential term does not go to
-/// gets zero subtracted, which leaves it as it is, to the bit: no branch on whether the contact
-/// slides.
+/// by class (normal, tangential sticking, sliding).
 #[inline(always)]
 pub(super) fn work<T: TangentialLaw>(sums: &mut [f64; 3], c: &Dissipative, dr: &Vec3) {
-    sums[0] -= 0.5 * c.normal * c.n.dot(dr);
-    if T::ENABLED {
-        let tangential = 0.5 * c.tangential.dot(dr);
-        let (sticking, sliding) = if c.sliding {
-            (0.0, tangential)
-        } else {
-            (tangential, 0.0)
-        };
-        sums[1] -= sticking;
-        sums[2] -= sliding;
-    }
+    subtract::<T>(sums, &work_terms::<T>(c, dr));
+}
+
+/// Records per work item of the books' parallel pass.
+pub(super) const RECORD_CHUNK: usize = 2048;
+
+/// Each record's work terms over the half steps before and after (`drs`: its contact point's
+/// displacements over them) into `terms`, in chunks on the pool: the books then sum them in
+/// the records' order, as a pass over the records would (the same bits).
+pub(super) fn terms_in_parallel<T: TangentialLaw>(
+    terms: &mut Vec<[[f64; 3]; 2]>,
+    active: &[Dissipative],
+    drs: impl Fn(&Dissipative) -> (Vec3, Vec3) + Sync,
+) {
+    use rayon::prelude::*;
+    terms.resize(active.len(), [[0.0; 3]; 2]);
+    terms
+        .par_chunks_mut(RECORD_CHUNK)
+        .zip(active.par_chunks(RECORD_CHUNK))
+        .for_each(|(terms, active)| {
+            for (t, c) in terms.iter_mut().zip(active) {
+                let (before, after) = drs(c);
+                *t = [work_terms::<T>(c, &before), work_terms::<T>(c, &after)];
+            }
+        });
 }
