@@ -64,6 +64,9 @@ struct Engine<N: NormalLaw, T: TangentialLaw, W: Walls> {
     motion: WallMotion,
     /// Per-pair force and torque of the parallel pair stage.
     pair_slots: Vec<(Vec3, Vec3)>,
+    /// Each chunk's contact records in the parallel pair stage, kept so that a step allocates
+    /// none (a large scene's chunks hold hundreds of kilobytes each).
+    chunk_records: Vec<Vec<contact::Dissipative>>,
     books: Books,
 }
 
@@ -109,6 +112,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             lists: Lists::new(2.0 * radius, scene.contact.skin * radius),
             wall_contacts: WallContacts::default(),
             pair_slots: Vec::new(),
+            chunk_records: Vec::new(),
             motion,
             books: Books::for_walls(walls.count()),
             particles,
@@ -210,6 +214,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 &kernel,
                 &mut self.lists.pairs,
                 &mut self.pair_slots,
+                &mut self.chunk_records,
                 &state,
                 &mut acc,
                 &mut self.books.active,

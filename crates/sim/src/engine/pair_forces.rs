@@ -69,7 +69,7 @@ pub(crate) fn pair_forces<'g, N: NormalLaw, T: TangentialLaw, G: Sizes<'g>>(
 /// The parallel stage's chunk: each pair's force and torque in its slot.
 struct Slots<'a> {
     slots: &'a mut [(Vec3, Vec3)],
-    active: Vec<Dissipative>,
+    active: &'a mut Vec<Dissipative>,
 }
 
 impl Sink for Slots<'_> {
@@ -90,6 +90,7 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
     kernel: &Kernel<N, T>,
     list: &mut PairList,
     slots: &mut Vec<(Vec3, Vec3)>,
+    records: &mut Vec<Vec<Dissipative>>,
     s: &Kinematics,
     acc: &mut Accumulation,
     active: &mut Vec<Dissipative>,
@@ -100,25 +101,29 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
     use rayon::prelude::*;
     let pairs = &list.pairs;
     slots.resize(pairs.len(), (Vec3::zeros(), Vec3::zeros()));
-    let chunks: Vec<(Tally, Vec<Dissipative>)> = pairs
+    records.resize_with(pairs.len().div_ceil(PAIR_CHUNK), Vec::new);
+    let parts: Vec<Tally> = pairs
         .par_chunks(PAIR_CHUNK)
         .zip(list.history.par_chunks_mut(PAIR_CHUNK))
         .zip(list.live.par_chunks_mut(PAIR_CHUNK))
         .zip(slots.par_chunks_mut(PAIR_CHUNK))
-        .map(|(((pairs, history), live), slots)| {
+        .zip(records.par_iter_mut())
+        .map(|((((pairs, history), live), slots), records)| {
             let mut part = Tally::default();
             slots.fill((Vec3::zeros(), Vec3::zeros()));
+            records.clear();
             let mut sink = Slots {
                 slots,
-                active: Vec::new(),
+                active: records,
             };
             kernel.pairs(Alike, pairs, history, live, s, &mut part, &mut sink);
-            (part, sink.active)
+            part
         })
         .collect();
-    for (part, chunk_active) in chunks {
-        tally.absorb(&part);
-        active.extend(chunk_active);
+    active.reserve(records.iter().map(Vec::len).sum());
+    for (part, chunk_active) in parts.iter().zip(records.iter()) {
+        tally.absorb(part);
+        active.extend_from_slice(chunk_active);
     }
     let (start, incident, slots) = (&list.incident_start, &list.incident, &*slots);
     // the sum of particle i's pair forces and torques, in pair order
