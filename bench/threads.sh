@@ -4,7 +4,9 @@
 # alternating the pools in one process (crates/sim/examples/threads.rs: wall clock and the
 # process's CPU time per particle-step, best of REPS; the end state's bits must match on both).
 #
-#   bench/threads.sh [STEPS]     (default 300 timed steps, REPS=3)
+#   bench/threads.sh [STEPS]     (default 300 timed steps, REPS=3; WHAT="identical bidisperse"
+#                                 for both: the bidisperse bed's small grains overlap past the
+#                                 limit at this forming step, so it is not run by default)
 #
 # The states are formed once (0.2 s at restitution 0.3 and dt = 2.54e-6 s, as bench/layer.toml
 # forms its layer) and cached in $CARGO_TARGET_DIR (damper.state, damper-bi.state). Two threads
@@ -18,7 +20,7 @@ ex=$CARGO_TARGET_DIR/release/examples/threads
 load() { uptime | sed 's/.*load average: //'; }
 echo "machine: $(lscpu | sed -n 's/^Model name: *//p') ($(nproc) cores); load: $(load)"
 bi='particles.radius={distribution="discrete",values=[0.0015,0.003],weights=[0.5,0.5]}'
-for what in identical bidisperse; do
+for what in ${WHAT:-identical}; do
   if [ $what = identical ]; then
     out=$("$ex" "$steps" "$CARGO_TARGET_DIR/damper.state" bench/damper.toml)
   else
