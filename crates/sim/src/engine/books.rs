@@ -126,7 +126,11 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
         let booked = self.books.before;
         let (active, terms) = (&self.books.active, &mut self.books.terms);
-        if booked.is_none() && p.parallel_pairs {
+        #[cfg(test)]
+        let serial = SERIAL_BOOKS.load(std::sync::atomic::Ordering::Relaxed);
+        #[cfg(not(test))]
+        let serial = false;
+        if booked.is_none() && p.parallel_pairs && !serial {
             // large scenes: each record's terms on the pool, then summed in order
             let drs = |c: &Dissipative| {
                 let (mut before, mut after) = (
@@ -356,6 +360,10 @@ pub(super) fn work<T: TangentialLaw>(sums: &mut [f64; 3], c: &Dissipative, dr: &
     subtract::<T>(sums, &work_terms::<T>(c, dr));
 }
 
+/// Set by a test to make large scenes book their records in the serial pass.
+#[cfg(test)]
+static SERIAL_BOOKS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// Records per work item of the books' parallel pass.
 pub(super) const RECORD_CHUNK: usize = 2048;
 
@@ -378,4 +386,34 @@ pub(super) fn terms_in_parallel<T: TangentialLaw>(
                 *t = [work_terms::<T>(c, &before), work_terms::<T>(c, &after)];
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Scene, Simulation};
+
+    fn books(serial: bool) -> String {
+        super::SERIAL_BOOKS.store(serial, std::sync::atomic::Ordering::Relaxed);
+        // a scene large enough for the parallel path, poured under strong gravity so that its
+        // grains touch the floor and each other within a few hundred steps
+        let keys: Vec<String> = [
+            "particles.count=9000",
+            "container.size=[0.1,0.1,0.1]",
+            "time.gravity=[0.0,0.0,-20000.0]",
+            "time.dt=6.3539e-7",
+        ]
+        .map(String::from)
+        .to_vec();
+        let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
+        sim.steps(400).unwrap();
+        super::SERIAL_BOOKS.store(false, std::sync::atomic::Ordering::Relaxed);
+        format!("{:?}", sim.energy())
+    }
+
+    #[test]
+    fn large_scenes_book_on_the_pool_what_the_serial_pass_books() {
+        let (pool, serial) = (books(false), books(true));
+        assert!(!pool.contains("contacts: 0,"), "no contacts: {pool}");
+        assert!(pool == serial, "the books differ:\n{pool}\n{serial}");
+    }
 }
