@@ -42,6 +42,8 @@ pub(crate) struct Books {
     pub springs_now: Vec<f64>,
     pub before_by_contact: Vec<f64>,
     pub after_by_contact: Vec<f64>,
+    /// Scratch of the parallel pass: each record's work terms before and after.
+    pub terms: Vec<[[f64; 3]; 2]>,
 }
 
 impl Accumulators {
@@ -123,7 +125,32 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         };
         let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
         let booked = self.books.before;
-        let active = &self.books.active;
+        let (active, terms) = (&self.books.active, &mut self.books.terms);
+        #[cfg(test)]
+        let serial = SERIAL_BOOKS.load(std::sync::atomic::Ordering::Relaxed);
+        #[cfg(not(test))]
+        let serial = false;
+        if booked.is_none() && p.parallel_pairs && !serial {
+            // large scenes: each record's terms on the pool, then summed in order
+            let drs = |c: &Dissipative| {
+                let (mut before, mut after) = (
+                    contact_velocity(c, -1.0) * dt,
+                    contact_velocity(c, 1.0) * dt,
+                );
+                if c.j == WALL {
+                    before -= wall_before;
+                    after -= wall_after;
+                }
+                (before, after)
+            };
+            terms_in_parallel::<T>(terms, active, drs);
+            for [b, a] in terms.iter() {
+                subtract::<T>(&mut before, b);
+                subtract::<T>(&mut after, a);
+            }
+            self.books.acc.close_half_steps(&before, &after, first);
+            return;
+        }
         if booked.is_none() {
             for c in active {
                 let mut dr_before = contact_velocity(c, -1.0) * dt;
@@ -298,21 +325,95 @@ pub(super) fn wall_velocity<T: TangentialLaw>(
     }
 }
 
+/// A record's dissipative work over a half step in which its contact point moved by `dr`, by
+/// class (normal, tangential sticking, sliding), as the books subtract it (`work`). The class
+/// a tangential term does not go to gets zero: no branch on whether the contact slides.
+#[inline(always)]
+pub(super) fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 3] {
+    let normal = 0.5 * c.normal * c.n.dot(dr);
+    if !T::ENABLED {
+        return [normal, 0.0, 0.0];
+    }
+    let tangential = 0.5 * c.tangential.dot(dr);
+    if c.sliding {
+        [normal, 0.0, tangential]
+    } else {
+        [normal, tangential, 0.0]
+    }
+}
+
+/// Books a record's work terms (`work_terms`) into `sums`: the class a term does not go to
+/// gets zero subtracted, which leaves it as it is, to the bit.
+#[inline(always)]
+pub(super) fn subtract<T: TangentialLaw>(sums: &mut [f64; 3], terms: &[f64; 3]) {
+    sums[0] -= terms[0];
+    if T::ENABLED {
+        sums[1] -= terms[1];
+        sums[2] -= terms[2];
+    }
+}
+
 /// Books a record's dissipative work over a half step in which its contact point moved by `dr`,
-/// by class (normal, tangential sticking, sliding). The class a tangential term does not go to
-/// gets zero subtracted, which leaves it as it is, to the bit: no branch on whether the contact
-/// slides.
+/// by class (normal, tangential sticking, sliding).
 #[inline(always)]
 pub(super) fn work<T: TangentialLaw>(sums: &mut [f64; 3], c: &Dissipative, dr: &Vec3) {
-    sums[0] -= 0.5 * c.normal * c.n.dot(dr);
-    if T::ENABLED {
-        let tangential = 0.5 * c.tangential.dot(dr);
-        let (sticking, sliding) = if c.sliding {
-            (0.0, tangential)
-        } else {
-            (tangential, 0.0)
-        };
-        sums[1] -= sticking;
-        sums[2] -= sliding;
+    subtract::<T>(sums, &work_terms::<T>(c, dr));
+}
+
+/// Set by a test to make large scenes book their records in the serial pass.
+#[cfg(test)]
+static SERIAL_BOOKS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Records per work item of the books' parallel pass.
+pub(super) const RECORD_CHUNK: usize = 2048;
+
+/// Each record's work terms over the half steps before and after (`drs`: its contact point's
+/// displacements over them) into `terms`, in chunks on the pool: the books then sum them in
+/// the records' order, as a pass over the records would (the same bits).
+pub(super) fn terms_in_parallel<T: TangentialLaw>(
+    terms: &mut Vec<[[f64; 3]; 2]>,
+    active: &[Dissipative],
+    drs: impl Fn(&Dissipative) -> (Vec3, Vec3) + Sync,
+) {
+    use rayon::prelude::*;
+    terms.resize(active.len(), [[0.0; 3]; 2]);
+    terms
+        .par_chunks_mut(RECORD_CHUNK)
+        .zip(active.par_chunks(RECORD_CHUNK))
+        .for_each(|(terms, active)| {
+            for (t, c) in terms.iter_mut().zip(active) {
+                let (before, after) = drs(c);
+                *t = [work_terms::<T>(c, &before), work_terms::<T>(c, &after)];
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Scene, Simulation};
+
+    fn books(serial: bool) -> String {
+        super::SERIAL_BOOKS.store(serial, std::sync::atomic::Ordering::Relaxed);
+        // a scene large enough for the parallel path, poured under strong gravity so that its
+        // grains touch the floor and each other within a few hundred steps
+        let keys: Vec<String> = [
+            "particles.count=9000",
+            "container.size=[0.1,0.1,0.1]",
+            "time.gravity=[0.0,0.0,-20000.0]",
+            "time.dt=6.3539e-7",
+        ]
+        .map(String::from)
+        .to_vec();
+        let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
+        sim.steps(400).unwrap();
+        super::SERIAL_BOOKS.store(false, std::sync::atomic::Ordering::Relaxed);
+        format!("{:?}", sim.energy())
+    }
+
+    #[test]
+    fn large_scenes_book_on_the_pool_what_the_serial_pass_books() {
+        let (pool, serial) = (books(false), books(true));
+        assert!(!pool.contains("contacts: 0,"), "no contacts: {pool}");
+        assert!(pool == serial, "the books differ:\n{pool}\n{serial}");
     }
 }
