@@ -155,6 +155,14 @@ pub fn key_value_text(key: &str, value: &str) -> String {
             return text;
         }
     }
+    if key == "container.mesh" || key.ends_with("].mesh") {
+        return format!("cavity {}", mesh_name(value));
+    }
+    if key == "container.obstacles" {
+        if let Some(text) = obstacles_text(value) {
+            return text;
+        }
+    }
     let Ok(x) = value.trim().parse::<f64>() else {
         return format!("{key}={value}");
     };
@@ -212,6 +220,30 @@ fn cavities_text(value: &str) -> Option<String> {
         text += &format!(" ({} grains)", grains.join(" + "));
     }
     Some(text)
+}
+
+/// A mesh file as a reader names it: its file name without folder, quotes or `.stl`.
+fn mesh_name(path: &str) -> &str {
+    let path = path.trim().trim_matches(|c| c == '"' || c == '\'');
+    let name = path.rsplit(['/', '\\']).next().unwrap_or(path);
+    name.strip_suffix(".stl").unwrap_or(name)
+}
+
+/// A list of obstacles by their meshes' names (`with obstacle-post`), nothing for none (the
+/// legend leaves it out). None for what is not a list of `{mesh = "..."}` tables.
+fn obstacles_text(value: &str) -> Option<String> {
+    let table: toml::Table = toml::from_str(&format!("v = {value}")).ok()?;
+    let list = table.get("v")?.as_array()?;
+    let names: Option<Vec<&str>> = list
+        .iter()
+        .map(|o| Some(mesh_name(o.as_table()?.get("mesh")?.as_str()?)))
+        .collect();
+    let names = names?;
+    Some(if names.is_empty() {
+        String::new()
+    } else {
+        format!("with {}", names.join(" + "))
+    })
 }
 
 /// A TOML number, integer or float.
@@ -434,6 +466,23 @@ mod tests {
                 "[{size=[0.05,0.05,0.05],count=300},{size=[0.05,0.03,0.03],count=100}]"
             ),
             "2 cavities, 50 x 50 x 50 + 50 x 30 x 30 mm (300 + 100 grains)"
+        );
+        // meshes and obstacles by their files' names (the shapes study's legend)
+        assert_eq!(
+            super::key_value_text("container.mesh", "../meshes/hourglass-1.stl"),
+            "cavity hourglass-1"
+        );
+        assert_eq!(
+            super::key_value_text(
+                "container.obstacles",
+                "[{mesh=\"../meshes/obstacle-post.stl\"}]"
+            ),
+            "with obstacle-post"
+        );
+        assert_eq!(super::key_value_text("container.obstacles", "[]"), "");
+        assert_eq!(
+            super::key_value_text("container.obstacles", "[{size=1}]"),
+            "container.obstacles=[{size=1}]"
         );
         // what is not a list of sized cavities is shown as written
         assert_eq!(

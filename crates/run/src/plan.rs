@@ -271,6 +271,7 @@ pub fn legend(combo: &Combo) -> String {
     combo
         .iter()
         .map(|(k, v)| gdamp_analyze::study::key_value_text(k, v))
+        .filter(|text| !text.is_empty())
         .collect::<Vec<_>>()
         .join(", ")
 }
