@@ -17,6 +17,7 @@ use gdamp_analyze::study::ResultColumn;
 use gdamp_record::{topic, EnergySample, LogReader, ParticleFrame, PeriodSummary, WallSample};
 use gdamp_run::estimate::{explain_failure, preflight, preflight_sweep, TimeLimit};
 use gdamp_run::plan::{self as vary, Plan, VaryGroup};
+use gdamp_run::recorder::period_message;
 use gdamp_run::sweep::unfinished;
 use gdamp_run::sweep::{Point, SweepWatch};
 use gdamp_run::{record, Local, RunResult, SweepDir, Watch};
@@ -82,22 +83,10 @@ fn to_python(py: Python<'_>, columns: Vec<(String, Column)>) -> PyResult<Columns
         .collect()
 }
 
-/// One drive period as the engine sums it up (its /period record).
-struct PeriodRow {
-    index: u32,
-    t_start: f64,
-    t_end: f64,
-    step_start: u64,
-    step_end: u64,
-    work: f64,
-    e_max: f64,
-    efficiency: f64,
-}
-
 /// The /period columns: the same names for a log's periods and a run's.
-fn period_columns(rows: &[PeriodRow]) -> Vec<(String, Column)> {
-    let f = |g: fn(&PeriodRow) -> f64| Column::F64(rows.iter().map(g).collect());
-    let u = |g: fn(&PeriodRow) -> u64| Column::U64(rows.iter().map(g).collect());
+fn period_columns(rows: &[PeriodSummary]) -> Vec<(String, Column)> {
+    let f = |g: fn(&PeriodSummary) -> f64| Column::F64(rows.iter().map(g).collect());
+    let u = |g: fn(&PeriodSummary) -> u64| Column::U64(rows.iter().map(g).collect());
     vec![
         (
             "index".into(),
@@ -328,16 +317,7 @@ impl Log {
             let mut warnings = Vec::new();
             let mut rows = Vec::new();
             read_all(self.reader.periods(), &mut warnings, |p: PeriodSummary| {
-                rows.push(PeriodRow {
-                    index: p.index,
-                    t_start: p.t_start,
-                    t_end: p.t_end,
-                    step_start: p.step_start,
-                    step_end: p.step_end,
-                    work: p.work,
-                    e_max: p.e_max,
-                    efficiency: p.efficiency,
-                })
+                rows.push(p)
             });
             let columns = period_columns(&rows);
             (columns, warnings)
@@ -629,20 +609,7 @@ fn run<'py>(
         return Err(e);
     }
     let out = PyDict::new(py);
-    let rows: Vec<PeriodRow> = o
-        .periods
-        .iter()
-        .map(|p| PeriodRow {
-            index: p.index,
-            t_start: p.t_start,
-            t_end: p.t_end,
-            step_start: p.step_start,
-            step_end: p.step_end,
-            work: p.work,
-            e_max: p.e_max,
-            efficiency: p.efficiency,
-        })
-        .collect();
+    let rows: Vec<PeriodSummary> = o.periods.iter().map(period_message).collect();
     let columns = period_columns(&rows);
     out.set_item("periods", to_python(py, columns)?)?;
     out.set_item("steps", o.steps)?;

@@ -115,16 +115,7 @@ impl Observer for Recorder<'_> {
     }
 
     fn period(&mut self, p: &PeriodSummary) -> Result<(), ObserverError> {
-        self.writer.write_period(&msg::PeriodSummary {
-            index: p.index,
-            t_start: p.t_start,
-            t_end: p.t_end,
-            step_start: p.step_start,
-            step_end: p.step_end,
-            work: p.work,
-            e_max: p.e_max,
-            efficiency: p.efficiency,
-        })?;
+        self.writer.write_period(&period_message(p))?;
         self.periods.push(*p);
         // the engine takes the snapshot of a period right after its summary
         let every = self.snapshot_every_periods;
@@ -146,6 +137,19 @@ impl Observer for Recorder<'_> {
 
     fn progress(&mut self, step: u64, end: u64) {
         self.watch.steps(step, end.max(self.planned_end));
+    }
+}
+
+pub fn period_message(p: &PeriodSummary) -> msg::PeriodSummary {
+    msg::PeriodSummary {
+        index: p.index,
+        t_start: p.t_start,
+        t_end: p.t_end,
+        step_start: p.step_start,
+        step_end: p.step_end,
+        work: p.work,
+        e_max: p.e_max,
+        efficiency: p.efficiency,
     }
 }
 
