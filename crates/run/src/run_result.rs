@@ -48,6 +48,10 @@ pub struct RunResult {
     /// uncertainty.
     pub eta_effective_gap: Option<f64>,
     pub eta_effective_gap_uncertainty: Option<f64>,
+    /// Where the scene lies outside what that model was fitted on (under gravity below
+    /// Gamma = 10), what that does to its number; absent where it holds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eta_effective_gap_caveat: Option<String>,
     pub wall_time: f64,
     pub steps: u64,
     pub periods: u32,
@@ -65,6 +69,7 @@ impl RunResult {
         self.eta_quasi_particle = crate::predict::eta(scene);
         let gap = crate::predict::effective_gap(scene, scene.drive.amplitude).ok();
         self.eta_effective_gap = gap.as_ref().map(|g| g.eta);
-        self.eta_effective_gap_uncertainty = gap.map(|g| g.uncertainty);
+        self.eta_effective_gap_uncertainty = gap.as_ref().map(|g| g.uncertainty);
+        self.eta_effective_gap_caveat = gap.and_then(|g| g.caveat);
     }
 }

@@ -668,6 +668,20 @@ pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
         s("error", |r| r.error.clone()),
         s("log", |r| Some(r.log.clone())),
     ]);
+    // the model's caveat beside its number, in tables where some run has one (a damper on the
+    // ground below Gamma = 10): zero-g tables are as they were
+    if results.iter().any(|r| r.eta_effective_gap_caveat.is_some()) {
+        let at = cols
+            .iter()
+            .position(
+                |c| matches!(c, ResultColumn::F64(n, _) if n == "eta_effective_gap_uncertainty"),
+            )
+            .map_or(cols.len(), |k| k + 1);
+        let caveat = s("eta_effective_gap_caveat", |r| {
+            r.eta_effective_gap_caveat.clone()
+        });
+        cols.insert(at, caveat);
+    }
     if results.iter().any(|r| r.response.is_some()) {
         cols.extend(crate::response_table::columns(results));
     }
@@ -726,5 +740,47 @@ mod tests {
         assert!(matches!(&cols[0], ResultColumn::F64(_, v) if v == &[Some(1.0), Some(2.0)]));
         assert!(matches!(&cols[1], ResultColumn::Str(_, v) if v[1].is_none()));
         assert!(matches!(&cols[2], ResultColumn::F64(_, v) if v == &[None, Some(3.0)]));
+    }
+
+    #[test]
+    fn the_model_s_caveat_stands_beside_its_number_where_a_run_has_one() {
+        let name = |c: &ResultColumn| match c {
+            ResultColumn::F64(n, _) | ResultColumn::U64(n, _) | ResultColumn::Str(n, _) => {
+                n.clone()
+            }
+        };
+        let on_ground = |gravity: &str, amplitude: &str| {
+            let keys = [
+                format!("time.gravity={gravity}"),
+                format!("drive.amplitude={amplitude}"),
+            ];
+            let mut r = RunResult::default();
+            r.take_models(&Scene::seed_with(&keys).unwrap());
+            r
+        };
+        let zero_g = [on_ground("[0.0,0.0,0.0]", "0.0128")];
+        assert!(!columns(&zero_g)
+            .iter()
+            .any(|c| name(c) == "eta_effective_gap_caveat"));
+        // Gamma = 1.29 at the seed's 12.8 mm and 5 Hz, 10.1 at 100 mm
+        let rows = [
+            on_ground("[0.0,0.0,-9.81]", "0.0128"),
+            on_ground("[0.0,0.0,-9.81]", "0.1"),
+        ];
+        let cols = columns(&rows);
+        let names: Vec<String> = cols.iter().map(name).collect();
+        let at = names
+            .iter()
+            .position(|n| n == "eta_effective_gap_caveat")
+            .unwrap();
+        assert_eq!(names[at - 1], "eta_effective_gap_uncertainty");
+        let ResultColumn::Str(_, text) = &cols[at] else {
+            panic!("the caveat is text")
+        };
+        assert!(text[0]
+            .as_deref()
+            .unwrap()
+            .contains("Gamma = A w^2 / g = 1.29"));
+        assert_eq!(text[1], None);
     }
 }
