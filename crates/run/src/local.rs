@@ -86,6 +86,14 @@ impl Executor for Local {
     }
 }
 
+/// CPU time of the calling thread, s (Linux: /proc/thread-self/schedstat, in ns): a cost that
+/// other load on a shared machine does not inflate, unlike wall time.
+pub fn thread_cpu_time() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns as f64 * 1e-9)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -101,12 +109,4 @@ mod tests {
         assert_eq!(job_count(Some(0), 5), 1);
         assert_eq!(job_count(Some(8), 3), 3);
     }
-}
-
-/// CPU time of the calling thread, s (Linux: /proc/thread-self/schedstat, in ns): a cost that
-/// other load on a shared machine does not inflate, unlike wall time.
-pub fn thread_cpu_time() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns as f64 * 1e-9)
 }

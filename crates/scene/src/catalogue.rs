@@ -153,15 +153,13 @@ pub fn parts(shape: Shape, args: &Parameters) -> Result<Vec<Part>, String> {
         return Err(format!(
             "--subdivisions is for cube-subdivided and sphere, not {}",
             shape.name()
-        )
-        .into());
+        ));
     }
     if (args.d1_over_d3.is_some() || args.d2_over_d3.is_some()) && shape != Shape::Hourglass {
         return Err(format!(
             "--d1-over-d3 and --d2-over-d3 are for hourglass, not {}",
             shape.name()
-        )
-        .into());
+        ));
     }
     let one = |mesh, what| {
         Ok(vec![Part {

@@ -123,12 +123,12 @@ impl Distribution {
         let sub = |k: &str| format!("{key}.{k}");
         let law = self.law_name();
         let need = |v: Option<f64>, k: &str| {
-            v.ok_or_else(|| invalid(&sub(k), format!("a {law} distribution needs {k}")))
+            v.ok_or_else(|| invalid(sub(k), format!("a {law} distribution needs {k}")))
         };
         let unused = |given: bool, k: &str| -> Result<(), SceneError> {
             if given {
                 return Err(invalid(
-                    &sub(k),
+                    sub(k),
                     format!("is not read by the {law} distribution; leave it out"),
                 ));
             }
@@ -139,7 +139,7 @@ impl Distribution {
                 Ok(())
             } else {
                 Err(invalid(
-                    &sub(k),
+                    sub(k),
                     format!("{v} must be a positive length in m"),
                 ))
             }
@@ -166,7 +166,7 @@ impl Distribution {
                 let lo = d.min.unwrap_or(mean - 3.0 * std);
                 if lo <= 0.0 {
                     return Err(invalid(
-                        &sub("min"),
+                        sub("min"),
                         format!("mean - 3 std is {lo:e} m, not a radius: give min > 0 to truncate the normal law"),
                     ));
                 }
@@ -176,7 +176,7 @@ impl Distribution {
                 let (lo, hi) = (d.min.unwrap_or(0.0), d.max.unwrap_or(0.0));
                 if lo > mean + 3.0 * std || hi < mean - 3.0 * std {
                     return Err(invalid(
-                        &sub("min"),
+                        sub("min"),
                         format!("[{lo:e}, {hi:e}] m lies beyond 3 std of the mean {mean:e} m: the law holds almost no grains there"),
                     ));
                 }
@@ -188,7 +188,7 @@ impl Distribution {
                 positive(median, "median")?;
                 if !(sigma.is_finite() && sigma > 0.0 && sigma <= 2.0) {
                     return Err(invalid(
-                        &sub("sigma"),
+                        sub("sigma"),
                         format!("{sigma} is outside (0, 2]: the standard deviation of ln r"),
                     ));
                 }
@@ -198,7 +198,7 @@ impl Distribution {
                 positive(lo, "min")?;
                 if lo > median * (3.0 * sigma).exp() || hi < median * (-3.0 * sigma).exp() {
                     return Err(invalid(
-                        &sub("min"),
+                        sub("min"),
                         format!("[{lo:e}, {hi:e}] m lies beyond 3 sigma of the median {median:e} m: the law holds almost no grains there"),
                     ));
                 }
@@ -216,13 +216,13 @@ impl Distribution {
                 }
                 if d.values.is_empty() {
                     return Err(invalid(
-                        &sub("values"),
+                        sub("values"),
                         "a discrete distribution needs values (radii, m)".into(),
                     ));
                 }
                 if d.weights.len() != d.values.len() {
                     return Err(invalid(
-                        &sub("weights"),
+                        sub("weights"),
                         format!(
                             "{} weights for {} values: give one weight per value",
                             d.weights.len(),
@@ -236,7 +236,7 @@ impl Distribution {
                 for (k, w) in d.weights.iter().enumerate() {
                     if !(w.is_finite() && *w >= 0.0) {
                         return Err(invalid(
-                            &sub(&format!("weights[{k}]")),
+                            sub(&format!("weights[{k}]")),
                             format!("{w} is not a weight >= 0"),
                         ));
                     }
@@ -244,7 +244,7 @@ impl Distribution {
                 let sum: f64 = d.weights.iter().sum();
                 if (sum - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
                     return Err(invalid(
-                        &sub("weights"),
+                        sub("weights"),
                         format!("sum to {sum}, not 1: weights are each value's fraction (of the mass, or with by = \"number\" of the count)"),
                     ));
                 }
@@ -260,7 +260,7 @@ impl Distribution {
             positive(hi, "max")?;
             if lo >= hi {
                 return Err(invalid(
-                    &sub("min"),
+                    sub("min"),
                     format!("min {lo:e} m is not below max {hi:e} m"),
                 ));
             }

@@ -320,7 +320,7 @@ impl Scene {
                     format!("{e} is outside (0, 1] (and at least 0.05 for the viscoelastic law)"),
                 ));
             }
-            if !(mu >= 0.0 && mu <= MAX_FRICTION) {
+            if !(0.0..=MAX_FRICTION).contains(&mu) {
                 return Err(invalid(
                     format!("pairs[{k}].friction"),
                     format!("{mu} is outside [0, {MAX_FRICTION}]"),

@@ -142,7 +142,7 @@ impl Walls {
         let mut facets = Vec::new();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut shell = None;
-        if geometry.map_or(true, |g| g.cavity.is_none()) {
+        if geometry.is_none_or(|g| g.cavity.is_none()) {
             let area = size.iter().product::<f64>() / size[axis];
             let (a, b) = (-0.5 * size[axis], 0.5 * size[axis]);
             shell = Some((a, b, area));

@@ -73,8 +73,9 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         b.by_contact.resize(types, 0.0);
         b.pending_by_contact.resize(types, 0.0);
         if !first {
-            for t in 0..types {
-                b.by_contact[t] += b.pending_by_contact[t] + before_by[t];
+            let pending = b.pending_by_contact.iter().zip(before_by.iter());
+            for (sum, (p, q)) in b.by_contact.iter_mut().zip(pending) {
+                *sum += p + q;
             }
         }
         std::mem::swap(&mut b.pending_by_contact, after_by);

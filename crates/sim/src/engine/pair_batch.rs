@@ -262,7 +262,10 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
                     d[m] = s.positions[i as usize] - s.positions[j as usize];
                     dist2[m] = d[m].norm_squared();
                     let reach = radii([i, j]).1;
-                    keep |= !(dist2[m] >= reach) | (T::ENABLED & live[next + m]);
+                    // not `<`: a NaN distance is kept, so the overlap check sees it
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                    let near = !(dist2[m] >= reach);
+                    keep |= near | (T::ENABLED & live[next + m]);
                 }
                 if keep {
                     for m in 0..GROUP {
