@@ -329,7 +329,7 @@ pub(super) fn wall_velocity<T: TangentialLaw>(
 /// class (normal, tangential sticking, sliding), as the books subtract it (`work`). The class
 /// a tangential term does not go to gets zero: no branch on whether the contact slides.
 #[inline(always)]
-pub(super) fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 3] {
+fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 3] {
     let normal = 0.5 * c.normal * c.n.dot(dr);
     if !T::ENABLED {
         return [normal, 0.0, 0.0];
@@ -345,7 +345,7 @@ pub(super) fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 
 /// Books a record's work terms (`work_terms`) into `sums`: the class a term does not go to
 /// gets zero subtracted, which leaves it as it is, to the bit.
 #[inline(always)]
-pub(super) fn subtract<T: TangentialLaw>(sums: &mut [f64; 3], terms: &[f64; 3]) {
+fn subtract<T: TangentialLaw>(sums: &mut [f64; 3], terms: &[f64; 3]) {
     sums[0] -= terms[0];
     if T::ENABLED {
         sums[1] -= terms[1];
@@ -365,12 +365,12 @@ pub(super) fn work<T: TangentialLaw>(sums: &mut [f64; 3], c: &Dissipative, dr: &
 static SERIAL_BOOKS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// Records per work item of the books' parallel pass.
-pub(super) const RECORD_CHUNK: usize = 2048;
+const RECORD_CHUNK: usize = 2048;
 
 /// Each record's work terms over the half steps before and after (`drs`: its contact point's
 /// displacements over them) into `terms`, in chunks on the pool: the books then sum them in
 /// the records' order, as a pass over the records would (the same bits).
-pub(super) fn terms_in_parallel<T: TangentialLaw>(
+fn terms_in_parallel<T: TangentialLaw>(
     terms: &mut Vec<[[f64; 3]; 2]>,
     active: &[Dissipative],
     drs: impl Fn(&Dissipative) -> (Vec3, Vec3) + Sync,

@@ -2,7 +2,7 @@
 //! evaluation, once, summed into the classes' totals and by contact type (each pair of species,
 //! each species with the walls), the two in the same order so the parts sum to the whole.
 
-use super::books::{subtract, wall_velocity, work_terms};
+use super::books::{wall_velocity, work};
 use super::contact::{Dissipative, WALL};
 use super::grains::PerGrain;
 use super::Engine;
@@ -34,38 +34,18 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         // the half step before takes the stored half-step velocities (`share` 0), the half
         // step after each body's own kick (`share` 1); the pairs' records come first
         let walls = b.active.partition_point(|c| c.j != WALL);
-        let pair_drs = |c: &Dissipative| {
+        for c in &b.active[..walls] {
             let dr_before = pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], 0.0) * dt;
             let dr_after = pair_velocity_of_grains::<T>(g, c, [v, f, w, tq], 1.0) * dt;
-            (dr_before, dr_after)
-        };
-        let wall_drs = |c: &Dissipative| {
+            sums.book::<T>(g, c, &dr_before, &dr_after);
+        }
+        for c in &b.active[walls..] {
             let i = c.i as usize;
             let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], 0.0, 0.0);
             let dr_before = velocity * dt - wall_before;
             let (kick, spin) = (g.kick[i], g.spin[i]);
             let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin);
-            (dr_before, velocity * dt - wall_after)
-        };
-        if p.parallel_pairs {
-            // large scenes: each record's terms on the pool, then booked in order
-            let drs = |c: &Dissipative| match c.j {
-                WALL => wall_drs(c),
-                _ => pair_drs(c),
-            };
-            super::books::terms_in_parallel::<T>(&mut b.terms, &b.active, drs);
-            for (c, terms) in b.active.iter().zip(&b.terms) {
-                sums.book_terms::<T>(g, c, terms);
-            }
-        } else {
-            for c in &b.active[..walls] {
-                let (dr_before, dr_after) = pair_drs(c);
-                sums.book::<T>(g, c, &dr_before, &dr_after);
-            }
-            for c in &b.active[walls..] {
-                let (dr_before, dr_after) = wall_drs(c);
-                sums.book::<T>(g, c, &dr_before, &dr_after);
-            }
+            sums.book::<T>(g, c, &dr_before, &(velocity * dt - wall_after));
         }
         let (before, after) = (sums.before, sums.after);
         let (before_by, after_by) = (sums.before_by, sums.after_by);
@@ -122,25 +102,12 @@ impl Sums<'_> {
         dr_before: &Vec3,
         dr_after: &Vec3,
     ) {
-        let terms = [work_terms::<T>(c, dr_before), work_terms::<T>(c, dr_after)];
-        self.book_terms::<T>(g, c, &terms);
-    }
-
-    /// Books record `c`'s work terms over the half steps before and after (`work_terms`).
-    #[inline(always)]
-    fn book_terms<T: TangentialLaw>(
-        &mut self,
-        g: &PerGrain,
-        c: &Dissipative,
-        terms: &[[f64; 3]; 2],
-    ) {
-        let [before, after] = terms;
-        subtract::<T>(&mut self.before, before);
-        subtract::<T>(&mut self.after, after);
+        work::<T>(&mut self.before, c, dr_before);
+        work::<T>(&mut self.after, c, dr_after);
         let t = g.contact_type(c.i, c.j);
         let (mut sums_before, mut sums_after) = ([0.0; 3], [0.0; 3]);
-        subtract::<T>(&mut sums_before, before);
-        subtract::<T>(&mut sums_after, after);
+        work::<T>(&mut sums_before, c, dr_before);
+        work::<T>(&mut sums_after, c, dr_after);
         self.before_by[t] += sums_before.iter().sum::<f64>();
         self.after_by[t] += sums_after.iter().sum::<f64>();
     }
