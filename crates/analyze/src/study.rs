@@ -421,6 +421,20 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Chart) -> DrawResu
     root.present().map_err(e2s)
 }
 
+/// Where a chart given as one path goes: its directory (`.` when the path has none) and its
+/// file stem, `default` when it has none.
+pub fn chart_place<'a>(path: &'a Path, default: &str) -> (&'a Path, String) {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| default.into());
+    (dir, stem)
+}
+
 /// Draws `chart` into `dir/name.svg` and `dir/name.png` (text in the embedded font).
 pub fn write_chart(dir: &Path, name: &str, chart: &Chart) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();

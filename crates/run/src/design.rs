@@ -12,7 +12,7 @@ use gdamp_analyze::design::{
     Role, Scored, Search, Table, TableCheck, TablePoint,
 };
 use gdamp_analyze::design_charts::{design_charts, table_charts};
-use gdamp_analyze::study::write_chart;
+use gdamp_analyze::study::{chart_place, write_chart};
 use gdamp_scene::geometry::digest;
 use gdamp_sim::Scene;
 use serde::Serialize;
@@ -365,14 +365,7 @@ pub fn run(args: &DesignOptions, base: &Scene, cx: &Context) -> Result<(Output, 
 /// Writes the charts: FILE.png/.svg (the simulated designs against their predictions),
 /// FILE-candidates, FILE-table-amplitudes and FILE-table-counts.
 pub fn write_charts(path: &Path, out: &Output, table: &Table) -> Result<Vec<PathBuf>, Error> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "design".into());
+    let (dir, stem) = chart_place(path, "design");
     let (simulated, candidates) = design_charts(out.band, out.max_length, &out.designs);
     let mut files = write_chart(dir, &stem, &simulated)?;
     files.extend(write_chart(

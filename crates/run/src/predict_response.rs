@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use gdamp_analyze::decay::read_prescribed;
 use gdamp_analyze::harmonic::{balance, Balance};
-use gdamp_analyze::study::{write_chart, Chart, Curve, Marks};
+use gdamp_analyze::study::{chart_place, write_chart, Chart, Curve, Marks};
 use gdamp_scene::Scene;
 
 use crate::Error;
@@ -199,13 +199,6 @@ pub fn write_response_chart(
         _ => String::new(),
     };
     let chart = response_chart(balances, &simulated, &label);
-    let dir = plot
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = plot
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("response");
-    Ok(write_chart(dir, name, &chart)?)
+    let (dir, name) = chart_place(plot, "response");
+    Ok(write_chart(dir, &name, &chart)?)
 }

@@ -659,6 +659,15 @@ pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
         f("eta_effective_gap_uncertainty", |r| {
             r.eta_effective_gap_uncertainty
         }),
+    ]);
+    // the model's caveat beside its number, in tables where some run has one (a damper on the
+    // ground below Gamma = 10): zero-g tables are as they were
+    if results.iter().any(|r| r.eta_effective_gap_caveat.is_some()) {
+        cols.push(s("eta_effective_gap_caveat", |r| {
+            r.eta_effective_gap_caveat.clone()
+        }));
+    }
+    cols.extend([
         u("periods", |r| Some(r.periods.into())),
         u("steps", |r| Some(r.steps)),
         f("wall_time_s", |r| Some(r.wall_time)),
@@ -668,20 +677,6 @@ pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
         s("error", |r| r.error.clone()),
         s("log", |r| Some(r.log.clone())),
     ]);
-    // the model's caveat beside its number, in tables where some run has one (a damper on the
-    // ground below Gamma = 10): zero-g tables are as they were
-    if results.iter().any(|r| r.eta_effective_gap_caveat.is_some()) {
-        let at = cols
-            .iter()
-            .position(
-                |c| matches!(c, ResultColumn::F64(n, _) if n == "eta_effective_gap_uncertainty"),
-            )
-            .map_or(cols.len(), |k| k + 1);
-        let caveat = s("eta_effective_gap_caveat", |r| {
-            r.eta_effective_gap_caveat.clone()
-        });
-        cols.insert(at, caveat);
-    }
     if results.iter().any(|r| r.response.is_some()) {
         cols.extend(crate::response_table::columns(results));
     }
