@@ -30,6 +30,15 @@ SETS = [
     ("model-unseen", "unseen", "container.mesh"),
     ("model-two-cavities", "unseen", None),
 ]
+# studies that only refine another's grid near the peak (1.25 mm where that grid is 5 mm): each
+# row joins the case of the same name above, its set and its study, so that the simulated peak
+# is read to the finer grid
+PEAKS = [
+    ("model-peaks", "container.mesh"),
+    ("model-peaks-box", "material.friction"),
+    ("model-peaks-fill", "particles.solid_fraction"),
+    ("model-peaks-two-cavities", None),
+]
 AMPLITUDE = "drive.amplitude"
 
 
@@ -63,24 +72,35 @@ def rows_of(study):
 
 def main():
     table = []
-    for study, which, key in SETS:
-        spec = tomllib.load(open(os.path.join(STUDIES, f"{study}.toml"), "rb"))
+    owner = {}  # case name -> (study, set) of the study that first swept it
+    studies = [(study, which, key, study) for study, which, key in SETS]
+    studies += [(study, None, key, None) for study, key in PEAKS]
+    for source, which, key, study in studies:
+        spec = tomllib.load(open(os.path.join(STUDIES, f"{source}.toml"), "rb"))
         base = list(spec.get("set", []))
-        if not os.path.exists(os.path.join(ROOT, "docs", "studies", f"{study}.csv")):
-            print(f"no docs/studies/{study}.csv yet: run its sweep first", file=sys.stderr)
+        if not os.path.exists(os.path.join(ROOT, "docs", "studies", f"{source}.csv")):
+            print(f"no docs/studies/{source}.csv yet: run its sweep first", file=sys.stderr)
             continue
-        rows, varied = rows_of(study)
+        rows, varied = rows_of(source)
         for row in rows:
             if row["status"] != "ok" or not row["eta_mean"]:
                 continue
             overrides = base + [f"{k}={row[k]}" for k in varied]
-            p = predict(study, overrides)
+            p = predict(source, overrides)
             cav = p["cavities"][0]
+            if study is None:  # a peak refinement: the case's own study and set
+                case = case_name(source, key, row) if key else source.replace("model-peaks", "model")
+                row_study, row_set = owner[case]
+            else:
+                case = case_name(study, key, row)
+                row_study, row_set = study, which
+                owner[case] = (study, which)  # the last study of a case owns its refinements
             table.append(
                 {
-                    "study": study,
-                    "set": which,
-                    "case": case_name(study, key, row),
+                    "study": row_study,
+                    "source": source,
+                    "set": row_set,
+                    "case": case,
                     "amplitude_mm": float(row[AMPLITUDE]) * 1e3,
                     "eta_simulated": float(row["eta_mean"]),
                     "eta_stderr": float(row["eta_stderr"] or "nan"),
@@ -109,7 +129,8 @@ def main():
                         max(below, default=float("nan")), top["amplitude_mm"],
                         rs[0]["predicted_peak_mm"], peak_error))
     out = os.path.join(ROOT, "docs", "studies", "model.csv")
-    cols = ["set", "study", "case", "amplitude_mm", "eta_simulated", "eta_stderr", "regime",
+    table.sort(key=lambda r: (list(cases).index((r["study"], r["case"])), r["amplitude_mm"]))
+    cols = ["set", "study", "source", "case", "amplitude_mm", "eta_simulated", "eta_stderr", "regime",
             "eta_model", "uncertainty", "difference", "side", "effective_gap_mm",
             "simulated_peak_mm", "predicted_peak_mm"]
     with open(out, "w", newline="") as f:
