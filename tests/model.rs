@@ -156,3 +156,41 @@ fn the_committed_comparison_is_the_model_as_it_is_now() {
     }
     assert!(checked.len() >= 10, "{checked:?}");
 }
+
+#[test]
+fn with_an_obstacle_the_measured_gap_is_the_centre_of_mass_s_travel() {
+    // the box with a post (fixtures/meshes/obstacle-*.stl) past its peak: the post splits the
+    // lump, so the thinnest slab holding the grains spans the post (37 mm of the box's 51) and a
+    // gap read from it (4 mm) made the model's eta 0.05 against the simulated 0.58
+    let out = temp("obstacle-measured-gap.mcap");
+    let post = format!(
+        "container.obstacles=[{{mesh=\"{}\"}}]",
+        root().join("fixtures/meshes/obstacle-post.stl").display()
+    );
+    let box_mesh = mesh("obstacle-box.stl");
+    ok(&[
+        "run",
+        "--set",
+        &box_mesh,
+        "--set",
+        &post,
+        "--set",
+        "drive.amplitude=0.0175",
+        "--periods",
+        "4",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let a = json(&ok(&["analyze", out.to_str().unwrap(), "--json"]));
+    let q = &a["quasi_particle"];
+    assert_eq!(a["regime"], "collect-and-collide", "{q}");
+    assert_eq!(q["gap_source"], "centre-of-mass range", "{q}");
+    let (gap, range) = (f(&q["gap_length"]), f(&q["com_range"]));
+    assert_eq!(gap, range, "{q}");
+    // the lump's centre travels less than the ends' 32 mm apart and far more than the slab's 4 mm
+    assert!((0.018..0.030).contains(&gap), "{q}");
+    let (model, measured) = (f(&q["eta_model"]), f(&q["eta_measured"]));
+    assert!((model - measured).abs() < 0.15, "{q}");
+    assert!(q["notes"].to_string().contains("obstacles"), "{q}");
+    let _ = std::fs::remove_file(&out);
+}

@@ -50,6 +50,37 @@ pub struct EngineCheck {
     pub e_max_relative_difference: Option<f64>,
 }
 
+/// Where the quasi-particle model's gap comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum GapSource {
+    /// Box length - the layer measured in the frames, in a collect-and-collide run.
+    #[serde(rename = "frames")]
+    Frames,
+    /// The centre of mass's range over the steady periods, in a collect-and-collide run whose
+    /// cavity has obstacles: they split the lump, so the thinnest slab that holds the grains is
+    /// no layer.
+    #[serde(rename = "centre-of-mass range")]
+    CentreOfMassRange,
+    /// Box length - the layer the grains make at the default random-packing fraction, when no
+    /// lump forms.
+    #[serde(rename = "packing estimate")]
+    PackingEstimate,
+    /// A damper of several cavities: each has its own (`cavities[]`).
+    #[serde(rename = "cavities: each its own gap (cavities[])")]
+    Cavities,
+}
+
+impl GapSource {
+    pub fn name(self) -> &'static str {
+        match self {
+            GapSource::Frames => "frames",
+            GapSource::CentreOfMassRange => "centre-of-mass range",
+            GapSource::PackingEstimate => "packing estimate",
+            GapSource::Cavities => "cavities: each its own gap (cavities[])",
+        }
+    }
+}
+
 /// The quasi-particle model against the run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct QuasiParticle {
@@ -59,10 +90,8 @@ pub struct QuasiParticle {
     pub layer_thickness: f64,
     /// Solid fraction of that layer: grain volume / (thickness * cross-section).
     pub layer_solid_fraction: f64,
-    /// Where `gap_length` comes from: "frames" (box length - measured layer, in a
-    /// collect-and-collide run) or "packing estimate" (box length - the layer the grains make at
-    /// the default random-packing fraction, when no lump forms).
-    pub gap_source: String,
+    /// Where `gap_length` comes from.
+    pub gap_source: GapSource,
     /// L_g = box length - layer thickness, m.
     pub gap_length: f64,
     /// A_0 = L_g / pi, m.
@@ -285,7 +314,7 @@ pub fn analyse(rec: &Recording) -> Analysis {
             .map(|a| (a.run.total_mass, a.quasi_particle.eta_model))
             .collect::<Vec<_>>(),
     );
-    q.gap_source = "cavities: each its own gap (cavities[])".into();
+    q.gap_source = GapSource::Cavities;
     q.gap_length = f64::NAN;
     q.a0 = f64::NAN;
     q.amplitude_over_a0 = f64::NAN;
@@ -422,14 +451,23 @@ fn analyse_one(rec: &Recording) -> Analysis {
 
     // the gap: measured where the grains travel as a lump, estimated where they do not
     let lump = classification.regime == "collect-and-collide";
-    let (gap, gap_source) = if lump && layer.is_finite() && layer < p.length() {
+    let split_lump = !s.container.obstacles.is_empty();
+    let (gap, gap_source) = if let (true, true, Some(range)) = (lump, split_lump, com_range) {
+        notes.push(format!(
+            "the cavity has obstacles, which split the lump: the densest slab ({:.2} mm) is no \
+             layer, so the gap is the centre of mass's travel, {:.2} mm",
+            layer * 1e3,
+            range * 1e3
+        ));
+        (range, GapSource::CentreOfMassRange)
+    } else if lump && layer.is_finite() && layer < p.length() {
         if fraction < RANDOM_LOOSE_PACKING {
             notes.push(format!(
                 "the lump is looser than a random packing: solid fraction {fraction:.2} (random loose packing is \
                  {RANDOM_LOOSE_PACKING}), so its layer is thicker and its gap shorter than a packing estimate gives"
             ));
         }
-        (p.length() - layer, "frames".to_string())
+        (p.length() - layer, GapSource::Frames)
     } else {
         if !lump {
             notes.push(format!(
@@ -440,7 +478,7 @@ fn analyse_one(rec: &Recording) -> Analysis {
                 quasi::DEFAULT_PACKING
             ));
         }
-        (gap_packing_estimate, "packing estimate".to_string())
+        (gap_packing_estimate, GapSource::PackingEstimate)
     };
     let model = quasi::model_eta(gap, s.drive.amplitude);
     let a0 = optimum_amplitude(gap);

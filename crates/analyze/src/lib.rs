@@ -49,7 +49,7 @@ pub mod study;
 pub mod tables;
 pub mod vtk;
 
-pub use analysis::{analyse, Analysis};
+pub use analysis::{analyse, Analysis, GapSource};
 pub use error::{Error, Result};
 pub use load::{read, Recording};
 pub use params::RunParams;

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::analysis::Analysis;
+use crate::analysis::{Analysis, GapSource};
 use crate::quasi::{CavitiesPrediction, Prediction};
 
 fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
@@ -175,7 +175,7 @@ pub fn render_text(a: &Analysis) -> String {
     }
     let q = &a.quasi_particle;
     if a.cavities.len() > 1 {
-        let _ = writeln!(s, "quasi-particle: {}", q.gap_source);
+        let _ = writeln!(s, "quasi-particle: {}", q.gap_source.name());
     } else {
         let _ = writeln!(
             s,
@@ -183,7 +183,7 @@ pub fn render_text(a: &Analysis) -> String {
             q.layer_thickness * 1e3,
             q.layer_solid_fraction,
             q.gap_length * 1e3,
-            q.gap_source,
+            q.gap_source.name(),
             q.a0 * 1e3,
             q.amplitude_over_a0
         );
@@ -202,7 +202,7 @@ pub fn render_text(a: &Analysis) -> String {
         }
         (None, None) => {}
     }
-    if let (Some(r), "frames") = (q.com_range, q.gap_source.as_str()) {
+    if let (Some(r), GapSource::Frames) = (q.com_range, q.gap_source) {
         let _ = writeln!(
             s,
             "        centre-of-mass range {:.3} mm (the lump's travel: a second measure of L_g)",

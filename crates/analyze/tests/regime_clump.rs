@@ -58,5 +58,8 @@ fn the_seed_at_e_0_1_is_clumped_not_collect_and_collide() {
     }
     assert!(a.classification.scores.collect_and_collide < 0.05);
     // no lump, so the gap is the packing estimate, not a layer measured from the frames
-    assert_eq!(a.quasi_particle.gap_source, "packing estimate");
+    assert_eq!(
+        a.quasi_particle.gap_source,
+        gdamp_analyze::GapSource::PackingEstimate
+    );
 }
