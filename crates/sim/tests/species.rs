@@ -237,8 +237,8 @@ fn a_polydisperse_fill_beyond_what_can_be_placed_says_the_fraction_reached() {
                 "{i} and {j} overlap"
             );
         }
-        for k in 0..3 {
-            assert!(x[i][k].abs() <= 0.5 * s.container.size[k] - g.radii[i]);
+        for (c, size) in x[i].iter().zip(s.container.size) {
+            assert!(c.abs() <= 0.5 * size - g.radii[i]);
         }
     }
 }
