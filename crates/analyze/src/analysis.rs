@@ -51,26 +51,23 @@ pub struct EngineCheck {
 }
 
 /// Where the quasi-particle model's gap comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GapSource {
     /// Box length - the layer measured in the frames, in a collect-and-collide run.
-    #[serde(rename = "frames")]
     Frames,
     /// The centre of mass's range over the steady periods, in a collect-and-collide run whose
     /// cavity has obstacles: they split the lump, so the thinnest slab that holds the grains is
     /// no layer.
-    #[serde(rename = "centre-of-mass range")]
     CentreOfMassRange,
     /// Box length - the layer the grains make at the default random-packing fraction, when no
     /// lump forms.
-    #[serde(rename = "packing estimate")]
     PackingEstimate,
     /// A damper of several cavities: each has its own (`cavities[]`).
-    #[serde(rename = "cavities: each its own gap (cavities[])")]
     Cavities,
 }
 
 impl GapSource {
+    /// Its name in reports and in `gdamp analyze --json`.
     pub fn name(self) -> &'static str {
         match self {
             GapSource::Frames => "frames",
@@ -78,6 +75,15 @@ impl GapSource {
             GapSource::PackingEstimate => "packing estimate",
             GapSource::Cavities => "cavities: each its own gap (cavities[])",
         }
+    }
+}
+
+impl Serialize for GapSource {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
     }
 }
 
@@ -92,7 +98,7 @@ pub struct QuasiParticle {
     pub layer_solid_fraction: f64,
     /// Where `gap_length` comes from.
     pub gap_source: GapSource,
-    /// L_g = box length - layer thickness, m.
+    /// L_g, m: box length - layer thickness, or as `gap_source` says.
     pub gap_length: f64,
     /// A_0 = L_g / pi, m.
     pub a0: f64,
