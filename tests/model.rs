@@ -194,3 +194,33 @@ fn with_an_obstacle_the_measured_gap_is_the_centre_of_mass_s_travel() {
     assert!(q["notes"].to_string().contains("obstacles"), "{q}");
     let _ = std::fs::remove_file(&out);
 }
+
+#[test]
+fn with_an_obstacle_predict_says_the_model_reads_high() {
+    let post = format!(
+        "container.obstacles=[{{mesh=\"{}\"}}]",
+        root().join("fixtures/meshes/obstacle-post.stl").display()
+    );
+    let p = predict(&[&mesh("obstacle-box.stl"), &post, "drive.amplitude=0.02"]);
+    let caveat = p["caveat"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no caveat: {p}"));
+    assert!(
+        caveat.contains("obstacles") && caveat.contains("high"),
+        "{caveat}"
+    );
+    // the same box without its post has none
+    let plain = predict(&[&mesh("obstacle-box.stl"), "drive.amplitude=0.02"]);
+    assert!(plain.get("caveat").is_none(), "{plain}");
+    // and the text says it too
+    let text = ok(&[
+        "predict",
+        "--set",
+        &mesh("obstacle-box.stl"),
+        "--set",
+        &post,
+        "--set",
+        "drive.amplitude=0.02",
+    ]);
+    assert!(text.contains("split the lump"), "{text}");
+}

@@ -166,7 +166,8 @@ pub struct DamperPrediction {
     pub cavities: Vec<GapPrediction>,
     pub eta: f64,
     pub uncertainty: f64,
-    /// Where the scene lies outside what the model was fitted on, what that does to its number.
+    /// Where the scene lies outside what the model holds for (under gravity below Gamma = 10,
+    /// with obstacles), what that does to its number.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub caveat: Option<String>,
 }
@@ -187,6 +188,17 @@ fn gravity_caveat(scene: &Scene, amplitude: f64) -> Option<String> {
              at Gamma = 1, 0.33 at 2, 0.16 at 4; within 0.05 from 15% fill at Gamma = \
              {ZERO_G_FROM_GAMMA})"
         )
+    })
+}
+
+/// What obstacles do to the model's number: they split the lump, which the model does not see
+/// (the box with a post, docs/model.md 5: the model up to 0.24 high just past the peak).
+fn obstacle_caveat(scene: &Scene) -> Option<String> {
+    (!scene.container.obstacles.is_empty()).then(|| {
+        "the cavity has obstacles, which split the lump: the model does not see that and reads \
+         high near the peak (the box with a post, docs/model.md 5: up to 0.24 high just past the \
+         peak, within 0.05 from 40 mm); simulate a design with obstacles"
+            .to_string()
     })
 }
 
@@ -215,7 +227,10 @@ pub fn predict_damper(
         eta: weigh(|p| p.eta),
         uncertainty: weigh(|p| p.uncertainty),
         cavities: parts,
-        caveat: gravity_caveat(scene, amplitude),
+        caveat: [gravity_caveat(scene, amplitude), obstacle_caveat(scene)]
+            .into_iter()
+            .flatten()
+            .reduce(|a, b| format!("{a}; {b}")),
     })
 }
 
