@@ -93,16 +93,21 @@ fn friction_and_fill_move_the_gap_as_the_simulations_do() {
     );
 }
 
+/// The key that puts the 10 mm post of fixtures/meshes/obstacle-*.stl in its box.
+fn post() -> String {
+    format!(
+        "container.obstacles=[{{mesh=\"{}\"}}]",
+        root().join("fixtures/meshes/obstacle-post.stl").display()
+    )
+}
+
 /// The scene keys of a row of docs/studies/model.csv, from its study and case.
 fn overrides(study: &str, case: &str, amplitude_mm: f64) -> Option<Vec<String>> {
     let mut set = vec![format!("drive.amplitude={}", amplitude_mm / 1e3)];
     match study {
         "shapes" | "model-unseen" if case == "obstacle" => {
             set.push(mesh("obstacle-box.stl"));
-            set.push(format!(
-                "container.obstacles=[{{mesh=\"{}\"}}]",
-                root().join("fixtures/meshes/obstacle-post.stl").display()
-            ));
+            set.push(post());
         }
         "shapes" | "model-unseen" => set.push(mesh(&format!("{case}.stl"))),
         "amplitude" => set.push(format!(
@@ -163,10 +168,7 @@ fn with_an_obstacle_the_measured_gap_is_the_centre_of_mass_s_travel() {
     // lump, so the thinnest slab holding the grains spans the post (37 mm of the box's 51) and a
     // gap read from it (4 mm) made the model's eta 0.05 against the simulated 0.58
     let out = temp("obstacle-measured-gap.mcap");
-    let post = format!(
-        "container.obstacles=[{{mesh=\"{}\"}}]",
-        root().join("fixtures/meshes/obstacle-post.stl").display()
-    );
+    let post = post();
     let box_mesh = mesh("obstacle-box.stl");
     ok(&[
         "run",
@@ -197,10 +199,7 @@ fn with_an_obstacle_the_measured_gap_is_the_centre_of_mass_s_travel() {
 
 #[test]
 fn with_an_obstacle_predict_says_the_model_reads_high() {
-    let post = format!(
-        "container.obstacles=[{{mesh=\"{}\"}}]",
-        root().join("fixtures/meshes/obstacle-post.stl").display()
-    );
+    let post = post();
     let p = predict(&[&mesh("obstacle-box.stl"), &post, "drive.amplitude=0.02"]);
     let caveat = p["caveat"]
         .as_str()

@@ -32,12 +32,13 @@ SETS = [
 ]
 # studies that only refine another's grid near the peak (1.25 mm where that grid is 5 mm): each
 # row joins the case of the same name above, its set and its study, so that the simulated peak
-# is read to the finer grid
+# is read to the finer grid. (study, the varied key that names a cavity, or None and the case
+# the whole study refines)
 PEAKS = [
-    ("model-peaks", "container.mesh"),
-    ("model-peaks-box", "material.friction"),
-    ("model-peaks-fill", "particles.solid_fraction"),
-    ("model-peaks-two-cavities", None),
+    ("model-peaks", "container.mesh", None),
+    ("model-peaks-box", "material.friction", None),
+    ("model-peaks-fill", "particles.solid_fraction", None),
+    ("model-peaks-two-cavities", None, "model-two-cavities"),
 ]
 AMPLITUDE = "drive.amplitude"
 
@@ -72,10 +73,10 @@ def rows_of(study):
 
 def main():
     table = []
-    owner = {}  # case name -> (study, set) of the study that first swept it
-    studies = [(study, which, key, study) for study, which, key in SETS]
-    studies += [(study, None, key, None) for study, key in PEAKS]
-    for source, which, key, study in studies:
+    owner = {}  # case name -> (study, set) of the last study in SETS that swept it
+    studies = [(study, which, key, study, None) for study, which, key in SETS]
+    studies += [(study, None, key, None, refines) for study, key, refines in PEAKS]
+    for source, which, key, study, refines in studies:
         spec = tomllib.load(open(os.path.join(STUDIES, f"{source}.toml"), "rb"))
         base = list(spec.get("set", []))
         if not os.path.exists(os.path.join(ROOT, "docs", "studies", f"{source}.csv")):
@@ -89,7 +90,7 @@ def main():
             p = predict(source, overrides)
             cav = p["cavities"][0]
             if study is None:  # a peak refinement: the case's own study and set
-                case = case_name(source, key, row) if key else source.replace("model-peaks", "model")
+                case = case_name(source, key, row) if key else refines
                 row_study, row_set = owner[case]
             else:
                 case = case_name(study, key, row)

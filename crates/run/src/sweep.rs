@@ -661,7 +661,7 @@ pub fn columns(results: &[RunResult]) -> Vec<ResultColumn> {
         }),
     ]);
     // the model's caveat beside its number, in tables where some run has one (a damper on the
-    // ground below Gamma = 10): zero-g tables are as they were
+    // ground below Gamma = 10, a cavity with obstacles): other tables are as they were
     if results.iter().any(|r| r.eta_effective_gap_caveat.is_some()) {
         cols.push(s("eta_effective_gap_caveat", |r| {
             r.eta_effective_gap_caveat.clone()
