@@ -4,10 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// Runs the real program.
+/// Runs the real program, in this test binary's scratch directory: what it writes by default
+/// (`seed.mcap`, ...) goes there, and nothing a user left in the checkout (the README's first
+/// command writes seed.mcap there) changes what a test sees.
 pub fn gdamp(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gdamp"))
         .args(args)
+        .current_dir(scratch())
         .output()
         .expect("gdamp runs")
 }
@@ -65,15 +68,20 @@ pub fn fixture(name: &str) -> String {
         .to_string()
 }
 
-/// A fresh scratch path (nothing there yet) in a directory of this test binary's own.
-pub fn temp(name: &str) -> PathBuf {
+/// This test binary's own scratch directory.
+pub fn scratch() -> PathBuf {
     let dir = std::env::temp_dir().join(format!(
         "gdamp-{}-{}",
         env!("CARGO_CRATE_NAME"),
         std::process::id()
     ));
     std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+    dir
+}
+
+/// A fresh scratch path (nothing there yet) in a directory of this test binary's own.
+pub fn temp(name: &str) -> PathBuf {
+    let p = scratch().join(name);
     let _ = std::fs::remove_file(&p);
     let _ = std::fs::remove_dir_all(&p);
     p
