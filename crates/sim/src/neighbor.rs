@@ -13,6 +13,11 @@ pub struct PairList {
     /// Per pair: false when its history is the default, so a pair that is apart need not
     /// load it (most listed pairs are apart; see `PairList::mark_live`).
     pub live: Vec<bool>,
+    /// Per pair, the reading of `clock` before which it cannot touch (it was that far apart
+    /// when last looked at): the pair stage passes it over unread until then.
+    pub due: Vec<f64>,
+    /// Bound on how far any particle has moved since the list was built (`Lists::update`).
+    pub clock: f64,
     /// Positions at the last build, in the box frame at that time.
     pub reference: Vec<Vec3>,
     /// Contact distance plus skin.
@@ -59,6 +64,8 @@ impl PairList {
             pairs: Vec::new(),
             history: Vec::new(),
             live: Vec::new(),
+            due: Vec::new(),
+            clock: 0.0,
             reference: Vec::new(),
             cutoff: contact_distance + skin,
             skin,
@@ -238,10 +245,18 @@ impl PairList {
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.builds += 1;
+        self.restart_clock();
     }
 }
 
 impl PairList {
+    /// Every pair due at the next evaluation, the clock at zero (after the pairs changed).
+    pub fn restart_clock(&mut self) {
+        self.clock = 0.0;
+        self.due.clear();
+        self.due.resize(self.pairs.len(), 0.0);
+    }
+
     /// Sets `live` from the histories (after they were replaced wholesale).
     pub fn mark_live(&mut self) {
         self.live.clear();

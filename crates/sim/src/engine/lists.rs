@@ -19,6 +19,9 @@ pub(crate) struct Lists {
     pub box_reference: Vec3,
     /// Upper bound of any particle's displacement since the list was built (sum of top speeds x dt).
     pub displacement_bound: f64,
+    /// The largest coordinate of the walls' bounds in the container frame: with the container's
+    /// centre, how large a grain's coordinates are (the drift's rounding, `update`).
+    pub extent: f64,
 }
 
 impl Lists {
@@ -30,6 +33,7 @@ impl Lists {
             listed_starts: vec![0],
             box_reference: Vec3::zeros(),
             displacement_bound: 0.0,
+            extent: 0.0,
         }
     }
 
@@ -47,6 +51,10 @@ impl Lists {
         top_component: f64,
         dt: f64,
     ) -> bool {
+        // the pairs' clock bounds a grain's own displacement (a pair's distance does not see
+        // the container's), the drift's rounding at the grains' coordinates included
+        self.pairs.clock +=
+            3f64.sqrt() * top_component * dt + 4.0 * f64::EPSILON * (self.extent + centre.amax());
         self.displacement_bound += 3f64.sqrt() * (top_component + box_velocity.amax()) * dt;
         let half_skin = 0.5 * self.pairs.skin;
         if self.displacement_bound <= half_skin {
@@ -76,6 +84,7 @@ impl Lists {
     /// Rebuilds both lists with the container's origin at `centre`.
     pub fn rebuild<W: Walls>(&mut self, p: &Particles, walls: &W, centre: Vec3) {
         let (lo, hi) = walls.bounds();
+        self.extent = lo.amax().max(hi.amax());
         self.pairs.rebuild(&p.positions, &(centre + lo), &(hi - lo));
         if let Some(g) = p.grains.as_deref() {
             self.keep_pairs_within_their_reach(p, g);
@@ -137,6 +146,7 @@ impl Lists {
         list.pairs.truncate(kept);
         list.history.truncate(kept);
         list.live.truncate(kept);
+        list.restart_clock();
     }
 
     /// The particles within a radius plus half a skin of a wall at the last build: no other

@@ -24,8 +24,26 @@ use crate::Vec3;
 /// cache.
 const BATCH: usize = 64;
 
-/// Listed pairs the search for touching ones tests at once.
-const GROUP: usize = 4;
+/// Listed pairs whose due times the search for touching ones tests at once (a mask's bits).
+const MASK_BLOCK: usize = 64;
+
+/// Bit m set where pair `base + m` is due (`PairList::due`; not `>=`: a NaN due time is due).
+/// A pair in contact, and so one holding a history, is due at the next evaluation.
+#[inline(always)]
+fn due_mask(due: &[f64], base: usize, clock: f64) -> u64 {
+    let block = &due[base..due.len().min(base + MASK_BLOCK)];
+    #[cfg(test)]
+    if EVERY_PAIR.get() {
+        return u64::MAX >> (MASK_BLOCK - block.len());
+    }
+    let mut mask = 0u64;
+    for (m, &t) in block.iter().enumerate() {
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let is_due = !(clock < t);
+        mask |= (is_due as u64) << m;
+    }
+    mask
+}
 
 /// One value per contact of a batch, by component.
 type Lane3 = [[f64; BATCH]; 3];
@@ -45,6 +63,12 @@ fn put(a: &mut Lane3, l: usize, v: Vec3) {
 /// Set by a test to make the pair stage take its baseline build on a machine with AVX2.
 #[cfg(test)]
 static BASELINE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+thread_local! {
+    /// Set by a test to make the pair stage look at every listed pair, due or not.
+    #[cfg(test)]
+    static EVERY_PAIR: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
 
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
@@ -177,6 +201,7 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         pairs: &[[u32; 2]],
         history: &mut [History],
         live: &mut [bool],
+        due: (&mut [f64], f64),
         s: &Kinematics,
         tally: &mut Tally,
         emit: &mut impl Sink,
@@ -186,10 +211,10 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             if avx2() {
                 // SAFETY: the CPU supports AVX2 (checked by `avx2`).
                 return unsafe {
-                    self.batches_avx2(sizes, b, pairs, history, live, s, tally, emit)
+                    self.batches_avx2(sizes, b, pairs, history, live, due, s, tally, emit)
                 };
             }
-            self.batches(sizes, b, pairs, history, live, s, tally, emit)
+            self.batches(sizes, b, pairs, history, live, due, s, tally, emit)
         })
     }
 
@@ -204,11 +229,12 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         pairs: &[[u32; 2]],
         history: &mut [History],
         live: &mut [bool],
+        due: (&mut [f64], f64),
         s: &Kinematics,
         tally: &mut Tally,
         emit: &mut impl Sink,
     ) {
-        self.batches(sizes, b, pairs, history, live, s, tally, emit)
+        self.batches(sizes, b, pairs, history, live, due, s, tally, emit)
     }
 
     #[inline(always)]
@@ -220,65 +246,76 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
         pairs: &[[u32; 2]],
         history: &mut [History],
         live: &mut [bool],
+        due: (&mut [f64], f64),
         s: &Kinematics,
         tally: &mut Tally,
         emit: &mut impl Sink,
     ) {
+        let (due, clock) = due;
+        debug_assert_eq!(due.len(), pairs.len());
+        let reach = 4.0 * self.radius * self.radius;
+        // where grains differ, each pair's own radii summed, and squared
+        let radii = |[i, j]: [u32; 2]| match sizes.grains() {
+            None => (2.0 * self.radius, reach),
+            Some(g) => {
+                let sum = g.radius[i as usize] + g.radius[j as usize];
+                (sum, sum * sum)
+            }
+        };
+        // a pair apart by a gap cannot touch before each of its grains may have moved half of
+        // it (`PairList::clock`). The gap from below, without a square root: (d^2 - s^2) / (d +
+        // s), with d + s at most 2.25 s (d^2 capped at 1.5625 s^2, a NaN left as it is); a
+        // little less, for the rounding
+        let until = |dist2: f64, sum: f64, reach: f64| {
+            let capped = if dist2 > 1.5625 * reach {
+                1.5625 * reach
+            } else {
+                dist2
+            };
+            let rate = match sizes.grains() {
+                None => 1.0 / (2.0 * 2.25 * 2.0 * self.radius),
+                Some(_) => 1.0 / (2.0 * 2.25 * sum),
+            };
+            clock + (capped - reach) * rate - 1e-9 * sum
+        };
         // pairs that came apart, each with the number of contacts found before it
         let mut released = [(0u32, 0u32); BATCH];
-        let mut next = 0;
-        while next < pairs.len() {
+        // the due pairs of the block of pairs from `base` not yet looked at, one bit each
+        let (mut base, mut mask) = (0, due_mask(due, 0, clock));
+        while base < pairs.len() {
             let (mut n, mut nr) = (0, 0);
-            let reach = 4.0 * self.radius * self.radius;
-            // which pairs touch, without a branch per pair (in a dense bed most do, at
-            // random), but skipping groups where none does and none came apart (most listed
-            // pairs of a sparse scene)
-            // where grains differ, each pair's own radii summed and squared
-            let radii = |[i, j]: [u32; 2]| match sizes.grains() {
-                None => (0.0, reach),
-                Some(g) => {
-                    let sum = g.radius[i as usize] + g.radius[j as usize];
-                    (sum, sum * sum)
-                }
-            };
-            let mut take = |b: &mut Lanes, n: &mut usize, nr: &mut usize, k: usize, d, dist2| {
-                b.k[*n] = k as u32;
-                put(&mut b.n, *n, d);
-                b.dist[*n] = dist2;
-                let (sum, reach) = radii(pairs[k]);
-                if sizes.grains().is_some() {
-                    b.reach[*n] = sum;
-                }
-                let apart = dist2 >= reach;
-                released[*nr] = (*n as u32, k as u32);
-                *nr += (T::ENABLED & apart & live[k]) as usize;
-                *n += !apart as usize;
-            };
-            while next + GROUP <= pairs.len() && n + GROUP <= BATCH && nr + GROUP <= BATCH {
-                let (mut d, mut dist2) = ([Vec3::zeros(); GROUP], [0.0; GROUP]);
-                let mut keep = false;
-                for m in 0..GROUP {
-                    let [i, j] = pairs[next + m];
-                    d[m] = s.positions[i as usize] - s.positions[j as usize];
-                    dist2[m] = d[m].norm_squared();
-                    let reach = radii([i, j]).1;
-                    // not `<`: a NaN distance is kept, so the overlap check sees it
-                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                    let near = !(dist2[m] >= reach);
-                    keep |= near | (T::ENABLED & live[next + m]);
-                }
-                if keep {
-                    for m in 0..GROUP {
-                        take(b, &mut n, &mut nr, next + m, d[m], dist2[m]);
+            // which due pairs touch, in pair order, without a branch per pair (in a dense bed
+            // most do, at random); the others are not read (most listed pairs of a sparse
+            // scene)
+            while n < BATCH && nr < BATCH {
+                if mask == 0 {
+                    base += MASK_BLOCK;
+                    if base >= pairs.len() {
+                        break;
                     }
+                    mask = due_mask(due, base, clock);
+                    continue;
                 }
-                next += GROUP;
-            }
-            while next < pairs.len() && n < BATCH && nr < BATCH {
-                let [i, j] = pairs[next];
+                let k = base + mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let [i, j] = pairs[k];
                 let d = s.positions[i as usize] - s.positions[j as usize];
-                take(b, &mut n, &mut nr, next, d, d.norm_squared());
-                next += 1;
+                let dist2 = d.norm_squared();
+                let (sum, reach) = radii([i, j]);
+                b.k[n] = k as u32;
+                put(&mut b.n, n, d);
+                b.dist[n] = dist2;
+                if sizes.grains().is_some() {
+                    b.reach[n] = sum;
+                }
+                // not `<`: a NaN distance is kept, so the overlap check sees it
+                let apart = dist2 >= reach;
+                // one in contact gets a time already passed (a branch on `apart` would be
+                // mispredicted where contacts are dense)
+                due[k] = until(dist2, sum, reach);
+                released[nr] = (n as u32, k as u32);
+                nr += (T::ENABLED & apart & live[k]) as usize;
+                n += !apart as usize;
             }
             self.geometry(sizes, b, n);
             self.gather(sizes, b, n, pairs, s);
@@ -633,10 +670,15 @@ mod tests {
     use crate::{Scene, Simulation};
 
     fn run(keys: &[&str], baseline: bool) -> (String, u32) {
+        run_for(keys, baseline, 12_000)
+    }
+
+    fn run_for(keys: &[&str], baseline: bool, steps: u64) -> (String, u32) {
         super::BASELINE.store(baseline, std::sync::atomic::Ordering::Relaxed);
         let keys: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
         let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
-        sim.steps(12_000).unwrap();
+        sim.steps(steps)
+            .unwrap_or_else(|e| panic!("{keys:?}: the run stopped: {e}"));
         super::BASELINE.store(false, std::sync::atomic::Ordering::Relaxed);
         // Debug prints every f64 in its shortest round-trip form: equal text, equal bits
         let text = format!("{:?} {:?}", sim.snapshot(), sim.energy());
@@ -659,6 +701,56 @@ mod tests {
             let ((avx2, contacts), (baseline, _)) = (run(&keys, false), run(&keys, true));
             assert!(contacts > 100, "{model}: only {contacts} contacts");
             assert!(avx2 == baseline, "{model}: the two builds differ");
+        }
+    }
+
+    /// The same run looking at every listed pair, due or not (`PairList::due`), and looking at
+    /// the due ones alone.
+    fn every_pair_and_due_only(keys: &[&str], steps: u64) -> ((String, u32), (String, u32)) {
+        super::EVERY_PAIR.set(true);
+        let every = run_for(keys, false, steps);
+        super::EVERY_PAIR.set(false);
+        (every, run_for(keys, false, steps))
+    }
+
+    // a pair passed over as not due must be one that could not have touched: else a contact
+    // is missed (or, looked at twice, counted twice) and the bits move
+    #[test]
+    fn passing_over_pairs_not_due_changes_no_bit() {
+        let pile = [
+            "particles.count=900",
+            "time.gravity=[0.0,0.0,-981.0]",
+            "time.dt=6.3539e-7",
+            "drive.amplitude=0.00001",
+        ];
+        let sizes =
+            "particles.radius={distribution=\"discrete\",values=[0.0015,0.003],weights=[0.5,0.5]}";
+        let cases: [(&str, Vec<&str>, u64); 4] = [
+            ("a pile", pile.to_vec(), 12_000),
+            (
+                "a pile, hertz",
+                [&pile[..], &["contact.model=\"hertz\""]].concat(),
+                12_000,
+            ),
+            (
+                "a pile of two sizes",
+                [&pile[..], &[sizes, "particles.count=1200"]].concat(),
+                12_000,
+            ),
+            // the seed's grains thrown hard at a wall (mostly in flight, apart)
+            (
+                "the seed",
+                vec!["material.friction=0.4", "drive.amplitude=0.0271"],
+                60_000,
+            ),
+        ];
+        for (name, keys, steps) in cases {
+            let ((every, contacts), (due_only, _)) = every_pair_and_due_only(&keys, steps);
+            assert!(contacts > 0, "{name}: no contacts");
+            assert!(
+                every == due_only,
+                "{name}: passing over pairs moved the bits"
+            );
         }
     }
 }

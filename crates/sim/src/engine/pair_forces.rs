@@ -60,6 +60,7 @@ pub(crate) fn pair_forces<'g, N: NormalLaw, T: TangentialLaw, G: Sizes<'g>>(
         &list.pairs,
         &mut list.history,
         &mut list.live,
+        (&mut list.due, list.clock),
         s,
         tally,
         &mut sink,
@@ -99,16 +100,17 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
     weight: Vec3,
 ) {
     use rayon::prelude::*;
-    let pairs = &list.pairs;
+    let (pairs, clock) = (&list.pairs, list.clock);
     slots.resize(pairs.len(), (Vec3::zeros(), Vec3::zeros()));
     records.resize_with(pairs.len().div_ceil(PAIR_CHUNK), Vec::new);
     let parts: Vec<Tally> = pairs
         .par_chunks(PAIR_CHUNK)
         .zip(list.history.par_chunks_mut(PAIR_CHUNK))
         .zip(list.live.par_chunks_mut(PAIR_CHUNK))
+        .zip(list.due.par_chunks_mut(PAIR_CHUNK))
         .zip(slots.par_chunks_mut(PAIR_CHUNK))
         .zip(records.par_iter_mut())
-        .map(|((((pairs, history), live), slots), records)| {
+        .map(|(((((pairs, history), live), due), slots), records)| {
             let mut part = Tally::default();
             slots.fill((Vec3::zeros(), Vec3::zeros()));
             records.clear();
@@ -116,7 +118,16 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
                 slots,
                 active: records,
             };
-            kernel.pairs(Alike, pairs, history, live, s, &mut part, &mut sink);
+            kernel.pairs(
+                Alike,
+                pairs,
+                history,
+                live,
+                (due, clock),
+                s,
+                &mut part,
+                &mut sink,
+            );
             part
         })
         .collect();

@@ -102,6 +102,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         lists.pairs.pairs = s.pairs.clone();
         lists.pairs.history = unpack_history(&s.pair_history);
         lists.pairs.mark_live();
+        lists.pairs.restart_clock();
         lists.pairs.builds = s.list_builds;
         lists.displacement_bound = s.displacement_bound;
         lists.box_reference = Vec3::from(s.box_reference);
