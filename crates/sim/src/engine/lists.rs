@@ -15,6 +15,14 @@ pub(crate) struct Lists {
     /// What the walls listed for each of them: `listed[starts[k]..starts[k + 1]]` for the k-th.
     pub listed: Vec<u32>,
     pub listed_starts: Vec<u32>,
+    /// Per particle of `near_wall`, the reading of `wall_clock` before which it cannot reach
+    /// a wall (it was that far from them when last looked at): the wall stage passes it over.
+    pub wall_due: Vec<f64>,
+    /// Bound on how far any particle has moved relative to the container since the list of
+    /// those near a wall was made.
+    pub wall_clock: f64,
+    /// The container's centre at the last evaluation (the container's own displacement).
+    pub last_centre: Vec3,
     /// Container origin when the lists were built.
     pub box_reference: Vec3,
     /// Upper bound of any particle's displacement since the list was built (sum of top speeds x dt).
@@ -31,6 +39,9 @@ impl Lists {
             near_wall: Vec::new(),
             listed: Vec::new(),
             listed_starts: vec![0],
+            wall_due: Vec::new(),
+            wall_clock: 0.0,
+            last_centre: Vec3::zeros(),
             box_reference: Vec3::zeros(),
             displacement_bound: 0.0,
             extent: 0.0,
@@ -53,8 +64,14 @@ impl Lists {
     ) -> bool {
         // the pairs' clock bounds a grain's own displacement (a pair's distance does not see
         // the container's), the drift's rounding at the grains' coordinates included
-        self.pairs.clock +=
-            3f64.sqrt() * top_component * dt + 4.0 * f64::EPSILON * (self.extent + centre.amax());
+        let (moved, rounding) = (
+            3f64.sqrt() * top_component * dt,
+            4.0 * f64::EPSILON * (self.extent + centre.amax()),
+        );
+        self.pairs.clock += moved + rounding;
+        // and the walls' clock the grain's displacement relative to the container
+        self.wall_clock += moved + (centre - self.last_centre).norm() + rounding;
+        self.last_centre = centre;
         self.displacement_bound += 3f64.sqrt() * (top_component + box_velocity.amax()) * dt;
         let half_skin = 0.5 * self.pairs.skin;
         if self.displacement_bound <= half_skin {
@@ -85,6 +102,7 @@ impl Lists {
     pub fn rebuild<W: Walls>(&mut self, p: &Particles, walls: &W, centre: Vec3) {
         let (lo, hi) = walls.bounds();
         self.extent = lo.amax().max(hi.amax());
+        self.last_centre = centre;
         self.pairs.rebuild(&p.positions, &(centre + lo), &(hi - lo));
         if let Some(g) = p.grains.as_deref() {
             self.keep_pairs_within_their_reach(p, g);
@@ -158,6 +176,7 @@ impl Lists {
         self.listed.clear();
         self.listed_starts.clear();
         self.listed_starts.push(0);
+        self.wall_clock = 0.0;
         for (i, x) in self.pairs.reference.iter().enumerate() {
             let before = self.listed.len();
             if walls.near_listing(p.region[i], &(x - centre), reach, &mut self.listed) {
@@ -167,5 +186,7 @@ impl Lists {
                 self.listed.truncate(before);
             }
         }
+        self.wall_due.clear();
+        self.wall_due.resize(self.near_wall.len(), 0.0);
     }
 }

@@ -246,6 +246,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             sizes,
             &self.walls,
             &self.lists.near_wall,
+            (&mut self.lists.wall_due, self.lists.wall_clock),
             (&self.lists.listed, &self.lists.listed_starts),
             &self.motion,
             &state,

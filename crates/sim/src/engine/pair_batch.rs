@@ -33,7 +33,7 @@ const MASK_BLOCK: usize = 64;
 fn due_mask(due: &[f64], base: usize, clock: f64) -> u64 {
     let block = &due[base..due.len().min(base + MASK_BLOCK)];
     #[cfg(test)]
-    if EVERY_PAIR.get() {
+    if EVERY_ONE_DUE.get() {
         return u64::MAX >> (MASK_BLOCK - block.len());
     }
     let mut mask = 0u64;
@@ -65,9 +65,10 @@ fn put(a: &mut Lane3, l: usize, v: Vec3) {
 static BASELINE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 thread_local! {
-    /// Set by a test to make the pair stage look at every listed pair, due or not.
+    /// Set by a test to make the pair and wall stages look at every listed pair and every
+    /// particle near a wall, due or not.
     #[cfg(test)]
-    static EVERY_PAIR: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    pub(crate) static EVERY_ONE_DUE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -670,19 +671,24 @@ mod tests {
     use crate::{Scene, Simulation};
 
     fn run(keys: &[&str], baseline: bool) -> (String, u32) {
-        run_for(keys, baseline, 12_000)
+        let (text, energy) = run_for(keys, baseline, 12_000);
+        (text, energy.contacts)
     }
 
-    fn run_for(keys: &[&str], baseline: bool, steps: u64) -> (String, u32) {
+    fn run_for(keys: &[&str], baseline: bool, steps: u64) -> (String, crate::energy::EnergySample) {
         super::BASELINE.store(baseline, std::sync::atomic::Ordering::Relaxed);
         let keys: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
         let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
-        sim.steps(steps)
-            .unwrap_or_else(|e| panic!("{keys:?}: the run stopped: {e}"));
+        sim.steps(steps).unwrap_or_else(|e| {
+            panic!(
+                "{keys:?} (every one due: {}): the run stopped: {e}",
+                super::EVERY_ONE_DUE.get()
+            )
+        });
         super::BASELINE.store(false, std::sync::atomic::Ordering::Relaxed);
         // Debug prints every f64 in its shortest round-trip form: equal text, equal bits
         let text = format!("{:?} {:?}", sim.snapshot(), sim.energy());
-        (text, sim.energy().contacts)
+        (text, sim.energy())
     }
 
     // the machines CI runs on have AVX2, so the baseline build is otherwise never run
@@ -704,19 +710,22 @@ mod tests {
         }
     }
 
-    /// The same run looking at every listed pair, due or not (`PairList::due`), and looking at
-    /// the due ones alone.
-    fn every_pair_and_due_only(keys: &[&str], steps: u64) -> ((String, u32), (String, u32)) {
-        super::EVERY_PAIR.set(true);
+    /// The same run looking at every listed pair and particle near a wall, due or not
+    /// (`PairList::due`, `Lists::wall_due`), and looking at the due ones alone.
+    fn every_pair_and_due_only(
+        keys: &[&str],
+        steps: u64,
+    ) -> [(String, crate::energy::EnergySample); 2] {
+        super::EVERY_ONE_DUE.set(true);
         let every = run_for(keys, false, steps);
-        super::EVERY_PAIR.set(false);
-        (every, run_for(keys, false, steps))
+        super::EVERY_ONE_DUE.set(false);
+        [every, run_for(keys, false, steps)]
     }
 
-    // a pair passed over as not due must be one that could not have touched: else a contact
-    // is missed (or, looked at twice, counted twice) and the bits move
+    // a pair or a particle near a wall passed over as not due must be one that could not have
+    // touched: else a contact is missed (or, looked at twice, counted twice) and the bits move
     #[test]
-    fn passing_over_pairs_not_due_changes_no_bit() {
+    fn passing_over_pairs_and_particles_not_due_changes_no_bit() {
         let pile = [
             "particles.count=900",
             "time.gravity=[0.0,0.0,-981.0]",
@@ -725,7 +734,15 @@ mod tests {
         ];
         let sizes =
             "particles.radius={distribution=\"discrete\",values=[0.0015,0.003],weights=[0.5,0.5]}";
-        let cases: [(&str, Vec<&str>, u64); 4] = [
+        let two_cavities = [
+            "container.cavities=[{ size = [0.06, 0.05, 0.05] }, { size = [0.12, 0.05, 0.05] }]",
+            "container.wall_thickness=0.0",
+            "particles.count=600",
+            "drive.amplitude=0.0271",
+        ];
+        let cases: [(&str, Vec<&str>, u64); 5] = [
+            // two boxes side by side: each grain meets its own box's walls
+            ("two cavities", two_cavities.to_vec(), 60_000),
             ("a pile", pile.to_vec(), 12_000),
             (
                 "a pile, hertz",
@@ -745,8 +762,10 @@ mod tests {
             ),
         ];
         for (name, keys, steps) in cases {
-            let ((every, contacts), (due_only, _)) = every_pair_and_due_only(&keys, steps);
-            assert!(contacts > 0, "{name}: no contacts");
+            let [(every, energy), (due_only, _)] = every_pair_and_due_only(&keys, steps);
+            // grains met grains and walls within the run (the dissipation is theirs)
+            let met = energy.dissipated_normal > 0.0 && energy.wall_work != 0.0;
+            assert!(met, "{name}: no contacts: {energy:?}");
             assert!(
                 every == due_only,
                 "{name}: passing over pairs moved the bits"

@@ -107,6 +107,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         lists.displacement_bound = s.displacement_bound;
         lists.box_reference = Vec3::from(s.box_reference);
         lists.find_near_wall(&self.particles, &self.walls);
+        lists.last_centre = self.motion.centre;
         if self.particles.parallel_pairs {
             lists.pairs.build_incidence(n);
         }

@@ -47,6 +47,7 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
     sizes: G,
     walls: &W,
     near: &[u32],
+    due: (&mut [f64], f64),
     listed: (&[u32], &[u32]),
     motion: &WallMotion,
     s: &Kinematics,
@@ -76,7 +77,19 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
     let carries = T::ENABLED && walls.carries_history();
     let (mut taken, mut found): (Vec<bool>, Vec<Option<usize>>) = (Vec::new(), Vec::new());
     let (listed, starts) = listed;
+    let (due, clock) = due;
+    debug_assert_eq!(due.len(), near.len());
     for (k, &i) in near.iter().enumerate() {
+        // a particle that cannot have reached a wall since it was last looked at is passed
+        // over (`Lists::wall_due`): it holds no wall contact (one that touches is due at once)
+        #[cfg(test)]
+        let clock = match super::pair_batch::EVERY_ONE_DUE.get() {
+            true => f64::INFINITY,
+            false => clock,
+        };
+        if clock < due[k] {
+            continue;
+        }
         while old < ids.len() && ids[old].0 < i {
             release(&mut old, tally);
         }
@@ -85,7 +98,11 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
         touches.clear();
         let mine = &listed[starts[k] as usize..starts[k + 1] as usize];
         let radius = sizes.grains().map_or(kernel.radius, |g| g.radius[iu]);
-        walls.within_listed(s.region[iu], &rel, radius, mine, |t| touches.push(t));
+        let clear =
+            walls.within_listed_clear(s.region[iu], &rel, radius, mine, |t| touches.push(t));
+        // it cannot touch a wall before it moves from where it is to a radius of the nearest
+        // one (a little less, for the rounding); one touching gets a time already passed
+        due[k] = clock + (clear - radius) - 1e-9 * radius;
         if carries {
             // a particle's old contacts are ids[lo..hi]; a new contact takes its own history,
             // else that of an old one it has slid over from (a neighbouring feature)

@@ -58,6 +58,18 @@ impl Walls for Cavities {
         self.boxes[region as usize].within(x, reach, visit)
     }
 
+    #[inline(always)]
+    fn within_listed_clear(
+        &self,
+        region: u32,
+        x: &Vec3,
+        reach: f64,
+        _listed: &[u32],
+        visit: impl FnMut(Touch),
+    ) -> f64 {
+        self.boxes[region as usize].within_clear(x, reach, visit)
+    }
+
     fn contains(&self, region: u32, x: &Vec3) -> bool {
         self.boxes[region as usize].contains(x)
     }

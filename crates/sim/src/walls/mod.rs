@@ -92,6 +92,21 @@ pub trait Walls: Clone + Send + Sync + 'static {
     ) {
         self.within(region, x, reach, visit)
     }
+    /// As `within_listed`, and returns how far the centre is from the nearest of its walls at
+    /// least (0 where the walls do not say: the wall stage then looks at the centre at every
+    /// evaluation; NaN for a NaN centre).
+    #[inline(always)]
+    fn within_listed_clear(
+        &self,
+        region: u32,
+        x: &Vec3,
+        reach: f64,
+        listed: &[u32],
+        visit: impl FnMut(Touch),
+    ) -> f64 {
+        self.within_listed(region, x, reach, listed, visit);
+        0.0
+    }
     /// Whether contact keys `a` and `b` are features that touch (share a corner).
     fn adjacent(&self, _a: u32, _b: u32) -> bool {
         false

@@ -43,10 +43,22 @@ impl BoxPlanes {
 
     /// Calls `visit` for each face closer than `reach`, in face order.
     #[inline(always)]
-    pub fn within(&self, x: &Vec3, reach: f64, mut visit: impl FnMut(Touch)) {
+    pub fn within(&self, x: &Vec3, reach: f64, visit: impl FnMut(Touch)) {
+        self.within_clear(x, reach, visit);
+    }
+
+    /// As `within`, and returns the distance to the nearest face (NaN for a NaN centre).
+    #[inline(always)]
+    pub fn within_clear(&self, x: &Vec3, reach: f64, mut visit: impl FnMut(Touch)) -> f64 {
         let x = x - self.centre;
+        let mut clear = f64::INFINITY;
         for face in 0..FACES {
             let gap = self.gap(face, &x);
+            // not `min`, which would pass a NaN over
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            if !(gap >= clear) {
+                clear = gap;
+            }
             if gap < reach {
                 let wall = self.first_wall + face as u32;
                 visit(Touch {
@@ -57,6 +69,7 @@ impl BoxPlanes {
                 });
             }
         }
+        clear
     }
 
     pub fn contains(&self, x: &Vec3) -> bool {
