@@ -21,6 +21,9 @@ pub(crate) struct Lists {
     /// Bound on how far any particle has moved relative to the container since the list of
     /// those near a wall was made.
     pub wall_clock: f64,
+    /// The reading of `wall_clock` by which a particle near a wall may reach walls that were
+    /// not listed for it (infinite where the walls list none: every wall is looked at).
+    pub wall_cap: f64,
     /// The container's centre at the last evaluation (the container's own displacement).
     pub last_centre: Vec3,
     /// Container origin when the lists were built.
@@ -41,6 +44,7 @@ impl Lists {
             listed_starts: vec![0],
             wall_due: Vec::new(),
             wall_clock: 0.0,
+            wall_cap: f64::INFINITY,
             last_centre: Vec3::zeros(),
             box_reference: Vec3::zeros(),
             displacement_bound: 0.0,
@@ -176,7 +180,12 @@ impl Lists {
         self.listed.clear();
         self.listed_starts.clear();
         self.listed_starts.push(0);
+        // the walls' clock counts from the build, as the listing's margin does
         self.wall_clock = 0.0;
+        self.wall_cap = match walls.lists_features() {
+            true => 0.5 * self.pairs.skin,
+            false => f64::INFINITY,
+        };
         for (i, x) in self.pairs.reference.iter().enumerate() {
             let before = self.listed.len();
             if walls.near_listing(p.region[i], &(x - centre), reach, &mut self.listed) {

@@ -246,7 +246,11 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             sizes,
             &self.walls,
             &self.lists.near_wall,
-            (&mut self.lists.wall_due, self.lists.wall_clock),
+            (
+                &mut self.lists.wall_due,
+                self.lists.wall_clock,
+                self.lists.wall_cap,
+            ),
             (&self.lists.listed, &self.lists.listed_starts),
             &self.motion,
             &state,

@@ -678,7 +678,11 @@ mod tests {
     fn run_for(keys: &[&str], baseline: bool, steps: u64) -> (String, crate::energy::EnergySample) {
         super::BASELINE.store(baseline, std::sync::atomic::Ordering::Relaxed);
         let keys: Vec<String> = keys.iter().map(|s| s.to_string()).collect();
-        let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
+        let mut scene = Scene::seed_with(&keys).unwrap();
+        scene
+            .load_meshes(&mut |path| std::fs::read(path).map_err(|e| e.to_string()))
+            .unwrap();
+        let mut sim = Simulation::new(&scene).unwrap();
         sim.steps(steps).unwrap_or_else(|e| {
             panic!(
                 "{keys:?} (every one due: {}): the run stopped: {e}",
@@ -740,9 +744,26 @@ mod tests {
             "particles.count=600",
             "drive.amplitude=0.0271",
         ];
-        let cases: [(&str, Vec<&str>, u64); 5] = [
+        let mesh = |name: &str| {
+            format!(
+                "{}/../../fixtures/meshes/{name}",
+                env!("CARGO_MANIFEST_DIR")
+            )
+        };
+        let (sphere, post) = (
+            format!("container.mesh=\"{}\"", mesh("sphere.stl")),
+            format!(
+                "container.obstacles=[{{mesh=\"{}\"}}]",
+                mesh("obstacle-post.stl")
+            ),
+        );
+        let thrown = "drive.amplitude=0.02";
+        let cases: [(&str, Vec<&str>, u64); 7] = [
             // two boxes side by side: each grain meets its own box's walls
             ("two cavities", two_cavities.to_vec(), 60_000),
+            // a mesh cavity (its facets listed per grain), and the box's planes with a mesh post
+            ("a sphere", vec![&sphere, thrown], 60_000),
+            ("a box with a post", vec![&post, thrown], 60_000),
             ("a pile", pile.to_vec(), 12_000),
             (
                 "a pile, hertz",

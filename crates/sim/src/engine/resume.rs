@@ -107,6 +107,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         lists.displacement_bound = s.displacement_bound;
         lists.box_reference = Vec3::from(s.box_reference);
         lists.find_near_wall(&self.particles, &self.walls);
+        // the list was made at the last build, and the grains have moved since by this much
+        lists.wall_clock = lists.displacement_bound;
         lists.last_centre = self.motion.centre;
         if self.particles.parallel_pairs {
             lists.pairs.build_incidence(n);

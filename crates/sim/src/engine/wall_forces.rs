@@ -47,7 +47,7 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
     sizes: G,
     walls: &W,
     near: &[u32],
-    due: (&mut [f64], f64),
+    due: (&mut [f64], f64, f64),
     listed: (&[u32], &[u32]),
     motion: &WallMotion,
     s: &Kinematics,
@@ -77,7 +77,7 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
     let carries = T::ENABLED && walls.carries_history();
     let (mut taken, mut found): (Vec<bool>, Vec<Option<usize>>) = (Vec::new(), Vec::new());
     let (listed, starts) = listed;
-    let (due, clock) = due;
+    let (due, clock, cap) = due;
     debug_assert_eq!(due.len(), near.len());
     for (k, &i) in near.iter().enumerate() {
         // a particle that cannot have reached a wall since it was last looked at is passed
@@ -101,8 +101,10 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
         let clear =
             walls.within_listed_clear(s.region[iu], &rel, radius, mine, |t| touches.push(t));
         // it cannot touch a wall before it moves from where it is to a radius of the nearest
-        // one (a little less, for the rounding); one touching gets a time already passed
-        due[k] = clock + (clear - radius) - 1e-9 * radius;
+        // one (nor one not listed before the cap; a NaN left as it is), a little less for the
+        // rounding; one touching gets a time already passed
+        let until = clock + (clear - radius);
+        due[k] = if until > cap { cap } else { until } - 1e-9 * radius;
         if carries {
             // a particle's old contacts are ids[lo..hi]; a new contact takes its own history,
             // else that of an old one it has slid over from (a neighbouring feature)

@@ -106,6 +106,9 @@ impl Walls for SceneWalls {
     fn carries_history(&self) -> bool {
         each!(self, w => w.carries_history())
     }
+    fn lists_features(&self) -> bool {
+        each!(self, w => w.lists_features())
+    }
     fn adjacent(&self, a: u32, b: u32) -> bool {
         each!(self, w => w.adjacent(a, b))
     }

@@ -713,6 +713,37 @@ impl Walls for MeshWalls {
         })
     }
 
+    /// How far the centre is from the box's planes and the listed facets' planes (a facet is
+    /// no nearer than its plane); the facets not listed are the wall stage's to bound.
+    #[inline]
+    fn within_listed_clear(
+        &self,
+        region: u32,
+        x: &Vec3,
+        reach: f64,
+        listed: &[u32],
+        visit: impl FnMut(Touch),
+    ) -> f64 {
+        let mut clear = self
+            .planes
+            .map_or(f64::INFINITY, |p| p.within_clear(x, reach, |_| {}));
+        for &f in listed {
+            let planes = &self.planes_of[f as usize];
+            let d = (planes.normal.dot(x) - planes.offset).abs();
+            // not `min`, which would pass a NaN over
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            if !(d >= clear) {
+                clear = d;
+            }
+        }
+        self.within_listed(region, x, reach, listed, visit);
+        clear
+    }
+
+    fn lists_features(&self) -> bool {
+        true
+    }
+
     fn contains(&self, _region: u32, x: &Vec3) -> bool {
         self.planes.is_none_or(|p| p.contains(x)) && self.in_free_volume(x)
     }

@@ -107,6 +107,11 @@ pub trait Walls: Clone + Send + Sync + 'static {
         self.within_listed(region, x, reach, listed, visit);
         0.0
     }
+    /// Whether `near_listing` lists what a centre may touch (mesh facets): then a wall not
+    /// listed is one the centre cannot reach before it has moved the listing's margin.
+    fn lists_features(&self) -> bool {
+        false
+    }
     /// Whether contact keys `a` and `b` are features that touch (share a corner).
     fn adjacent(&self, _a: u32, _b: u32) -> bool {
         false
