@@ -34,7 +34,9 @@ fn due_mask(due: &[f64], base: usize, clock: f64) -> u64 {
     let block = &due[base..due.len().min(base + MASK_BLOCK)];
     #[cfg(test)]
     if EVERY_ONE_DUE.get() {
-        return u64::MAX >> (MASK_BLOCK - block.len());
+        return u64::MAX
+            .checked_shr((MASK_BLOCK - block.len()) as u32)
+            .unwrap_or(0);
     }
     let mut mask = 0u64;
     for (m, &t) in block.iter().enumerate() {
