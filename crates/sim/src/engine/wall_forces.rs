@@ -98,8 +98,7 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
         touches.clear();
         let mine = &listed[starts[k] as usize..starts[k + 1] as usize];
         let radius = sizes.grains().map_or(kernel.radius, |g| g.radius[iu]);
-        let clear =
-            walls.within_listed_clear(s.region[iu], &rel, radius, mine, |t| touches.push(t));
+        let clear = walls.within_listed(s.region[iu], &rel, radius, mine, |t| touches.push(t));
         // it cannot touch a wall before it moves from where it is to a radius of the nearest
         // one (nor one not listed before the cap; a NaN left as it is), a little less for the
         // rounding; one touching gets a time already passed

@@ -59,7 +59,7 @@ impl Walls for Cavities {
     }
 
     #[inline(always)]
-    fn within_listed_clear(
+    fn within_listed(
         &self,
         region: u32,
         x: &Vec3,

@@ -80,19 +80,8 @@ impl Walls for SceneWalls {
         reach: f64,
         listed: &[u32],
         visit: impl FnMut(Touch),
-    ) {
-        each!(self, w => w.within_listed(region, x, reach, listed, visit))
-    }
-    #[inline(always)]
-    fn within_listed_clear(
-        &self,
-        region: u32,
-        x: &Vec3,
-        reach: f64,
-        listed: &[u32],
-        visit: impl FnMut(Touch),
     ) -> f64 {
-        each!(self, w => w.within_listed_clear(region, x, reach, listed, visit))
+        each!(self, w => w.within_listed(region, x, reach, listed, visit))
     }
     fn contains(&self, region: u32, x: &Vec3) -> bool {
         each!(self, w => w.contains(region, x))

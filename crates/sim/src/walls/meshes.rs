@@ -669,7 +669,7 @@ impl Walls for MeshWalls {
     }
 
     fn within(&self, region: u32, x: &Vec3, reach: f64, visit: impl FnMut(Touch)) {
-        self.within_listed(region, x, reach, self.grid.near(x), visit)
+        self.within_listed(region, x, reach, self.grid.near(x), visit);
     }
 
     fn near_listing(&self, _region: u32, x: &Vec3, reach: f64, listed: &mut Vec<u32>) -> bool {
@@ -684,6 +684,8 @@ impl Walls for MeshWalls {
         listed.len() > start || self.planes.is_some_and(|p| p.near(x, reach))
     }
 
+    /// The clearance: the nearest of the box's planes and of the listed facets' planes (a
+    /// facet is no nearer than its plane); the facets not listed are the wall stage's to bound.
     #[inline]
     fn within_listed(
         &self,
@@ -692,16 +694,26 @@ impl Walls for MeshWalls {
         reach: f64,
         listed: &[u32],
         mut visit: impl FnMut(Touch),
-    ) {
+    ) -> f64 {
         SCRATCH.with(|scratch| {
             let (cands, touches) = &mut *scratch.borrow_mut();
             touches.clear();
-            if let Some(p) = &self.planes {
-                p.within(x, reach, |t| touches.push(t));
+            let mut clear = match &self.planes {
+                Some(p) => p.within_clear(x, reach, |t| touches.push(t)),
+                None => f64::INFINITY,
+            };
+            for &f in listed {
+                let planes = &self.planes_of[f as usize];
+                let d = (planes.normal.dot(x) - planes.offset).abs();
+                // not `min`, which would pass a NaN over
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                if !(d >= clear) {
+                    clear = d;
+                }
             }
             self.candidates(x, reach, listed, cands);
             if cands.is_empty() && touches.is_empty() {
-                return;
+                return clear;
             }
             self.touches(x, cands, touches);
             if touches.len() > 1 {
@@ -710,34 +722,8 @@ impl Walls for MeshWalls {
             for t in touches.iter() {
                 visit(*t);
             }
+            clear
         })
-    }
-
-    /// How far the centre is from the box's planes and the listed facets' planes (a facet is
-    /// no nearer than its plane); the facets not listed are the wall stage's to bound.
-    #[inline]
-    fn within_listed_clear(
-        &self,
-        region: u32,
-        x: &Vec3,
-        reach: f64,
-        listed: &[u32],
-        visit: impl FnMut(Touch),
-    ) -> f64 {
-        let mut clear = self
-            .planes
-            .map_or(f64::INFINITY, |p| p.within_clear(x, reach, |_| {}));
-        for &f in listed {
-            let planes = &self.planes_of[f as usize];
-            let d = (planes.normal.dot(x) - planes.offset).abs();
-            // not `min`, which would pass a NaN over
-            #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            if !(d >= clear) {
-                clear = d;
-            }
-        }
-        self.within_listed(region, x, reach, listed, visit);
-        clear
     }
 
     fn lists_features(&self) -> bool {

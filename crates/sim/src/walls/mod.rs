@@ -80,7 +80,9 @@ pub trait Walls: Clone + Send + Sync + 'static {
     fn near_listing(&self, region: u32, x: &Vec3, reach: f64, _listed: &mut Vec<u32>) -> bool {
         self.near(region, x, reach)
     }
-    /// As `within`, looking only at what `near_listing` listed for this centre.
+    /// As `within`, looking only at what `near_listing` listed for this centre; returns how far
+    /// the centre is from the nearest of those walls at least (0 where the walls do not say:
+    /// the wall stage then looks at the centre at every evaluation; NaN for a NaN centre).
     #[inline(always)]
     fn within_listed(
         &self,
@@ -89,22 +91,8 @@ pub trait Walls: Clone + Send + Sync + 'static {
         reach: f64,
         _listed: &[u32],
         visit: impl FnMut(Touch),
-    ) {
-        self.within(region, x, reach, visit)
-    }
-    /// As `within_listed`, and returns how far the centre is from the nearest of its walls at
-    /// least (0 where the walls do not say: the wall stage then looks at the centre at every
-    /// evaluation; NaN for a NaN centre).
-    #[inline(always)]
-    fn within_listed_clear(
-        &self,
-        region: u32,
-        x: &Vec3,
-        reach: f64,
-        listed: &[u32],
-        visit: impl FnMut(Touch),
     ) -> f64 {
-        self.within_listed(region, x, reach, listed, visit);
+        self.within(region, x, reach, visit);
         0.0
     }
     /// Whether `near_listing` lists what a centre may touch (mesh facets): then a wall not
