@@ -79,14 +79,14 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
     let (listed, starts) = listed;
     let (due, clock, cap) = due;
     debug_assert_eq!(due.len(), near.len());
+    #[cfg(test)]
+    let clock = match super::pair_batch::EVERY_ONE_DUE.get() {
+        true => f64::INFINITY,
+        false => clock,
+    };
     for (k, &i) in near.iter().enumerate() {
         // a particle that cannot have reached a wall since it was last looked at is passed
         // over (`Lists::wall_due`): it holds no wall contact (one that touches is due at once)
-        #[cfg(test)]
-        let clock = match super::pair_batch::EVERY_ONE_DUE.get() {
-            true => f64::INFINITY,
-            false => clock,
-        };
         if clock < due[k] {
             continue;
         }
@@ -103,7 +103,8 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
         // one (nor one not listed before the cap; a NaN left as it is), a little less for the
         // rounding; one touching gets a time already passed
         let until = clock + (clear - radius);
-        due[k] = if until > cap { cap } else { until } - 1e-9 * radius;
+        let until = if until > cap { cap } else { until };
+        due[k] = until - 1e-9 * radius;
         if carries {
             // a particle's old contacts are ids[lo..hi]; a new contact takes its own history,
             // else that of an old one it has slid over from (a neighbouring feature)

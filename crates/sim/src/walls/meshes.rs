@@ -704,12 +704,7 @@ impl Walls for MeshWalls {
             };
             for &f in listed {
                 let planes = &self.planes_of[f as usize];
-                let d = (planes.normal.dot(x) - planes.offset).abs();
-                // not `min`, which would pass a NaN over
-                #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                if !(d >= clear) {
-                    clear = d;
-                }
+                clear = super::nearer(clear, (planes.normal.dot(x) - planes.offset).abs());
             }
             self.candidates(x, reach, listed, cands);
             if cands.is_empty() && touches.is_empty() {

@@ -51,6 +51,18 @@ pub struct Outline {
     pub triangles: Vec<[Vec3; 3]>,
 }
 
+/// The nearer of a clearance found so far and a wall's distance `d`: `d` where it is not the
+/// farther (not `f64::min`, which would pass a NaN distance over).
+#[inline(always)]
+pub(crate) fn nearer(clear: f64, d: f64) -> f64 {
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    if !(d >= clear) {
+        d
+    } else {
+        clear
+    }
+}
+
 /// A set of walls in the container frame, split among regions.
 pub trait Walls: Clone + Send + Sync + 'static {
     /// Walls in the container; their ids are 0..count.

@@ -54,11 +54,7 @@ impl BoxPlanes {
         let mut clear = f64::INFINITY;
         for face in 0..FACES {
             let gap = self.gap(face, &x);
-            // not `min`, which would pass a NaN over
-            #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            if !(gap >= clear) {
-                clear = gap;
-            }
+            clear = super::nearer(clear, gap);
             if gap < reach {
                 let wall = self.first_wall + face as u32;
                 visit(Touch {
