@@ -28,9 +28,59 @@ fn chunked(n: usize) -> bool {
     n >= PARALLEL_PARTICLES && rayon::current_num_threads() > 1
 }
 
+/// The range of each velocity component over the particles: a box every velocity lies in, so
+/// that how far any particle can move, on its own or against the container, is bounded without
+/// a pass over them (`Lists::update`). Empty (lo above hi) where there is no velocity; a NaN
+/// never widens it (the health check names such a grain).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct VelocityRange {
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+}
+
+impl VelocityRange {
+    pub const EMPTY: VelocityRange = VelocityRange {
+        lo: [f64::INFINITY; 3],
+        hi: [f64::NEG_INFINITY; 3],
+    };
+    pub const UNKNOWN: VelocityRange = VelocityRange {
+        lo: [f64::NEG_INFINITY; 3],
+        hi: [f64::INFINITY; 3],
+    };
+
+    #[inline]
+    pub fn include(&mut self, v: &Vec3) {
+        for k in 0..3 {
+            self.lo[k] = self.lo[k].min(v[k]);
+            self.hi[k] = self.hi[k].max(v[k]);
+        }
+    }
+
+    pub fn union(mut self, other: VelocityRange) -> VelocityRange {
+        for k in 0..3 {
+            self.lo[k] = self.lo[k].min(other.lo[k]);
+            self.hi[k] = self.hi[k].max(other.hi[k]);
+        }
+        self
+    }
+
+    /// The largest |v dt - d| of a velocity v in the range: how far a particle can move over a
+    /// step dt against a frame that moved by d (d = 0: on its own).
+    pub fn farthest(&self, dt: f64, d: &Vec3) -> f64 {
+        let mut sum = 0.0;
+        for k in 0..3 {
+            if self.lo[k] <= self.hi[k] {
+                let far = (self.hi[k] * dt - d[k]).max(d[k] - self.lo[k] * dt);
+                sum += far * far;
+            }
+        }
+        sum.sqrt()
+    }
+}
+
 /// Kicks every particle by the whole step (two half kicks fused) and drifts it, and readies the
-/// accumulators of the coming evaluation. Returns the largest velocity component.
-pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) -> f64 {
+/// accumulators of the coming evaluation. Returns the range of the velocities (at least).
+pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) -> VelocityRange {
     if let Some(g) = p.grains.take() {
         let top = grains_kick_drift(p, &g, dt, rotation);
         p.grains = Some(g);
@@ -47,18 +97,24 @@ pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) -> f64 {
 /// Without gravity only the particles that touched something felt a force: kick just those
 /// (v + 0 is v, so this is the dense update to the bit), clear just the accumulators the last
 /// evaluation but one used, then drift everyone. Only the kicked velocities changed, so the
-/// bound on the largest component grows by theirs alone (a pass over all is `refresh_speed_bound`).
-fn sparse_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: bool) -> f64 {
-    let mut top = p.speed_bound;
+/// velocities' range grows by theirs alone (a pass over all is `refresh_velocity_range`).
+fn sparse_kick_drift(
+    p: &mut Particles,
+    kick: f64,
+    spin: f64,
+    dt: f64,
+    rotation: bool,
+) -> VelocityRange {
+    let mut range = p.velocity_range;
     for &i in &p.touched {
         let i = i as usize;
         p.velocities[i] += p.forces[i] * kick;
-        top = top.max(p.velocities[i].amax());
+        range.include(&p.velocities[i]);
         if rotation {
             p.spins[i] += p.torques[i] * spin;
         }
     }
-    p.speed_bound = top;
+    p.velocity_range = range;
     for &i in &p.stale_touched {
         p.next_forces[i as usize] = Vec3::zeros();
         p.next_torques[i as usize] = Vec3::zeros();
@@ -73,20 +129,23 @@ fn sparse_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation:
     } else {
         kernels::drift(x, v, dt);
     }
-    top
+    range
 }
 
 /// `kick_drift` where grains differ: each kicked by its own dt/m and dt/I, every one (the
 /// sparse pass's touched ones only, without gravity), its accumulators reset to its weight.
-fn grains_kick_drift(p: &mut Particles, g: &PerGrain, dt: f64, rotation: bool) -> f64 {
+fn grains_kick_drift(p: &mut Particles, g: &PerGrain, dt: f64, rotation: bool) -> VelocityRange {
     let (sparse, n) = (p.sparse(), p.len());
-    let mut top: f64 = if sparse { p.speed_bound } else { 0.0 };
+    let mut range = match sparse {
+        true => p.velocity_range,
+        false => VelocityRange::EMPTY,
+    };
     let mut kick = |i: usize| {
         p.velocities[i] += p.forces[i] * g.kick[i];
         if rotation {
             p.spins[i] += p.torques[i] * g.spin[i];
         }
-        top = top.max(p.velocities[i].amax());
+        range.include(&p.velocities[i]);
     };
     if sparse {
         for &i in &p.touched {
@@ -108,50 +167,59 @@ fn grains_kick_drift(p: &mut Particles, g: &PerGrain, dt: f64, rotation: bool) -
     for (x, v) in p.positions.iter_mut().zip(&p.velocities) {
         *x += v * dt;
     }
-    p.speed_bound = top;
-    top
+    p.velocity_range = range;
+    range
 }
 
-/// Sets the bound on the largest velocity component to the largest component now.
-pub(crate) fn refresh_speed_bound(p: &mut Particles) {
-    p.speed_bound = kernels::max_abs(flat(&p.velocities));
+/// Sets the velocities' range to their range now.
+pub(crate) fn refresh_velocity_range(p: &mut Particles) {
+    p.velocity_range = kernels::velocity_range(flat(&p.velocities));
 }
 
 /// Every particle kicked, drifted, its accumulators reset (to its weight, or on the parallel
 /// pair path not at all: its gather writes every force).
-fn dense_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: bool) -> f64 {
+fn dense_kick_drift(
+    p: &mut Particles,
+    kick: f64,
+    spin: f64,
+    dt: f64,
+    rotation: bool,
+) -> VelocityRange {
     let (parallel, gathered) = (chunked(p.len()), p.parallel_pairs);
     let (x, v, f) = (
         flat_mut(&mut p.positions),
         flat_mut(&mut p.velocities),
         flat(&p.forces),
     );
-    let top = if parallel {
+    let range = if parallel {
         use rayon::prelude::*;
         x.par_chunks_mut(PARTICLE_CHUNK)
             .zip(v.par_chunks_mut(PARTICLE_CHUNK))
             .zip(f.par_chunks(PARTICLE_CHUNK))
             .map(|((x, v), f)| kernels::kick_drift(x, v, f, kick, dt))
-            .reduce(|| 0.0, f64::max)
+            .reduce(|| VelocityRange::EMPTY, VelocityRange::union)
     } else {
         kernels::kick_drift(x, v, f, kick, dt)
     };
     if !gathered {
         p.next_forces.fill(p.weight);
     }
-    p.speed_bound = top;
+    p.velocity_range = range;
     if rotation {
         kernels::kick(flat_mut(&mut p.spins), flat(&p.torques), spin);
         if !gathered {
             flat_mut(&mut p.next_torques).fill(0.0);
         }
     }
-    top
+    range
 }
 
 /// The per-particle streaming loops, compiled twice: for the baseline target and for AVX2 (no
 /// FMA, so both give the same bits), picked at run time.
 mod kernels {
+    use super::VelocityRange;
+    use crate::Vec3;
+
     #[inline(always)]
     fn kick_drift_body(x: &mut [f64], v: &mut [f64], f: &[f64], kick: f64, dt: f64) {
         let n = v.len();
@@ -171,46 +239,58 @@ mod kernels {
     }
 
     #[inline(always)]
-    fn max_abs_body(v: &[f64]) -> f64 {
-        v.iter()
-            .fold(0.0_f64, |m, a| if a.abs() > m { a.abs() } else { m })
+    fn velocity_range_body(v: &[f64]) -> VelocityRange {
+        let mut range = VelocityRange::EMPTY;
+        for c in v.chunks_exact(3) {
+            range.include(&Vec3::new(c[0], c[1], c[2]));
+        }
+        range
     }
 
-    // four vector accumulators, so the reduction is not one chain of dependent max
-    // instructions; a NaN never wins (max_pd returns its second operand then), as in the body
+    // four particles (three vectors) at a time: lane l of the j-th vector holds component
+    // (4 j + l) mod 3; a NaN never widens the range (max_pd and min_pd return their second
+    // operand then), as in the body
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn max_abs_avx2(v: &[f64]) -> f64 {
+    unsafe fn velocity_range_avx2(v: &[f64]) -> VelocityRange {
         use std::arch::x86_64::*;
-        let sign = _mm256_set1_pd(-0.0);
-        let mut m = [_mm256_setzero_pd(); 4];
-        let chunks = v.chunks_exact(16);
+        let mut hi = [_mm256_set1_pd(f64::NEG_INFINITY); 3];
+        let mut lo = [_mm256_set1_pd(f64::INFINITY); 3];
+        let chunks = v.chunks_exact(12);
         let rest = chunks.remainder();
         for c in chunks {
-            for (j, acc) in m.iter_mut().enumerate() {
-                // SAFETY: c holds 16 values, so 4 j + 3 < 16
-                let a = _mm256_andnot_pd(sign, unsafe { _mm256_loadu_pd(c.as_ptr().add(4 * j)) });
-                *acc = _mm256_max_pd(a, *acc);
+            for j in 0..3 {
+                // SAFETY: c holds 12 values, so 4 j + 3 < 12
+                let a = unsafe { _mm256_loadu_pd(c.as_ptr().add(4 * j)) };
+                hi[j] = _mm256_max_pd(a, hi[j]);
+                lo[j] = _mm256_min_pd(a, lo[j]);
             }
         }
-        let both = _mm256_max_pd(_mm256_max_pd(m[0], m[1]), _mm256_max_pd(m[2], m[3]));
-        let mut lanes = [0.0; 4];
-        // SAFETY: lanes holds four f64
-        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), both) };
-        lanes
-            .iter()
-            .chain(rest)
-            .fold(0.0_f64, |m, a| if a.abs() > m { a.abs() } else { m })
+        let (mut his, mut los) = ([0.0; 12], [0.0; 12]);
+        for j in 0..3 {
+            // SAFETY: each holds twelve f64, so 4 j + 3 < 12
+            unsafe {
+                _mm256_storeu_pd(his.as_mut_ptr().add(4 * j), hi[j]);
+                _mm256_storeu_pd(los.as_mut_ptr().add(4 * j), lo[j]);
+            }
+        }
+        let mut range = velocity_range_body(rest);
+        for e in 0..12 {
+            let k = e % 3;
+            range.hi[k] = range.hi[k].max(his[e]);
+            range.lo[k] = range.lo[k].min(los[e]);
+        }
+        range
     }
 
-    /// max |v_k|.
-    pub fn max_abs(v: &[f64]) -> f64 {
+    /// The range of each component of the velocities `v` (x, y, z, x, ...).
+    pub fn velocity_range(v: &[f64]) -> VelocityRange {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { max_abs_avx2(v) };
+            return unsafe { velocity_range_avx2(v) };
         }
-        max_abs_body(v)
+        velocity_range_body(v)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -239,10 +319,16 @@ mod kernels {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn kick_drift_avx2(x: &mut [f64], v: &mut [f64], f: &[f64], kick: f64, dt: f64) -> f64 {
+    unsafe fn kick_drift_avx2(
+        x: &mut [f64],
+        v: &mut [f64],
+        f: &[f64],
+        kick: f64,
+        dt: f64,
+    ) -> VelocityRange {
         kick_drift_body(x, v, f, kick, dt);
         // SAFETY: this function's caller checked AVX2
-        unsafe { max_abs_avx2(v) }
+        unsafe { velocity_range_avx2(v) }
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -252,14 +338,20 @@ mod kernels {
     }
 
     /// v += f kick; x += v dt; returns max |v_k|.
-    pub fn kick_drift(x: &mut [f64], v: &mut [f64], f: &[f64], kick: f64, dt: f64) -> f64 {
+    pub fn kick_drift(
+        x: &mut [f64],
+        v: &mut [f64],
+        f: &[f64],
+        kick: f64,
+        dt: f64,
+    ) -> VelocityRange {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe { kick_drift_avx2(x, v, f, kick, dt) };
         }
         kick_drift_body(x, v, f, kick, dt);
-        max_abs_body(v)
+        velocity_range_body(v)
     }
 
     /// v += f kick.
@@ -274,17 +366,34 @@ mod kernels {
 
     #[cfg(test)]
     mod tests {
+        use super::super::VelocityRange;
+
         #[test]
-        fn the_largest_component_is_found_whatever_the_length_and_nan_never_wins() {
-            for n in [0, 1, 15, 16, 17, 33, 1521] {
-                let mut v: Vec<f64> = (0..n).map(|k| ((k * 37) % 101) as f64 - 50.0).collect();
-                let want = v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
-                assert_eq!(super::max_abs(&v), want, "n = {n}");
-                assert_eq!(super::max_abs_body(&v), want, "n = {n}");
-                if n > 3 {
-                    v[2] = f64::NAN;
-                    v[n - 1] = -1e3;
-                    assert_eq!(super::max_abs(&v), 1e3, "n = {n}");
+        fn the_velocities_range_is_found_whatever_the_length_and_nan_never_widens_it() {
+            for n in [0, 1, 3, 4, 5, 8, 13, 507] {
+                let mut v: Vec<f64> = (0..3 * n)
+                    .map(|k| ((k * 37) % 101) as f64 - 50.0 + (k % 3) as f64 * 7.0)
+                    .collect();
+                let mut want = VelocityRange::EMPTY;
+                for c in v.chunks_exact(3) {
+                    for k in 0..3 {
+                        want.lo[k] = want.lo[k].min(c[k]);
+                        want.hi[k] = want.hi[k].max(c[k]);
+                    }
+                }
+                assert_eq!(super::velocity_range(&v), want, "n = {n}");
+                assert_eq!(super::velocity_range_body(&v), want, "n = {n}");
+                if n > 4 {
+                    v[7] = f64::NAN;
+                    v[3 * n - 2] = -1e3;
+                    v[3 * n - 3] = 1e3;
+                    let got = super::velocity_range(&v);
+                    assert_eq!((got.lo[1], got.hi[0]), (-1e3, 1e3), "n = {n}");
+                    assert!(
+                        got.lo.iter().chain(&got.hi).all(|x| x.is_finite()),
+                        "n = {n}"
+                    );
+                    assert_eq!(got, super::velocity_range_body(&v), "n = {n}");
                 }
             }
         }

@@ -2,6 +2,7 @@
 //! rebuild them.
 
 use super::grains::PerGrain;
+use super::integrate::VelocityRange;
 use super::state::Particles;
 use crate::neighbor::PairList;
 use crate::walls::Walls;
@@ -54,29 +55,26 @@ impl Lists {
 
     /// Rebuilds the lists once some particle may have moved half the skin relative to the
     /// container since they were built: pairs then changed distance by at most a skin, and
-    /// particle-wall gaps by at most half of one. A speed bound says when to measure
-    /// (|v - v_box| <= sqrt(3) (max |v_k| + max |v_box,k|), `top_component` and `box_velocity`
-    /// over the step `dt` just taken), the measurement decides. Returns whether it measured.
+    /// particle-wall gaps by at most half of one. The velocities' range over the step `dt`
+    /// just taken bounds each particle's displacement against the container's (from its
+    /// centres) and says when to measure; the measurement decides. Returns whether it measured.
     pub fn update<W: Walls>(
         &mut self,
         p: &Particles,
         walls: &W,
         centre: Vec3,
-        box_velocity: Vec3,
-        top_component: f64,
+        velocities: &VelocityRange,
         dt: f64,
     ) -> bool {
         // the pairs' clock bounds a grain's own displacement (a pair's distance does not see
         // the container's), the drift's rounding at the grains' coordinates included
-        let (moved, rounding) = (
-            3f64.sqrt() * top_component * dt,
-            4.0 * f64::EPSILON * (self.extent + centre.amax()),
-        );
-        self.pairs.clock += moved + rounding;
-        // and the walls' clock the grain's displacement relative to the container
-        self.wall_clock += moved + (centre - self.last_centre).norm() + rounding;
+        let rounding = 4.0 * f64::EPSILON * (self.extent + centre.amax());
+        self.pairs.clock += velocities.farthest(dt, &Vec3::zeros()) + rounding;
+        // and the walls' clock, like the lists' bound, the displacement against the container
+        let relative = velocities.farthest(dt, &(centre - self.last_centre)) + rounding;
+        self.wall_clock += relative;
+        self.displacement_bound += relative;
         self.last_centre = centre;
-        self.displacement_bound += 3f64.sqrt() * (top_component + box_velocity.amax()) * dt;
         let half_skin = 0.5 * self.pairs.skin;
         if self.displacement_bound <= half_skin {
             return false;

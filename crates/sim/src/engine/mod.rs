@@ -149,7 +149,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         };
         engine.book_dissipation(true);
         engine.books.acc.initial_energy = engine.energy().stored();
-        integrate::refresh_speed_bound(&mut engine.particles);
+        integrate::refresh_velocity_range(&mut engine.particles);
         engine
     }
 
@@ -160,18 +160,17 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     /// One velocity-Verlet step, in leapfrog form.
     fn step(&mut self) -> Result<(), SimError> {
         let dt = self.constants.dt;
-        let top_component = integrate::kick_drift(&mut self.particles, dt, T::ENABLED);
+        let velocities = integrate::kick_drift(&mut self.particles, dt, T::ENABLED);
         self.step += 1;
         self.motion = self.container.advance(self.time(), dt);
         if self.lists.update(
             &self.particles,
             &self.walls,
             self.motion.centre,
-            self.motion.velocity,
-            top_component,
+            &velocities,
             dt,
         ) {
-            integrate::refresh_speed_bound(&mut self.particles);
+            integrate::refresh_velocity_range(&mut self.particles);
         }
         let wall_force = self.compute_forces();
         let t = self.time();

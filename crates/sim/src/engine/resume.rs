@@ -137,7 +137,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             let springs = &mut self.books.springs_by_contact;
             g.springs_by_type(springs, &list.pairs, &list.history, ids, history);
         }
-        super::integrate::refresh_speed_bound(&mut self.particles);
+        super::integrate::refresh_velocity_range(&mut self.particles);
         Ok(())
     }
 }

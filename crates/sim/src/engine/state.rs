@@ -2,6 +2,7 @@
 //! evaluation, the accumulators of the next, and which particles felt a force.
 
 use super::grains::PerGrain;
+use super::integrate::VelocityRange;
 use crate::Vec3;
 
 /// Initial particle state for scenes that place particles themselves (tests, `collide`).
@@ -37,9 +38,9 @@ pub(crate) struct Particles {
     pub stale_touched: Vec<u32>,
     pub next_touched: Vec<u32>,
     pub marks: Vec<u64>,
-    /// At least the largest velocity component of any particle (kept without a pass over all
-    /// of them each step: see `integrate::sparse_kick_drift`).
-    pub speed_bound: f64,
+    /// At least the range of the particles' velocities (kept without a pass over all of them
+    /// each step: see `integrate::sparse_kick_drift`).
+    pub velocity_range: VelocityRange,
     /// Whether the pair stage takes the parallel path: some region holds at least
     /// `PARALLEL_PARTICLES` grains (chosen by size only, never by the machine).
     pub parallel_pairs: bool,
@@ -131,7 +132,7 @@ impl Particles {
             stale_touched: Vec::new(),
             next_touched: Vec::new(),
             marks: vec![u64::MAX; n],
-            speed_bound: f64::INFINITY,
+            velocity_range: VelocityRange::UNKNOWN,
             parallel_pairs: false,
             grains: None,
         }
