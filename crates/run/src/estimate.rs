@@ -26,13 +26,18 @@ pub mod log_bytes {
 }
 
 /// Calibration of the wall time on one thread of this project's machines (2-core AMD EPYC):
-/// a step's fixed cost, each grain's share and each contact's force, fitted on the seed box at
-/// 507 and 1000 grains, the two-cavity damper and the settled 900-grain bed (BENCHMARKS.md).
+/// a step's fixed cost, each grain's share, its lists' and each contact's force, fitted on the
+/// rows marked "fit" of BENCHMARKS.md's "The cost estimate" (`bench/estimate.sh fit`).
 pub mod step_cost {
-    /// Seconds per step, whatever the scene (the walls' set-up, checks, schedule).
-    pub const PER_STEP: f64 = 0.35e-6;
+    /// Seconds per step, whatever the scene (the drive, the walls' set-up, checks, schedule).
+    pub const PER_STEP: f64 = 0.50e-6;
     /// Seconds per grain-step (grains in flight are cheap: only touched ones are kicked).
     pub const PER_GRAIN: f64 = 0.27e-9;
+    /// Seconds per grain-step per unit of the lists' rebuild rate, the drive's speed times the
+    /// step over half the skin (a gas thrown at the drive's speed is rebuilt that often): the
+    /// rebuild and the displacement measurements before it, 27% of the 100-grain 50 Hz
+    /// damper's 0.67 us a step at a rate of 0.008 (`perf`), 225 ns.
+    pub const PER_LIST: f64 = 225e-9;
     /// Seconds per contact-step of a grain (normal and tangential law, books; a pair counts
     /// for both of its grains): the settled bed's 144.5 us a step over its 3.9 x 900.
     pub const PER_CONTACT: f64 = 40e-9;
@@ -43,10 +48,12 @@ pub mod step_cost {
     /// contact's own constants, the books by contact type, and cells and skins sized for the
     /// largest grain, so the more the largest outgrows the mean, the more pairs a list holds
     /// and the more often it is rebuilt. The per-grain part of a step costs `GRAINS_DIFFER`
-    /// r_max / r_mean times the same grains', fitted on two-species.toml (r_max / r_mean 1.16:
-    /// 1.68x needed), polydisperse.toml (1.36: 2.14x) and the mixture at size ratios 2 and 3
-    /// (1.80: 3.13x, 2.50: 3.62x), within 11% of each (`cputime`, BENCHMARKS.md).
-    pub const GRAINS_DIFFER: f64 = 1.54;
+    /// (r_max / r_mean)^`GRAINS_DIFFER_POWER` times the same grains' (a list's pairs grow as
+    /// the cube of its cutoff, its rebuilds more slowly), fitted on two-species.toml (r_max /
+    /// r_mean 1.16: 2.03x needed), polydisperse.toml (1.36: 2.64x) and the mixture at size
+    /// ratios 2 and 3 (1.80: 3.58x, 2.50: 6.2x), within 7% of each (`cputime`, BENCHMARKS.md).
+    pub const GRAINS_DIFFER: f64 = 1.64;
+    pub const GRAINS_DIFFER_POWER: f64 = 1.45;
 }
 
 /// The per-grain part of a step's cost against that of as many identical grains
@@ -60,7 +67,19 @@ fn grains_cost_factor(scene: &Scene) -> f64 {
     if mean <= 0.0 {
         return step_cost::GRAINS_DIFFER;
     }
-    step_cost::GRAINS_DIFFER * largest / mean
+    step_cost::GRAINS_DIFFER * (largest / mean).powf(step_cost::GRAINS_DIFFER_POWER)
+}
+
+/// How often a step rebuilds the lists, as the fraction of half a skin the drive moves in a
+/// step (`step_cost::PER_LIST`).
+fn rebuild_rate(scene: &Scene, dt: f64) -> f64 {
+    let half_skin = 0.5 * scene.contact.skin * scene.particles.radius;
+    let speed = scene.drive.amplitude * 2.0 * std::f64::consts::PI * scene.drive.frequency;
+    if half_skin > 0.0 && speed.is_finite() {
+        speed * dt / half_skin
+    } else {
+        0.0
+    }
 }
 
 /// Falls across the box a settled start takes to come to rest: 600 seed grains took about 1.4
@@ -69,22 +88,24 @@ fn grains_cost_factor(scene: &Scene) -> f64 {
 const SETTLING_FALLS: f64 = 2.0;
 /// Contacts per grain in a settled bed (900 seed grains at rest under gravity: 3.9).
 const BED_CONTACTS_PER_GRAIN: f64 = 3.9;
-/// A driven fill's mean contacts per grain (as the contact stage costs them) against its solid
-/// fraction at the seed's restitution and relative amplitude, interpolated linearly: measured on
-/// the two-cavity damper (4.5%), the seed (13.6%), the seed box with 1000 grains (27%) and the
-/// fill study's runs at A = 12.8 mm (35-55%, `fixtures/studies/fill.toml`).
+/// A driven fill's mean contacts per grain (as the contact stage costs them: a pair passed over
+/// until it can touch costs next to nothing, so a loose lump's contacts cost far less than a
+/// bed's) against its solid fraction at the seed's restitution and relative amplitude,
+/// interpolated linearly: fitted on the two-cavity damper (4.5%), the seed (13.6%), the seed box
+/// with 1000 grains (27%) and the fill study's runs at A = 12.8 mm (35-55%,
+/// `fixtures/studies/fill.toml`).
 const DRIVEN_CONTACTS: [(f64, f64); 8] = [
     (0.0, 0.0),
     (0.045, 0.0),
-    (0.136, 0.053),
-    (0.27, 0.102),
-    (0.35, 0.23),
-    (0.45, 0.90),
-    (0.5, 1.58),
+    (0.136, 0.0067),
+    (0.27, 0.074),
+    (0.35, 0.15),
+    (0.45, 0.61),
+    (0.5, 1.06),
     (0.55, DENSEST_CONTACTS),
 ];
 /// The fill study's 55% at A = 12.8 mm.
-const DENSEST_CONTACTS: f64 = 2.95;
+const DENSEST_CONTACTS: f64 = 1.66;
 /// A fill shaken harder has more contacts, the more so the denser it is: contacts scale with
 /// (A / L / the seed's A / L)^p, p rising from 0 at the seed's 13.6% to 1.5 from 25% (the fill
 /// study at A = 30 mm had 2.9-5.1x the contacts at 30-45% that A = 12.8 mm had; the seed box at
@@ -93,14 +114,14 @@ const AMPLITUDE_EXPONENT: f64 = 1.5;
 const SEED_RELATIVE_AMPLITUDE: f64 = 0.0128 / 0.05;
 const AMPLITUDE_FILLS: (f64, f64) = (0.136, 0.25);
 /// Inelastic grains stay in their lump longer: the factor on the seed's contacts against the
-/// restitution, interpolated linearly: measured at e = 0.3, 0.6 and the seed's 0.9; below 0.3 and
+/// restitution, interpolated linearly: fitted at e = 0.3, 0.6 and the seed's 0.9; below 0.3 and
 /// above 0.9 taken flat toward the ends.
 const INELASTIC_CONTACTS: [(f64, f64); 5] =
-    [(0.0, 8.0), (0.3, 7.0), (0.6, 1.5), (0.9, 1.0), (1.0, 0.8)];
+    [(0.0, 8.3), (0.3, 7.2), (0.6, 4.7), (0.9, 1.0), (1.0, 0.8)];
 /// Under gravity, contacts per grain against Gamma = A w^2 / g: a bed the drive cannot lift
-/// (Gamma <= 1) is settled; the seed box with 900 grains at Gamma = 1.29 measured 0.42, the seed at
-/// Gamma = 5 measured 0.21; by Gamma = 20 the fill is taken to be driven as without gravity.
-const LIFTED_CONTACTS: [(f64, f64); 3] = [(1.0, BED_CONTACTS_PER_GRAIN), (1.29, 0.42), (5.0, 0.21)];
+/// (Gamma <= 1) is settled; fitted on the seed box with 900 grains at Gamma = 1.29 (0.41) and the
+/// seed at Gamma = 5 (0.14); by Gamma = 20 the fill is taken to be driven as without gravity.
+const LIFTED_CONTACTS: [(f64, f64); 3] = [(1.0, BED_CONTACTS_PER_GRAIN), (1.29, 0.41), (5.0, 0.14)];
 const FLUIDISED_GAMMA: f64 = 20.0;
 
 /// Linear interpolation in a table of (x, y) sorted by x, flat beyond its ends.
@@ -199,8 +220,9 @@ impl Estimating for Estimate {
             + (o.snapshots_per_period.min(1) as f64) * n * log_bytes::PER_GRAIN_SNAPSHOT;
         let contacts = contacts_per_grain(scene);
         let per_grain = grains_cost_factor(scene);
+        let lists = step_cost::PER_LIST * rebuild_rate(scene, dt);
         let step_seconds = step_cost::PER_STEP
-            + per_grain * n * (step_cost::PER_GRAIN + contacts * step_cost::PER_CONTACT);
+            + per_grain * n * (step_cost::PER_GRAIN + lists + contacts * step_cost::PER_CONTACT);
         // a settled start: grains falling and coming to rest, as a bed, before the drive
         let settling_seconds = if scene.particles.start == gdamp_sim::scene::Start::Settled {
             SETTLING_FALLS * gdamp_sim::setup::fall_time(scene) / dt
@@ -886,16 +908,20 @@ mod tests {
             "species[0].mass_fraction=0.75",
             "species[1].mass_fraction=0.25",
         ];
+        let mut off = Vec::new();
         for (what, s, measured) in [
-            ("two species", scene("two-species.toml", &[]), 6.14 / 3.34),
-            ("lognormal", scene("polydisperse.toml", &[]), 6.96 / 3.34),
-            ("1:2 mixture", scene("mixture.toml", &[]), 9.64 / 3.34),
-            ("1:3 mixture", scene("mixture.toml", &ratio3), 17.92 / 3.34),
+            ("two species", scene("two-species.toml", &[]), 1.80 / 0.94),
+            ("lognormal", scene("polydisperse.toml", &[]), 1.84 / 0.94),
+            ("1:2 mixture", scene("mixture.toml", &[]), 3.32 / 0.94),
+            ("1:3 mixture", scene("mixture.toml", &ratio3), 7.08 / 0.94),
         ] {
             let estimated = step(&s) / seed;
             eprintln!("{what}: estimated {estimated:.2}x the seed's step, measured {measured:.2}x");
-            assert!((estimated / measured - 1.0).abs() < 0.15, "{what}");
+            if (estimated / measured - 1.0).abs() >= 0.15 {
+                off.push(what);
+            }
         }
+        assert!(off.is_empty(), "{off:?}");
     }
 
     #[test]
