@@ -337,7 +337,7 @@ mod kernels {
         kick_body(v, f, kick)
     }
 
-    /// v += f kick; x += v dt; returns max |v_k|.
+    /// v += f kick; x += v dt; returns the range of the velocities.
     pub fn kick_drift(
         x: &mut [f64],
         v: &mut [f64],
