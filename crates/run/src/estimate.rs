@@ -74,7 +74,7 @@ fn grains_cost_factor(scene: &Scene) -> f64 {
 /// step (`step_cost::PER_LIST`).
 fn rebuild_rate(scene: &Scene, dt: f64) -> f64 {
     let half_skin = 0.5 * scene.contact.skin * scene.particles.radius;
-    let speed = scene.drive.amplitude * 2.0 * std::f64::consts::PI * scene.drive.frequency;
+    let speed = scene.drive.amplitude * scene.omega();
     if half_skin > 0.0 && speed.is_finite() {
         speed * dt / half_skin
     } else {

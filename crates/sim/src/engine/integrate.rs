@@ -79,12 +79,12 @@ impl VelocityRange {
 }
 
 /// Kicks every particle by the whole step (two half kicks fused) and drifts it, and readies the
-/// accumulators of the coming evaluation. Returns the range of the velocities (at least).
-pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) -> VelocityRange {
+/// accumulators of the coming evaluation; `p.velocity_range` then bounds the velocities.
+pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) {
     if let Some(g) = p.grains.take() {
-        let top = grains_kick_drift(p, &g, dt, rotation);
+        grains_kick_drift(p, &g, dt, rotation);
         p.grains = Some(g);
-        return top;
+        return;
     }
     let (kick, spin) = (dt / p.mass, dt / p.inertia);
     if p.sparse() {
@@ -98,13 +98,7 @@ pub(crate) fn kick_drift(p: &mut Particles, dt: f64, rotation: bool) -> Velocity
 /// (v + 0 is v, so this is the dense update to the bit), clear just the accumulators the last
 /// evaluation but one used, then drift everyone. Only the kicked velocities changed, so the
 /// velocities' range grows by theirs alone (a pass over all is `refresh_velocity_range`).
-fn sparse_kick_drift(
-    p: &mut Particles,
-    kick: f64,
-    spin: f64,
-    dt: f64,
-    rotation: bool,
-) -> VelocityRange {
+fn sparse_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: bool) {
     let mut range = p.velocity_range;
     for &i in &p.touched {
         let i = i as usize;
@@ -129,12 +123,11 @@ fn sparse_kick_drift(
     } else {
         kernels::drift(x, v, dt);
     }
-    range
 }
 
 /// `kick_drift` where grains differ: each kicked by its own dt/m and dt/I, every one (the
 /// sparse pass's touched ones only, without gravity), its accumulators reset to its weight.
-fn grains_kick_drift(p: &mut Particles, g: &PerGrain, dt: f64, rotation: bool) -> VelocityRange {
+fn grains_kick_drift(p: &mut Particles, g: &PerGrain, dt: f64, rotation: bool) {
     let (sparse, n) = (p.sparse(), p.len());
     let mut range = match sparse {
         true => p.velocity_range,
@@ -168,7 +161,6 @@ fn grains_kick_drift(p: &mut Particles, g: &PerGrain, dt: f64, rotation: bool) -
         *x += v * dt;
     }
     p.velocity_range = range;
-    range
 }
 
 /// Sets the velocities' range to their range now.
@@ -178,13 +170,7 @@ pub(crate) fn refresh_velocity_range(p: &mut Particles) {
 
 /// Every particle kicked, drifted, its accumulators reset (to its weight, or on the parallel
 /// pair path not at all: its gather writes every force).
-fn dense_kick_drift(
-    p: &mut Particles,
-    kick: f64,
-    spin: f64,
-    dt: f64,
-    rotation: bool,
-) -> VelocityRange {
+fn dense_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: bool) {
     let (parallel, gathered) = (chunked(p.len()), p.parallel_pairs);
     let (x, v, f) = (
         flat_mut(&mut p.positions),
@@ -211,7 +197,6 @@ fn dense_kick_drift(
             flat_mut(&mut p.next_torques).fill(0.0);
         }
     }
-    range
 }
 
 /// The per-particle streaming loops, compiled twice: for the baseline target and for AVX2 (no

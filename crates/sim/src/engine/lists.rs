@@ -2,7 +2,6 @@
 //! rebuild them.
 
 use super::grains::PerGrain;
-use super::integrate::VelocityRange;
 use super::state::Particles;
 use crate::neighbor::PairList;
 use crate::walls::Walls;
@@ -29,7 +28,8 @@ pub(crate) struct Lists {
     pub last_centre: Vec3,
     /// Container origin when the lists were built.
     pub box_reference: Vec3,
-    /// Upper bound of any particle's displacement since the list was built (sum of top speeds x dt).
+    /// Upper bound of any particle's displacement against the container since the list was
+    /// built (or, after a measurement, since then by the measured displacement).
     pub displacement_bound: f64,
     /// The largest coordinate of the walls' bounds in the container frame: with the container's
     /// centre, how large a grain's coordinates are (the drift's rounding, `update`).
@@ -56,16 +56,11 @@ impl Lists {
     /// Rebuilds the lists once some particle may have moved half the skin relative to the
     /// container since they were built: pairs then changed distance by at most a skin, and
     /// particle-wall gaps by at most half of one. The velocities' range over the step `dt`
-    /// just taken bounds each particle's displacement against the container's (from its
-    /// centres) and says when to measure; the measurement decides. Returns whether it measured.
-    pub fn update<W: Walls>(
-        &mut self,
-        p: &Particles,
-        walls: &W,
-        centre: Vec3,
-        velocities: &VelocityRange,
-        dt: f64,
-    ) -> bool {
+    /// just taken (`p.velocity_range`) bounds each particle's displacement against the
+    /// container's (from its centres) and says when to measure; the measurement decides.
+    /// Returns whether it measured.
+    pub fn update<W: Walls>(&mut self, p: &Particles, walls: &W, centre: Vec3, dt: f64) -> bool {
+        let velocities = &p.velocity_range;
         // the pairs' clock bounds a grain's own displacement (a pair's distance does not see
         // the container's), the drift's rounding at the grains' coordinates included
         let rounding = 4.0 * f64::EPSILON * (self.extent + centre.amax());

@@ -160,16 +160,13 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     /// One velocity-Verlet step, in leapfrog form.
     fn step(&mut self) -> Result<(), SimError> {
         let dt = self.constants.dt;
-        let velocities = integrate::kick_drift(&mut self.particles, dt, T::ENABLED);
+        integrate::kick_drift(&mut self.particles, dt, T::ENABLED);
         self.step += 1;
         self.motion = self.container.advance(self.time(), dt);
-        if self.lists.update(
-            &self.particles,
-            &self.walls,
-            self.motion.centre,
-            &velocities,
-            dt,
-        ) {
+        if self
+            .lists
+            .update(&self.particles, &self.walls, self.motion.centre, dt)
+        {
             integrate::refresh_velocity_range(&mut self.particles);
         }
         let wall_force = self.compute_forces();
