@@ -4,6 +4,7 @@
 //! recorder, the analysis and the command line all read a scene through this crate alone.
 
 pub mod catalogue;
+pub mod columns;
 pub mod distribution;
 pub mod error;
 pub mod geometry;

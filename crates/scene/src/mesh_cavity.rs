@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::columns::Columns;
 use crate::geometry::Geometry;
 use crate::profile::AxialProfile;
 use crate::triangle;
@@ -27,6 +28,10 @@ pub struct MeshCavity {
     /// before it lack it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profile: Option<AxialProfile>,
+    /// How the free space lies along lines parallel to the drive (the model's column limit;
+    /// logs written before it lack it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<Columns>,
 }
 
 impl Geometry {
@@ -90,6 +95,7 @@ impl Geometry {
             ),
             crossings: ts,
             profile: Some(AxialProfile::of_geometry(self, axis, box_size)),
+            columns: Some(Columns::of_geometry(self, axis, box_size)),
         }
     }
 }
