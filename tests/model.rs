@@ -198,19 +198,55 @@ fn with_an_obstacle_the_measured_gap_is_the_centre_of_mass_s_travel() {
 }
 
 #[test]
-fn with_an_obstacle_predict_says_the_model_reads_high() {
+fn where_the_lump_must_change_shape_predict_gives_both_limits_and_lies_between() {
     let post = post();
     let p = predict(&[&mesh("obstacle-box.stl"), &post, "drive.amplitude=0.02"]);
+    let c = &p["cavities"][0];
+    let (conforming, columns) = (f(&c["eta_conforming"]), f(&c["eta_columns"]));
+    // the grains behind the post stop at its face: their lines' limit is well below the lump's
+    // that conforms to each end (simulated 0.542 at 20 mm, docs/studies/model.csv)
+    assert!(columns < conforming - 0.1, "{c}");
+    assert!(f(&p["uncertainty"]) >= 0.5 * (conforming - columns), "{p}");
+    // the model lies between them, half way at and below the peak (13 mm), nearer the
+    // conforming lump the harder the drive throws it
+    let share = |p: &serde_json::Value| {
+        let c = &p["cavities"][0];
+        let (conforming, columns) = (f(&c["eta_conforming"]), f(&c["eta_columns"]));
+        (conforming - f(&p["eta"])) / (conforming - columns)
+    };
+    let at = |a: &str| {
+        let amplitude = format!("drive.amplitude={a}");
+        predict(&[&mesh("obstacle-box.stl"), &post, &amplitude])
+    };
+    let (peak, twenty, sixty) = (share(&at("0.012")), share(&p), share(&at("0.06")));
+    assert!((peak - 0.5).abs() < 1e-9, "{peak}");
+    assert!(
+        0.3 < twenty && twenty < 0.5 && 0.0 < sixty && sixty < twenty,
+        "{twenty} {sixty}"
+    );
     let caveat = p["caveat"]
         .as_str()
         .unwrap_or_else(|| panic!("no caveat: {p}"));
     assert!(
-        caveat.contains("obstacles") && caveat.contains("high"),
+        caveat.contains("change its shape") && caveat.contains(&format!("{columns:.3}")),
         "{caveat}"
     );
-    // the same box without its post has none
-    let plain = predict(&[&mesh("obstacle-box.stl"), "drive.amplitude=0.02"]);
-    assert!(plain.get("caveat").is_none(), "{plain}");
+    // a neck in the lump's path (the hour-glass of d1/d3 = 2), never flagged before, is too
+    let neck = predict(&[&mesh("hourglass-2.stl"), "drive.amplitude=0.02"]);
+    let n = &neck["cavities"][0];
+    assert!(f(&n["eta_columns"]) < f(&n["eta_conforming"]) - 0.2, "{n}");
+    assert!(neck["caveat"].as_str().is_some(), "{neck}");
+    // the box without its post, the cube and the sphere carry their lump unchanged along their
+    // lines: both limits agree, no caveat, the model as before
+    for m in ["obstacle-box.stl", "cube.stl", "sphere.stl"] {
+        let plain = predict(&[&mesh(m), "drive.amplitude=0.02"]);
+        let c = &plain["cavities"][0];
+        assert!(
+            (f(&c["eta_columns"]) - f(&c["eta_conforming"])).abs() < 1e-3,
+            "{m}: {c}"
+        );
+        assert!(plain.get("caveat").is_none(), "{m}: {plain}");
+    }
     // and the text says it too
     let text = ok(&[
         "predict",
@@ -221,5 +257,8 @@ fn with_an_obstacle_predict_says_the_model_reads_high() {
         "--set",
         "drive.amplitude=0.02",
     ]);
-    assert!(text.contains("split the lump"), "{text}");
+    assert!(
+        text.contains("keeping their lines along the drive"),
+        "{text}"
+    );
 }

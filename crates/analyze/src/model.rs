@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::quasi::{model_eta, optimum_amplitude, DEFAULT_PACKING};
+use gdamp_scene::columns::Columns;
 use gdamp_scene::profile::{AxialProfile, End};
 use gdamp_scene::scene::CavityLayout;
 use gdamp_scene::Scene;
@@ -26,6 +27,13 @@ pub mod fitted {
     pub const PEAK_OVER_A0: f64 = 1.283;
     /// Below the peak eta falls as (A / A_peak)^this (the gaseous side, an empirical law).
     pub const GAS_EXPONENT: f64 = 2.517;
+    /// Where a cavity's two limits differ, the column limit's share of the model's eta is a half
+    /// at and below the peak (no knowing which the lump follows) and falls as (A / A_peak)^-this
+    /// above it: the harder the drive throws the lump, the more its grains flow across the drive
+    /// to fill each end (so the simulations of all four such cavities). Fitted on the necked
+    /// hour-glass and the box with a post (docs/studies/model-fit.py; the fit's loss within 10%
+    /// from 0.01 to 1.39: the share matters mostly near the peak).
+    pub const COLUMN_SHARE_EXPONENT: f64 = 0.46;
     /// Root-mean-square of (model - simulated) over the fitted points, above and at or below the
     /// simulated peak: the model's stated uncertainty.
     pub const SPREAD_ABOVE: f64 = 0.034;
@@ -54,8 +62,17 @@ pub struct GapPrediction {
     /// A_0 = L_eff / pi and the predicted peak, m.
     pub a0: f64,
     pub peak_amplitude: f64,
+    /// The model's eta: between its two limits where they differ (a lump that conforms to each
+    /// end, and one whose grains keep their lines along the drive), else the first.
     pub eta: f64,
-    /// The model's uncertainty at this amplitude (the fit's spread on its side of the peak).
+    /// The lump conforming to each end (the fitted model of docs/model.md 3).
+    pub eta_conforming: f64,
+    /// The lump's grains keeping their lines along the drive (docs/model.md 5), for a cavity
+    /// with meshes; a box's lines carry its lump unchanged, so there it is the first.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eta_columns: Option<f64>,
+    /// The model's uncertainty at this amplitude: the fit's spread on its side of the peak,
+    /// and half the two limits' difference.
     pub uncertainty: f64,
     /// "collect-and-collide" above the peak, "gaseous" at or below it.
     pub side: &'static str,
@@ -65,6 +82,9 @@ pub struct GapPrediction {
 #[derive(Clone, Debug)]
 pub struct ModelCavity {
     pub profile: AxialProfile,
+    /// A cavity with meshes: its free space along lines parallel to the drive (None for a box,
+    /// and in logs written before gdamp recorded it).
+    pub columns: Option<Columns>,
     pub grains: usize,
 }
 
@@ -76,19 +96,23 @@ impl ModelCavity {
         cavities
             .iter()
             .map(|c| {
-                let profile = match &c.mesh {
-                    None => AxialProfile::of_box(axis, c.size),
-                    Some(m) => m.profile.clone().ok_or_else(|| {
-                        Error::Model(format!(
+                let (profile, columns) = match &c.mesh {
+                    None => (AxialProfile::of_box(axis, c.size), None),
+                    Some(m) => (
+                        m.profile.clone().ok_or_else(|| {
+                            Error::Model(format!(
                             "cavity {}: this log was written before gdamp recorded a mesh cavity's \
                              profile along the drive axis; run the scene again (or `gdamp predict` \
                              it) for the effective-gap model",
                             c.index
                         ))
-                    })?,
+                        })?,
+                        m.columns.clone(),
+                    ),
                 };
                 Ok(ModelCavity {
                     profile,
+                    columns,
                     grains: c.count,
                 })
             })
@@ -133,15 +157,27 @@ pub fn predict_gap(scene: &Scene, cavity: &ModelCavity, amplitude: f64) -> Resul
     let effective_gap = lump_centre[1] - lump_centre[0];
     let a0 = optimum_amplitude(effective_gap);
     let peak_amplitude = PEAK_OVER_A0 * a0;
-    let at_peak = model_eta(effective_gap, peak_amplitude)
-        .eta()
-        .unwrap_or(0.0);
-    let (eta, uncertainty, side) = if amplitude > peak_amplitude {
-        let eta = model_eta(effective_gap, amplitude).eta().unwrap_or(0.0);
-        (eta, SPREAD_ABOVE, "collect-and-collide")
-    } else {
-        let ratio = (amplitude / peak_amplitude).max(0.0);
-        (at_peak * ratio.powf(GAS_EXPONENT), SPREAD_BELOW, "gaseous")
+    let (eta_conforming, side) = one_body(effective_gap, amplitude);
+    let spread = match side {
+        "collect-and-collide" => SPREAD_ABOVE,
+        _ => SPREAD_BELOW,
+    };
+    let eta_columns = cavity
+        .columns
+        .as_ref()
+        .map(|c| column_limit(c, lump_volume, amplitude));
+    let (eta, uncertainty) = match eta_columns {
+        None => (eta_conforming, spread),
+        Some(columns) => {
+            let share = 0.5
+                * (amplitude / peak_amplitude)
+                    .powf(-COLUMN_SHARE_EXPONENT)
+                    .min(1.0);
+            (
+                share * columns + (1.0 - share) * eta_conforming,
+                spread + 0.5 * (eta_conforming - columns).abs(),
+            )
+        }
     };
     Ok(GapPrediction {
         amplitude,
@@ -155,9 +191,55 @@ pub fn predict_gap(scene: &Scene, cavity: &ModelCavity, amplitude: f64) -> Resul
         a0,
         peak_amplitude,
         eta,
+        eta_conforming,
+        eta_columns,
         uncertainty,
         side,
     })
+}
+
+/// A lump crossing gap `gap` as one body at amplitude `amplitude`: the quasi-particle model above
+/// its peak, the gaseous side's law at and below it; and which side.
+fn one_body(gap: f64, amplitude: f64) -> (f64, &'static str) {
+    use fitted::*;
+    let peak = PEAK_OVER_A0 * optimum_amplitude(gap);
+    if amplitude > peak {
+        let eta = model_eta(gap, amplitude).eta().unwrap_or(0.0);
+        (eta, "collect-and-collide")
+    } else {
+        let at_peak = model_eta(gap, peak).eta().unwrap_or(0.0);
+        let ratio = (amplitude / peak).max(0.0);
+        (at_peak * ratio.powf(GAS_EXPONENT), "gaseous")
+    }
+}
+
+/// The column limit: the lump's grains keep their lines along the drive (no flow across it). The
+/// lines that cross the whole cavity carry their grains as one body, its gap their mean travel;
+/// a line an obstacle or a neck divides holds its grains in the chamber they start in, each its
+/// own body with its own short gap. The mean of the lump starting at either end, by mass.
+fn column_limit(columns: &Columns, lump_volume: f64, amplitude: f64) -> f64 {
+    let from = |end: End| {
+        let chambers = columns.filled(lump_volume, end);
+        let (mut through, mut travel, mut dead, mut dissipated) = (0.0, 0.0, 0.0, 0.0);
+        for (c, lines) in &chambers {
+            let mass = lines * c.lump;
+            if c.through {
+                through += mass;
+                travel += mass * c.gap;
+            } else {
+                dead += mass;
+                dissipated += mass * one_body(c.gap, amplitude).0;
+            }
+        }
+        if through > 0.0 {
+            dissipated += through * one_body(travel / through, amplitude).0;
+        }
+        match through + dead {
+            m if m > 0.0 => dissipated / m,
+            _ => 0.0,
+        }
+    };
+    0.5 * (from(End::Low) + from(End::High))
 }
 
 /// The model of a whole damper: each cavity's, and their etas weighted by mass.
@@ -191,14 +273,42 @@ fn gravity_caveat(scene: &Scene, amplitude: f64) -> Option<String> {
     })
 }
 
-/// What obstacles do to the model's number: they split the lump, which the model does not see
-/// (the box with a post, docs/model.md 5: the model up to 0.24 high just past the peak).
-fn obstacle_caveat(scene: &Scene) -> Option<String> {
-    (!scene.container.obstacles.is_empty()).then(|| {
-        "the cavity has obstacles, which split the lump: the model does not see that and reads \
-         high near the peak (the box with a post, docs/model.md 5: up to 0.24 high just past the \
-         peak, within 0.05 from 40 mm); simulate a design with obstacles"
-            .to_string()
+/// How far outside the two limits' range the simulated eta lies at worst above the simulated
+/// peak, over the four cavities where the limits differ (docs/studies/model.csv: the post, the
+/// necked hour-glass, the triangle, the wedge; the worst the post at 16.25 mm; docs/model.md 5).
+pub const SHAPE_BAND_MISS: f64 = 0.089;
+
+/// What a cavity that makes the lump change its shape does to the model's number: where its two
+/// limits (the lump conforming to each end, its grains keeping their lines) lie further apart
+/// than the fit's spread, the model's number is their middle and the truth may be either.
+fn shape_caveat(parts: &[GapPrediction]) -> Option<String> {
+    let wide: Vec<String> = parts
+        .iter()
+        .enumerate()
+        .filter_map(|(k, p)| {
+            let columns = p.eta_columns?;
+            let spread = p.uncertainty - 0.5 * (p.eta_conforming - columns).abs();
+            (0.5 * (p.eta_conforming - columns).abs() > spread).then(|| {
+                let which = match parts.len() {
+                    1 => String::new(),
+                    _ => format!(" in cavity {k}"),
+                };
+                format!(
+                    "the lump must change its shape between the ends{which} (an obstacle, a neck \
+                     or a corner in its path): the model's number lies between {:.3} (the lump \
+                     conforming to each end) and {columns:.3} (its grains keeping their lines \
+                     along the drive), nearer the first the harder the drive throws the lump",
+                    p.eta_conforming
+                )
+            })
+        })
+        .collect();
+    (!wide.is_empty()).then(|| {
+        format!(
+            "{}; simulated cavities of that kind lie between the two or up to {SHAPE_BAND_MISS} \
+             outside (docs/model.md 5): simulate the design",
+            wide.join("; ")
+        )
     })
 }
 
@@ -226,11 +336,11 @@ pub fn predict_damper(
     Ok(DamperPrediction {
         eta: weigh(|p| p.eta),
         uncertainty: weigh(|p| p.uncertainty),
-        cavities: parts,
-        caveat: [gravity_caveat(scene, amplitude), obstacle_caveat(scene)]
+        caveat: [gravity_caveat(scene, amplitude), shape_caveat(&parts)]
             .into_iter()
             .flatten()
             .reduce(|a, b| format!("{a}; {b}")),
+        cavities: parts,
     })
 }
 
@@ -313,6 +423,62 @@ mod tests {
         // the grains' volume and the cloud follow the distribution's mean grain
         assert!((b.grains_volume - spread.grains_volume(507)).abs() < 1e-15);
         assert!(b.cloud_depth != a.cloud_depth && b.effective_gap.is_finite());
+    }
+
+    #[test]
+    fn a_box_has_one_limit_and_its_number_is_the_fitted_model_s() {
+        let scene = Scene::default();
+        let c = seed_cavity(&scene);
+        assert!(c[0].columns.is_none());
+        for a in [0.008, 0.0128, 0.03] {
+            let p = predict_gap(&scene, &c[0], a).unwrap();
+            assert_eq!((p.eta_columns, p.eta), (None, p.eta_conforming));
+            let spread = match p.side {
+                "gaseous" => fitted::SPREAD_BELOW,
+                _ => fitted::SPREAD_ABOVE,
+            };
+            assert_eq!(p.uncertainty, spread);
+        }
+    }
+
+    use gdamp_scene::columns::Line;
+
+    #[test]
+    fn lines_a_wall_divides_hold_their_grains_short_of_the_far_end() {
+        // a 50 mm box in 2 x 2 lines, one of them divided by a wall 10 mm from its low end
+        let through = vec![-0.025f32, 0.025];
+        let columns = |divided: Vec<f32>| Columns {
+            cell_area: 0.025 * 0.025,
+            lines: vec![
+                Line {
+                    repeat: 3,
+                    walls: through.clone(),
+                },
+                Line {
+                    repeat: 1,
+                    walls: divided,
+                },
+            ],
+        };
+        let (open, split) = (
+            columns(through.clone()),
+            columns(vec![-0.025, -0.015, -0.015, 0.025]),
+        );
+        let lump = 0.005 * 0.05 * 0.05; // a 5 mm layer of the open box
+        for a in [0.015, 0.03, 0.06] {
+            let plain = column_limit(&open, lump, a);
+            // every line carries its 5 mm as one body over the box's 45 mm
+            // (to the f32 the lines hold)
+            assert!((plain - one_body(0.045, a).0).abs() < 1e-6, "{a}: {plain}");
+        }
+        // past the open box's peak (18.5 mm), the divided line's grains, thrown across 5 mm from
+        // the low end and 35 mm from the high one, dissipate less
+        for a in [0.03, 0.06] {
+            assert!(
+                column_limit(&split, lump, a) < column_limit(&open, lump, a),
+                "{a}"
+            );
+        }
     }
 
     #[test]
