@@ -361,9 +361,9 @@ mod kernels {
                     .collect();
                 let mut want = VelocityRange::EMPTY;
                 for c in v.chunks_exact(3) {
-                    for k in 0..3 {
-                        want.lo[k] = want.lo[k].min(c[k]);
-                        want.hi[k] = want.hi[k].max(c[k]);
+                    for (k, &x) in c.iter().enumerate() {
+                        want.lo[k] = want.lo[k].min(x);
+                        want.hi[k] = want.hi[k].max(x);
                     }
                 }
                 assert_eq!(super::velocity_range(&v), want, "n = {n}");
