@@ -6,7 +6,8 @@ check the fit).
 A transcription of crates/analyze/src/model.rs for fitting only: the profiles are evaluated
 from the STL files directly (the divergence theorem on clipped facets, as
 crates/scene/src/profile.rs), the constants found by Nelder-Mead on the squared differences
-(weight 1 above each case's simulated peak, 0.3 at and below it). The Rust model is the one
+(weight 1 above each case's simulated peak, 0.3 at and below it); then the column limit's share
+(fit_column_share, from docs/studies/model.csv). The Rust model is the one
 gdamp uses; docs/studies/model.py tabulates it and tests/model.rs keeps that table true.
 
     pip install numpy scipy && python3 docs/studies/model-fit.py      # a few minutes
@@ -187,5 +188,36 @@ def main():
         print(f"{name} = {c[i]:.4g}  (loss within 10%: {min(inside):.4g} to {max(inside):.4g})")
 
 
+def fit_column_share():
+    """COLUMN_SHARE_EXPONENT: where a cavity's two limits (the conforming lump, the grains keeping
+    their lines; docs/model.md 3) lie further apart than the fit's spread above the peak, the model
+    is share x columns + (1 - share) x conforming with share = 0.5 min(1, (A / A_peak)^-k). k is
+    fitted on the fitted studies' such cavities (the necked hour-glass, the box with a post), the
+    two limits read from docs/studies/model.csv (gdamp's own, which do not depend on k)."""
+    rows = [r for r in csv.DictReader(open(os.path.join(STUDIES, "model.csv"))) if r["eta_columns"]]
+    cases = {}
+    for r in rows:
+        cases.setdefault((r["set"], r["case"]), []).append(r)
+    apart = lambda rs: max(abs(float(r["eta_conforming"]) - float(r["eta_columns"])) / 2
+                           for r in rs if r["side"] == "above")
+    shaped = {k: rs for k, rs in cases.items() if apart(rs) > 0.034}
+
+    def model_at(r, k):
+        share = 0.5 * min(1.0, (float(r["amplitude_mm"]) / float(r["predicted_peak_mm"])) ** -k)
+        return share * float(r["eta_columns"]) + (1 - share) * float(r["eta_conforming"])
+
+    def loss(k):
+        return sum((1.0 if r["side"] == "above" else 0.3) * (model_at(r, k) - float(r["eta_simulated"])) ** 2
+                   for (which, _), rs in shaped.items() if which == "fitted" for r in rs)
+    from scipy.optimize import minimize_scalar
+    k = minimize_scalar(loss, bounds=(0.0, 10.0), method="bounded").x
+    inside = [k * f for f in np.linspace(0.02, 4, 400) if loss(k * f) <= 1.1 * loss(k)]
+    print(f"COLUMN_SHARE_EXPONENT = {k:.3g}  (loss within 10%: {min(inside):.3g} to {max(inside):.3g})")
+    for (which, case), rs in shaped.items():
+        above = max(abs(model_at(r, k) - float(r["eta_simulated"])) for r in rs if r["side"] == "above")
+        print(f"  {which} {case}: max abs diff above the peak {above:.3f}")
+
+
 if __name__ == "__main__":
     main()
+    fit_column_share()

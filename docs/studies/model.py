@@ -107,6 +107,8 @@ def main():
                     "eta_stderr": float(row["eta_stderr"] or "nan"),
                     "regime": row["regime"],
                     "eta_model": p["eta"],
+                    "eta_conforming": cav["eta_conforming"],
+                    "eta_columns": cav.get("eta_columns", ""),
                     "uncertainty": p["uncertainty"],
                     "difference": p["eta"] - float(row["eta_mean"]),
                     "effective_gap_mm": cav["effective_gap"] * 1e3,
@@ -126,13 +128,25 @@ def main():
         above = [abs(r["difference"]) for r in rs if r["side"] == "above"]
         below = [abs(r["difference"]) for r in rs if r["side"] != "above"]
         peak_error = rs[0]["predicted_peak_mm"] / top["amplitude_mm"] - 1.0
+        # how far the simulation lies outside the two limits (where a cavity has both)
+        def outside(r):
+            if r["eta_columns"] == "":
+                return float("nan")
+            lo, hi = sorted([r["eta_conforming"], r["eta_columns"]])
+            return max(0.0, lo - r["eta_simulated"], r["eta_simulated"] - hi)
+        conforming = [abs(r["eta_conforming"] - r["eta_simulated"]) for r in rs if r["side"] == "above"]
+        band = [outside(r) for r in rs if r["side"] == "above"]
+        apart = [abs(r["eta_conforming"] - r["eta_columns"]) / 2 for r in rs
+                 if r["side"] == "above" and r["eta_columns"] != ""]
         summary.append((rs[0]["set"], study, case, len(rs), max(above, default=float("nan")),
                         max(below, default=float("nan")), top["amplitude_mm"],
-                        rs[0]["predicted_peak_mm"], peak_error))
+                        rs[0]["predicted_peak_mm"], peak_error, max(conforming, default=float("nan")),
+                        max(band, default=float("nan")), max(apart, default=0.0)))
     out = os.path.join(ROOT, "docs", "studies", "model.csv")
     table.sort(key=lambda r: (list(cases).index((r["study"], r["case"])), r["amplitude_mm"]))
     cols = ["set", "study", "source", "case", "amplitude_mm", "eta_simulated", "eta_stderr", "regime",
-            "eta_model", "uncertainty", "difference", "side", "effective_gap_mm",
+            "eta_model", "eta_conforming", "eta_columns", "uncertainty", "difference", "side",
+            "effective_gap_mm",
             "simulated_peak_mm", "predicted_peak_mm"]
     with open(out, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
@@ -146,6 +160,13 @@ def main():
         # two amplitudes (the fill study) locate no peak
         peak = f"{s[6]:.1f} | {s[7]:.1f} | {s[8]:+.0%}" if s[3] >= 5 else "- | - | -"
         print(f"| {s[0]} | {s[2]} | {s[3]} | {s[4]:.3f} | {s[5]:.3f} | {peak} |")
+    print()
+    print("Where the two limits lie further apart than the fit's spread (0.034) above the peak:")
+    print("| set | case | half their difference, at most | the model | the conforming limit alone | outside the two limits |")
+    print("|---|---|---|---|---|---|")
+    for s in summary:
+        if s[11] > 0.034:
+            print(f"| {s[0]} | {s[2]} | {s[11]:.3f} | {s[4]:.4f} | {s[9]:.3f} | {s[10]:.3f} |")
     draw(cases)
 
 
@@ -174,10 +195,16 @@ def draw(cases):
             ax.plot(a, m, "-", color=c, lw=1.2, label=f"{case}: model")
             ax.fill_between(a, [x - y for x, y in zip(m, u)], [x + y for x, y in zip(m, u)],
                             color=c, alpha=0.12)
+            if any(r["eta_columns"] != "" and abs(r["eta_columns"] - r["eta_conforming"]) > 0.01
+                   for r in rs):
+                ax.plot(a, [r["eta_conforming"] for r in rs], "--", color="C1", lw=0.9,
+                        label="limit: the lump conforms to each end")
+                ax.plot(a, [r["eta_columns"] for r in rs], ":", color="C2", lw=1.1,
+                        label="limit: grains keep their lines")
         ax.set_xlabel("drive amplitude A [mm]")
         ax.set_ylabel("efficiency eta")
         ax.set_ylim(0, 1.05)
-        ax.set_title(f"{case} ({study}): model (line, band: its uncertainty), simulated (dots)",
+        ax.set_title(f"{case} ({study}): model (line, band: its uncertainty; dashed: its limits), simulated (dots)",
                      fontsize=8)
         ax.legend(fontsize=7)
         fig.tight_layout()
