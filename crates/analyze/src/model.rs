@@ -67,8 +67,8 @@ pub struct GapPrediction {
     pub eta: f64,
     /// The lump conforming to each end (the fitted model of docs/model.md 3).
     pub eta_conforming: f64,
-    /// The lump's grains keeping their lines along the drive (docs/model.md 5), for a cavity
-    /// with meshes; a box's lines carry its lump unchanged, so there it is the first.
+    /// The lump's grains keeping their lines along the drive (docs/model.md 3), for a cavity
+    /// with meshes; None for a box, whose lines carry its lump unchanged.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub eta_columns: Option<f64>,
     /// The model's uncertainty at this amplitude: the fit's spread on its side of the peak,
@@ -158,10 +158,7 @@ pub fn predict_gap(scene: &Scene, cavity: &ModelCavity, amplitude: f64) -> Resul
     let a0 = optimum_amplitude(effective_gap);
     let peak_amplitude = PEAK_OVER_A0 * a0;
     let (eta_conforming, side) = one_body(effective_gap, amplitude);
-    let spread = match side {
-        "collect-and-collide" => SPREAD_ABOVE,
-        _ => SPREAD_BELOW,
-    };
+    let spread = spread(side);
     let eta_columns = cavity
         .columns
         .as_ref()
@@ -196,6 +193,15 @@ pub fn predict_gap(scene: &Scene, cavity: &ModelCavity, amplitude: f64) -> Resul
         uncertainty,
         side,
     })
+}
+
+/// The fit's spread on a side of the peak (`GapPrediction::side`): the model's uncertainty where
+/// its two limits agree.
+fn spread(side: &str) -> f64 {
+    match side {
+        "collect-and-collide" => fitted::SPREAD_ABOVE,
+        _ => fitted::SPREAD_BELOW,
+    }
 }
 
 /// A lump crossing gap `gap` as one body at amplitude `amplitude`: the quasi-particle model above
@@ -280,15 +286,14 @@ pub const SHAPE_BAND_MISS: f64 = 0.089;
 
 /// What a cavity that makes the lump change its shape does to the model's number: where its two
 /// limits (the lump conforming to each end, its grains keeping their lines) lie further apart
-/// than the fit's spread, the model's number is their middle and the truth may be either.
+/// than the fit's spread, the model's number lies between them and the truth may be near either.
 fn shape_caveat(parts: &[GapPrediction]) -> Option<String> {
     let wide: Vec<String> = parts
         .iter()
         .enumerate()
         .filter_map(|(k, p)| {
             let columns = p.eta_columns?;
-            let spread = p.uncertainty - 0.5 * (p.eta_conforming - columns).abs();
-            (0.5 * (p.eta_conforming - columns).abs() > spread).then(|| {
+            (0.5 * (p.eta_conforming - columns).abs() > spread(p.side)).then(|| {
                 let which = match parts.len() {
                     1 => String::new(),
                     _ => format!(" in cavity {k}"),
@@ -433,11 +438,11 @@ mod tests {
         for a in [0.008, 0.0128, 0.03] {
             let p = predict_gap(&scene, &c[0], a).unwrap();
             assert_eq!((p.eta_columns, p.eta), (None, p.eta_conforming));
-            let spread = match p.side {
+            let fitted_spread = match p.side {
                 "gaseous" => fitted::SPREAD_BELOW,
                 _ => fitted::SPREAD_ABOVE,
             };
-            assert_eq!(p.uncertainty, spread);
+            assert_eq!(p.uncertainty, fitted_spread);
         }
     }
 

@@ -443,6 +443,18 @@ pub fn render_effective_gap(d: &crate::model::DamperPrediction) -> String {
             p.uncertainty,
             p.side
         );
+        // a cavity whose lines do not carry its lump unchanged: where the number lies
+        if let Some(columns) = p
+            .eta_columns
+            .filter(|c| (c - p.eta_conforming).abs() > 5e-4)
+        {
+            let _ = writeln!(
+                s,
+                "    between its limits: {:.3} with the lump conforming to each end, {columns:.3} \
+                 with its grains keeping their lines along the drive",
+                p.eta_conforming
+            );
+        }
     }
     s
 }
