@@ -290,6 +290,31 @@ mod tests {
     }
 
     #[test]
+    fn every_shape_s_lines_hold_its_volume() {
+        // the lines sample the cross-section: their volume is the mesh's to the grid's resolution
+        let shapes: Vec<(&str, Vec<shapes::Triangle>)> = vec![
+            ("cube", shapes::cube()),
+            ("hexagon", shapes::hexagonal_prism()),
+            ("hour-glass 1", shapes::hourglass(1.0, 2.0).unwrap()),
+            ("hour-glass 2", shapes::hourglass(2.0, 2.0).unwrap()),
+            ("sphere", shapes::sphere(3).unwrap()),
+            ("wedge", shapes::wedge()),
+            ("stadium", shapes::stadium()),
+        ];
+        for (name, tris) in shapes {
+            let c = columns(Some(&tris), &[]);
+            let v = c.volume();
+            assert!(
+                (v - shapes::VOLUME).abs() < 0.01 * shapes::VOLUME,
+                "{name}: {v}"
+            );
+            // a cavity without obstacles or a neck: no line is divided
+            let divided = c.lines.iter().any(|l| l.walls.len() > 2);
+            assert_eq!(divided, name == "hour-glass 2", "{name}");
+        }
+    }
+
+    #[test]
     fn a_triangle_s_lines_shorten_towards_its_corner() {
         // flat side at -x, corner at +x: a line's length falls linearly from the middle out
         let c = columns(Some(&shapes::triangular_prism()), &[]);
