@@ -1,12 +1,12 @@
 //! How a cavity's free space lies along lines parallel to the drive: on a grid of lines across
 //! the axis, where each line passes through walls, so the stretches of free space (chambers) it
 //! holds. The effective-gap model's column limit reads it (a lump whose grains keep their lines:
-//! docs/model.md 5); a mesh run's log carries it, so the analysis needs no mesh file.
+//! docs/model.md 3); a mesh run's log carries it, so the analysis needs no mesh file.
 
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::Geometry;
-use crate::profile::End;
+use crate::profile::{bisect, End};
 use crate::Vec3;
 
 /// Lines across each of the two directions normal to the axis: 64 puts a line every 0.8 mm
@@ -94,7 +94,7 @@ impl Columns {
                 }
             }
         }
-        let walls = crossings.into_iter().enumerate().filter_map(|(k, mut xs)| {
+        let walls = crossings.into_iter().enumerate().filter_map(|(k, xs)| {
             if boxed {
                 let inside = |q: usize, i: usize| {
                     let x = at(q, i);
@@ -103,13 +103,10 @@ impl Columns {
                 if !(inside(0, k / n) && inside(1, k % n)) {
                     return None;
                 }
-                xs.push(-0.5 * box_size[axis]);
-                xs.push(0.5 * box_size[axis]);
             }
-            xs.sort_by(f64::total_cmp);
-            xs.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+            let xs = in_order(xs, boxed.then_some(box_size[axis]));
             // an odd count is a line through a mesh's rim, in and out at once: left out
-            (!xs.is_empty() && xs.len() % 2 == 0)
+            (!xs.is_empty() && xs.len().is_multiple_of(2))
                 .then(|| xs.into_iter().map(|x| x as f32).collect::<Vec<f32>>())
         });
         let mut lines: Vec<Line> = Vec::new();
@@ -153,22 +150,11 @@ impl Columns {
         };
         let volume =
             |s: f64| self.cell_area * self.chambers().map(|c| c.3 * taken(s, c)).sum::<f64>();
-        let (mut lo, mut hi) = self.chambers().fold(
+        let (lo, hi) = self.chambers().fold(
             (f64::INFINITY, f64::NEG_INFINITY),
             |(lo, hi), (a, b, _, _)| (lo.min(a), hi.max(b)),
         );
-        for _ in 0..100 {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            if (volume(mid) < v) == (end == End::Low) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let s = 0.5 * (lo + hi);
+        let s = bisect(lo, hi, |mid| (volume(mid) < v) == (end == End::Low));
         self.chambers()
             .filter_map(|c| {
                 let lump = taken(s, c);
@@ -183,6 +169,19 @@ impl Columns {
             })
             .collect()
     }
+}
+
+/// A line's crossings with the walls in order along it, with the ends of a box `box_length`
+/// long (centred on the origin) where the box is the cavity; a crossing the line makes through a
+/// facets' shared edge or corner, found once per facet, kept once.
+pub(crate) fn in_order(mut xs: Vec<f64>, box_length: Option<f64>) -> Vec<f64> {
+    if let Some(l) = box_length {
+        xs.push(-0.5 * l);
+        xs.push(0.5 * l);
+    }
+    xs.sort_by(f64::total_cmp);
+    xs.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    xs
 }
 
 /// Where the line at (`p`, `q`) in the directions `dims[0]`, `dims[1]` crosses triangle (a, b,

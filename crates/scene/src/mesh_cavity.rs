@@ -71,12 +71,7 @@ impl Geometry {
                 }
             }
         }
-        if self.cavity.is_none() {
-            ts.push(-0.5 * box_size[axis]);
-            ts.push(0.5 * box_size[axis]);
-        }
-        ts.sort_by(f64::total_cmp);
-        ts.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        let ts = crate::columns::in_order(ts, self.cavity.is_none().then_some(box_size[axis]));
         // inside and outside alternate along the line, starting outside
         let free_length = ts
             .chunks(2)

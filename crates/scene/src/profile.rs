@@ -78,24 +78,13 @@ impl AxialProfile {
     /// The plane that cuts off free volume `v` at `end` (bisection: the volume is monotone).
     pub fn cut(&self, v: f64, end: End) -> f64 {
         let total = self.total().0;
-        let (mut a, mut b) = (self.lo, self.hi);
-        for _ in 0..100 {
-            let mid = 0.5 * (a + b);
-            if mid <= a || mid >= b {
-                break;
-            }
+        bisect(self.lo, self.hi, |mid| {
             let below = self.below(mid).0;
-            let short = match end {
+            match end {
                 End::Low => below < v,
                 End::High => total - below > v,
-            };
-            if short {
-                a = mid;
-            } else {
-                b = mid;
             }
-        }
-        0.5 * (a + b)
+        })
     }
 
     /// Centre (along the axis) of the free volume `v` nearest `end`, m.
@@ -107,6 +96,23 @@ impl AxialProfile {
             End::High => (all_moment - moment) / (all - volume),
         }
     }
+}
+
+/// The plane between `lo` and `hi` where `up` (the plane must move up) turns false, by bisection
+/// until the midpoint can move no further; `up` must be true below that plane and false above.
+pub(crate) fn bisect(mut lo: f64, mut hi: f64, up: impl Fn(f64) -> bool) -> f64 {
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if up(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// The cubic through (0, f0) and (1, f1) with slopes d0, d1 per unit of s over a step h.
