@@ -12,7 +12,7 @@ use crate::Vec3;
 /// positions, the grid's sorted copies and indices, region and touch marks.
 pub const BYTES_PER_GRAIN: f64 = 7.0 * 24.0 + 24.0 + 3.0 * 8.0 + 8.0 + 4.0 * 4.0 + 4.0 * 3.0;
 /// Bytes per listed pair: the pair, its history and live flag, the rebuild's copies of both, the
-/// pair as found and its place in the per-particle incidence.
+/// pair as found and the time it is next due.
 pub const BYTES_PER_PAIR: f64 = 8.0 + 40.0 + 1.0 + 8.0 + 40.0 + 8.0 + 8.0;
 /// Pairs per grain when every grain is in a dense lump: equal spheres that do not overlap have
 /// at most 12-13 others within 2.1 radii (the contact distance plus the default skin), each

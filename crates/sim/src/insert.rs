@@ -134,12 +134,26 @@ fn in_box(
         })?,
     };
     // cell order: particles near in space are near in memory, which the force loops' caches need
+    let [a, b, c] = slab_axes(&dims, n);
     let key = |p: &Vec3| {
-        let c = cell_of(p);
-        (c[2] * dims[1] + c[1]) * dims[0] + c[0]
+        let cell = cell_of(p);
+        (cell[a] * dims[b] + cell[b]) * dims[c] + cell[c]
     };
     placed.sort_by_key(key);
     Ok(placed)
+}
+
+/// The axes of insertion's cell order, slowest first: z, y, x; in a scene too large for the
+/// caches (`PARALLEL_PARTICLES` grains), the axis with the most cells slowest and the one with
+/// the fewest fastest, so that a grain's neighbours are never more than a slab across the
+/// container away from it in memory (a wide flat layer in z order put them a whole layer of
+/// grains away).
+fn slab_axes(dims: &[usize], n: usize) -> [usize; 3] {
+    let mut axes = [2, 1, 0];
+    if n >= crate::engine::PARALLEL_PARTICLES {
+        axes.sort_by_key(|&k| std::cmp::Reverse(dims[k]));
+    }
+    axes
 }
 
 /// The insertion grid's cell width and cells per axis: one diameter, or wider where small

@@ -24,10 +24,6 @@ pub struct PairList {
     pub cutoff: f64,
     pub skin: f64,
     pub builds: u64,
-    /// For each particle, its pairs in pair order (index << 1, | 1 where it is the second of
-    /// the pair): lets the parallel path gather forces per particle (see `build_incidence`).
-    pub incident_start: Vec<u32>,
-    pub incident: Vec<u32>,
     /// Per-cell scratch for the grid.
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
@@ -70,8 +66,6 @@ impl PairList {
             cutoff: contact_distance + skin,
             skin,
             builds: 0,
-            incident_start: Vec::new(),
-            incident: Vec::new(),
             cell_start: Vec::new(),
             cell_items: Vec::new(),
             scratch: Scratch::default(),
@@ -262,28 +256,6 @@ impl PairList {
         self.live.clear();
         self.live
             .extend(self.history.iter().map(|h| *h != History::default()));
-    }
-
-    /// Fills `incident_start` / `incident` from the current pairs for `n` particles.
-    pub fn build_incidence(&mut self, n: usize) {
-        self.incident_start.clear();
-        self.incident_start.resize(n + 1, 0);
-        for &[i, j] in &self.pairs {
-            self.incident_start[i as usize + 1] += 1;
-            self.incident_start[j as usize + 1] += 1;
-        }
-        for i in 0..n {
-            self.incident_start[i + 1] += self.incident_start[i];
-        }
-        self.incident.clear();
-        self.incident.resize(2 * self.pairs.len(), 0);
-        let mut fill = self.incident_start.clone();
-        for (k, &[i, j]) in self.pairs.iter().enumerate() {
-            self.incident[fill[i as usize] as usize] = (k as u32) << 1;
-            fill[i as usize] += 1;
-            self.incident[fill[j as usize] as usize] = (k as u32) << 1 | 1;
-            fill[j as usize] += 1;
-        }
     }
 }
 

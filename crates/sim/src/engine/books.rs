@@ -42,8 +42,8 @@ pub(crate) struct Books {
     pub springs_now: Vec<f64>,
     pub before_by_contact: Vec<f64>,
     pub after_by_contact: Vec<f64>,
-    /// Scratch of the parallel pass: each record's work terms before and after.
-    pub terms: Vec<[[f64; 3]; 2]>,
+    /// Scratch of the parallel pass: each record's work terms over the half step after.
+    pub terms: Vec<[f64; 3]>,
 }
 
 impl Accumulators {
@@ -130,22 +130,22 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         let serial = SERIAL_BOOKS.load(std::sync::atomic::Ordering::Relaxed);
         #[cfg(not(test))]
         let serial = false;
-        if booked.is_none() && p.parallel_pairs && !serial {
+        let (kick, spin) = (2.0 * kick, 2.0 * spin);
+        // the contact point's displacement over the half step after (as the serial pass below)
+        let dr_after = |c: &Dissipative| -> Vec3 {
+            let i = c.i as usize;
+            if c.j == WALL {
+                wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin) * dt - wall_after
+            } else {
+                let j = c.j as usize;
+                let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
+                pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin) * dt
+            }
+        };
+        if let (Some(before), true, false) = (booked, p.parallel_pairs, serial) {
             // large scenes: each record's terms on the pool, then summed in order
-            let drs = |c: &Dissipative| {
-                let (mut before, mut after) = (
-                    contact_velocity(c, -1.0) * dt,
-                    contact_velocity(c, 1.0) * dt,
-                );
-                if c.j == WALL {
-                    before -= wall_before;
-                    after -= wall_after;
-                }
-                (before, after)
-            };
-            terms_in_parallel::<T>(terms, active, drs);
-            for [b, a] in terms.iter() {
-                subtract::<T>(&mut before, b);
+            terms_in_parallel::<T>(terms, active, dr_after);
+            for a in terms.iter() {
                 subtract::<T>(&mut after, a);
             }
             self.books.acc.close_half_steps(&before, &after, first);
@@ -161,7 +161,6 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             }
         }
         // the half step after, the pairs' records (which come first) apart from the walls'
-        let (kick, spin) = (2.0 * kick, 2.0 * spin);
         let walls = active.partition_point(|c| c.j != WALL);
         for c in &active[..walls] {
             let (i, j) = (c.i as usize, c.j as usize);
@@ -367,23 +366,22 @@ static SERIAL_BOOKS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBo
 /// Records per work item of the books' parallel pass.
 const RECORD_CHUNK: usize = 2048;
 
-/// Each record's work terms over the half steps before and after (`drs`: its contact point's
-/// displacements over them) into `terms`, in chunks on the pool: the books then sum them in
-/// the records' order, as a pass over the records would (the same bits).
+/// Each record's work terms over the half step after (`dr`: its contact point's displacement
+/// over it) into `terms`, in chunks on the pool: the books then sum them in the records' order,
+/// as a pass over the records would (the same bits).
 fn terms_in_parallel<T: TangentialLaw>(
-    terms: &mut Vec<[[f64; 3]; 2]>,
+    terms: &mut Vec<[f64; 3]>,
     active: &[Dissipative],
-    drs: impl Fn(&Dissipative) -> (Vec3, Vec3) + Sync,
+    dr: impl Fn(&Dissipative) -> Vec3 + Sync,
 ) {
     use rayon::prelude::*;
-    terms.resize(active.len(), [[0.0; 3]; 2]);
+    terms.resize(active.len(), [0.0; 3]);
     terms
         .par_chunks_mut(RECORD_CHUNK)
         .zip(active.par_chunks(RECORD_CHUNK))
         .for_each(|(terms, active)| {
             for (t, c) in terms.iter_mut().zip(active) {
-                let (before, after) = drs(c);
-                *t = [work_terms::<T>(c, &before), work_terms::<T>(c, &after)];
+                *t = work_terms::<T>(c, &dr(c));
             }
         });
 }

@@ -61,6 +61,9 @@ impl Tally {
         self.max_overlap = self.max_overlap.max(o.max_overlap);
         self.tangential += o.tangential;
         self.sliding += o.sliding;
+        for (a, b) in self.before.iter_mut().zip(o.before) {
+            *a += b;
+        }
     }
 
     /// Energy a tangential spring takes in is not dissipated: book it out of the class it would land in.

@@ -168,10 +168,9 @@ pub(crate) fn refresh_velocity_range(p: &mut Particles) {
     p.velocity_range = kernels::velocity_range(flat(&p.velocities));
 }
 
-/// Every particle kicked, drifted, its accumulators reset (to its weight, or on the parallel
-/// pair path not at all: its gather writes every force).
+/// Every particle kicked, drifted, its accumulators reset to its weight.
 fn dense_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: bool) {
-    let (parallel, gathered) = (chunked(p.len()), p.parallel_pairs);
+    let parallel = chunked(p.len());
     let (x, v, f) = (
         flat_mut(&mut p.positions),
         flat_mut(&mut p.velocities),
@@ -187,15 +186,11 @@ fn dense_kick_drift(p: &mut Particles, kick: f64, spin: f64, dt: f64, rotation: 
     } else {
         kernels::kick_drift(x, v, f, kick, dt)
     };
-    if !gathered {
-        p.next_forces.fill(p.weight);
-    }
+    p.next_forces.fill(p.weight);
     p.velocity_range = range;
     if rotation {
         kernels::kick(flat_mut(&mut p.spins), flat(&p.torques), spin);
-        if !gathered {
-            flat_mut(&mut p.next_torques).fill(0.0);
-        }
+        flat_mut(&mut p.next_torques).fill(0.0);
     }
 }
 

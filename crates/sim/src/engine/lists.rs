@@ -110,9 +110,6 @@ impl Lists {
         if walls.has_sheets() {
             self.drop_pairs_across_sheets(p, walls, centre);
         }
-        if p.parallel_pairs {
-            self.pairs.build_incidence(p.len());
-        }
         self.box_reference = centre;
         self.displacement_bound = 0.0;
         self.find_near_wall(p, walls);

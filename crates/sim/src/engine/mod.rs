@@ -62,11 +62,8 @@ struct Engine<N: NormalLaw, T: TangentialLaw, W: Walls> {
     wall_contacts: WallContacts,
     /// The walls' motion at the current step.
     motion: WallMotion,
-    /// Per-pair force and torque of the parallel pair stage.
-    pair_slots: Vec<(Vec3, Vec3)>,
-    /// Each chunk's contact records in the parallel pair stage, kept so that a step allocates
-    /// none (a large scene's chunks hold hundreds of kilobytes each).
-    chunk_records: Vec<Vec<contact::Dissipative>>,
+    /// The parallel pair stage's scratch.
+    pair_blocks: pair_forces::Blocks,
     books: Books,
 }
 
@@ -111,8 +108,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             step: 0,
             lists: Lists::new(2.0 * radius, scene.contact.skin * radius),
             wall_contacts: WallContacts::default(),
-            pair_slots: Vec::new(),
-            chunk_records: Vec::new(),
+            pair_blocks: pair_forces::Blocks::default(),
             motion,
             books: Books::for_walls(walls.count()),
             particles,
@@ -201,22 +197,20 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             max_overlap: self.books.max_overlap,
             ..Tally::default()
         };
-        let (sparse, weight) = (self.particles.sparse(), self.particles.weight);
         // grains that differ never take the parallel path (`Engine::new`)
         let parallel = self.particles.parallel_pairs;
+        #[cfg(test)]
+        let parallel = parallel && !pair_forces::SERIAL_PAIRS.get();
         let (state, mut acc) = self.particles.split(self.step);
         if parallel {
             pair_forces::pair_forces_parallel(
                 &kernel,
                 &mut self.lists.pairs,
-                &mut self.pair_slots,
-                &mut self.chunk_records,
+                &mut self.pair_blocks,
                 &state,
                 &mut acc,
                 &mut self.books.active,
                 &mut tally,
-                sparse,
-                weight,
             );
         } else {
             pair_forces::pair_forces(
@@ -296,9 +290,9 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             dt: if self.step == 0 { 0.0 } else { dt },
             kick: 0.5 * dt / p.mass,
             spin: 0.5 * dt / p.inertia,
-            // the parallel pair stage sums its chunks apart, and grains that differ have
-            // kicks of their own: the books then take the half step before from the records
-            book_before: !p.parallel_pairs && !differ,
+            // grains that differ have kicks of their own: the books then take the half step
+            // before from the records
+            book_before: !differ,
         }
     }
 }

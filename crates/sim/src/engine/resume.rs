@@ -110,9 +110,6 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         // the list was made at the last build, and the grains have moved since by this much
         lists.wall_clock = lists.displacement_bound;
         lists.last_centre = self.motion.centre;
-        if self.particles.parallel_pairs {
-            lists.pairs.build_incidence(n);
-        }
         self.wall_contacts = WallContacts::from_entries(
             s.wall_contact_ids
                 .iter()
