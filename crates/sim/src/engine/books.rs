@@ -392,18 +392,8 @@ mod tests {
 
     fn books(serial: bool) -> String {
         super::SERIAL_BOOKS.store(serial, std::sync::atomic::Ordering::Relaxed);
-        // a scene large enough for the parallel path, poured under strong gravity so that its
-        // grains touch the floor and each other within a few hundred steps
-        let keys: Vec<String> = [
-            "particles.count=9000",
-            "container.size=[0.1,0.1,0.1]",
-            "time.gravity=[0.0,0.0,-20000.0]",
-            "time.dt=6.3539e-7",
-        ]
-        .map(String::from)
-        .to_vec();
-        let mut sim = Simulation::new(&Scene::seed_with(&keys).unwrap()).unwrap();
-        sim.steps(400).unwrap();
+        let (_, mut sim) = crate::engine::pressed::pressed_bed();
+        sim.steps(10).unwrap();
         super::SERIAL_BOOKS.store(false, std::sync::atomic::Ordering::Relaxed);
         format!("{:?}", sim.energy())
     }

@@ -21,6 +21,9 @@ mod state;
 mod structure;
 mod wall_forces;
 
+#[cfg(test)]
+pub(crate) mod pressed;
+
 pub use constants::Constants;
 pub use simulation::Simulation;
 pub use state::State;

@@ -286,18 +286,7 @@ mod tests {
 
     #[test]
     fn the_parallel_pair_stage_adds_what_the_serial_stage_adds() {
-        // a large scene poured under strong gravity, so that its grains press on each other
-        let keys: Vec<String> = [
-            "particles.count=9000",
-            "container.size=[0.1,0.1,0.1]",
-            "time.gravity=[0.0,0.0,-20000.0]",
-            "time.dt=6.3539e-7",
-        ]
-        .map(String::from)
-        .to_vec();
-        let scene = Scene::seed_with(&keys).unwrap();
-        let mut sim = Simulation::new(&scene).unwrap();
-        sim.steps(400).unwrap();
+        let (scene, sim) = crate::engine::pressed::pressed_bed();
         let poured = State {
             positions: sim.positions().to_vec(),
             velocities: sim.velocities(),
@@ -322,7 +311,11 @@ mod tests {
             let (f, t, books) = evaluated(&scene, state, false);
             let (sf, st, serial_books) = evaluated(&scene, state, true);
             assert_eq!(books, serial_books);
-            assert!(!books.starts_with("0 "), "no contacts: {books}");
+            let contacts: usize = books.split(' ').next().unwrap().parse().unwrap();
+            assert!(
+                contacts > state.positions.len(),
+                "too few contacts: {books}"
+            );
             let largest = sf.iter().map(|v| v.norm()).fold(0.0, f64::max);
             let worst = |a: &[Vec3], b: &[Vec3]| {
                 a.iter()
