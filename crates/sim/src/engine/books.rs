@@ -388,7 +388,6 @@ fn terms_in_parallel<T: TangentialLaw>(
 
 #[cfg(test)]
 mod tests {
-    use crate::{Scene, Simulation};
 
     fn books(serial: bool) -> String {
         super::SERIAL_BOOKS.store(serial, std::sync::atomic::Ordering::Relaxed);
