@@ -245,15 +245,39 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
                 }
             }
         });
-    active.reserve(blocks.records.iter().map(Vec::len).sum());
     for (part, records) in parts.iter().zip(&blocks.records) {
         tally.absorb(part);
-        for c in records {
-            acc.mark(c.i as usize);
-            acc.mark(c.j as usize);
+        if acc.tracks() {
+            for c in records {
+                acc.mark(c.i as usize);
+                acc.mark(c.j as usize);
+            }
         }
-        active.extend_from_slice(records);
     }
+    append_in_parallel(active, &blocks.records);
+}
+
+/// Appends every block's records to `active`, in order, the copies on the pool (a large
+/// scene's records are megabytes a step).
+fn append_in_parallel(active: &mut Vec<Dissipative>, blocks: &[Vec<Dissipative>]) {
+    use rayon::prelude::*;
+    let total: usize = blocks.iter().map(Vec::len).sum();
+    let start = active.len();
+    active.reserve(total);
+    let mut spare = &mut active.spare_capacity_mut()[..total];
+    let mut copies = Vec::with_capacity(blocks.len());
+    for records in blocks {
+        let (to, rest) = std::mem::take(&mut spare).split_at_mut(records.len());
+        spare = rest;
+        copies.push((to, records));
+    }
+    copies.into_par_iter().for_each(|(to, records)| {
+        for (slot, c) in to.iter_mut().zip(records) {
+            slot.write(*c);
+        }
+    });
+    // SAFETY: the `total` slots after `start` were each written above, one per record
+    unsafe { active.set_len(start + total) };
 }
 
 #[cfg(test)]

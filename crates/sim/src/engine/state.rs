@@ -75,6 +75,11 @@ pub(crate) struct Accumulation<'a> {
 }
 
 impl Accumulation<'_> {
+    /// Whether `mark` lists touched particles (else it does nothing).
+    pub fn tracks(&self) -> bool {
+        self.track
+    }
+
     /// Adds particle i to the touched list once per evaluation.
     #[inline(always)]
     pub fn mark(&mut self, i: usize) {
