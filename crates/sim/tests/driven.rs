@@ -276,6 +276,29 @@ fn resumed_run_is_bit_identical_to_an_unbroken_one() {
 }
 
 #[test]
+fn a_snapshot_whose_pair_list_the_engine_did_not_build_is_refused() {
+    let s = scene(&["time.dt=2e-7"]);
+    let mut first = Simulation::new(&s).unwrap();
+    first.steps(2_000).unwrap();
+    let good = first.snapshot();
+    assert!(good.pairs.len() > 2, "too few pairs to reorder");
+    let mut swapped = good.clone();
+    swapped.pairs.swap(0, 1);
+    swapped.pair_history.swap(0, 1);
+    let mut reversed = good.clone();
+    reversed.pairs[0].reverse();
+    let mut outside = good.clone();
+    outside.pairs.last_mut().unwrap()[1] = good.positions.len() as u32;
+    for bad in [swapped, reversed, outside] {
+        match Simulation::resume(&s, &bad) {
+            Ok(_) => panic!("a snapshot with pairs out of order resumed"),
+            Err(e) => assert!(e.to_string().contains("pair list"), "{e}"),
+        }
+    }
+    assert!(Simulation::resume(&s, &good).is_ok());
+}
+
+#[test]
 fn kicking_only_touched_grains_matches_kicking_all() {
     // Without gravity the engine kicks only grains that touched something; a vanishing gravity
     // (1e-300 m/s^2, far below any value it could change) makes it take the dense path instead.

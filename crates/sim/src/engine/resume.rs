@@ -77,6 +77,16 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 bad[0], bad[1]
             ));
         }
+        // the pair stages read the list as the engine builds it: (i, j), i < j, sorted (the
+        // parallel stage splits it by first grain)
+        let ordered = s.pairs.iter().all(|&[i, j]| i < j && (j as usize) < n)
+            && s.pairs.windows(2).all(|w| w[0] < w[1]);
+        if !ordered {
+            return Err(format!(
+                "its pair list is not one the engine builds: each pair (i, j) must have i < j < {n} \
+                 and the pairs must be sorted"
+            ));
+        }
         let dt = self.constants.dt;
         let taken = if s.step == 0 { 0.0 } else { dt };
         let t = s.step as f64 * dt;
