@@ -22,9 +22,10 @@ pub(crate) struct Books {
     pub wall_work: Vec<f64>,
     pub wall_impulse: Vec<Vec3>,
     pub per_wall_contacts: Vec<u32>,
-    /// This evaluation's dissipative work over the half step before it, when the force
-    /// stages booked it (`Kernel::book_before`).
-    pub before: Option<[f64; 3]>,
+    /// This evaluation's dissipative work over the half step before it, as the force stages
+    /// booked it (`Kernel::book_before`; where grains differ it stays zero: `grain_books`
+    /// books that half step from the records).
+    pub before: [f64; 3],
     pub contacts: u32,
     pub wall_contacts: u32,
     /// Contacts whose Coulomb cap held at the last evaluation.
@@ -107,30 +108,18 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     fn book_dissipation_of_identical_grains(&mut self, first: bool) {
         let dt = self.constants.dt;
         let p = &self.particles;
-        let (kick, spin) = (0.5 * dt / p.mass, 0.5 * dt / p.inertia);
-        let (wall_before, wall_after) = (self.motion.step, self.motion.next_step);
+        // the stored velocities are the half step before (v_n = v + F dt/2m): a whole kick on
+        // is the half step after
+        let (kick, spin) = (dt / p.mass, dt / p.inertia);
+        let wall_after = self.motion.next_step;
         let (v, f, w, tq) = (&p.velocities, &p.forces, &p.spins, &p.torques);
-        // relative contact-point velocity of i against j (or the wall) at the half step `sign` dt/2
-        // away; the stored velocities are the half step before (v_n = v + F dt/2m)
-        let contact_velocity = |c: &Dissipative, sign: f64| -> Vec3 {
-            let (kick, spin) = ((sign + 1.0) * kick, (sign + 1.0) * spin);
-            let i = c.i as usize;
-            if c.j == WALL {
-                wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin)
-            } else {
-                let j = c.j as usize;
-                let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
-                pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin)
-            }
-        };
-        let (mut before, mut after) = ([0.0; 3], [0.0; 3]);
-        let booked = self.books.before;
+        // the half step before was booked by the force stages as they went
+        let (before, mut after) = (self.books.before, [0.0; 3]);
         let (active, terms) = (&self.books.active, &mut self.books.terms);
         #[cfg(test)]
         let serial = SERIAL_BOOKS.load(std::sync::atomic::Ordering::Relaxed);
         #[cfg(not(test))]
         let serial = false;
-        let (kick, spin) = (2.0 * kick, 2.0 * spin);
         // the contact point's displacement over the half step after (as the serial pass below)
         let dr_after = |c: &Dissipative| -> Vec3 {
             let i = c.i as usize;
@@ -142,7 +131,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin) * dt
             }
         };
-        if let (Some(before), true, false) = (booked, p.parallel_pairs, serial) {
+        if p.parallel_pairs && !serial {
             // large scenes: each record's terms on the pool, then summed in order
             terms_in_parallel::<T>(terms, active, dr_after);
             for a in terms.iter() {
@@ -150,15 +139,6 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             }
             self.books.acc.close_half_steps(&before, &after, first);
             return;
-        }
-        if booked.is_none() {
-            for c in active {
-                let mut dr_before = contact_velocity(c, -1.0) * dt;
-                if c.j == WALL {
-                    dr_before -= wall_before;
-                }
-                work::<T>(&mut before, c, &dr_before);
-            }
         }
         // the half step after, the pairs' records (which come first) apart from the walls'
         let walls = active.partition_point(|c| c.j != WALL);
@@ -173,7 +153,6 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin);
             work::<T>(&mut after, c, &(velocity * dt - wall_after));
         }
-        let before = booked.unwrap_or(before);
         self.books.acc.close_half_steps(&before, &after, first);
     }
 

@@ -261,7 +261,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
         books.sliding_contacts = tally.sliding_contacts;
         books.wall_contacts = wall_contacts;
         books.max_overlap = tally.max_overlap;
-        books.before = kernel.book_before.then_some(tally.before);
+        books.before = tally.before;
         if let Some(g) = sizes.grains() {
             // the springs' share of this evaluation, by contact type: what they held before
             // less what they hold now (released springs hold nothing)

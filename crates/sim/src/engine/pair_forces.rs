@@ -120,13 +120,13 @@ impl<T: TangentialLaw> Sink for Owned<'_, T> {
     }
 }
 
-/// The pair stage for large scenes: the grains in blocks of `pair_block` (fixed by their count, so partial
-/// sums are always formed the same way, whatever the thread count), each block's pairs (those
-/// whose first grain is in it: the list is sorted) on the pool, adding to the accumulators of
-/// the block's own grains as the serial stage does and keeping its forces on later blocks'
-/// grains, which each later block then adds, block by block, also on the pool. Insertion
-/// numbers large scenes' grains in cell order (`insert::in_box`), so most pairs stay within a
-/// block or reach only the next few.
+/// The pair stage for large scenes: the grains in blocks of `pair_block` (fixed by their count,
+/// so partial sums are always formed the same way, whatever the thread count), each block's
+/// pairs (those whose first grain is in it: the list is sorted) on the pool, adding to the
+/// accumulators of the block's own grains as the serial stage does and keeping its forces on
+/// later blocks' grains, which each later block then adds, block by block, also on the pool.
+/// Insertion numbers large scenes' grains in cell order (`insert::in_box`), so most pairs stay
+/// within a block or reach only the next few.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
     kernel: &Kernel<N, T>,
