@@ -67,6 +67,8 @@ struct Engine<N: NormalLaw, T: TangentialLaw, W: Walls> {
     motion: WallMotion,
     /// The parallel pair stage's scratch.
     pair_blocks: pair_forces::Blocks,
+    /// The parallel wall stage's scratch.
+    wall_runs: wall_forces::WallRuns,
     books: Books,
 }
 
@@ -112,6 +114,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             lists: Lists::new(2.0 * radius, scene.contact.skin * radius),
             wall_contacts: WallContacts::default(),
             pair_blocks: pair_forces::Blocks::default(),
+            wall_runs: wall_forces::WallRuns::default(),
             motion,
             books: Books::for_walls(walls.count()),
             particles,
@@ -234,21 +237,26 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             per_wall: &mut self.books.wall_force,
             per_wall_contacts: &mut self.books.per_wall_contacts,
         };
+        let due = (
+            &mut self.lists.wall_due[..],
+            self.lists.wall_clock,
+            self.lists.wall_cap,
+        );
+        let listed = (&self.lists.listed[..], &self.lists.listed_starts[..]);
+        #[cfg(test)]
+        let parallel = parallel && !wall_forces::SERIAL_WALLS.get();
         wall_forces::wall_forces(
             &kernel,
             sizes,
             &self.walls,
             &self.lists.near_wall,
-            (
-                &mut self.lists.wall_due,
-                self.lists.wall_clock,
-                self.lists.wall_cap,
-            ),
-            (&self.lists.listed, &self.lists.listed_starts),
+            due,
+            listed,
             &self.motion,
             &state,
             &mut acc,
             &mut self.wall_contacts,
+            parallel.then_some(&mut self.wall_runs),
             &mut self.books.active,
             &mut tally,
             &mut outcome,

@@ -254,30 +254,34 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
             }
         }
     }
-    append_in_parallel(active, &blocks.records);
+    append_in_parallel(active, blocks.records.iter().map(|r| &r[..]));
 }
 
-/// Appends every block's records to `active`, in order, the copies on the pool (a large
-/// scene's records are megabytes a step).
-fn append_in_parallel(active: &mut Vec<Dissipative>, blocks: &[Vec<Dissipative>]) {
+/// Appends every block's values to `to`, in order, the copies on the pool (a large scene's
+/// records are megabytes a step).
+pub(super) fn append_in_parallel<'a, V: Copy + Send + Sync + 'a>(
+    to: &mut Vec<V>,
+    blocks: impl Iterator<Item = &'a [V]>,
+) {
     use rayon::prelude::*;
-    let total: usize = blocks.iter().map(Vec::len).sum();
-    let start = active.len();
-    active.reserve(total);
-    let mut spare = &mut active.spare_capacity_mut()[..total];
+    let blocks: Vec<&[V]> = blocks.collect();
+    let total: usize = blocks.iter().map(|b| b.len()).sum();
+    let start = to.len();
+    to.reserve(total);
+    let mut spare = &mut to.spare_capacity_mut()[..total];
     let mut copies = Vec::with_capacity(blocks.len());
-    for records in blocks {
-        let (to, rest) = std::mem::take(&mut spare).split_at_mut(records.len());
+    for values in blocks {
+        let (slots, rest) = std::mem::take(&mut spare).split_at_mut(values.len());
         spare = rest;
-        copies.push((to, records));
+        copies.push((slots, values));
     }
-    copies.into_par_iter().for_each(|(to, records)| {
-        for (slot, c) in to.iter_mut().zip(records) {
-            slot.write(*c);
+    copies.into_par_iter().for_each(|(slots, values)| {
+        for (slot, v) in slots.iter_mut().zip(values) {
+            slot.write(*v);
         }
     });
-    // SAFETY: the `total` slots after `start` were each written above, one per record
-    unsafe { active.set_len(start + total) };
+    // SAFETY: the `total` slots after `start` were each written above, one per value
+    unsafe { to.set_len(start + total) };
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 use super::grains::PerGrain;
 
 /// The grains a force stage sees: `Alike` or `&PerGrain`.
-pub(crate) trait Sizes<'g>: Copy {
+pub(crate) trait Sizes<'g>: Copy + Sync {
     /// None where every grain is alike; inlined to a constant either way.
     fn grains(self) -> Option<&'g PerGrain>;
 }
