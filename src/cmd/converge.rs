@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use gdamp_run::converge::{render, write, Ladder, LADDER};
-use gdamp_run::local::job_count;
+use gdamp_run::threads::job_count;
 
 use crate::scene_args::{CliResult, CostArgs, SceneArgs};
 

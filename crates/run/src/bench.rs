@@ -320,7 +320,7 @@ impl RecordCost {
 
 /// Wall and (if readable) thread CPU seconds of `f`.
 fn timed<R>(f: impl FnOnce() -> R) -> (R, f64, Option<f64>) {
-    use crate::local::thread_cpu_time;
+    use crate::threads::thread_cpu_time;
     let (c0, t0) = (thread_cpu_time(), Instant::now());
     let r = f();
     let wall = t0.elapsed().as_secs_f64();
@@ -347,7 +347,7 @@ fn record_cost(
         recorded: Vec::new(),
         plain_wall: Vec::new(),
         recorded_wall: Vec::new(),
-        cpu_time: crate::local::thread_cpu_time().is_some(),
+        cpu_time: crate::threads::thread_cpu_time().is_some(),
         in_recorder: Vec::new(),
         log_bytes: 0,
         payload_bytes: 0,

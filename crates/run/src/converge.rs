@@ -17,8 +17,8 @@ use gdamp_sim::timestep::{
 };
 use gdamp_sim::{Scene, Simulation};
 
-use crate::local::{parallel_map, thread_cpu_time};
 use crate::record::run_plan;
+use crate::threads::{parallel_map, thread_cpu_time};
 use crate::{Error, Plan};
 
 /// The default ladder of dt / tau_H: tau_H/3 (past the stability edge) to tau_H/200, the first

@@ -714,6 +714,9 @@ pub fn render(e: &Estimate, drivers: &[Driver]) -> String {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepEstimate {
     pub runs: usize,
+    /// The most periods a run may take (its plan's last): the figures are for every run taking
+    /// all of its periods, an upper bound where runs stop once steady.
+    pub periods: u32,
     /// Wall time with `jobs` runs at once (the runs' times shared evenly), s.
     pub wall_seconds: f64,
     pub cpu_seconds: f64,
@@ -737,13 +740,19 @@ pub fn preflight_sweep<'a>(
 ) -> Result<SweepEstimate, crate::Error> {
     let log = dir.join("runs").join("x.mcap");
     let budget = Budget::of_machine(records.then_some(log.as_path()), None);
-    let mut all = Vec::new();
-    for (name, scene, periods) in runs {
-        let one = preflight(scene, periods, None, TimeLimit::None)
-            .map_err(|e| format!("sweep run {name}: {e}"))?;
-        all.push((name, scene, one));
-    }
+    let runs: Vec<(&str, &Scene, u32)> = runs.into_iter().collect();
     let jobs = jobs.max(1);
+    // each run's step is searched for on `jobs` threads (dozens of single collisions each)
+    let order: Vec<usize> = (0..runs.len()).collect();
+    let found = crate::threads::parallel_map(jobs, &order, |k| {
+        let (name, scene, periods) = runs[k];
+        preflight(scene, periods, None, TimeLimit::None)
+            .map_err(|e| format!("sweep run {name}: {e}"))
+    });
+    let mut all = Vec::with_capacity(runs.len());
+    for ((name, scene, _), one) in runs.iter().zip(found) {
+        all.push((*name, *scene, one?));
+    }
     let mut memories: Vec<f64> = all.iter().map(|(_, _, e)| e.memory.total()).collect();
     memories.sort_by(|a, b| b.total_cmp(a));
     let cpu: f64 = all.iter().map(|(_, _, e)| e.wall_seconds).sum();
@@ -752,6 +761,7 @@ pub fn preflight_sweep<'a>(
         .max_by(|a, b| a.2.wall_seconds.total_cmp(&b.2.wall_seconds));
     let sweep = SweepEstimate {
         runs: all.len(),
+        periods: runs.iter().map(|r| r.2).max().unwrap_or(0),
         wall_seconds: (cpu / jobs.min(all.len().max(1)) as f64)
             .max(longest.map_or(0.0, |l| l.2.wall_seconds)),
         cpu_seconds: cpu,
@@ -808,7 +818,8 @@ pub fn preflight_sweep<'a>(
 impl SweepEstimate {
     pub fn render(&self, jobs: usize) -> String {
         format!(
-            "estimate: {} runs, {} of CPU, about {} with {jobs} at once (longest run {}), memory {} at once, logs {}\n",
+            "estimate for runs of up to {} periods: {} runs, {} of CPU, about {} with {jobs} at once (longest run {}), memory {} at once, logs {}\n",
+            self.periods,
             self.runs,
             duration_text(self.cpu_seconds),
             duration_text(self.wall_seconds),

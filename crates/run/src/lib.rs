@@ -49,6 +49,7 @@ pub mod sweep;
 pub mod sweep_command;
 pub mod sweep_report;
 pub mod sweep_run;
+pub mod threads;
 pub mod watch;
 
 pub use local::Local;

@@ -1,46 +1,22 @@
-//! Running on this machine: a pool of threads, and the sweep executor built on it.
+//! Running a sweep's points on this machine's threads.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-
+use crate::estimate::{preflight, TimeLimit};
 use crate::sweep::{run_point, Execution, Executor, Point, Queued, SweepDir, SweepWatch};
+use crate::threads::{job_count, parallel_map};
 use crate::Error;
 
-/// Worker threads for `work` independent runs: `requested` or the machine's cores, at least
-/// one and never more than there is work.
-pub fn job_count(requested: Option<usize>, work: usize) -> usize {
-    requested
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1)
-        .min(work.max(1))
-}
-
-/// `f` of every item of `order`, on `threads` threads, each taking the next item when it is
-/// free (so the items first in `order` start first); the values in the order of `order`.
-pub fn parallel_map<T: Send>(
-    threads: usize,
-    order: &[usize],
-    f: impl Fn(usize) -> T + Sync,
-) -> Vec<T> {
-    let next = AtomicUsize::new(0);
-    let done: Mutex<Vec<(usize, T)>> = Mutex::new(Vec::with_capacity(order.len()));
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&i) = order.get(k) else { break };
-                let value = f(i);
-                done.lock().expect("no worker panics").push((k, value));
-            });
-        }
+/// The points `todo` longest first, by their estimates (their steps known by now, or found here
+/// on `threads`), the others in their order: a sweep then ends on short runs side by side, not
+/// on one long run alone.
+pub fn longest_first(points: &[Point], todo: &[usize], threads: usize) -> Vec<usize> {
+    let cost = parallel_map(threads, todo, |i| {
+        let p = &points[i];
+        preflight(&p.scene, p.plan.max_periods(), None, TimeLimit::None)
+            .map_or(0.0, |e| e.wall_seconds)
     });
-    let mut done = done.into_inner().expect("no worker panics");
-    done.sort_by_key(|(k, _)| *k);
-    done.into_iter().map(|(_, v)| v).collect()
+    let mut order: Vec<usize> = (0..todo.len()).collect();
+    order.sort_by(|&a, &b| cost[b].total_cmp(&cost[a]));
+    order.into_iter().map(|k| todo[k]).collect()
 }
 
 /// Runs a sweep's points on threads of this machine.
@@ -69,7 +45,9 @@ impl Executor for Local {
         todo: &[usize],
         watch: &dyn SweepWatch,
     ) -> Result<Execution, Error> {
-        parallel_map(self.threads(todo.len()), todo, |i| {
+        let threads = self.threads(todo.len());
+        let order = longest_first(points, todo, threads);
+        parallel_map(threads, &order, |i| {
             let point = &points[i];
             let mut run = watch.started(point);
             let result = run_point(dir, point, &mut *run).map_err(|e| e.to_string());
@@ -86,27 +64,28 @@ impl Executor for Local {
     }
 }
 
-/// CPU time of the calling thread, s (Linux: /proc/thread-self/schedstat, in ns): a cost that
-/// other load on a shared machine does not inflate, unlike wall time.
-pub fn thread_cpu_time() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns as f64 * 1e-9)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Plan;
 
     #[test]
-    fn the_pool_maps_every_item_once_in_order() {
-        let order: Vec<usize> = (0..50).rev().collect();
-        for threads in [1, 3, 8] {
-            let got = parallel_map(threads, &order, |i| i * 2);
-            assert_eq!(got, order.iter().map(|i| i * 2).collect::<Vec<_>>());
-        }
-        assert!(parallel_map(4, &[], |i| i).is_empty());
-        assert_eq!(job_count(Some(0), 5), 1);
-        assert_eq!(job_count(Some(8), 3), 3);
+    fn a_sweep_starts_its_longest_runs_first() {
+        // more grains and more periods cost more; a scene the preflight refuses costs nothing
+        let point = |name: &str, keys: &[&str], periods| {
+            let keys: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+            let scene = gdamp_sim::Scene::seed_with(&keys).unwrap();
+            Point::new(name.into(), vec![], scene, Plan::Periods(periods))
+        };
+        let points = vec![
+            point("small", &["particles.count=50"], 2),
+            point("refused", &["time.dt=1.0"], 2),
+            point("large", &["particles.count=500"], 2),
+            point("long", &["particles.count=500"], 20),
+        ];
+        let order = longest_first(&points, &[0, 1, 2, 3], 2);
+        let names: Vec<&str> = order.iter().map(|&i| points[i].name.as_str()).collect();
+        assert_eq!(names, ["long", "large", "small", "refused"]);
+        assert_eq!(longest_first(&points, &[2, 0], 1), [2, 0]);
     }
 }

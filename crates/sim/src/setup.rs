@@ -20,7 +20,27 @@ pub fn time_step_of(scene: &Scene) -> f64 {
             .fold(f64::INFINITY, f64::min);
     }
     let contacts = Contacts::of(scene);
-    time_step(scene, &contacts).unwrap_or_else(|| default_time_step(scene, &contacts))
+    time_step(scene, &contacts).unwrap_or_else(|| remembered_default_step(scene, &contacts))
+}
+
+/// `default_time_step`, each scene's found once in a process: a sweep's preflight and then its
+/// run ask for the same scene's step, and each search runs dozens of single collisions. Kept by
+/// the whole scene, so that no value the step depends on can be missed.
+fn remembered_default_step(scene: &Scene, contacts: &Contacts) -> f64 {
+    use std::sync::Mutex;
+    static FOUND: Mutex<Vec<(Scene, f64)>> = Mutex::new(Vec::new());
+    const KEPT: usize = 256;
+    let kept = |f: &'static Mutex<Vec<(Scene, f64)>>| f.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(&(_, dt)) = kept(&FOUND).iter().find(|(s, _)| s == scene) {
+        return dt;
+    }
+    let dt = default_time_step(scene, contacts);
+    let mut found = kept(&FOUND);
+    if found.len() >= KEPT {
+        found.remove(0);
+    }
+    found.push((scene.clone(), dt));
+    dt
 }
 
 /// A settled start is reached when the grains' mean speed is below this fraction of the speed
@@ -162,5 +182,36 @@ impl Simulation {
     /// The scene's constants at the step it runs at.
     pub fn constants_of(scene: &Scene) -> Constants {
         Constants::of(scene, time_step_of(scene))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // a step found once is given again only to the same scene: a scene that differs in any
+    // value the search reads gets its own
+    #[test]
+    fn each_scene_gets_its_own_default_step_however_often_asked() {
+        let scene = |keys: &[&str]| {
+            let keys: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+            Scene::seed_with(&keys).unwrap()
+        };
+        let scenes = [
+            scene(&[]),
+            scene(&["material.friction=0.4"]),
+            scene(&["drive.amplitude=0.05"]),
+            scene(&["material.restitution=0.9"]),
+        ];
+        let searched: Vec<f64> = scenes
+            .iter()
+            .map(|s| default_time_step(s, &Contacts::of(s)))
+            .collect();
+        for _ in 0..2 {
+            for (s, dt) in scenes.iter().zip(&searched) {
+                assert_eq!(time_step_of(s), *dt);
+            }
+        }
+        assert!(searched.windows(2).all(|w| w[0] != w[1]), "{searched:?}");
     }
 }
