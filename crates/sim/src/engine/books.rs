@@ -12,8 +12,12 @@ use crate::Vec3;
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Books {
     pub acc: Accumulators,
-    /// This evaluation's contacts and the dissipative forces they put on body i.
+    /// This evaluation's contacts and the dissipative forces they put on body i, from the
+    /// serial stages: a parallel stage keeps its records in its blocks or runs (`records`).
     pub active: Vec<Dissipative>,
+    /// Whether this evaluation's pair and wall stages ran on the pool.
+    pub pairs_in_blocks: bool,
+    pub walls_in_runs: bool,
     /// This evaluation's force of each wall on the granulate, by wall id, and the last one's.
     pub wall_force: Vec<Vec3>,
     pub wall_force_before: Vec<Vec3>,
@@ -131,27 +135,45 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin) * dt
             }
         };
+        // the records, the pairs' (which come first) apart from the walls': a stage that ran on
+        // the pool keeps its own (its blocks', its runs'), a serial one's are in `active`
+        let walls = active.partition_point(|c| c.j != WALL);
+        let (in_blocks, in_runs) = (self.books.pairs_in_blocks, self.books.walls_in_runs);
+        let pair_records = || {
+            let blocks = in_blocks.then(|| self.pair_blocks.records());
+            blocks.into_iter().flatten().chain([&active[..walls]])
+        };
+        let wall_records = || {
+            let runs = in_runs.then(|| self.wall_runs.records());
+            [&active[walls..]]
+                .into_iter()
+                .chain(runs.into_iter().flatten())
+        };
         if p.parallel_pairs && !serial {
             // large scenes: each record's terms on the pool, then summed in order
-            terms_in_parallel::<T>(terms, active, dr_after);
+            terms_in_parallel::<T>(terms, pair_records().chain(wall_records()), dr_after);
             for a in terms.iter() {
                 subtract::<T>(&mut after, a);
             }
             self.books.acc.close_half_steps(&before, &after, first);
             return;
         }
-        // the half step after, the pairs' records (which come first) apart from the walls'
-        let walls = active.partition_point(|c| c.j != WALL);
-        for c in &active[..walls] {
-            let (i, j) = (c.i as usize, c.j as usize);
-            let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
-            let velocity = pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin);
-            work::<T>(&mut after, c, &(velocity * dt));
+        // the half step after, list by list
+        for records in pair_records() {
+            for c in records {
+                let (i, j) = (c.i as usize, c.j as usize);
+                let (vi, vj) = (v[i] + f[i] * kick, v[j] + f[j] * kick);
+                let velocity =
+                    pair_velocity::<T>(c, &vi, &vj, [&w[i], &w[j], &tq[i], &tq[j]], spin);
+                work::<T>(&mut after, c, &(velocity * dt));
+            }
         }
-        for c in &active[walls..] {
-            let i = c.i as usize;
-            let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin);
-            work::<T>(&mut after, c, &(velocity * dt - wall_after));
+        for records in wall_records() {
+            for c in records {
+                let i = c.i as usize;
+                let velocity = wall_velocity::<T>(c, &v[i], &f[i], &w[i], &tq[i], kick, spin);
+                work::<T>(&mut after, c, &(velocity * dt - wall_after));
+            }
         }
         self.books.acc.close_half_steps(&before, &after, first);
     }
@@ -346,23 +368,28 @@ static SERIAL_BOOKS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBo
 const RECORD_CHUNK: usize = 2048;
 
 /// Each record's work terms over the half step after (`dr`: its contact point's displacement
-/// over it) into `terms`, in chunks on the pool: the books then sum them in the records' order,
-/// as a pass over the records would (the same bits).
-fn terms_in_parallel<T: TangentialLaw>(
+/// over it) into `terms`, in chunks on the pool: the books then sum them in the records' order
+/// (`records`, list by list), as a pass over the records would (the same bits).
+fn terms_in_parallel<'a, T: TangentialLaw>(
     terms: &mut Vec<[f64; 3]>,
-    active: &[Dissipative],
+    records: impl Iterator<Item = &'a [Dissipative]>,
     dr: impl Fn(&Dissipative) -> Vec3 + Sync,
 ) {
     use rayon::prelude::*;
-    terms.resize(active.len(), [0.0; 3]);
-    terms
-        .par_chunks_mut(RECORD_CHUNK)
-        .zip(active.par_chunks(RECORD_CHUNK))
-        .for_each(|(terms, active)| {
-            for (t, c) in terms.iter_mut().zip(active) {
-                *t = work_terms::<T>(c, &dr(c));
-            }
-        });
+    let chunks: Vec<&[Dissipative]> = records.flat_map(|r| r.chunks(RECORD_CHUNK)).collect();
+    terms.resize(chunks.iter().map(|c| c.len()).sum(), [0.0; 3]);
+    let mut rest = &mut terms[..];
+    let mut work = Vec::with_capacity(chunks.len());
+    for c in chunks {
+        let (mine, others) = std::mem::take(&mut rest).split_at_mut(c.len());
+        rest = others;
+        work.push((mine, c));
+    }
+    work.into_par_iter().for_each(|(terms, records)| {
+        for (t, c) in terms.iter_mut().zip(records) {
+            *t = work_terms::<T>(c, &dr(c));
+        }
+    });
 }
 
 #[cfg(test)]

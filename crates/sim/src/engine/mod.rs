@@ -215,7 +215,6 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
                 &mut self.pair_blocks,
                 &state,
                 &mut acc,
-                &mut self.books.active,
                 &mut tally,
             );
         } else {
@@ -243,8 +242,10 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             self.lists.wall_cap,
         );
         let listed = (&self.lists.listed[..], &self.lists.listed_starts[..]);
+        self.books.pairs_in_blocks = parallel;
         #[cfg(test)]
         let parallel = parallel && !wall_forces::SERIAL_WALLS.get();
+        self.books.walls_in_runs = parallel;
         wall_forces::wall_forces(
             &kernel,
             sizes,

@@ -79,10 +79,17 @@ pub(crate) fn pair_forces<'g, N: NormalLaw, T: TangentialLaw, G: Sizes<'g>>(
 /// large scene's blocks hold hundreds of kilobytes of records each).
 #[derive(Default)]
 pub(crate) struct Blocks {
-    /// Each block's contact records, in pair order.
+    /// Each block's contact records, in pair order: the books read them there.
     records: Vec<Vec<Dissipative>>,
     /// Each block's forces and torques on grains of later blocks, by block, in pair order.
     deferred: Vec<Vec<(u32, Vec3, Vec3)>>,
+}
+
+impl Blocks {
+    /// The last parallel evaluation's contact records, block by block: in pair order.
+    pub fn records(&self) -> impl Iterator<Item = &[Dissipative]> {
+        self.records.iter().map(|r| &r[..])
+    }
 }
 
 /// A block's pairs: each contact's force added to its grains where the block owns them (its
@@ -134,7 +141,6 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
     blocks: &mut Blocks,
     s: &Kinematics,
     acc: &mut Accumulation,
-    active: &mut Vec<Dissipative>,
     tally: &mut Tally,
 ) {
     use rayon::prelude::*;
@@ -254,34 +260,6 @@ pub(crate) fn pair_forces_parallel<N: NormalLaw, T: TangentialLaw>(
             }
         }
     }
-    append_in_parallel(active, blocks.records.iter().map(|r| &r[..]));
-}
-
-/// Appends every block's values to `to`, in order, the copies on the pool (a large scene's
-/// records are megabytes a step).
-pub(super) fn append_in_parallel<'a, V: Copy + Send + Sync + 'a>(
-    to: &mut Vec<V>,
-    blocks: impl Iterator<Item = &'a [V]>,
-) {
-    use rayon::prelude::*;
-    let blocks: Vec<&[V]> = blocks.collect();
-    let total: usize = blocks.iter().map(|b| b.len()).sum();
-    let start = to.len();
-    to.reserve(total);
-    let mut spare = &mut to.spare_capacity_mut()[..total];
-    let mut copies = Vec::with_capacity(blocks.len());
-    for values in blocks {
-        let (slots, rest) = std::mem::take(&mut spare).split_at_mut(values.len());
-        spare = rest;
-        copies.push((slots, values));
-    }
-    copies.into_par_iter().for_each(|(slots, values)| {
-        for (slot, v) in slots.iter_mut().zip(values) {
-            slot.write(*v);
-        }
-    });
-    // SAFETY: the `total` slots after `start` were each written above, one per value
-    unsafe { to.set_len(start + total) };
 }
 
 #[cfg(test)]

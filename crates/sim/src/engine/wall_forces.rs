@@ -183,9 +183,16 @@ pub(crate) struct WallRuns {
     runs: Vec<(RunLists, RunBooks)>,
 }
 
+impl WallRuns {
+    /// The last parallel evaluation's contact records, run by run: in the serial stage's order.
+    pub fn records(&self) -> impl Iterator<Item = &[Dissipative]> {
+        self.runs.iter().map(|(_, books)| &books.records[..])
+    }
+}
+
 /// Adds the force of every wall contact of the particles in `near` (ascending) to `acc`, its
 /// record to `active`, and its force to `out.per_wall`; releases the histories of contacts
-/// that opened. With `runs` (large scenes), on the pool (`in_runs`).
+/// that opened. With `runs` (large scenes), on the pool (`in_runs`), the records kept there.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes<'g>>(
     kernel: &Kernel<N, T>,
@@ -217,9 +224,7 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
         s,
     };
     if let Some(runs) = runs {
-        return in_runs(
-            &ctx, near, due, starts, acc, store, runs, active, tally, out,
-        );
+        return in_runs(&ctx, near, due, starts, acc, store, runs, tally, out);
     }
     let WallContacts {
         ids,
@@ -276,7 +281,6 @@ fn in_runs<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes<'g>>(
     acc: &mut Accumulation,
     store: &mut WallContacts,
     scratch: &mut WallRuns,
-    active: &mut Vec<Dissipative>,
     tally: &mut Tally,
     out: &mut WallOutcome,
 ) {
@@ -382,8 +386,6 @@ fn in_runs<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes<'g>>(
         store.ids.extend_from_slice(&lists.next_ids);
         store.history.extend_from_slice(&lists.next_history);
     }
-    let records = scratch.runs.iter().map(|(_, books)| &books.records[..]);
-    super::pair_forces::append_in_parallel(active, records);
 }
 
 impl<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes<'g>> Context<'_, N, T, W, G> {
