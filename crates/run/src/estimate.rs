@@ -717,6 +717,11 @@ pub struct SweepEstimate {
     /// The most periods a run may take (its plan's last): the figures are for every run taking
     /// all of its periods, an upper bound where runs stop once steady.
     pub periods: u32,
+    /// Where runs stop once steady, the fewest periods they take (`Plan::min_periods`; the
+    /// caller sets it): the render then gives the figures' range.
+    pub fewest_periods: Option<u32>,
+    /// Of `cpu_seconds`, settling the grains before the runs (the same for any period count).
+    pub settling_seconds: f64,
     /// Wall time with `jobs` runs at once (the runs' times shared evenly), s.
     pub wall_seconds: f64,
     pub cpu_seconds: f64,
@@ -762,6 +767,8 @@ pub fn preflight_sweep<'a>(
     let sweep = SweepEstimate {
         runs: all.len(),
         periods: runs.iter().map(|r| r.2).max().unwrap_or(0),
+        fewest_periods: None,
+        settling_seconds: all.iter().map(|(_, _, e)| e.settling_seconds).sum(),
         wall_seconds: (cpu / jobs.min(all.len().max(1)) as f64)
             .max(longest.map_or(0.0, |l| l.2.wall_seconds)),
         cpu_seconds: cpu,
@@ -816,14 +823,43 @@ pub fn preflight_sweep<'a>(
 }
 
 impl SweepEstimate {
+    /// The estimate as one line: the figures for every run taking all of its periods, and
+    /// where runs may stop once steady, also for every run stopping at its fewest (the periods
+    /// scaled; settling as it is).
     pub fn render(&self, jobs: usize) -> String {
-        format!(
-            "estimate for runs of up to {} periods: {} runs, {} of CPU, about {} with {jobs} at once (longest run {}), memory {} at once, logs {}\n",
-            self.periods,
-            self.runs,
+        let (cpu, wall, longest) = (
             duration_text(self.cpu_seconds),
             duration_text(self.wall_seconds),
             duration_text(self.longest_run_seconds),
+        );
+        let (periods, cpu, wall, longest) = match self.fewest_periods {
+            Some(fewest) if fewest < self.periods && self.periods > 0 => {
+                let share = fewest as f64 / self.periods as f64;
+                // settling takes as long whatever the periods
+                let settling = self.settling_seconds.min(self.cpu_seconds);
+                let least_cpu = settling + (self.cpu_seconds - settling) * share;
+                let least_wall = (least_cpu / jobs.clamp(1, self.runs.max(1)) as f64)
+                    .max(self.longest_run_seconds * share);
+                (
+                    format!("{fewest} to {} periods", self.periods),
+                    format!("{} to {cpu}", duration_text(least_cpu)),
+                    format!("{} to {wall}", duration_text(least_wall)),
+                    format!(
+                        "{} to {longest}",
+                        duration_text(self.longest_run_seconds * share)
+                    ),
+                )
+            }
+            _ => (
+                format!("up to {} periods", self.periods),
+                cpu,
+                wall,
+                longest,
+            ),
+        };
+        format!(
+            "estimate for runs of {periods}: {} runs, {cpu} of CPU, about {wall} with {jobs} at once (longest run {longest}), memory {} at once, logs {}\n",
+            self.runs,
             bytes_text(self.memory),
             bytes_text(self.log_bytes)
         )
@@ -870,6 +906,33 @@ pub fn explain_failure(scene: &Scene, e: gdamp_sim::SimError) -> crate::Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // where runs stop once steady the line gives the range, from every run stopping at its
+    // fewest periods (settling kept whole) to every run taking all of them
+    #[test]
+    fn a_sweeps_estimate_spans_its_runs_fewest_to_most_periods() {
+        let mut e = SweepEstimate {
+            runs: 4,
+            periods: 20,
+            fewest_periods: Some(5),
+            settling_seconds: 40.0,
+            wall_seconds: 240.0,
+            cpu_seconds: 440.0,
+            memory: 1e6,
+            log_bytes: 1e9,
+            longest_run_seconds: 200.0,
+        };
+        // 40 + 400 x 5/20 = 140 s of CPU; on 2 at once 70 s, but the longest alone 50 s
+        let line = e.render(2);
+        assert!(line.starts_with("estimate for runs of 5 to 20 periods: 4 runs, 2.33 min to 7.33 min of CPU, about 1.17 min to 4.00 min with 2 at once (longest run 50.0 s to 3.33 min)"), "{line}");
+        e.fewest_periods = Some(20);
+        assert!(
+            e.render(2)
+                .starts_with("estimate for runs of up to 20 periods: 4 runs, 7.33 min of CPU"),
+            "{}",
+            e.render(2)
+        );
+    }
 
     fn seed(set: &[&str]) -> Scene {
         Scene::seed_with(&set.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap()

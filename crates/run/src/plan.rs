@@ -347,6 +347,14 @@ impl Plan {
         }
     }
 
+    /// The fewest periods a run of this plan takes (all of them, without `until_steady`).
+    pub fn min_periods(&self) -> u32 {
+        match self {
+            Plan::Periods(n) => *n,
+            Plan::UntilSteady { min, max, .. } => (*min).min(*max),
+        }
+    }
+
     /// Whether a run with these per-period efficiencies may stop now.
     pub fn done(&self, efficiencies: &[f64]) -> bool {
         let n = efficiencies.len() as u32;

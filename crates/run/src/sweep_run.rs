@@ -53,7 +53,8 @@ pub fn run_sweep(
         local.threads(todo)
     };
     let runs = unfinished(points, &found);
-    let estimate = preflight_sweep(runs, jobs, dir, limit, slurm.is_some(), true)?;
+    let mut estimate = preflight_sweep(runs, jobs, dir, limit, slurm.is_some(), true)?;
+    estimate.fewest_periods = Some(sweep.plan.min_periods());
     let note = console.note;
     note(estimate.render(jobs).trim_end_matches('\n'));
     let (finished, to) = (points.len() - todo, dir.display());
