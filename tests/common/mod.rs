@@ -1,6 +1,8 @@
 //! What every end-to-end test needs: the real `gdamp` program, its fixtures and scratch files.
 #![allow(dead_code)] // each test binary uses its own subset
 
+mod scratch;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -68,15 +70,9 @@ pub fn fixture(name: &str) -> String {
         .to_string()
 }
 
-/// This test binary's own scratch directory.
+/// This test binary's own scratch directory (removed when it exits: `scratch::scratch_dir`).
 pub fn scratch() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "gdamp-{}-{}",
-        env!("CARGO_CRATE_NAME"),
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    scratch::scratch_dir(env!("CARGO_CRATE_NAME"))
 }
 
 /// A fresh scratch path (nothing there yet) in a directory of this test binary's own.

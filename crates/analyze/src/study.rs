@@ -553,5 +553,6 @@ mod tests {
             let files = write_chart(&dir, "chart", &chart).unwrap();
             assert!(std::fs::metadata(&files[1]).unwrap().len() > 1000);
         }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

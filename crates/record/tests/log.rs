@@ -7,10 +7,11 @@ use std::path::{Path, PathBuf};
 use common::*;
 use gdamp_record::*;
 
+#[path = "../../../tests/common/scratch.rs"]
+mod scratch;
+
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdamp-record-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    scratch::scratch_dir("record-tests").join(name)
 }
 
 fn all<T: GdampMessage>(it: Messages<'_, T>) -> Vec<T> {
