@@ -14,9 +14,8 @@ use crate::Vec3;
 pub(crate) struct WallContacts {
     pub ids: Vec<(u32, u32)>,
     pub history: Vec<History>,
-    next_ids: Vec<(u32, u32)>,
-    next_history: Vec<History>,
-    touches: Vec<Touch>,
+    /// The serial stage's lists of this evaluation.
+    next: RunLists,
 }
 
 impl WallContacts {
@@ -96,12 +95,38 @@ impl WallSink for Direct<'_, '_, '_> {
     }
 }
 
-/// A run's lists: its near particles' contacts of this evaluation, and a scratch.
-#[derive(Default)]
+/// A scan's lists: its near particles' contacts of this evaluation, and a scratch.
+#[derive(Clone, Debug, Default)]
 struct RunLists {
     next_ids: Vec<(u32, u32)>,
     next_history: Vec<History>,
     touches: Vec<Touch>,
+}
+
+impl RunLists {
+    /// A scan of `near` (their due times and listed walls' `starts`) whose particles held the
+    /// contacts `old_ids` (`old_history` theirs), writing this evaluation's into these lists.
+    fn scan<'a>(
+        &'a mut self,
+        near: &'a [u32],
+        due: &'a mut [f64],
+        starts: &'a [u32],
+        old_ids: &'a [(u32, u32)],
+        old_history: &'a [History],
+    ) -> Scan<'a> {
+        self.next_ids.clear();
+        self.next_history.clear();
+        Scan {
+            near,
+            due,
+            starts,
+            old_ids,
+            old_history,
+            next_ids: &mut self.next_ids,
+            next_history: &mut self.next_history,
+            touches: &mut self.touches,
+        }
+    }
 }
 
 /// A run's own record of what the serial stage would have summed into shared books (the tally's
@@ -226,25 +251,8 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
     if let Some(runs) = runs {
         return in_runs(&ctx, near, due, starts, acc, store, runs, tally, out);
     }
-    let WallContacts {
-        ids,
-        history,
-        next_ids,
-        next_history,
-        touches,
-    } = store;
-    next_ids.clear();
-    next_history.clear();
-    let scan = Scan {
-        near,
-        due,
-        starts,
-        old_ids: ids,
-        old_history: history,
-        next_ids,
-        next_history,
-        touches,
-    };
+    let WallContacts { ids, history, next } = store;
+    let scan = next.scan(near, due, starts, ids, history);
     let mut sink = Direct {
         acc,
         out,
@@ -252,8 +260,8 @@ pub(crate) fn wall_forces<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes
         tally,
     };
     ctx.scan(scan, &mut sink);
-    std::mem::swap(ids, next_ids);
-    std::mem::swap(history, next_history);
+    std::mem::swap(ids, &mut next.next_ids);
+    std::mem::swap(history, &mut next.next_history);
 }
 
 /// What every scan of one evaluation shares.
@@ -323,18 +331,7 @@ fn in_runs<'g, N: NormalLaw, T: TangentialLaw, W: Walls, G: Sizes<'g>>(
         forces = rest;
         let (t, rest) = std::mem::take(&mut torques).split_at_mut(hi - lo);
         torques = rest;
-        lists.next_ids.clear();
-        lists.next_history.clear();
-        let scan = Scan {
-            near: mine,
-            due: d,
-            starts: &starts[r * per_run..],
-            old_ids,
-            old_history,
-            next_ids: &mut lists.next_ids,
-            next_history: &mut lists.next_history,
-            touches: &mut lists.touches,
-        };
+        let scan = lists.scan(mine, d, &starts[r * per_run..], old_ids, old_history);
         work.push(Work {
             lo,
             scan,
