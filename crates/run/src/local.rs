@@ -1,6 +1,6 @@
 //! Running a sweep's points on this machine's threads.
 
-use crate::estimate::{preflight, TimeLimit};
+use crate::estimate::{Estimate, Estimating};
 use crate::sweep::{run_point, Execution, Executor, Point, Queued, SweepDir, SweepWatch};
 use crate::threads::{job_count, parallel_map};
 use crate::Error;
@@ -11,8 +11,10 @@ use crate::Error;
 pub fn longest_first(points: &[Point], todo: &[usize], threads: usize) -> Vec<usize> {
     let cost = parallel_map(threads, todo, |i| {
         let p = &points[i];
-        preflight(&p.scene, p.plan.max_periods(), None, TimeLimit::None)
-            .map_or(0.0, |e| e.wall_seconds)
+        // the ordering needs the estimate alone, not the machine's budget a preflight reads
+        gdamp_sim::setup::checked_time_step(&p.scene).map_or(0.0, |dt| {
+            Estimate::at_step(&p.scene, dt, p.plan.max_periods()).wall_seconds
+        })
     });
     let mut order: Vec<usize> = (0..todo.len()).collect();
     order.sort_by(|&a, &b| cost[b].total_cmp(&cost[a]));
@@ -71,7 +73,7 @@ mod tests {
 
     #[test]
     fn a_sweep_starts_its_longest_runs_first() {
-        // more grains and more periods cost more; a scene the preflight refuses costs nothing
+        // more grains and more periods cost more; a scene whose step is refused costs nothing
         let point = |name: &str, keys: &[&str], periods| {
             let keys: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
             let scene = gdamp_sim::Scene::seed_with(&keys).unwrap();
