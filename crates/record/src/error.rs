@@ -66,12 +66,16 @@ pub enum Error {
         found: String,
     },
 
-    #[error("cannot write to {path}: {source}")]
+    #[error("cannot write to {path}: {}", with_causes(source))]
     Write {
         path: PathBuf,
         #[source]
         source: mcap::McapError,
     },
+
+    /// A write failed earlier (that failure was its own error): nothing more goes to the file.
+    #[error("cannot write to {path}: an earlier write to it failed ({reason}); the log ends at its last complete chunk")]
+    EarlierWrite { path: PathBuf, reason: String },
 
     #[error(
         "invalid time {time} s for a {topic} message (times must be finite, >= 0 and < 584 years)"
@@ -80,6 +84,18 @@ pub enum Error {
 
     #[error("invalid writer option: {0}")]
     InvalidOption(String),
+}
+
+/// An error and what caused it, as one line: the MCAP writer's own words ("I/O error from
+/// writing...") do not say what the system refused (a full disk, a closed pipe).
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut line = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        line = format!("{line}: {c}");
+        cause = c.source();
+    }
+    line
 }
 
 /// Result of gdamp-record.

@@ -26,6 +26,7 @@
 mod bounds;
 pub mod cost;
 pub mod error;
+mod file_thread;
 pub mod info;
 pub mod messages;
 pub mod reader;

@@ -9,7 +9,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use foxglove::schemas::{
@@ -20,6 +20,7 @@ use foxglove::Encode as _;
 use prost::Message as _;
 
 use crate::error::{Error, Result};
+use crate::file_thread::{FileThread, McapWriter};
 use crate::messages::*;
 use crate::schema::{file_descriptor_set_bytes, MESSAGE_ENCODING, SCHEMA_ENCODING};
 
@@ -169,16 +170,16 @@ const TOPICS: [&str; SLOTS] = [
     topic::TF,
 ];
 
-type McapWriter = mcap::Writer<BufWriter<File>>;
-
 /// Writes a gdamp log. Call [`finish`](Self::finish) at the end: it writes the summary and
 /// index that make the log complete. A writer dropped without `finish` ends its last chunk,
 /// leaves the log readable as a truncated one and says so on stderr.
+///
+/// Messages are encoded on the caller's thread; chunking, compression and the file's writes
+/// run on a thread of the writer's own (`file_thread`), in order, so they overlap the run. A
+/// write that fails there is the error of the next call.
 pub struct LogWriter {
     path: PathBuf,
-    writer: Option<McapWriter>,
-    /// A second handle on the file, for fsync.
-    sync_file: Option<File>,
+    file: FileThread,
     options: WriterOptions,
     channel_ids: [u16; SLOTS],
     sequence: [u32; SLOTS],
@@ -231,7 +232,7 @@ impl LogWriter {
             path: path.clone(),
             source,
         };
-        let mut writer = opts
+        let mut writer: McapWriter = opts
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(write_err)?;
 
@@ -272,10 +273,10 @@ impl LogWriter {
                 )
                 .map_err(write_err)?;
         }
+        let file = FileThread::start(writer, sync_file, path.clone())?;
         Ok(LogWriter {
             path,
-            writer: Some(writer),
-            sync_file,
+            file,
             options,
             channel_ids,
             sequence: [0; SLOTS],
@@ -295,20 +296,6 @@ impl LogWriter {
         &self.path
     }
 
-    fn mcap(&mut self) -> &mut McapWriter {
-        // Only `finish` and `drop` take the writer, and both consume self.
-        self.writer
-            .as_mut()
-            .expect("writer is present until finish")
-    }
-
-    fn write_err(&self, source: mcap::McapError) -> Error {
-        Error::Write {
-            path: self.path.clone(),
-            source,
-        }
-    }
-
     /// Writes the run's description as the MCAP metadata record `gdamp` (program version,
     /// scene TOML, seed, dt, model, derived constants: whatever the caller puts in).
     pub fn write_metadata(&mut self, metadata: &BTreeMap<String, String>) -> Result<()> {
@@ -321,12 +308,10 @@ impl LogWriter {
         name: &str,
         metadata: &BTreeMap<String, String>,
     ) -> Result<()> {
-        let record = mcap::records::Metadata {
+        self.file.metadata(mcap::records::Metadata {
             name: name.to_string(),
             metadata: metadata.clone(),
-        };
-        let r = self.mcap().write_metadata(&record);
-        r.map_err(|e| self.write_err(e))
+        })
     }
 
     /// Writes one encoded message (in `self.buf`) at `time`.
@@ -339,16 +324,12 @@ impl LogWriter {
             log_time,
             publish_time: log_time,
         };
-        let writer = self
-            .writer
-            .as_mut()
-            .expect("writer is present until finish");
-        if let Err(e) = writer.write_to_known_channel(&header, &self.buf) {
-            return Err(self.write_err(e));
-        }
+        let data = std::mem::replace(&mut self.buf, self.file.buffer());
+        let len = data.len() as u64;
+        self.file.message(header, data)?;
         self.sequence[s] = self.sequence[s].wrapping_add(1);
         self.counts[s] += 1;
-        self.payload_bytes += self.buf.len() as u64;
+        self.payload_bytes += len;
         self.first_time = Some(self.first_time.map_or(time, |t| t.min(time)));
         self.last_time = Some(self.last_time.map_or(time, |t| t.max(time)));
         Ok(())
@@ -467,16 +448,7 @@ impl LogWriter {
     /// with [`WriterOptions::sync_on_flush`]): a kill after this loses nothing before it.
     /// Call it about once per drive period.
     pub fn flush(&mut self) -> Result<()> {
-        let r = self.mcap().flush();
-        r.map_err(|e| self.write_err(e))?;
-        if let Some(f) = &self.sync_file {
-            f.sync_data().map_err(|source| Error::Io {
-                action: "sync",
-                path: self.path.clone(),
-                source,
-            })?;
-        }
-        Ok(())
+        self.file.flush()
     }
 
     /// Messages written so far, per topic.
@@ -490,52 +462,18 @@ impl LogWriter {
 
     /// Ends the last chunk, writes the summary (schemas, channels, statistics, chunk and
     /// metadata indexes) and the footer, and syncs the file. Only a finished log is complete.
-    pub fn finish(mut self) -> Result<LogStats> {
-        let mut writer = self.writer.take().expect("writer is present until finish");
-        let summary = writer.finish().map_err(|e| self.write_err(e))?;
-        let buffered = writer.into_inner();
-        let file = buffered.into_inner().map_err(|e| Error::Io {
-            action: "write",
-            path: self.path.clone(),
-            source: e.into_error(),
-        })?;
-        let io_err = |action, source| Error::Io {
-            action,
-            path: self.path.clone(),
-            source,
-        };
-        file.sync_all().map_err(|e| io_err("sync", e))?;
-        let bytes = file.metadata().map_err(|e| io_err("stat", e))?.len();
+    pub fn finish(self) -> Result<LogStats> {
+        let messages = self.message_counts();
+        let (chunks, bytes) = self.file.finish()?;
         Ok(LogStats {
-            path: self.path.clone(),
+            path: self.path,
             bytes,
-            messages: self.message_counts(),
+            messages,
             payload_bytes: self.payload_bytes,
-            chunks: summary.chunk_indexes.len() as u32,
+            chunks,
             start_time: self.first_time,
             end_time: self.last_time,
         })
-    }
-}
-
-impl Drop for LogWriter {
-    fn drop(&mut self) {
-        let Some(mut writer) = self.writer.take() else {
-            return;
-        };
-        // Not finished: keep what was written, as a truncated log (no summary), and say so.
-        let path = self.path.display();
-        eprintln!(
-            "warning: gdamp log {path} was not finished (LogWriter dropped without finish()); \
-             it is left truncated and readable up to its last chunk"
-        );
-        if let Err(e) = writer.flush() {
-            eprintln!("error: gdamp log {path}: could not write its last chunk: {e}");
-        }
-        let mut buffered = writer.into_inner();
-        if let Err(e) = buffered.flush() {
-            eprintln!("error: gdamp log {path}: could not write its last chunk: {e}");
-        }
     }
 }
 

@@ -384,6 +384,17 @@ fn a_writer_dropped_without_finish_leaves_a_readable_truncated_log() {
 }
 
 #[test]
+fn a_full_disk_is_a_clear_error() {
+    // the writer puts the header on disk at once: /dev/full refuses it
+    let e = LogWriter::create("/dev/full", WriterOptions::new()).err();
+    let e = e.expect("a full disk is refused").to_string();
+    assert!(
+        e.contains("/dev/full") && e.contains("No space left"),
+        "{e}"
+    );
+}
+
+#[test]
 fn flush_every_bounds_what_a_kill_loses() {
     // With a time-based flush every 0.05 s and no explicit flush, a cut after the writer has
     // passed t loses at most the last 0.05 s before it.
