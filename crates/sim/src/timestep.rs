@@ -98,23 +98,26 @@ impl CollisionErrors {
 /// viscoelastic collisions are held to the exact solution; the others (whose answer has no
 /// closed form, or for LIGGGHTS's law only a nominal one) to the engine at `REFERENCE_FRACTION`.
 pub fn collision_checks(scene: &Scene, contacts: &Contacts) -> Vec<CollisionCheck> {
+    use rayon::prelude::*;
     let v = impact_speed(scene, contacts);
     let mu = scene.material.friction;
     let sliding_slope = SLIDING_MARGIN * 3.5 * mu * (1.0 + scene.material.restitution);
-    let mut checks = Vec::new();
+    let mut impacts = Vec::new();
     for (target, pair) in [
         (Target::Particle, &contacts.particle),
         (Target::Wall, &contacts.wall),
     ] {
-        let mut impacts = vec![
-            Impact::head_on(target, v),
-            Impact::head_on(target, FASTEST_IMPACT * v),
-        ];
+        impacts.push((Impact::head_on(target, v), pair));
+        impacts.push((Impact::head_on(target, FASTEST_IMPACT * v), pair));
         if mu > 0.0 {
-            impacts.push(Impact::oblique(target, v, STICKING_SLOPE * v));
-            impacts.push(Impact::oblique(target, v, sliding_slope * v));
+            impacts.push((Impact::oblique(target, v, STICKING_SLOPE * v), pair));
+            impacts.push((Impact::oblique(target, v, sliding_slope * v), pair));
         }
-        for impact in impacts {
+    }
+    // the references are independent runs: on the pool (a run's start-up waits for them)
+    let converged: Vec<Option<Rebound>> = impacts
+        .par_iter()
+        .map(|(impact, pair)| {
             let exact = (scene.contact.model == ContactModel::Viscoelastic
                 && impact.tangential_velocity == 0.0)
                 .then(|| Rebound {
@@ -122,17 +125,23 @@ pub fn collision_checks(scene: &Scene, contacts: &Contacts) -> Vec<CollisionChec
                     tangential: 1.0,
                     spin: 0.0,
                 });
-            let converged = exact.or_else(|| {
+            exact.or_else(|| {
                 let dt = REFERENCE_FRACTION * contacts.shortest_hertz_time(impact.velocity);
-                rebound(scene, &impact, dt)
-            });
-            // a reference that cannot be computed leaves that check out
-            if let Some(converged) = converged {
-                checks.push(CollisionCheck { impact, converged });
-            }
-        }
-    }
-    checks
+                rebound(scene, impact, dt)
+            })
+        })
+        .collect();
+    // a reference that cannot be computed leaves that check out
+    impacts
+        .iter()
+        .zip(converged)
+        .filter_map(|(&(impact, _), converged)| {
+            Some(CollisionCheck {
+                impact,
+                converged: converged?,
+            })
+        })
+        .collect()
 }
 
 /// The worst errors of `checks` at step `dt` over `ENTRY_PHASES` entry phases; None when a
@@ -142,9 +151,15 @@ pub fn collision_errors(
     checks: &[CollisionCheck],
     dt: f64,
 ) -> Option<CollisionErrors> {
-    let mut worst = CollisionErrors::default();
-    for c in checks {
-        for k in 0..ENTRY_PHASES {
+    use rayon::prelude::*;
+    let runs: Vec<(&CollisionCheck, u32)> = checks
+        .iter()
+        .flat_map(|c| (0..ENTRY_PHASES).map(move |k| (c, k)))
+        .collect();
+    // each collision on the pool; the worst taken in order (a max: the same either way)
+    let errors: Vec<Option<CollisionErrors>> = runs
+        .par_iter()
+        .map(|&(c, k)| {
             let impact = Impact {
                 phase: k as f64 / ENTRY_PHASES as f64,
                 ..c.impact
@@ -153,17 +168,26 @@ pub fn collision_errors(
             let e = c.converged;
             // head-on impacts hold the restitution; an oblique pair's normal turns as the
             // grains slide past, so its rebound along the first normal is not a restitution
-            if impact.tangential_velocity == 0.0 {
-                worst.restitution = worst
-                    .restitution
-                    .max((r.restitution - e.restitution).abs() / e.restitution);
+            Some(if impact.tangential_velocity == 0.0 {
+                CollisionErrors {
+                    restitution: (r.restitution - e.restitution).abs() / e.restitution,
+                    tangential: 0.0,
+                }
             } else {
-                let t = (r.tangential - e.tangential)
-                    .abs()
-                    .max((r.spin - e.spin).abs());
-                worst.tangential = worst.tangential.max(t);
-            }
-        }
+                CollisionErrors {
+                    restitution: 0.0,
+                    tangential: (r.tangential - e.tangential)
+                        .abs()
+                        .max((r.spin - e.spin).abs()),
+                }
+            })
+        })
+        .collect();
+    let mut worst = CollisionErrors::default();
+    for e in errors {
+        let e = e?;
+        worst.restitution = worst.restitution.max(e.restitution);
+        worst.tangential = worst.tangential.max(e.tangential);
     }
     Some(worst)
 }
