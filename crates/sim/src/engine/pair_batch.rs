@@ -47,6 +47,28 @@ fn due_mask(due: &[f64], base: usize, clock: f64) -> u64 {
     mask
 }
 
+/// Half the gap of a pair at squared distance `dist2` whose radii sum to `sum` (`reach` its
+/// square), from below and without a square root: d - s = (d^2 - s^2) / (d + s), and d <= (d^2
+/// + s^2) / 2s, so half of it is at least (d^2 - s^2) s / (d^2 + 3 s^2): exact at touching,
+/// 0.03% short at d = 1.1 s. Negative in contact; a NaN stays one.
+#[inline(always)]
+fn half_gap(dist2: f64, sum: f64, reach: f64) -> f64 {
+    (dist2 - reach) * sum / (dist2 + 3.0 * reach)
+}
+
+/// `half_gap` for alike grains, without its division: the fraction taken from below by its
+/// tangent at d = s, (5 s^2 - d^2) / 16 s^4 (`alike` = 1 / 16 s^3): 1.3% short at d = 1.1 s,
+/// d^2 capped at 2.5 s^2, where the bound still holds (a NaN left as it is).
+#[inline(always)]
+fn half_gap_of_alike(dist2: f64, reach: f64, alike: f64) -> f64 {
+    let capped = if dist2 > 2.5 * reach {
+        2.5 * reach
+    } else {
+        dist2
+    };
+    (capped - reach) * (5.0 * reach - capped) * alike
+}
+
 /// One value per contact of a batch, by component.
 type Lane3 = [[f64; BATCH]; 3];
 
@@ -266,20 +288,14 @@ impl<N: NormalLaw, T: TangentialLaw> Kernel<N, T> {
             }
         };
         // a pair apart by a gap cannot touch before each of its grains may have moved half of
-        // it (`PairList::clock`). The gap from below, without a square root: (d^2 - s^2) / (d +
-        // s), with d + s at most 2.25 s (d^2 capped at 1.5625 s^2, a NaN left as it is); a
-        // little less, for the rounding
+        // it (`PairList::clock`); a little less, for the rounding
+        let alike = 1.0 / (16.0 * (2.0 * self.radius).powi(3));
         let until = |dist2: f64, sum: f64, reach: f64| {
-            let capped = if dist2 > 1.5625 * reach {
-                1.5625 * reach
-            } else {
-                dist2
+            let half_gap = match sizes.grains() {
+                None => half_gap_of_alike(dist2, reach, alike),
+                Some(_) => half_gap(dist2, sum, reach),
             };
-            let rate = match sizes.grains() {
-                None => 1.0 / (2.0 * 2.25 * 2.0 * self.radius),
-                Some(_) => 1.0 / (2.0 * 2.25 * sum),
-            };
-            clock + (capped - reach) * rate - 1e-9 * sum
+            clock + half_gap - 1e-9 * sum
         };
         // pairs that came apart, each with the number of contacts found before it
         let mut released = [(0u32, 0u32); BATCH];
@@ -695,6 +711,35 @@ mod tests {
         // Debug prints every f64 in its shortest round-trip form: equal text, equal bits
         let text = format!("{:?} {:?}", sim.snapshot(), sim.energy());
         (text, sim.energy())
+    }
+
+    // a due time later than the pair could touch misses a contact; one much earlier looks at
+    // the pair for nothing (most of a sparse scene's pair stage)
+    #[test]
+    fn a_pairs_half_gap_is_taken_from_below_and_close() {
+        let s: f64 = 0.003;
+        let (reach, alike) = (s * s, 1.0 / (16.0 * s.powi(3)));
+        for k in 0..=40_000 {
+            let d = s * (0.5 + k as f64 * 1e-4);
+            let exact = 0.5 * (d - s);
+            for (name, got) in [
+                ("any", super::half_gap(d * d, s, reach)),
+                ("alike", super::half_gap_of_alike(d * d, reach, alike)),
+            ] {
+                // a pair in contact is due at once; one apart no later than it could touch (the
+                // due time's margin, 1e-9 s, covers the rounding)
+                if d < s {
+                    assert!(got < 0.0, "{name}: d = {d}: in contact, {got}");
+                } else {
+                    assert!(got <= exact + 1e-12 * s, "{name}: d = {d}: {got} > {exact}");
+                }
+                if d > s && d <= 1.1 * s {
+                    assert!(got >= 0.98 * exact, "{name}: d = {d}: {got} far below {exact}");
+                }
+            }
+        }
+        assert!(super::half_gap_of_alike(f64::NAN, reach, alike).is_nan());
+        assert!(super::half_gap(f64::NAN, s, reach).is_nan());
     }
 
     // the machines CI runs on have AVX2, so the baseline build is otherwise never run
