@@ -48,9 +48,9 @@ fn due_mask(due: &[f64], base: usize, clock: f64) -> u64 {
 }
 
 /// Half the gap of a pair at squared distance `dist2` whose radii sum to `sum` (`reach` its
-/// square), from below and without a square root: d - s = (d^2 - s^2) / (d + s), and d <= (d^2
-/// + s^2) / 2s, so half of it is at least (d^2 - s^2) s / (d^2 + 3 s^2): exact at touching,
-/// 0.03% short at d = 1.1 s. Negative in contact; a NaN stays one.
+/// square), from below and without a square root: d - s = (d^2 - s^2) / (d + s), and
+/// d <= (d^2 + s^2) / 2s, so half of it is at least (d^2 - s^2) s / (d^2 + 3 s^2): exact at
+/// touching, 0.03% short at d = 1.1 s. Negative in contact; a NaN stays one.
 #[inline(always)]
 fn half_gap(dist2: f64, sum: f64, reach: f64) -> f64 {
     (dist2 - reach) * sum / (dist2 + 3.0 * reach)
