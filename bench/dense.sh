@@ -13,7 +13,8 @@
 #      particledistribution/discrete), otherwise as bed.
 # box: 900 seed grains, no gravity, the seed's drive, 2 periods (PERIODS=...) from grains
 #      inserted at rest, at gdamp's default step for that scene; whole processes (gdamp run
-#      with its MCAP log; LIGGGHTS with its insertion), LIGGGHTS's loop time beside.
+#      with its MCAP log, best of REPEAT=1, its CPU time beside; LIGGGHTS with its insertion),
+#      LIGGGHTS's loop time beside.
 # LIGGGHTS at the skins in SKINS (default 0.5 and 0.25 mm), the ratio taken against the fastest.
 # TIMER=example times gdamp's beds with crates/sim/examples/bed.rs instead of `gdamp bench`: the
 # same scene and settling, thread CPU time, the settled state cached in /tmp, and no release
@@ -97,15 +98,22 @@ if [ "$what" = box ] || [ "$what" = both ] || [ "$what" = all ]; then
   dt=$($g scene --set particles.count=900 | sed -n 's/^# runs at dt = \([^ ]*\) s.*/\1/p')
   steps=$(python3 -c "print(round($periods * 0.2 / $dt))")
   echo "driven dense box: 900 grains, $periods periods at gdamp's default dt = $dt s ($steps steps), from rest"
-  log=$(mktemp -d /tmp/dense-box.XXXXXX)
-  start=$(date +%s.%N)
-  $g run --set particles.count=900 --periods "$periods" -o "$log/box.mcap" > "$log/gdamp.txt" 2>&1
-  gw=$(python3 -c "print($(date +%s.%N) - $start)")
-  echo "  gdamp: whole process $gw s ($(grep -m1 'mean eta' "$log/gdamp.txt" || true))"
-  rm -rf "$log"
+  # gdamp's whole process, best of REPEAT; its CPU time beside (the log is compressed and
+  # written on a thread of its own, so a second core takes that part)
+  gw="" gcpu=""
+  for k in $(seq "${REPEAT:-1}"); do
+    log=$(mktemp -d /tmp/dense-box.XXXXXX)
+    /usr/bin/time -f "%e %U %S" -o "$log/time.txt" \
+      $g run --set particles.count=900 --periods "$periods" -o "$log/box.mcap" > "$log/gdamp.txt" 2>&1
+    read -r w u sy < "$log/time.txt"
+    c=$(awk -v u="$u" -v s="$sy" 'BEGIN{print u + s}')
+    echo "  gdamp: whole process $w s wall, $c s CPU ($(grep -m1 'mean eta' "$log/gdamp.txt" || true))"
+    if [ -z "$gw" ] || awk -v a="$w" -v b="$gw" 'BEGIN{exit !(a < b)}'; then gw=$w gcpu=$c; fi
+    rm -rf "$log"
+  done
   read -r lus lskin lw _ < <(liggghts_best "$dt" "$steps" -var ntr 0)
-  awk -v g="$gw" -v l="$lus" -v n="$steps" -v w="$lw" -v s="$lskin" 'BEGIN{
-    printf "box: gdamp %.2f s; LIGGGHTS (skin %s m) process %.1f s, loop %.1f s: gdamp faster by %.1fx (process) and %.1fx (loop)\n",
-      g, s, w, l*n/1e6, w/g, l*n/1e6/g }'
+  awk -v g="$gw" -v c="$gcpu" -v l="$lus" -v n="$steps" -v w="$lw" -v s="$lskin" 'BEGIN{
+    printf "box: gdamp %.2f s (%.2f s CPU); LIGGGHTS (skin %s m) process %.1f s, loop %.1f s: gdamp faster by %.1fx (process) and %.1fx (loop)\n",
+      g, c, s, w, l*n/1e6, w/g, l*n/1e6/g }'
   echo "load after the box: $(load)"
 fi
