@@ -129,8 +129,12 @@ impl FileThread {
     /// Queues a message (`data` its encoded bytes).
     pub fn message(&mut self, header: mcap::records::MessageHeader, data: Vec<u8>) -> Result<()> {
         self.check()?;
-        // wait for the thread while the backlog is full (something is always in flight then)
+        // wait for the thread while the backlog is full, what is batched handed over first
+        // (the thread cannot give back what it was never sent)
         while self.in_flight > 0 && self.in_flight + data.len() > BACKLOG_BYTES {
+            if !self.batch.is_empty() {
+                self.hand_over()?;
+            }
             if !self.take_back(true) {
                 break;
             }
@@ -433,11 +437,10 @@ impl FileSide {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_write_that_fails_on_the_thread_is_the_next_calls_error_and_nothing_follows_it() {
-        let dir = std::env::temp_dir().join(format!("gdamp-file-thread-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("failing.mcap");
+    /// A writer on a new file in this test's directory, with one channel.
+    fn writer(dir: &std::path::Path, name: &str) -> (McapWriter, u16, PathBuf) {
+        std::fs::create_dir_all(dir).unwrap();
+        let path = dir.join(name);
         let file = File::create(&path).unwrap();
         let mut writer = mcap::WriteOptions::new()
             .disable_seeking(true)
@@ -447,13 +450,54 @@ mod tests {
         let channel = writer
             .add_channel(schema, "/t", "raw", &Default::default())
             .unwrap();
-        let mut thread = FileThread::start_side(writer, None, path.clone(), Some(3)).unwrap();
-        let header = |k: u32| mcap::records::MessageHeader {
+        (writer, channel, path)
+    }
+
+    fn header(channel: u16, k: u32) -> mcap::records::MessageHeader {
+        mcap::records::MessageHeader {
             channel_id: channel,
             sequence: k,
             log_time: k as u64,
             publish_time: k as u64,
-        };
+        }
+    }
+
+    // a message beyond the backlog's bytes, behind a batched one, waits for nothing it needs
+    #[test]
+    fn a_message_larger_than_the_backlog_is_written() {
+        let dir =
+            std::env::temp_dir().join(format!("gdamp-file-thread-big-{}", std::process::id()));
+        let (writer, channel, path) = writer(&dir, "big.mcap");
+        let (done, finished) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut thread = FileThread::start(writer, None, path.clone()).unwrap();
+            thread.message(header(channel, 0), vec![1; 100]).unwrap();
+            thread
+                .message(header(channel, 1), vec![2; BACKLOG_BYTES + 1])
+                .unwrap();
+            thread.message(header(channel, 2), vec![3; 100]).unwrap();
+            let _ = done.send(thread.finish().map(|_| path));
+        });
+        let wait = std::time::Duration::from_secs(120);
+        let path = finished
+            .recv_timeout(wait)
+            .expect("the writer is not stuck")
+            .unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let sizes: Vec<usize> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap().data.len())
+            .collect();
+        assert_eq!(sizes, [100, BACKLOG_BYTES + 1, 100]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_write_that_fails_on_the_thread_is_the_next_calls_error_and_nothing_follows_it() {
+        let dir = std::env::temp_dir().join(format!("gdamp-file-thread-{}", std::process::id()));
+        let (writer, channel, path) = writer(&dir, "failing.mcap");
+        let mut thread = FileThread::start_side(writer, None, path.clone(), Some(3)).unwrap();
+        let header = |k: u32| header(channel, k);
         // the fourth message fails on the thread: some later call says so, as the disk's error
         let mut outcome = Ok(());
         for k in 0..1000u32 {
