@@ -734,7 +734,10 @@ mod tests {
                     assert!(got <= exact + 1e-12 * s, "{name}: d = {d}: {got} > {exact}");
                 }
                 if d > s && d <= 1.1 * s {
-                    assert!(got >= 0.98 * exact, "{name}: d = {d}: {got} far below {exact}");
+                    assert!(
+                        got >= 0.98 * exact,
+                        "{name}: d = {d}: {got} far below {exact}"
+                    );
                 }
             }
         }
