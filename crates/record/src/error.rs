@@ -88,7 +88,7 @@ pub enum Error {
 
 /// An error and what caused it, as one line: the MCAP writer's own words ("I/O error from
 /// writing...") do not say what the system refused (a full disk, a closed pipe).
-fn with_causes(e: &dyn std::error::Error) -> String {
+pub(crate) fn with_causes(e: &dyn std::error::Error) -> String {
     let mut line = e.to_string();
     let mut cause = e.source();
     while let Some(c) = cause {
@@ -96,6 +96,18 @@ fn with_causes(e: &dyn std::error::Error) -> String {
         cause = c.source();
     }
     line
+}
+
+impl Error {
+    /// What went wrong writing, without the path (an `EarlierWrite` names it once).
+    pub(crate) fn write_reason(&self) -> String {
+        match self {
+            Error::Write { source, .. } => with_causes(source),
+            Error::Io { action, source, .. } => format!("cannot {action} it: {source}"),
+            Error::EarlierWrite { reason, .. } => reason.clone(),
+            other => other.to_string(),
+        }
+    }
 }
 
 /// Result of gdamp-record.

@@ -190,7 +190,7 @@ impl FileThread {
 
     fn note<T>(&mut self, r: Result<T>) -> Result<T> {
         if let Err(e) = &r {
-            self.broken.get_or_insert_with(|| e.to_string());
+            self.broken.get_or_insert_with(|| e.write_reason());
         }
         r
     }
