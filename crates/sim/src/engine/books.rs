@@ -329,7 +329,7 @@ pub(super) fn wall_velocity<T: TangentialLaw>(
 /// class (normal, tangential sticking, sliding), as the books subtract it (`work`). The class
 /// a tangential term does not go to gets zero: no branch on whether the contact slides.
 #[inline(always)]
-fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 3] {
+pub(super) fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 3] {
     let normal = 0.5 * c.normal * c.n.dot(dr);
     if !T::ENABLED {
         return [normal, 0.0, 0.0];
@@ -345,7 +345,7 @@ fn work_terms<T: TangentialLaw>(c: &Dissipative, dr: &Vec3) -> [f64; 3] {
 /// Books a record's work terms (`work_terms`) into `sums`: the class a term does not go to
 /// gets zero subtracted, which leaves it as it is, to the bit.
 #[inline(always)]
-fn subtract<T: TangentialLaw>(sums: &mut [f64; 3], terms: &[f64; 3]) {
+pub(super) fn subtract<T: TangentialLaw>(sums: &mut [f64; 3], terms: &[f64; 3]) {
     sums[0] -= terms[0];
     if T::ENABLED {
         sums[1] -= terms[1];

@@ -2,7 +2,7 @@
 //! evaluation, once, summed into the classes' totals and by contact type (each pair of species,
 //! each species with the walls), the two in the same order so the parts sum to the whole.
 
-use super::books::{wall_velocity, work};
+use super::books::{subtract, wall_velocity, work_terms};
 use super::contact::{Dissipative, WALL};
 use super::grains::PerGrain;
 use super::Engine;
@@ -14,6 +14,23 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     /// `book_dissipation` where grains differ: each body's own kicks, and the same work again
     /// by contact type.
     pub(super) fn book_dissipation_of_grains(&mut self, g: &PerGrain, first: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return unsafe { self.book_dissipation_of_grains_avx2(g, first) };
+        }
+        self.book_grains(g, first)
+    }
+
+    /// `book_grains` compiled for AVX2 (without FMA: the same bits as the baseline build).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn book_dissipation_of_grains_avx2(&mut self, g: &PerGrain, first: bool) {
+        self.book_grains(g, first)
+    }
+
+    #[inline(always)]
+    fn book_grains(&mut self, g: &PerGrain, first: bool) {
         let dt = self.constants.dt;
         let p = &self.particles;
         let (v, f, w, tq) = (&p.velocities, &p.forces, &p.spins, &p.torques);
@@ -102,12 +119,14 @@ impl Sums<'_> {
         dr_before: &Vec3,
         dr_after: &Vec3,
     ) {
-        work::<T>(&mut self.before, c, dr_before);
-        work::<T>(&mut self.after, c, dr_after);
+        // each half step's terms once, booked into the totals and into the type's share
+        let (before, after) = (work_terms::<T>(c, dr_before), work_terms::<T>(c, dr_after));
+        subtract::<T>(&mut self.before, &before);
+        subtract::<T>(&mut self.after, &after);
         let t = g.contact_type(c.i, c.j);
         let (mut sums_before, mut sums_after) = ([0.0; 3], [0.0; 3]);
-        work::<T>(&mut sums_before, c, dr_before);
-        work::<T>(&mut sums_after, c, dr_after);
+        subtract::<T>(&mut sums_before, &before);
+        subtract::<T>(&mut sums_after, &after);
         self.before_by[t] += sums_before.iter().sum::<f64>();
         self.after_by[t] += sums_after.iter().sum::<f64>();
     }

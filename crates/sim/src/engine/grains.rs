@@ -190,17 +190,20 @@ impl PerGrain {
     pub fn springs_by_type(
         &self,
         out: &mut Vec<f64>,
-        pairs: &[[u32; 2]],
-        history: &[History],
+        (pairs, history, live): (&[[u32; 2]], &[History], &[bool]),
         wall_ids: &[(u32, u32)],
         wall_history: &[History],
     ) {
         out.clear();
         out.resize(self.contact_types(), 0.0);
         // most listed pairs hold no spring: adding their +0.0 to a sum of energies (>= +0.0)
-        // leaves it as it is, to the bit, so they are skipped
-        for (&[i, j], h) in pairs.iter().zip(history) {
+        // leaves it as it is, to the bit, so they are skipped, by their `live` flags first
+        // (false: the default history) so that their histories are not read
+        debug_assert_eq!(live.len(), pairs.len());
+        for (k, _) in live.iter().enumerate().filter(|(_, &l)| l) {
+            let h = &history[k];
             if h.energy != 0.0 {
+                let [i, j] = pairs[k];
                 out[self.contact_type(i, j)] += h.energy;
             }
         }

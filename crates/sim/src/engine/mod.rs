@@ -277,7 +277,7 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             let list = &self.lists.pairs;
             let (ids, history) = (&self.wall_contacts.ids, &self.wall_contacts.history);
             let now = &mut books.springs_now;
-            g.springs_by_type(now, &list.pairs, &list.history, ids, history);
+            g.springs_by_type(now, (&list.pairs, &list.history, &list.live), ids, history);
             books.by_contact.resize(now.len(), 0.0);
             books.springs_by_contact.resize(now.len(), 0.0);
             for (t, e) in now.iter().enumerate() {

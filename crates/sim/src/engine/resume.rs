@@ -142,7 +142,12 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
             let list = &self.lists.pairs;
             let (ids, history) = (&self.wall_contacts.ids, &self.wall_contacts.history);
             let springs = &mut self.books.springs_by_contact;
-            g.springs_by_type(springs, &list.pairs, &list.history, ids, history);
+            g.springs_by_type(
+                springs,
+                (&list.pairs, &list.history, &list.live),
+                ids,
+                history,
+            );
         }
         super::integrate::refresh_velocity_range(&mut self.particles);
         Ok(())
