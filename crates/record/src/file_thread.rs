@@ -437,10 +437,9 @@ impl FileSide {
 mod tests {
     use super::*;
 
-    /// A writer on a new file in this test's directory, with one channel.
-    fn writer(dir: &std::path::Path, name: &str) -> (McapWriter, u16, PathBuf) {
-        std::fs::create_dir_all(dir).unwrap();
-        let path = dir.join(name);
+    /// A writer on a new file in the tests' scratch directory, with one channel.
+    fn writer(name: &str) -> (McapWriter, u16, PathBuf) {
+        let path = crate::scratch::scratch_dir("record-unit").join(name);
         let file = File::create(&path).unwrap();
         let mut writer = mcap::WriteOptions::new()
             .disable_seeking(true)
@@ -465,9 +464,7 @@ mod tests {
     // a message beyond the backlog's bytes, behind a batched one, waits for nothing it needs
     #[test]
     fn a_message_larger_than_the_backlog_is_written() {
-        let dir =
-            std::env::temp_dir().join(format!("gdamp-file-thread-big-{}", std::process::id()));
-        let (writer, channel, path) = writer(&dir, "big.mcap");
+        let (writer, channel, path) = writer("big.mcap");
         let (done, finished) = mpsc::channel();
         std::thread::spawn(move || {
             let mut thread = FileThread::start(writer, None, path.clone()).unwrap();
@@ -489,13 +486,11 @@ mod tests {
             .map(|m| m.unwrap().data.len())
             .collect();
         assert_eq!(sizes, [100, BACKLOG_BYTES + 1, 100]);
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn a_write_that_fails_on_the_thread_is_the_next_calls_error_and_nothing_follows_it() {
-        let dir = std::env::temp_dir().join(format!("gdamp-file-thread-{}", std::process::id()));
-        let (writer, channel, path) = writer(&dir, "failing.mcap");
+        let (writer, channel, path) = writer("failing.mcap");
         let mut thread = FileThread::start_side(writer, None, path.clone(), Some(3)).unwrap();
         let header = |k: u32| header(channel, k);
         // the fourth message fails on the thread: some later call says so, as the disk's error
@@ -533,6 +528,5 @@ mod tests {
             mcap::Summary::read(&bytes).ok().flatten().is_none(),
             "no summary"
         );
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -31,6 +31,10 @@ pub mod info;
 pub mod messages;
 pub mod reader;
 pub mod schema;
+/// The unit tests' scratch directory, as the integration tests' (removed when they exit).
+#[cfg(test)]
+#[path = "../../../tests/common/scratch.rs"]
+mod scratch;
 pub mod writer;
 
 pub use error::{Error, Result};

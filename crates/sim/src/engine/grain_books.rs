@@ -15,8 +15,8 @@ impl<N: NormalLaw, T: TangentialLaw, W: Walls> Engine<N, T, W> {
     /// by contact type.
     pub(super) fn book_dissipation_of_grains(&mut self, g: &PerGrain, first: bool) {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked above).
+        if super::pair_batch::avx2() {
+            // SAFETY: the CPU supports AVX2 (checked by `avx2`).
             return unsafe { self.book_dissipation_of_grains_avx2(g, first) };
         }
         self.book_grains(g, first)

@@ -95,9 +95,11 @@ thread_local! {
     pub(crate) static EVERY_ONE_DUE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
+/// Whether to take the AVX2 builds (the pair stage's, the per-grain books'): the CPU has it,
+/// and a test has not asked for the baseline.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn avx2() -> bool {
+pub(super) fn avx2() -> bool {
     #[cfg(test)]
     if BASELINE.load(std::sync::atomic::Ordering::Relaxed) {
         return false;
@@ -748,19 +750,31 @@ mod tests {
     // the machines CI runs on have AVX2, so the baseline build is otherwise never run
     #[test]
     fn the_baseline_build_of_the_pair_stage_gives_the_avx2_builds_bits() {
-        for model in ["viscoelastic", "hertz"] {
+        let two_sizes =
+            "particles.radius={distribution=\"discrete\",values=[0.0015,0.003],weights=[0.5,0.5]}";
+        for (model, sizes) in [
+            ("viscoelastic", None),
+            ("hertz", None),
+            // grains that differ: their batches and their books (`grain_books`) both ways
+            ("viscoelastic", Some(two_sizes)),
+        ] {
             // the bed's 900 grains dropped at 100 g (at the bed's step): a pile with lasting
             // contacts within the run
-            let keys = [
+            let model_key = format!("contact.model=\"{model}\"");
+            let mut keys = vec![
                 "particles.count=900",
                 "time.gravity=[0.0,0.0,-981.0]",
                 "time.dt=6.3539e-7",
                 "drive.amplitude=0.00001",
-                &format!("contact.model=\"{model}\""),
+                &model_key,
             ];
+            keys.extend(sizes);
             let ((avx2, contacts), (baseline, _)) = (run(&keys, false), run(&keys, true));
-            assert!(contacts > 100, "{model}: only {contacts} contacts");
-            assert!(avx2 == baseline, "{model}: the two builds differ");
+            assert!(
+                contacts > 100,
+                "{model} {sizes:?}: only {contacts} contacts"
+            );
+            assert!(avx2 == baseline, "{model} {sizes:?}: the two builds differ");
         }
     }
 
